@@ -1,0 +1,46 @@
+configure_file(include/mvnav/version.hpp.in ${PROJECT_BINARY_DIR}/generated/include/mvnav/version.hpp @ONLY)
+
+# mvnav_setup_library(target export_name): alias, includes, C++20, warnings.
+function(mvnav_setup_library target export_name)
+  add_library(mvnav::${export_name} ALIAS ${target})
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${export_name} VERSION ${PROJECT_VERSION}
+                                             POSITION_INDEPENDENT_CODE ON)
+  target_compile_features(${target} PUBLIC cxx_std_20)
+  target_include_directories(${target} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  mvnav_enable_warnings(${target})
+endfunction()
+
+# Pure core: Eigen and the standard library only.
+add_library(mvnav_core
+  src/core/camera.cpp
+  src/core/motion_field.cpp
+  src/core/mv_log.cpp
+  src/core/pose2.cpp)
+mvnav_setup_library(mvnav_core core)
+target_link_libraries(mvnav_core PUBLIC Eigen3::Eigen PRIVATE fmt::fmt)
+set(exported mvnav_core)
+
+# Floor simulator: pure rendering (no FFmpeg); encoding goes through mvnav::av.
+file(GLOB MVNAV_SIM_SOURCES CONFIGURE_DEPENDS src/sim/*.cpp)
+if(MVNAV_SIM_SOURCES)
+  add_library(mvnav_sim ${MVNAV_SIM_SOURCES})
+  mvnav_setup_library(mvnav_sim sim)
+  target_link_libraries(mvnav_sim PUBLIC mvnav_core PRIVATE fmt::fmt)
+  list(APPEND exported mvnav_sim)
+endif()
+
+if(MVNAV_WITH_FFMPEG)
+  add_library(mvnav_av
+    src/av/image_io.cpp
+    src/av/mv_encoder.cpp
+    src/av/mv_source.cpp
+    src/av/util.cpp)
+  mvnav_setup_library(mvnav_av av)
+  target_link_libraries(mvnav_av PUBLIC mvnav_core PRIVATE fmt::fmt PkgConfig::FFMPEG)
+  list(APPEND exported mvnav_av)
+endif()
+
+set(MVNAV_EXPORTED_TARGETS ${exported} PARENT_SCOPE)

@@ -1,0 +1,47 @@
+#pragma once
+/// @file error.hpp  The one exception hierarchy of libmvnav.
+///
+/// Data-dependent outcomes (an empty field, too few vectors) are status values, not
+/// exceptions. Exceptions are for misuse (ConfigError), bad files (FormatError) and
+/// I/O or codec failures (IoError, DecodeError).
+#include <stdexcept>
+#include <string>
+
+namespace mvnav {
+
+/// Root of every exception libmvnav throws.
+class Error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// An invalid parameter or setup value (names the field and the expected range).
+class ConfigError : public Error {
+ public:
+  using Error::Error;
+};
+
+/// A file that exists but does not hold what was expected (bad CSV, bad texture).
+class FormatError : public Error {
+ public:
+  using Error::Error;
+};
+
+/// A file or device that cannot be opened, read or written.
+class IoError : public Error {
+ public:
+  using Error::Error;
+};
+
+/// A demuxer, decoder or encoder failure; carries FFmpeg's AVERROR code when there is one.
+class DecodeError : public Error {
+ public:
+  DecodeError(const std::string& what, int averror = 0) : Error(what), averror_(averror) {}
+  /// The AVERROR code, or 0 when the failure did not come from an FFmpeg call.
+  [[nodiscard]] int averror() const noexcept { return averror_; }
+
+ private:
+  int averror_ = 0;
+};
+
+}  // namespace mvnav

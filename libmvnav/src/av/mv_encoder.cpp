@@ -1,0 +1,324 @@
+#include "mvnav/av/mv_encoder.hpp"
+
+#include "handles.hpp"
+#include "mvnav/error.hpp"
+
+extern "C" {
+#include <libavutil/motion_vector.h>
+#include <libavutil/opt.h>
+}
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+namespace mvnav::av {
+
+using namespace detail;
+
+namespace {
+
+bool is_standard_h263_size(int w, int h) noexcept {
+  return (w == 128 && h == 96) || (w == 176 && h == 144) || (w == 352 && h == 288) || (w == 704 && h == 576) ||
+         (w == 1408 && h == 1152);
+}
+
+bool is_mpegvideo_family(const std::string& enc) noexcept {
+  return enc == "mpeg4" || enc == "mpeg1video" || enc == "mpeg2video" || enc == "h263" || enc == "h263p";
+}
+
+std::string resolve_encoder(const EncoderOptions& o) {
+  if (o.codec == "h264" || o.codec == "libx264") return "libx264";
+  if (o.codec == "h263") return is_standard_h263_size(o.width_px, o.height_px) ? "h263" : "h263p";
+  if (o.codec == "h263p" || o.codec == "mpeg4" || o.codec == "mpeg2video" || o.codec == "mpeg1video") return o.codec;
+  throw ConfigError(fmt::format("codec '{}' is not supported; expected one of mpeg4, h264 (libx264), mpeg2video, "
+                                "mpeg1video, h263",
+                                o.codec));
+}
+
+}  // namespace
+
+void EncoderOptions::validate() const {
+  (void)resolve_encoder(*this);
+  if (width_px < 16 || height_px < 16 || width_px > 4096 || height_px > 4096 || width_px % 2 != 0 || height_px % 2 != 0)
+    throw ConfigError(fmt::format("encoder frame size must be even and 16..4096 px each way, got {}x{}", width_px,
+                                  height_px));
+  if (!(frame_rate_hz > 0.0 && frame_rate_hz <= 1000.0))
+    throw ConfigError(fmt::format("encoder frame rate must be in (0, 1000] Hz, got {}", frame_rate_hz));
+  const bool x264 = resolve_encoder(*this) == "libx264";
+  if (x264 ? (quality < 0 || quality > 51) : (quality < 0 || quality > 31))
+    throw ConfigError(fmt::format("encoder quality for {} must be 0 (default) or {}, got {}", codec,
+                                  x264 ? "1..51 (crf)" : "1..31 (qscale)", quality));
+  if (gop_frames < 0) throw ConfigError(fmt::format("GOP length must be >= 0 frames, got {}", gop_frames));
+  if (me_range_px < 0 || me_range_px > 1024)
+    throw ConfigError(fmt::format("motion search range must be 0..1024 px, got {}", me_range_px));
+  if (threads < 1 || threads > 64) throw ConfigError(fmt::format("encoder threads must be 1..64, got {}", threads));
+}
+
+struct MvEncoder::Impl {
+  EncoderOptions options;
+  std::string encoder_name;
+  CodecContextPtr encoder;
+  CodecContextPtr decoder;
+  FormatOutputPtr muxer;
+  AVStream* out_stream = nullptr;
+  std::string part_path;
+  FramePtr in_frame = make_frame();
+  FramePtr out_frame = make_frame();
+  PacketPtr packet = make_packet();
+  MotionField field;
+  std::int64_t frames = 0;
+  std::int64_t bytes = 0;
+  bool finished = false;
+
+  void open() {
+    options.validate();
+    encoder_name = resolve_encoder(options);
+    const AVCodec* enc = avcodec_find_encoder_by_name(encoder_name.c_str());
+    if (enc == nullptr) throw DecodeError(fmt::format("encoder '{}' is not available in this FFmpeg", encoder_name));
+    encoder.reset(avcodec_alloc_context3(enc));
+    if (!encoder) throw std::bad_alloc();
+    AVCodecContext* e = encoder.get();
+    e->width = options.width_px;
+    e->height = options.height_px;
+    e->pix_fmt = AV_PIX_FMT_YUV420P;
+    const AVRational rate = av_d2q(options.frame_rate_hz, 100000);
+    e->time_base = av_inv_q(rate);
+    e->framerate = rate;
+    e->max_b_frames = 0;
+    e->refs = 1;
+    e->thread_count = options.threads;
+    e->thread_type = FF_THREAD_SLICE;
+    const bool unlimited_gop = options.gop_frames == 0;
+    e->gop_size = unlimited_gop ? (1 << 30) : options.gop_frames;
+    if (options.me_range_px > 0) e->me_range = options.me_range_px;
+    AVDictionary* opts = nullptr;
+    if (is_mpegvideo_family(encoder_name)) {
+      // Experimental compliance lifts mpegvideo's 600-frame GOP cap and allows the
+      // unofficial MPEG-1/2 frame rates (5, 10, 12, 15 Hz) the thesis rig uses.
+      e->strict_std_compliance = FF_COMPLIANCE_EXPERIMENTAL;
+      if (encoder_name == "mpeg4") e->flags |= AV_CODEC_FLAG_QPEL;
+      e->flags |= AV_CODEC_FLAG_QSCALE;
+      e->global_quality = FF_QP2LAMBDA * (options.quality == 0 ? 4 : options.quality);
+      e->mb_decision = FF_MB_DECISION_SIMPLE;
+      av_dict_set(&opts, "sc_threshold", "1000000000", 0);
+      av_dict_set(&opts, "mpv_flags", "+strict_gop", 0);
+      // Sub-pel comparison on the full SAD: cleaner fields than the default.
+      av_dict_set(&opts, "subq", "8", 0);
+    } else {
+      av_dict_set(&opts, "preset", "medium", 0);
+      av_dict_set(&opts, "tune", "zerolatency", 0);
+      av_dict_set(&opts, "crf", fmt::format("{}", options.quality == 0 ? 23 : options.quality).c_str(), 0);
+      av_dict_set(&opts, "x264-params", "scenecut=0:bframes=0:ref=1:rc-lookahead=0:sync-lookahead=0", 0);
+      if (options.threads == 1) av_dict_set(&opts, "threads", "1", 0);
+    }
+
+    if (!options.output_path.empty()) {
+      const AVOutputFormat* of = av_guess_format(nullptr, options.output_path.c_str(), nullptr);
+      if (of == nullptr)
+        throw ConfigError(fmt::format("cannot tell the container of '{}' from its extension (use .mp4, .avi, .mkv, "
+                                      ".264, .m4v, .mpg)",
+                                      options.output_path));
+      AVFormatContext* oc = nullptr;
+      int rc = avformat_alloc_output_context2(&oc, of, nullptr, options.output_path.c_str());
+      if (rc < 0 || oc == nullptr)
+        throw IoError(fmt::format("cannot create '{}': {}", options.output_path, error_string(rc)));
+      muxer.reset(oc);
+      if (oc->oformat->flags & AVFMT_GLOBALHEADER) e->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
+    }
+
+    int rc = avcodec_open2(e, enc, &opts);
+    av_dict_free(&opts);
+    if (rc < 0)
+      throw DecodeError(fmt::format("cannot open the {} encoder at {}x{}, {} Hz: {}", encoder_name, options.width_px,
+                                    options.height_px, options.frame_rate_hz, error_string(rc)),
+                        rc);
+
+    const AVCodec* dec = avcodec_find_decoder(e->codec_id);
+    if (dec == nullptr) throw DecodeError(fmt::format("no decoder for {}", encoder_name));
+    decoder.reset(avcodec_alloc_context3(dec));
+    if (!decoder) throw std::bad_alloc();
+    AVCodecContext* d = decoder.get();
+    d->width = e->width;
+    d->height = e->height;
+    d->thread_count = 1;
+    d->flags |= AV_CODEC_FLAG_LOW_DELAY;
+    if (e->extradata_size > 0) {
+      d->extradata = static_cast<std::uint8_t*>(av_mallocz(static_cast<std::size_t>(e->extradata_size) + AV_INPUT_BUFFER_PADDING_SIZE));
+      if (d->extradata == nullptr) throw std::bad_alloc();
+      std::memcpy(d->extradata, e->extradata, static_cast<std::size_t>(e->extradata_size));
+      d->extradata_size = e->extradata_size;
+    }
+    AVDictionary* dopts = nullptr;
+    av_dict_set(&dopts, "flags2", "+export_mvs", 0);
+    rc = avcodec_open2(d, dec, &dopts);
+    av_dict_free(&dopts);
+    if (rc < 0) throw DecodeError(fmt::format("cannot open the decoder for {}: {}", encoder_name, error_string(rc)), rc);
+
+    in_frame->format = AV_PIX_FMT_YUV420P;
+    in_frame->width = e->width;
+    in_frame->height = e->height;
+    rc = av_frame_get_buffer(in_frame.get(), 0);
+    if (rc < 0) throw std::bad_alloc();
+
+    if (muxer) {
+      out_stream = avformat_new_stream(muxer.get(), nullptr);
+      if (out_stream == nullptr) throw std::bad_alloc();
+      rc = avcodec_parameters_from_context(out_stream->codecpar, e);
+      if (rc < 0) throw DecodeError(fmt::format("'{}': {}", options.output_path, error_string(rc)), rc);
+      out_stream->time_base = e->time_base;
+      out_stream->avg_frame_rate = rate;
+      part_path = options.output_path + ".part";
+      if (!(muxer->oformat->flags & AVFMT_NOFILE)) {
+        rc = avio_open(&muxer->pb, part_path.c_str(), AVIO_FLAG_WRITE);
+        if (rc < 0) throw IoError(fmt::format("cannot write '{}': {}", part_path, error_string(rc)));
+      }
+      rc = avformat_write_header(muxer.get(), nullptr);
+      if (rc < 0) throw IoError(fmt::format("cannot write the header of '{}': {}", options.output_path, error_string(rc)));
+    }
+  }
+
+  void copy_frame(const ImageView& img) {
+    if (img.width_px != options.width_px || img.height_px != options.height_px)
+      throw ConfigError(fmt::format("frame is {}x{}, the encoder was opened for {}x{}", img.width_px, img.height_px,
+                                    options.width_px, options.height_px));
+    int rc = av_frame_make_writable(in_frame.get());
+    if (rc < 0) throw std::bad_alloc();
+    const auto w = static_cast<std::size_t>(img.width_px);
+    for (int y = 0; y < img.height_px; ++y)
+      std::memcpy(in_frame->data[0] + static_cast<std::ptrdiff_t>(y) * in_frame->linesize[0],
+                  img.data[0] + static_cast<std::ptrdiff_t>(y) * img.stride[0], w);
+    const int cw = img.width_px / 2;
+    const int ch = img.height_px / 2;
+    for (int p = 1; p <= 2; ++p)
+      for (int y = 0; y < ch; ++y) {
+        std::uint8_t* dst = in_frame->data[p] + static_cast<std::ptrdiff_t>(y) * in_frame->linesize[p];
+        if (img.format == PixelFormat::kYuv420p)
+          std::memcpy(dst, img.data[p] + static_cast<std::ptrdiff_t>(y) * img.stride[p], static_cast<std::size_t>(cw));
+        else
+          std::memset(dst, 128, static_cast<std::size_t>(cw));
+      }
+  }
+
+  void decode_packet(MotionField& out) {
+    int rc = avcodec_send_packet(decoder.get(), packet.get());
+    if (rc < 0) throw DecodeError(fmt::format("decoding our own {} packet failed: {}", encoder_name, error_string(rc)), rc);
+    rc = avcodec_receive_frame(decoder.get(), out_frame.get());
+    if (rc == AVERROR(EAGAIN))
+      throw DecodeError(fmt::format("the {} decoder delayed frame {}: zero-delay settings not honoured", encoder_name,
+                                    frames));
+    if (rc < 0) throw DecodeError(fmt::format("decoding frame {} failed: {}", frames, error_string(rc)), rc);
+    const AVFrame* f = out_frame.get();
+    PictureType type = PictureType::kUnknown;
+    switch (f->pict_type) {
+      case AV_PICTURE_TYPE_I: type = PictureType::kI; break;
+      case AV_PICTURE_TYPE_P: type = PictureType::kP; break;
+      case AV_PICTURE_TYPE_B: type = PictureType::kB; break;
+      default: break;
+    }
+    out.reset(frames, static_cast<double>(frames) / options.frame_rate_hz, type, f->width, f->height);
+    if (const AVFrameSideData* sd = av_frame_get_side_data(f, AV_FRAME_DATA_MOTION_VECTORS)) {
+      const auto* mvs = reinterpret_cast<const AVMotionVector*>(sd->data);
+      const std::size_t n = sd->size / sizeof(AVMotionVector);
+      auto& vs = out.mutable_vectors();
+      vs.resize(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        const AVMotionVector& m = mvs[i];
+        vs[i] = BlockVector{m.source, m.w, m.h, m.src_x, m.src_y, m.dst_x, m.dst_y, m.motion_x, m.motion_y,
+                            m.motion_scale};
+      }
+    }
+    av_frame_unref(out_frame.get());
+  }
+
+  void write_packet() {
+    bytes += packet->size;
+    if (!muxer) return;
+    av_packet_rescale_ts(packet.get(), encoder->time_base, out_stream->time_base);
+    packet->stream_index = out_stream->index;
+    const int rc = av_interleaved_write_frame(muxer.get(), packet.get());  // takes the reference
+    if (rc < 0) throw IoError(fmt::format("writing '{}' failed: {}", options.output_path, error_string(rc)));
+  }
+
+  void encode(const ImageView& img, MotionField& out) {
+    if (finished) throw ConfigError("MvEncoder::encode called after finish()");
+    copy_frame(img);
+    in_frame->pts = frames;
+    if (is_mpegvideo_family(encoder_name)) in_frame->quality = encoder->global_quality;
+    int rc = avcodec_send_frame(encoder.get(), in_frame.get());
+    if (rc < 0) throw DecodeError(fmt::format("encoding frame {} failed: {}", frames, error_string(rc)), rc);
+    rc = avcodec_receive_packet(encoder.get(), packet.get());
+    if (rc == AVERROR(EAGAIN))
+      throw DecodeError(fmt::format("the {} encoder delayed frame {}: zero-delay settings not honoured", encoder_name,
+                                    frames));
+    if (rc < 0) throw DecodeError(fmt::format("encoding frame {} failed: {}", frames, error_string(rc)), rc);
+    decode_packet(out);
+    write_packet();
+    av_packet_unref(packet.get());
+    // An encoder with zero delay emits exactly one packet per frame.
+    ++frames;
+  }
+
+  void finish() {
+    if (finished) return;
+    finished = true;
+    avcodec_send_frame(encoder.get(), nullptr);
+    while (avcodec_receive_packet(encoder.get(), packet.get()) == 0) {
+      write_packet();
+      av_packet_unref(packet.get());
+    }
+    if (muxer) {
+      int rc = av_write_trailer(muxer.get());
+      if (rc < 0) throw IoError(fmt::format("finishing '{}' failed: {}", options.output_path, error_string(rc)));
+      if (muxer->pb != nullptr) avio_closep(&muxer->pb);
+      muxer.reset();
+      if (std::rename(part_path.c_str(), options.output_path.c_str()) != 0)
+        throw IoError(fmt::format("cannot rename '{}' to '{}'", part_path, options.output_path));
+    }
+  }
+
+  void discard() noexcept {
+    if (muxer) {
+      muxer.reset();
+      std::remove(part_path.c_str());
+    }
+  }
+};
+
+MvEncoder::MvEncoder(const EncoderOptions& options) : impl_(std::make_unique<Impl>()) {
+  init_ffmpeg();
+  impl_->options = options;
+  try {
+    impl_->open();
+  } catch (...) {
+    impl_->discard();
+    throw;
+  }
+}
+MvEncoder::MvEncoder(MvEncoder&&) noexcept = default;
+MvEncoder& MvEncoder::operator=(MvEncoder&&) noexcept = default;
+MvEncoder::~MvEncoder() {
+  if (impl_ && !impl_->finished) impl_->discard();
+}
+
+const MotionField& MvEncoder::encode(const ImageView& frame) {
+  impl_->encode(frame, impl_->field);
+  return impl_->field;
+}
+void MvEncoder::encode(const ImageView& frame, MotionField& out) { impl_->encode(frame, out); }
+void MvEncoder::finish() {
+  try {
+    impl_->finish();
+  } catch (...) {
+    impl_->discard();
+    throw;
+  }
+}
+std::int64_t MvEncoder::frames_encoded() const noexcept { return impl_->frames; }
+std::int64_t MvEncoder::bytes_encoded() const noexcept { return impl_->bytes; }
+std::string MvEncoder::encoder_name() const { return impl_->encoder_name; }
+const EncoderOptions& MvEncoder::options() const noexcept { return impl_->options; }
+
+}  // namespace mvnav::av

@@ -1,0 +1,254 @@
+#include "mvnav/av/mv_source.hpp"
+
+#include "handles.hpp"
+#include "mvnav/error.hpp"
+
+extern "C" {
+#include <libavutil/motion_vector.h>
+#include <libavutil/pixdesc.h>
+}
+
+#include <fmt/format.h>
+
+#include <array>
+#include <cstring>
+
+namespace mvnav::av {
+
+using namespace detail;
+
+bool codec_exports_motion_vectors(std::string_view codec_name) noexcept {
+  // Decoders that call FFmpeg's motion-vector export (h264 and the mpegvideo family).
+  static constexpr std::array<std::string_view, 13> kExporting = {
+      "h264", "mpeg1video", "mpeg2video", "mpeg4", "h263", "h263p", "h263i",
+      "flv1", "msmpeg4v1", "msmpeg4v2", "msmpeg4v3", "wmv1", "wmv2"};
+  for (const auto name : kExporting)
+    if (name == codec_name) return true;
+  return false;
+}
+
+namespace {
+
+PictureType to_picture_type(AVPictureType t) noexcept {
+  switch (t) {
+    case AV_PICTURE_TYPE_I:
+    case AV_PICTURE_TYPE_SI: return PictureType::kI;
+    case AV_PICTURE_TYPE_P:
+    case AV_PICTURE_TYPE_SP:
+    case AV_PICTURE_TYPE_S: return PictureType::kP;
+    case AV_PICTURE_TYPE_B:
+    case AV_PICTURE_TYPE_BI: return PictureType::kB;
+    default: return PictureType::kUnknown;
+  }
+}
+
+}  // namespace
+
+struct MvSource::Impl {
+  std::string url;
+  FormatInputPtr format;
+  CodecContextPtr decoder;
+  FramePtr frame = make_frame();
+  PacketPtr packet = make_packet();
+  int stream_index = -1;
+  AVRational time_base{0, 1};
+  double frame_rate_hz = 25.0;
+  std::int64_t start_pts = AV_NOPTS_VALUE;
+  bool start_known = false;
+  std::int64_t frames_done = 0;
+  std::optional<std::int64_t> frames_total;
+  std::int64_t corrupt_packets = 0;
+  bool flushing = false;
+  bool finished = false;
+
+  void fill(MotionField& out, GrayImage* luma) {
+    const AVFrame* f = frame.get();
+    double t = static_cast<double>(frames_done) / frame_rate_hz;
+    const std::int64_t ts = f->best_effort_timestamp;
+    if (ts != AV_NOPTS_VALUE && time_base.num > 0) {
+      if (!start_known) {
+        start_pts = ts;
+        start_known = true;
+      }
+      t = static_cast<double>(ts - start_pts) * av_q2d(time_base);
+    }
+    out.reset(frames_done, t, to_picture_type(f->pict_type), f->width, f->height);
+    if (const AVFrameSideData* sd = av_frame_get_side_data(f, AV_FRAME_DATA_MOTION_VECTORS)) {
+      const auto* mvs = reinterpret_cast<const AVMotionVector*>(sd->data);
+      const std::size_t n = sd->size / sizeof(AVMotionVector);
+      auto& vs = out.mutable_vectors();
+      vs.resize(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        const AVMotionVector& m = mvs[i];
+        BlockVector& v = vs[i];
+        v.source = m.source;
+        v.w = m.w;
+        v.h = m.h;
+        v.src_x = m.src_x;
+        v.src_y = m.src_y;
+        v.dst_x = m.dst_x;
+        v.dst_y = m.dst_y;
+        v.motion_x = m.motion_x;
+        v.motion_y = m.motion_y;
+        v.motion_scale = m.motion_scale;
+      }
+    }
+    if (luma != nullptr) {
+      luma->width_px = f->width;
+      luma->height_px = f->height;
+      luma->pixels.resize(static_cast<std::size_t>(f->width) * static_cast<std::size_t>(f->height));
+      for (int y = 0; y < f->height; ++y)
+        std::memcpy(luma->pixels.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(f->width),
+                    f->data[0] + static_cast<std::ptrdiff_t>(y) * f->linesize[0], static_cast<std::size_t>(f->width));
+    }
+    ++frames_done;
+  }
+};
+
+MvSource::MvSource(std::unique_ptr<Impl> impl) noexcept : impl_(std::move(impl)) {}
+MvSource::MvSource(MvSource&&) noexcept = default;
+MvSource& MvSource::operator=(MvSource&&) noexcept = default;
+MvSource::~MvSource() = default;
+
+MvSource MvSource::open(const std::string& url, const SourceOptions& options) {
+  init_ffmpeg();
+  if (options.threads < 1 || options.threads > 64)
+    throw ConfigError(fmt::format("decoder threads must be 1..64, got {}", options.threads));
+  if (!(options.fallback_frame_rate_hz > 0.0))
+    throw ConfigError("fallback frame rate must be positive");
+  auto impl = std::make_unique<Impl>();
+  impl->url = url;
+
+  const AVInputFormat* input_format = nullptr;
+  if (!options.input_format.empty()) {
+    input_format = av_find_input_format(options.input_format.c_str());
+    if (input_format == nullptr)
+      throw ConfigError(fmt::format("unknown input format '{}' for '{}'", options.input_format, url));
+  }
+  AVDictionary* raw_opts = nullptr;
+  for (const auto& [k, v] : options.demuxer_options) av_dict_set(&raw_opts, k.c_str(), v.c_str(), 0);
+  std::unique_ptr<AVDictionary, DictDeleter> demux_opts(raw_opts);
+  AVFormatContext* fmt_ctx = nullptr;
+  raw_opts = demux_opts.release();
+  int rc = avformat_open_input(&fmt_ctx, url.c_str(), input_format, &raw_opts);
+  demux_opts.reset(raw_opts);
+  if (rc < 0) {
+    if (rc == AVERROR_INVALIDDATA)
+      throw FormatError(fmt::format("'{}' is not a video FFmpeg can read ({})", url, error_string(rc)));
+    throw IoError(fmt::format("cannot open '{}': {}", url, error_string(rc)));
+  }
+  impl->format.reset(fmt_ctx);
+  rc = avformat_find_stream_info(fmt_ctx, nullptr);
+  if (rc < 0) throw DecodeError(fmt::format("'{}': cannot read stream information: {}", url, error_string(rc)), rc);
+
+  for (unsigned i = 0; i < fmt_ctx->nb_streams; ++i) {
+    const AVStream* s = fmt_ctx->streams[i];
+    if (s->codecpar->codec_type == AVMEDIA_TYPE_VIDEO && !(s->disposition & AV_DISPOSITION_ATTACHED_PIC)) {
+      impl->stream_index = static_cast<int>(i);
+      break;
+    }
+  }
+  if (impl->stream_index < 0) throw FormatError(fmt::format("'{}' has no video stream", url));
+  AVStream* stream = fmt_ctx->streams[impl->stream_index];
+  for (unsigned i = 0; i < fmt_ctx->nb_streams; ++i)
+    if (static_cast<int>(i) != impl->stream_index) fmt_ctx->streams[i]->discard = AVDISCARD_ALL;
+
+  const AVCodecID codec_id = stream->codecpar->codec_id;
+  const char* codec_name = avcodec_get_name(codec_id);
+  if (!codec_exports_motion_vectors(codec_name))
+    throw DecodeError(fmt::format("'{}': its video codec '{}' cannot export motion vectors; FFmpeg exports them "
+                                  "only from h264, mpeg1video, mpeg2video, mpeg4 and h263 streams (re-encode, "
+                                  "e.g. with libx264)",
+                                  url, codec_name));
+  const AVCodec* codec = avcodec_find_decoder(codec_id);
+  if (codec == nullptr) throw DecodeError(fmt::format("'{}': no decoder for codec '{}'", url, codec_name));
+  impl->decoder.reset(avcodec_alloc_context3(codec));
+  if (!impl->decoder) throw std::bad_alloc();
+  AVCodecContext* dec = impl->decoder.get();
+  rc = avcodec_parameters_to_context(dec, stream->codecpar);
+  if (rc < 0) throw DecodeError(fmt::format("'{}': bad codec parameters: {}", url, error_string(rc)), rc);
+  dec->pkt_timebase = stream->time_base;
+  dec->thread_count = options.threads;
+  dec->thread_type = FF_THREAD_SLICE;  // frame threads would delay every frame
+  AVDictionary* dec_opts = nullptr;
+  av_dict_set(&dec_opts, "flags2", "+export_mvs", 0);
+  rc = avcodec_open2(dec, codec, &dec_opts);
+  av_dict_free(&dec_opts);
+  if (rc < 0) throw DecodeError(fmt::format("'{}': cannot open the {} decoder: {}", url, codec_name, error_string(rc)), rc);
+
+  impl->time_base = stream->time_base;
+  if (stream->start_time != AV_NOPTS_VALUE) {
+    impl->start_pts = stream->start_time;
+    impl->start_known = true;
+  }
+  AVRational rate = stream->avg_frame_rate;
+  if (rate.num <= 0 || rate.den <= 0) rate = stream->r_frame_rate;
+  impl->frame_rate_hz = (rate.num > 0 && rate.den > 0) ? av_q2d(rate) : options.fallback_frame_rate_hz;
+  if (stream->nb_frames > 0) impl->frames_total = stream->nb_frames;
+  return MvSource(std::move(impl));
+}
+
+bool MvSource::next(MotionField& out, GrayImage* luma) {
+  Impl& s = *impl_;
+  if (s.finished) return false;
+  AVCodecContext* dec = s.decoder.get();
+  while (true) {
+    int rc = avcodec_receive_frame(dec, s.frame.get());
+    if (rc == 0) {
+      s.fill(out, luma);
+      av_frame_unref(s.frame.get());
+      return true;
+    }
+    if (rc == AVERROR_EOF) {
+      s.finished = true;
+      if (s.frames_total && s.frames_done < *s.frames_total)
+        throw DecodeError(fmt::format("'{}' ended after {} of its {} frames: the file is truncated or damaged",
+                                      s.url, s.frames_done, *s.frames_total));
+      return false;
+    }
+    if (rc != AVERROR(EAGAIN))
+      throw DecodeError(fmt::format("'{}': decoding frame {} failed: {}", s.url, s.frames_done, error_string(rc)), rc);
+    if (s.flushing)  // EAGAIN while draining cannot happen; guard against a hang
+      throw DecodeError(fmt::format("'{}': decoder stalled while flushing", s.url));
+    rc = av_read_frame(s.format.get(), s.packet.get());
+    if (rc == AVERROR_EOF) {
+      s.flushing = true;
+      avcodec_send_packet(dec, nullptr);
+      continue;
+    }
+    if (rc < 0)
+      throw DecodeError(fmt::format("'{}': reading after frame {} failed: {}", s.url, s.frames_done, error_string(rc)),
+                        rc);
+    if (s.packet->stream_index != s.stream_index) {
+      av_packet_unref(s.packet.get());
+      continue;
+    }
+    if (s.packet->flags & AV_PKT_FLAG_CORRUPT) ++s.corrupt_packets;
+    rc = avcodec_send_packet(dec, s.packet.get());
+    av_packet_unref(s.packet.get());
+    if (rc == AVERROR_INVALIDDATA) {
+      ++s.corrupt_packets;  // the decoder skips it; concealment carries on
+      continue;
+    }
+    if (rc < 0 && rc != AVERROR(EAGAIN))
+      throw DecodeError(fmt::format("'{}': decoder rejected a packet after frame {}: {}", s.url, s.frames_done,
+                                    error_string(rc)),
+                        rc);
+  }
+}
+
+std::optional<MotionField> MvSource::next() {
+  MotionField f;
+  if (!next(f)) return std::nullopt;
+  return f;
+}
+
+const std::string& MvSource::url() const noexcept { return impl_->url; }
+std::string MvSource::codec_name() const { return avcodec_get_name(impl_->decoder->codec_id); }
+int MvSource::width_px() const noexcept { return impl_->decoder->width; }
+int MvSource::height_px() const noexcept { return impl_->decoder->height; }
+double MvSource::frame_rate_hz() const noexcept { return impl_->frame_rate_hz; }
+Progress MvSource::progress() const noexcept { return {impl_->frames_done, impl_->frames_total}; }
+std::int64_t MvSource::corrupt_packets() const noexcept { return impl_->corrupt_packets; }
+
+}  // namespace mvnav::av

@@ -1,0 +1,43 @@
+find_package(Catch2 REQUIRED)
+include(Catch)
+
+add_library(mvnav_test_main STATIC support/main.cpp)
+target_link_libraries(mvnav_test_main PUBLIC Catch2::Catch2)
+target_include_directories(mvnav_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_compile_features(mvnav_test_main PUBLIC cxx_std_20)
+
+# Where tests find shared and generated data.
+set(MVNAV_TESTDATA_DIR ${PROJECT_SOURCE_DIR}/../shared/testdata CACHE PATH "The shared test data folder")
+set(MVNAV_TEST_DEFS MVNAV_TESTDATA_DIR="${MVNAV_TESTDATA_DIR}"
+                    MVNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                    MVNAV_TEST_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+
+# mvnav_add_test_dir(dir LIBS ...): one Catch2 executable per layer from dir/test_*.cpp.
+function(mvnav_add_test_dir dir)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/test_*.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  set(target mvnav_test_${dir})
+  add_executable(${target} ${sources})
+  target_link_libraries(${target} PRIVATE mvnav_test_main ${ARG_LIBS} fmt::fmt)
+  target_compile_definitions(${target} PRIVATE ${MVNAV_TEST_DEFS})
+  mvnav_enable_warnings(${target})
+  catch_discover_tests(${target} TEST_PREFIX "${dir}: " PROPERTIES TIMEOUT 300)
+endfunction()
+
+mvnav_add_test_dir(core LIBS mvnav::core)
+if(TARGET mvnav_sim)
+  mvnav_add_test_dir(sim LIBS mvnav::sim mvnav::av)
+endif()
+if(MVNAV_WITH_FFMPEG)
+  mvnav_add_test_dir(av LIBS mvnav::av)
+endif()
+
+if(MVNAV_BUILD_TOOLS)
+  add_subdirectory(tools)
+endif()
+add_subdirectory(package)
+add_subdirectory(bench)

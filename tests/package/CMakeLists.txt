@@ -1,0 +1,1 @@
+# Package consumer test: see test below.

@@ -1,0 +1,23 @@
+find_package(CLI11 REQUIRED)
+
+add_library(mvnav_tool_common STATIC common/cli_common.cpp common/field_input.cpp)
+target_include_directories(mvnav_tool_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
+target_link_libraries(mvnav_tool_common PUBLIC mvnav::core mvnav::av CLI11::CLI11 fmt::fmt)
+mvnav_enable_warnings(mvnav_tool_common)
+
+# mvnav_add_tool(name LIBS ...): one executable from <name>/*.cpp, installed to bin/.
+function(mvnav_add_tool name)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
+  add_executable(${name} ${sources})
+  target_link_libraries(${name} PRIVATE mvnav_tool_common ${ARG_LIBS} CLI11::CLI11 fmt::fmt)
+  mvnav_enable_warnings(${name})
+  if(MVNAV_INSTALL)
+    install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  endif()
+endfunction()
+
+mvnav_add_tool(mvnav-odom LIBS mvnav::av)
+if(TARGET mvnav_sim)
+  mvnav_add_tool(mvnav-sim LIBS mvnav::sim mvnav::av)
+endif()

@@ -1,0 +1,48 @@
+#pragma once
+/// @file cli_common.hpp  What every mvnav-* tool shares: exit codes, the error-to-exit-code
+/// wrapper, and small parsing helpers. Not installed; tools only.
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace mvnav::tools {
+
+/// Documented exit codes of every mvnav-* tool.
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitUsage = 2,       ///< bad command line or configuration value
+  kExitInput = 3,       ///< input missing, unreadable, malformed or not decodable
+  kExitOutput = 4,      ///< output could not be written
+  kExitInternal = 70,   ///< a bug: an unexpected exception
+};
+
+/// Parses with `app`, then runs `body`; maps CLI11 errors and mvnav::Error kinds to the
+/// exit codes above and prints one clear line "<tool>: error: ..." on stderr.
+int run_tool(CLI::App& app, int argc, char** argv, const std::function<int()>& body);
+
+/// Splits "a,b,c" at commas (no trimming of inner text beyond surrounding blanks).
+[[nodiscard]] std::vector<std::string> split_commas(std::string_view text);
+
+/// Parses a whole string as a finite double; throws mvnav::ConfigError naming `what`.
+[[nodiscard]] double parse_double(std::string_view text, std::string_view what);
+
+/// True when stderr is a terminal (progress bars only then).
+[[nodiscard]] bool stderr_is_terminal() noexcept;
+
+/// "\r[#####.....]  42/100 frames" style progress line on stderr (terminal only).
+class ProgressLine {
+ public:
+  explicit ProgressLine(bool enabled) : enabled_(enabled) {}
+  void update(long long done, long long total_or_negative);
+  void finish();
+
+ private:
+  bool enabled_ = false;
+  long long last_done_ = -1;
+  bool drawn_ = false;
+};
+
+}  // namespace mvnav::tools

@@ -1,0 +1,61 @@
+#pragma once
+/// @file field_input.hpp  Tools' input: a video (through mvnav::av::MvSource) or a
+/// motion-vector log, told apart by the log's header line. And OutputFile: a file that
+/// only appears under its name once complete.
+#include "mvnav/av/mv_source.hpp"
+#include "mvnav/motion_field.hpp"
+#include "mvnav/mv_log.hpp"
+
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <ostream>
+#include <string>
+
+namespace mvnav::tools {
+
+/// Motion fields from a video or a motion-vector log.
+class FieldInput {
+ public:
+  /// Throws mvnav::Error kinds naming `path` when it cannot be read.
+  FieldInput(const std::string& path, int threads);
+  bool next(MotionField& out);
+  [[nodiscard]] mvnav::av::Progress progress() const;
+  /// "mpeg4 video" or "motion-vector log".
+  [[nodiscard]] std::string description() const;
+  [[nodiscard]] int width_px() const noexcept { return width_px_; }
+  [[nodiscard]] int height_px() const noexcept { return height_px_; }
+  [[nodiscard]] double frame_rate_hz() const noexcept;
+
+ private:
+  std::string path_;
+  std::optional<mvnav::av::MvSource> video_;
+  std::unique_ptr<std::ifstream> log_file_;
+  std::optional<MvLogReader> log_;
+  std::int64_t frames_ = 0;
+  int width_px_ = 0;
+  int height_px_ = 0;
+  double last_time_s_ = 0.0;
+};
+
+/// An output file written as "<path>.part" and renamed to `path` by commit(); removed if
+/// never committed. "-" means stdout; an empty path means no output.
+class OutputFile {
+ public:
+  explicit OutputFile(std::string path);
+  ~OutputFile();
+  OutputFile(const OutputFile&) = delete;
+  OutputFile& operator=(const OutputFile&) = delete;
+  [[nodiscard]] bool active() const noexcept { return !path_.empty(); }
+  [[nodiscard]] std::ostream& stream();
+  /// Flushes, checks for write errors (throws IoError naming the file) and renames.
+  void commit();
+
+ private:
+  std::string path_;
+  std::string part_;
+  std::unique_ptr<std::ofstream> file_;
+  bool committed_ = false;
+};
+
+}  // namespace mvnav::tools
