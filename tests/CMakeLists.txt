@@ -33,7 +33,11 @@ if(TARGET mvnav_sim)
   mvnav_add_test_dir(sim LIBS mvnav::sim mvnav::av)
 endif()
 if(MVNAV_WITH_FFMPEG)
-  mvnav_add_test_dir(av LIBS mvnav::av)
+  # Test-only media writer (any FFmpeg encoder, for inputs the library must refuse).
+  add_library(mvnav_test_media STATIC support/test_media.cpp)
+  target_include_directories(mvnav_test_media PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+  target_link_libraries(mvnav_test_media PRIVATE PkgConfig::FFMPEG)
+  mvnav_add_test_dir(av LIBS mvnav::av mvnav_test_media)
 endif()
 
 if(MVNAV_BUILD_TOOLS)

@@ -32,9 +32,11 @@ bool is_mpegvideo_family(const std::string& enc) noexcept {
 std::string resolve_encoder(const EncoderOptions& o) {
   if (o.codec == "h264" || o.codec == "libx264") return "libx264";
   if (o.codec == "h263") return is_standard_h263_size(o.width_px, o.height_px) ? "h263" : "h263p";
-  if (o.codec == "h263p" || o.codec == "mpeg4" || o.codec == "mpeg2video" || o.codec == "mpeg1video") return o.codec;
-  throw ConfigError(fmt::format("codec '{}' is not supported; expected one of mpeg4, h264 (libx264), mpeg2video, "
-                                "mpeg1video, h263",
+  if (o.codec == "h263p" || o.codec == "mpeg4" || o.codec == "mpeg2video") return o.codec;
+  if (o.codec == "mpeg1video")
+    throw ConfigError("codec 'mpeg1video' cannot encode with zero frame delay (MPEG-1 has no low-delay mode); use "
+                      "mpeg2video, mpeg4, h264 or h263 (mpeg1video files are still read)");
+  throw ConfigError(fmt::format("codec '{}' is not supported; expected one of mpeg4, h264 (libx264), mpeg2video, h263",
                                 o.codec));
 }
 
@@ -100,6 +102,7 @@ struct MvEncoder::Impl {
       // unofficial MPEG-1/2 frame rates (5, 10, 12, 15 Hz) the thesis rig uses.
       e->strict_std_compliance = FF_COMPLIANCE_EXPERIMENTAL;
       if (encoder_name == "mpeg4") e->flags |= AV_CODEC_FLAG_QPEL;
+      if (encoder_name == "mpeg2video") e->flags |= AV_CODEC_FLAG_LOW_DELAY;  // no reorder delay
       e->flags |= AV_CODEC_FLAG_QSCALE;
       e->global_quality = FF_QP2LAMBDA * (options.quality == 0 ? 4 : options.quality);
       e->mb_decision = FF_MB_DECISION_SIMPLE;

@@ -58,6 +58,7 @@ struct MvSource::Impl {
   std::int64_t frames_done = 0;
   std::optional<std::int64_t> frames_total;
   std::int64_t corrupt_packets = 0;
+  std::int64_t packets_read = 0;
   bool flushing = false;
   bool finished = false;
 
@@ -201,9 +202,11 @@ bool MvSource::next(MotionField& out, GrayImage* luma) {
     }
     if (rc == AVERROR_EOF) {
       s.finished = true;
-      if (s.frames_total && s.frames_done < *s.frames_total)
+      // Compare packets, not frames: a decoder may legitimately output fewer frames
+      // than the container's count (e.g. MPEG-4 not-coded VOPs).
+      if (s.frames_total && s.packets_read < *s.frames_total)
         throw DecodeError(fmt::format("'{}' ended after {} of its {} frames: the file is truncated or damaged",
-                                      s.url, s.frames_done, *s.frames_total));
+                                      s.url, s.packets_read, *s.frames_total));
       return false;
     }
     if (rc != AVERROR(EAGAIN))
@@ -223,6 +226,7 @@ bool MvSource::next(MotionField& out, GrayImage* luma) {
       av_packet_unref(s.packet.get());
       continue;
     }
+    ++s.packets_read;
     if (s.packet->flags & AV_PKT_FLAG_CORRUPT) ++s.corrupt_packets;
     rc = avcodec_send_packet(dec, s.packet.get());
     av_packet_unref(s.packet.get());

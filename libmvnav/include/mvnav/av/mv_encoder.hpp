@@ -14,7 +14,7 @@ namespace mvnav::av {
 /// P-frames only (no B-frames), one reference frame, no lookahead, scene-cut I-frames
 /// off, quarter-pel where the codec has it (mpeg4 qpel, H.264).
 struct EncoderOptions {
-  /// "mpeg4" (quarter-pel), "libx264" (alias "h264"), "mpeg2video", "mpeg1video",
+  /// "mpeg4" (quarter-pel), "libx264" (alias "h264"), "mpeg2video",
   /// "h263" (H.263+ is used when the size is not a standard H.263 size).
   std::string codec = "mpeg4";
   int width_px = 320;

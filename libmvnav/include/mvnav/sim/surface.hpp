@@ -84,7 +84,8 @@ class MipTexture {
     int width = 0;
     int height = 0;
     int stride = 0;        ///< width + 1: one wrapped column so bilinear taps never wrap
-    float inv_texel = 0;   ///< 1 / texel size of this level, 1/m
+    float inv_texel_x = 0;  ///< 1 / texel width of this level, 1/m
+    float inv_texel_y = 0;  ///< 1 / texel height of this level, 1/m
     float inv_width = 0;
     float inv_height = 0;
     std::vector<float> data{};  ///< (height + 1) rows of stride; last row = row 0
@@ -92,10 +93,10 @@ class MipTexture {
   [[nodiscard]] static float bilinear(const Level& l, float x_m, float y_m) noexcept;
   std::vector<Level> levels_{};
   double texel_m_ = 0.0;
-  float inv_log_texel_ = 0.0f;
+  float inv_texel_m_ = 0.0f;
 };
 
-/// A MipTexture as a Surface, optionally remapped: value = clamp(offset + gain * texel).
+/// A MipTexture as a Surface (the fast path: sample_many() is MipTexture::sample_many()).
 class TextureSurface final : public Surface {
  public:
   explicit TextureSurface(MipTexture texture);

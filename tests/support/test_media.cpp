@@ -1,0 +1,96 @@
+#include "test_media.hpp"
+
+extern "C" {
+#include <libavcodec/avcodec.h>
+#include <libavformat/avformat.h>
+#include <libavutil/opt.h>
+}
+
+#include <cstdint>
+#include <fstream>
+#include <iterator>
+#include <random>
+#include <stdexcept>
+#include <vector>
+
+namespace mvnav::testing {
+
+namespace {
+void check(int rc, const char* what) {
+  if (rc < 0) {
+    char buf[256];
+    av_strerror(rc, buf, sizeof buf);
+    throw std::runtime_error(std::string(what) + ": " + buf);
+  }
+}
+}  // namespace
+
+void write_test_video(const std::string& path, const std::string& encoder, int w, int h, int frames) {
+  const AVCodec* codec = avcodec_find_encoder_by_name(encoder.c_str());
+  if (codec == nullptr) throw std::runtime_error("no encoder " + encoder);
+  AVFormatContext* oc = nullptr;
+  check(avformat_alloc_output_context2(&oc, nullptr, nullptr, path.c_str()), "output");
+  AVCodecContext* c = avcodec_alloc_context3(codec);
+  c->width = w;
+  c->height = h;
+  c->time_base = {1, 10};
+  c->framerate = {10, 1};
+  c->pix_fmt = codec->id == AV_CODEC_ID_MJPEG ? AV_PIX_FMT_YUVJ420P : AV_PIX_FMT_YUV420P;
+  c->gop_size = 10;
+  if (oc->oformat->flags & AVFMT_GLOBALHEADER) c->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
+  AVDictionary* opts = nullptr;
+  if (encoder == "libx265") av_dict_set(&opts, "x265-params", "log-level=none", 0);
+  check(avcodec_open2(c, codec, &opts), "open encoder");
+  av_dict_free(&opts);
+  AVStream* st = avformat_new_stream(oc, nullptr);
+  check(avcodec_parameters_from_context(st->codecpar, c), "params");
+  st->time_base = c->time_base;
+  check(avio_open(&oc->pb, path.c_str(), AVIO_FLAG_WRITE), "avio_open");
+  check(avformat_write_header(oc, nullptr), "header");
+  AVFrame* f = av_frame_alloc();
+  f->format = c->pix_fmt;
+  f->width = w;
+  f->height = h;
+  check(av_frame_get_buffer(f, 0), "frame buffer");
+  std::mt19937 rng(7);
+  std::vector<std::uint8_t> noise(static_cast<std::size_t>(w + 64) * static_cast<std::size_t>(h));
+  for (auto& p : noise) p = static_cast<std::uint8_t>(rng() & 0xff);
+  AVPacket* pkt = av_packet_alloc();
+  auto drain = [&] {
+    while (avcodec_receive_packet(c, pkt) == 0) {
+      av_packet_rescale_ts(pkt, c->time_base, st->time_base);
+      pkt->stream_index = st->index;
+      check(av_interleaved_write_frame(oc, pkt), "write");
+    }
+  };
+  for (int i = 0; i < frames; ++i) {
+    check(av_frame_make_writable(f), "writable");
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        f->data[0][y * f->linesize[0] + x] = noise[static_cast<std::size_t>(y * (w + 64) + x + (2 * i) % 64)];
+    for (int p = 1; p < 3; ++p)
+      for (int y = 0; y < h / 2; ++y)
+        for (int x = 0; x < w / 2; ++x) f->data[p][y * f->linesize[p] + x] = 128;
+    f->pts = i;
+    check(avcodec_send_frame(c, f), "send frame");
+    drain();
+  }
+  avcodec_send_frame(c, nullptr);
+  drain();
+  check(av_write_trailer(oc), "trailer");
+  av_packet_free(&pkt);
+  av_frame_free(&f);
+  avcodec_free_context(&c);
+  avio_closep(&oc->pb);
+  avformat_free_context(oc);
+}
+
+void write_truncated_copy(const std::string& from, const std::string& to, double fraction) {
+  std::ifstream in(from, std::ios::binary);
+  std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (bytes.empty()) throw std::runtime_error("cannot read " + from);
+  std::ofstream out(to, std::ios::binary | std::ios::trunc);
+  out.write(bytes.data(), static_cast<std::streamsize>(static_cast<double>(bytes.size()) * fraction));
+}
+
+}  // namespace mvnav::testing

@@ -1,0 +1,15 @@
+#pragma once
+// Test-only helpers that write small videos with any FFmpeg encoder (HEVC, MJPEG, ...),
+// for inputs the library must refuse. Uses FFmpeg directly; never part of the library.
+#include <string>
+
+namespace mvnav::testing {
+
+/// Writes `frames` frames of a moving random-noise pattern, w x h, with FFmpeg encoder
+/// `encoder` ("libx265", "mjpeg", "mpeg4", ...) into `path` (container by extension).
+void write_test_video(const std::string& path, const std::string& encoder, int w, int h, int frames);
+
+/// Copies the first `fraction` of `from` to `to`.
+void write_truncated_copy(const std::string& from, const std::string& to, double fraction);
+
+}  // namespace mvnav::testing
