@@ -2,6 +2,8 @@
 
 #include "mvnav/error.hpp"
 
+#include <Eigen/Geometry>
+
 #include <fmt/format.h>
 
 #include <cmath>
