@@ -1,0 +1,44 @@
+# mvnav-odom: help, version, the motion-vector log, and refusal of bad input.
+set(ODOM $<TARGET_FILE:mvnav-odom>)
+set(MEDIA ${MVNAV_TOOL_TMP}/media)
+file(MAKE_DIRECTORY ${MEDIA})
+add_executable(mvnav_make_test_media ${PROJECT_SOURCE_DIR}/tests/support/make_test_media.cpp)
+target_link_libraries(mvnav_make_test_media PRIVATE mvnav_test_media)
+add_test(NAME "tools: make test media" COMMAND mvnav_make_test_media ${MEDIA})
+set_tests_properties("tools: make test media" PROPERTIES FIXTURES_SETUP tool_media)
+
+add_test(NAME "tools: mvnav-odom --help" COMMAND ${ODOM} --help)
+set_tests_properties("tools: mvnav-odom --help" PROPERTIES PASS_REGULAR_EXPRESSION "INPUT.*--dump-mvs")
+add_test(NAME "tools: mvnav-odom --version" COMMAND ${ODOM} --version)
+set_tests_properties("tools: mvnav-odom --version" PROPERTIES PASS_REGULAR_EXPRESSION "${PROJECT_VERSION}")
+
+# Dump a video's vectors, then read the log back as input: the same vector count.
+add_test(NAME "tools: mvnav-odom --dump-mvs writes the log"
+         COMMAND ${ODOM} ${MEDIA}/good.mp4 --dump-mvs ${MEDIA}/good_mvs.csv)
+set_tests_properties("tools: mvnav-odom --dump-mvs writes the log" PROPERTIES
+  FIXTURES_REQUIRED tool_media FIXTURES_SETUP tool_log PASS_REGULAR_EXPRESSION "[0-9]+ frames .* [0-9]+ vectors")
+add_test(NAME "tools: mvnav-odom reads its own log"
+         COMMAND ${CMAKE_COMMAND} -DODOM=${ODOM} -DMEDIA=${MEDIA} -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_log_roundtrip.cmake)
+set_tests_properties("tools: mvnav-odom reads its own log" PROPERTIES FIXTURES_REQUIRED "tool_media;tool_log")
+
+# Bad input: a clear message naming the file, exit code 3 (input) or 2 (usage).
+function(odom_refuses name expected_regex)
+  add_test(NAME "tools: mvnav-odom refuses ${name}" COMMAND ${ODOM} ${ARGN})
+  set_tests_properties("tools: mvnav-odom refuses ${name}" PROPERTIES FIXTURES_REQUIRED tool_media
+    WILL_FAIL FALSE PASS_REGULAR_EXPRESSION "${expected_regex}" FAIL_REGULAR_EXPRESSION "internal error|Segmentation|Aborted")
+endfunction()
+# The regex checks the message; check_exit.cmake below checks the exit codes.
+odom_refuses("a missing file" "mvnav-odom: error: cannot open '.*nope.mp4': No such file" ${MEDIA}/nope.mp4)
+odom_refuses("a zero-byte file" "error: '.*empty.mp4' is empty \\(0 bytes\\)" ${MEDIA}/empty.mp4)
+odom_refuses("a text file" "error: '.*text.mp4' is not a video FFmpeg can read" ${MEDIA}/text.mp4)
+odom_refuses("a truncated mp4" "error: .*truncated.mp4" ${MEDIA}/truncated.mp4)
+odom_refuses("a truncated avi" "error: '.*truncated.avi' ended after [0-9]+ of its 20 frames" ${MEDIA}/truncated.avi)
+odom_refuses("an HEVC video" "error: '.*hevc.mkv': its video codec 'hevc' cannot export motion vectors" ${MEDIA}/hevc.mkv)
+odom_refuses("an MJPEG video" "codec 'mjpeg' cannot export motion vectors" ${MEDIA}/mjpeg.avi)
+odom_refuses("a malformed log" "bad.csv:2: column 'motion_x'" ${MEDIA}/bad.csv)
+odom_refuses("no input" "INPUT is required")
+odom_refuses("an unknown flag" "--bogus" ${MEDIA}/good.mp4 --bogus)
+
+add_test(NAME "tools: mvnav-odom exit codes"
+         COMMAND ${CMAKE_COMMAND} -DODOM=${ODOM} -DMEDIA=${MEDIA} -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_exit_codes.cmake)
+set_tests_properties("tools: mvnav-odom exit codes" PROPERTIES FIXTURES_REQUIRED tool_media)
