@@ -1,1 +1,42 @@
-# Package consumer test: see test below.
+# Packaging: install to a scratch prefix, then build a consumer with find_package(mvnav)
+# and another with pkg-config, and run both. Also the build-tree package (fmt's way).
+if(MVNAV_INSTALL)
+  add_test(NAME "package: install, find_package and pkg-config consumers"
+           COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DWORK=${CMAKE_CURRENT_BINARY_DIR}/work
+                   -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/consumer -DGENERATOR=${CMAKE_GENERATOR}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/check_package.cmake)
+  set_tests_properties("package: install, find_package and pkg-config consumers" PROPERTIES TIMEOUT 300)
+  add_test(NAME "package: consumer against the build tree"
+           COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test ${CMAKE_CURRENT_SOURCE_DIR}/consumer
+                   ${CMAKE_CURRENT_BINARY_DIR}/build-tree-consumer --build-generator ${CMAKE_GENERATOR}
+                   --build-options -Dmvnav_DIR=${PROJECT_BINARY_DIR} --test-command consumer)
+  set_tests_properties("package: consumer against the build tree" PROPERTIES PASS_REGULAR_EXPRESSION "h264=1")
+endif()
+
+# Every public header compiles on its own with only its target's include paths.
+file(GLOB core_headers ${PROJECT_SOURCE_DIR}/libmvnav/include/mvnav/*.hpp)
+file(GLOB av_headers ${PROJECT_SOURCE_DIR}/libmvnav/include/mvnav/av/*.hpp)
+file(GLOB sim_headers ${PROJECT_SOURCE_DIR}/libmvnav/include/mvnav/sim/*.hpp)
+function(mvnav_header_check name lib)
+  set(sources)
+  foreach(h ${ARGN})
+    get_filename_component(stem ${h} NAME_WE)
+    set(cpp ${CMAKE_CURRENT_BINARY_DIR}/header_check/${name}_${stem}.cpp)
+    file(RELATIVE_PATH rel ${PROJECT_SOURCE_DIR}/libmvnav/include ${h})
+    file(WRITE ${cpp}.in "#include <${rel}>\n#include <${rel}>\n")
+    configure_file(${cpp}.in ${cpp} COPYONLY)
+    list(APPEND sources ${cpp})
+  endforeach()
+  if(sources)
+    add_library(mvnav_header_check_${name} OBJECT ${sources})
+    target_link_libraries(mvnav_header_check_${name} PRIVATE ${lib})
+    mvnav_enable_warnings(mvnav_header_check_${name})
+  endif()
+endfunction()
+mvnav_header_check(core mvnav::core ${core_headers})
+if(TARGET mvnav::av)
+  mvnav_header_check(av mvnav::av ${av_headers})
+endif()
+if(TARGET mvnav::sim)
+  mvnav_header_check(sim mvnav::sim ${sim_headers})
+endif()

@@ -54,46 +54,59 @@ class ConstantSurface final : public Surface {
 
 /// A float image tiled (repeated) over the floor, with its mip pyramid.
 ///
-/// Texel (i, j) covers world [i, i+1) x [j, j+1) times texel_m: image columns run along
-/// world +x and image rows along world +y. Sampling is bilinear within a level and linear
-/// between levels (trilinear), the level chosen so that one texel matches the footprint:
-/// lod = log2(footprint / texel). Levels are box-filtered halvings of the one below with
-/// the period kept exact (any image size, not only powers of two).
+/// Texel (i, j) covers world [i, i+1) x [j, j+1) texels (texel_x_m by texel_y_m): image
+/// columns run along world +x and image rows along world +y; the pattern repeats with
+/// the period width * texel_x by height * texel_y.
+///
+/// Storage is power-of-two sized so that wrapping is a bit mask: an image of another size
+/// is first resampled (Catmull-Rom, periodic) to the next power of two up, keeping the
+/// period exactly, so the texel shrinks accordingly. Level k + 1 is the exact 2x2 box
+/// average of level k, down to a side of 1 texel.
+///
+/// Sampling is bilinear within a level and linear between levels (trilinear). The level
+/// for a footprint of diameter D matches the spread of a box of width D: a bilinear tap
+/// of level k has a standard deviation of texel_k / 2 and a box of width D one of
+/// D / sqrt(12), so lod = log2(D / (sqrt(3) texel)).
+///
+/// sample_many() is vectorised (AVX2, chosen at run time, with a scalar fallback that
+/// computes the same values).
 class MipTexture {
  public:
   /// Precondition: width, height > 0, values.size() == width*height, texel_m > 0.
   /// Values are reflectances (clamped to [0, 1]). Throws ConfigError on bad arguments.
   MipTexture(int width_px, int height_px, std::span<const float> values, double texel_m);
 
-  [[nodiscard]] int width_px() const noexcept { return levels_.front().width; }
-  [[nodiscard]] int height_px() const noexcept { return levels_.front().height; }
-  [[nodiscard]] double texel_m() const noexcept { return texel_m_; }
-  [[nodiscard]] int level_count() const noexcept { return static_cast<int>(levels_.size()); }
+  /// Stored (power-of-two) size, texels.
+  [[nodiscard]] int width_px() const noexcept { return width_; }
+  [[nodiscard]] int height_px() const noexcept { return height_; }
+  /// Stored texel size, m (equal to the input's when its size was a power of two).
+  [[nodiscard]] double texel_x_m() const noexcept { return texel_x_m_; }
+  [[nodiscard]] double texel_y_m() const noexcept { return texel_y_m_; }
+  [[nodiscard]] int level_count() const noexcept { return static_cast<int>(offset_.size()); }
   /// Level of detail for a footprint diameter (m), clamped to [0, level_count - 1].
   [[nodiscard]] float lod(float footprint_m) const noexcept;
-  /// Trilinear sample at world (x, y) m and a level of detail from lod().
+  /// Trilinear sample at world (x, y) m and a level of detail from lod() (scalar path).
   [[nodiscard]] float sample_lod(float x_m, float y_m, float lod) const noexcept;
-  /// Batch trilinear sampling (the renderer's hot loop).
+  /// Batch trilinear sampling (the renderer's hot loop); same values as sample_lod().
   void sample_many(std::span<const float> x_m, std::span<const float> y_m, std::span<const float> lod,
                    std::span<float> out) const noexcept;
+  /// The same through the scalar path only (for tests of the vector path).
+  void sample_many_scalar(std::span<const float> x_m, std::span<const float> y_m, std::span<const float> lod,
+                          std::span<float> out) const noexcept;
   /// The texel value of `level` at (i, j) (wrapping), for tests.
   [[nodiscard]] float texel(int level, int i, int j) const noexcept;
 
  private:
-  struct Level {
-    int width = 0;
-    int height = 0;
-    int stride = 0;        ///< width + 1: one wrapped column so bilinear taps never wrap
-    float inv_texel_x = 0;  ///< 1 / texel width of this level, 1/m
-    float inv_texel_y = 0;  ///< 1 / texel height of this level, 1/m
-    float inv_width = 0;
-    float inv_height = 0;
-    std::vector<float> data{};  ///< (height + 1) rows of stride; last row = row 0
-  };
-  [[nodiscard]] static float bilinear(const Level& l, float x_m, float y_m) noexcept;
-  std::vector<Level> levels_{};
-  double texel_m_ = 0.0;
-  float inv_texel_m_ = 0.0f;
+  int width_ = 0;
+  int height_ = 0;
+  int log2_width_ = 0;
+  double texel_x_m_ = 0.0;
+  double texel_y_m_ = 0.0;
+  float inv_texel_x_ = 0.0f;  ///< 1/m, level 0
+  float inv_texel_y_ = 0.0f;
+  float inv_lod_texel_ = 0.0f;  ///< 1 / (sqrt(3) * geometric-mean texel), 1/m
+  std::vector<int> offset_{};   ///< start of each level in data_
+  std::vector<float> data_{};   ///< all levels, row-major, level k is (w >> k) x (h >> k)
 };
 
 /// A MipTexture as a Surface (the fast path: sample_many() is MipTexture::sample_many()).
