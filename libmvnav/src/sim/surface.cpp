@@ -7,6 +7,10 @@
 #include <algorithm>
 #include <cmath>
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 namespace mvnav::sim {
 
 namespace {
@@ -15,23 +19,6 @@ namespace {
 inline int floor_int(float x) noexcept {
   const int i = static_cast<int>(x);
   return i - (static_cast<float>(i) > x ? 1 : 0);
-}
-
-/// Exact box resampling of one periodic row of n values to m values (m <= n): output i
-/// is the mean of the input over [i n/m, (i+1) n/m), the input being piecewise constant.
-void box_resample(const float* src, int n, float* dst, int m, int src_step, int dst_step) {
-  const double r = static_cast<double>(n) / static_cast<double>(m);
-  for (int i = 0; i < m; ++i) {
-    const double a = i * r;
-    const double b = (i + 1) * r;
-    double sum = 0.0;
-    for (int k = static_cast<int>(std::floor(a)); static_cast<double>(k) < b; ++k) {
-      const double lo = std::max(a, static_cast<double>(k));
-      const double hi = std::min(b, static_cast<double>(k + 1));
-      if (hi > lo) sum += (hi - lo) * src[static_cast<std::ptrdiff_t>(k % n) * src_step];
-    }
-    dst[static_cast<std::ptrdiff_t>(i) * dst_step] = static_cast<float>(sum / r);
-  }
 }
 
 }  // namespace
@@ -51,98 +38,240 @@ void ConstantSurface::sample_many(std::span<const float>, std::span<const float>
   std::fill(out.begin(), out.end(), reflectance_);
 }
 
-MipTexture::MipTexture(int width_px, int height_px, std::span<const float> values, double texel_m)
-    : texel_m_(texel_m) {
-  if (width_px <= 0 || height_px <= 0)
-    throw ConfigError(fmt::format("texture: size must be positive, got {}x{}", width_px, height_px));
+namespace {
+
+int ceil_log2(int n) {
+  int k = 0;
+  while ((1 << k) < n) ++k;
+  return k;
+}
+
+/// Periodic Catmull-Rom resampling of one row of n values to m >= n values with the
+/// period kept: output j sits at input position (j + 0.5) n / m - 0.5.
+void cubic_resample(const float* src, int n, float* dst, int m, int src_step, int dst_step) {
+  if (m == n) {
+    for (int j = 0; j < n; ++j) dst[static_cast<std::ptrdiff_t>(j) * dst_step] = src[static_cast<std::ptrdiff_t>(j) * src_step];
+    return;
+  }
+  auto at = [&](int i) { return src[static_cast<std::ptrdiff_t>(((i % n) + n) % n) * src_step]; };
+  for (int j = 0; j < m; ++j) {
+    const double x = (j + 0.5) * n / m - 0.5;
+    const int i = static_cast<int>(std::floor(x));
+    const double t = x - i;
+    const double p0 = at(i - 1), p1 = at(i), p2 = at(i + 1), p3 = at(i + 2);
+    const double v = p1 + 0.5 * t * (p2 - p0 + t * (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3 + t * (3.0 * (p1 - p2) + p3 - p0)));
+    dst[static_cast<std::ptrdiff_t>(j) * dst_step] = static_cast<float>(std::clamp(v, 0.0, 1.0));
+  }
+}
+
+/// Raw parameters of the sampling kernels (shared by the scalar and the AVX2 path).
+struct Kernel {
+  const float* data;
+  const int* offset;
+  int width;       // level 0, power of two
+  int height;
+  int log2_width;
+  int max_level;
+  float inv_texel_x;
+  float inv_texel_y;
+};
+
+inline float tap_scalar(const Kernel& k, float u, float v, int l) noexcept {
+  const float s = 1.0f / static_cast<float>(1 << l);  // exact: a power of two
+  const float xf = u * s - 0.5f;
+  const float yf = v * s - 0.5f;
+  // xf, yf >= -0.5 (u, v are wrapped into [0, size)), so truncation of x + 1 is floor + 1.
+  const int ix = static_cast<int>(xf + 1.0f) - 1;
+  const int iy = static_cast<int>(yf + 1.0f) - 1;
+  const float fx = xf - static_cast<float>(ix);
+  const float fy = yf - static_cast<float>(iy);
+  const int mx = (k.width >> l) - 1;
+  const int my = (k.height >> l) - 1;
+  const int shift = k.log2_width - l;
+  const int x0 = ix & mx, x1 = (ix + 1) & mx;
+  const int r0 = k.offset[l] + ((iy & my) << shift);
+  const int r1 = k.offset[l] + (((iy + 1) & my) << shift);
+  const float p00 = k.data[r0 + x0], p10 = k.data[r0 + x1];
+  const float p01 = k.data[r1 + x0], p11 = k.data[r1 + x1];
+  const float a = p00 + fx * (p10 - p00);
+  const float b = p01 + fx * (p11 - p01);
+  return a + fy * (b - a);
+}
+
+inline float sample_scalar(const Kernel& k, float x_m, float y_m, float lod) noexcept {
+  float u = x_m * k.inv_texel_x;
+  float v = y_m * k.inv_texel_y;
+  u -= static_cast<float>(k.width) * static_cast<float>(floor_int(u / static_cast<float>(k.width)));
+  v -= static_cast<float>(k.height) * static_cast<float>(floor_int(v / static_cast<float>(k.height)));
+  const int l0 = std::clamp(static_cast<int>(lod), 0, k.max_level);
+  const int l1 = std::min(l0 + 1, k.max_level);
+  const float t = std::clamp(lod - static_cast<float>(l0), 0.0f, 1.0f);
+  const float a = tap_scalar(k, u, v, l0);
+  const float b = tap_scalar(k, u, v, l1);
+  return a + t * (b - a);
+}
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define MVNAV_SIM_HAVE_AVX2_KERNEL 1
+
+__attribute__((target("avx2,fma"))) inline __m256 tap_avx2(const Kernel& k, __m256 u, __m256 v, __m256i l) noexcept {
+  const __m256i one = _mm256_set1_epi32(1);
+  // 2^-l from its exponent bits.
+  const __m256 s = _mm256_castsi256_ps(_mm256_slli_epi32(_mm256_sub_epi32(_mm256_set1_epi32(127), l), 23));
+  const __m256 half = _mm256_set1_ps(0.5f);
+  const __m256 xf = _mm256_fmsub_ps(u, s, half);
+  const __m256 yf = _mm256_fmsub_ps(v, s, half);
+  const __m256 onef = _mm256_set1_ps(1.0f);
+  const __m256i ix = _mm256_sub_epi32(_mm256_cvttps_epi32(_mm256_add_ps(xf, onef)), one);
+  const __m256i iy = _mm256_sub_epi32(_mm256_cvttps_epi32(_mm256_add_ps(yf, onef)), one);
+  const __m256 fx = _mm256_sub_ps(xf, _mm256_cvtepi32_ps(ix));
+  const __m256 fy = _mm256_sub_ps(yf, _mm256_cvtepi32_ps(iy));
+  const __m256i mx = _mm256_sub_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(k.width), l), one);
+  const __m256i my = _mm256_sub_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(k.height), l), one);
+  const __m256i shift = _mm256_sub_epi32(_mm256_set1_epi32(k.log2_width), l);
+  const __m256i base = _mm256_i32gather_epi32(k.offset, l, 4);
+  const __m256i x0 = _mm256_and_si256(ix, mx);
+  const __m256i x1 = _mm256_and_si256(_mm256_add_epi32(ix, one), mx);
+  const __m256i r0 = _mm256_add_epi32(base, _mm256_sllv_epi32(_mm256_and_si256(iy, my), shift));
+  const __m256i r1 = _mm256_add_epi32(base, _mm256_sllv_epi32(_mm256_and_si256(_mm256_add_epi32(iy, one), my), shift));
+  const __m256 p00 = _mm256_i32gather_ps(k.data, _mm256_add_epi32(r0, x0), 4);
+  const __m256 p10 = _mm256_i32gather_ps(k.data, _mm256_add_epi32(r0, x1), 4);
+  const __m256 p01 = _mm256_i32gather_ps(k.data, _mm256_add_epi32(r1, x0), 4);
+  const __m256 p11 = _mm256_i32gather_ps(k.data, _mm256_add_epi32(r1, x1), 4);
+  const __m256 a = _mm256_fmadd_ps(fx, _mm256_sub_ps(p10, p00), p00);
+  const __m256 b = _mm256_fmadd_ps(fx, _mm256_sub_ps(p11, p01), p01);
+  return _mm256_fmadd_ps(fy, _mm256_sub_ps(b, a), a);
+}
+
+__attribute__((target("avx2,fma"))) void sample_many_avx2(const Kernel& k, const float* x, const float* y,
+                                                           const float* lod, float* out, std::size_t n) noexcept {
+  const __m256 itx = _mm256_set1_ps(k.inv_texel_x);
+  const __m256 ity = _mm256_set1_ps(k.inv_texel_y);
+  const __m256 w = _mm256_set1_ps(static_cast<float>(k.width));
+  const __m256 h = _mm256_set1_ps(static_cast<float>(k.height));
+  const __m256 iw = _mm256_set1_ps(1.0f / static_cast<float>(k.width));
+  const __m256 ih = _mm256_set1_ps(1.0f / static_cast<float>(k.height));
+  const __m256i maxl = _mm256_set1_epi32(k.max_level);
+  const __m256i zero = _mm256_setzero_si256();
+  const __m256 zerof = _mm256_setzero_ps();
+  const __m256 onef = _mm256_set1_ps(1.0f);
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    __m256 u = _mm256_mul_ps(_mm256_loadu_ps(x + i), itx);
+    __m256 v = _mm256_mul_ps(_mm256_loadu_ps(y + i), ity);
+    // Same arithmetic as the scalar path: u - w floor(u / w) (w a power of two, so u / w == u * iw).
+    u = _mm256_fnmadd_ps(w, _mm256_floor_ps(_mm256_mul_ps(u, iw)), u);
+    v = _mm256_fnmadd_ps(h, _mm256_floor_ps(_mm256_mul_ps(v, ih)), v);
+    const __m256 lf = _mm256_loadu_ps(lod + i);
+    const __m256i l0 = _mm256_min_epi32(_mm256_max_epi32(_mm256_cvttps_epi32(lf), zero), maxl);
+    const __m256i l1 = _mm256_min_epi32(_mm256_add_epi32(l0, _mm256_set1_epi32(1)), maxl);
+    const __m256 t = _mm256_min_ps(_mm256_max_ps(_mm256_sub_ps(lf, _mm256_cvtepi32_ps(l0)), zerof), onef);
+    const __m256 a = tap_avx2(k, u, v, l0);
+    const __m256 b = tap_avx2(k, u, v, l1);
+    _mm256_storeu_ps(out + i, _mm256_fmadd_ps(t, _mm256_sub_ps(b, a), a));
+  }
+  for (; i < n; ++i) out[i] = sample_scalar(k, x[i], y[i], lod[i]);
+}
+
+bool cpu_has_avx2() noexcept {
+  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return has;
+}
+#endif
+
+}  // namespace
+
+MipTexture::MipTexture(int width_px, int height_px, std::span<const float> values, double texel_m) {
+  if (width_px <= 0 || height_px <= 0 || width_px > 16384 || height_px > 16384)
+    throw ConfigError(fmt::format("texture: size must be 1..16384 each way, got {}x{}", width_px, height_px));
   if (values.size() != static_cast<std::size_t>(width_px) * static_cast<std::size_t>(height_px))
     throw ConfigError(fmt::format("texture: {} values for a {}x{} image", values.size(), width_px, height_px));
   if (!(texel_m > 0.0) || !std::isfinite(texel_m))
     throw ConfigError(fmt::format("texture: texel size must be a positive number of metres, got {}", texel_m));
-  inv_texel_m_ = static_cast<float>(1.0 / texel_m);
 
-  // Unpadded working copy of the current level.
-  std::vector<float> cur(values.begin(), values.end());
-  for (float& v : cur) v = std::clamp(std::isfinite(v) ? v : 0.0f, 0.0f, 1.0f);
-  int w = width_px;
-  int h = height_px;
-  while (true) {
-    Level l;
-    l.width = w;
-    l.height = h;
-    l.stride = w + 1;
-    // The period (width_px * texel_m) is the same at every level; only the texel grows.
-    l.inv_texel_x = static_cast<float>(w / (width_px * texel_m));
-    l.inv_texel_y = static_cast<float>(h / (height_px * texel_m));
-    l.inv_width = 1.0f / static_cast<float>(w);
-    l.inv_height = 1.0f / static_cast<float>(h);
-    l.data.resize(static_cast<std::size_t>(l.stride) * static_cast<std::size_t>(h + 1));
-    for (int j = 0; j <= h; ++j) {
-      const float* src = cur.data() + static_cast<std::ptrdiff_t>(j % h) * w;
-      float* dst = l.data.data() + static_cast<std::ptrdiff_t>(j) * l.stride;
-      std::copy(src, src + w, dst);
-      dst[w] = src[0];
+  log2_width_ = ceil_log2(width_px);
+  const int log2_height = ceil_log2(height_px);
+  width_ = 1 << log2_width_;
+  height_ = 1 << log2_height;
+  // The period stays width_px * texel_m by height_px * texel_m.
+  texel_x_m_ = texel_m * width_px / width_;
+  texel_y_m_ = texel_m * height_px / height_;
+  inv_texel_x_ = static_cast<float>(1.0 / texel_x_m_);
+  inv_texel_y_ = static_cast<float>(1.0 / texel_y_m_);
+  inv_lod_texel_ = static_cast<float>(1.0 / (std::sqrt(3.0) * std::sqrt(texel_x_m_ * texel_y_m_)));
+
+  std::vector<float> src(values.begin(), values.end());
+  for (float& v : src) v = std::clamp(std::isfinite(v) ? v : 0.0f, 0.0f, 1.0f);
+  // Level 0 (resampled to the power-of-two size when needed).
+  std::vector<float> tmp(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_px));
+  for (int j = 0; j < height_px; ++j)
+    cubic_resample(src.data() + static_cast<std::ptrdiff_t>(j) * width_px, width_px,
+                   tmp.data() + static_cast<std::ptrdiff_t>(j) * width_, width_, 1, 1);
+  const int levels = std::min(log2_width_, log2_height) + 1;
+  std::size_t total = 0;
+  for (int l = 0; l < levels; ++l) total += static_cast<std::size_t>(width_ >> l) * static_cast<std::size_t>(height_ >> l);
+  data_.resize(total);
+  offset_.resize(static_cast<std::size_t>(levels));
+  for (int i = 0; i < width_; ++i) cubic_resample(tmp.data() + i, height_px, data_.data() + i, height_, width_, width_);
+  std::size_t off = 0;
+  for (int l = 0; l < levels; ++l) {
+    offset_[static_cast<std::size_t>(l)] = static_cast<int>(off);
+    const int w = width_ >> l;
+    const int h = height_ >> l;
+    if (l > 0) {
+      const float* prev = data_.data() + offset_[static_cast<std::size_t>(l - 1)];
+      float* cur = data_.data() + off;
+      const int pw = w * 2;
+      for (int j = 0; j < h; ++j)
+        for (int i = 0; i < w; ++i) {
+          const float* p = prev + static_cast<std::ptrdiff_t>(2 * j) * pw + 2 * i;
+          cur[static_cast<std::ptrdiff_t>(j) * w + i] = 0.25f * (p[0] + p[1] + p[pw] + p[pw + 1]);
+        }
     }
-    levels_.push_back(std::move(l));
-    if (w == 1 && h == 1) break;
-    const int w2 = std::max(1, (w + 1) / 2);
-    const int h2 = std::max(1, (h + 1) / 2);
-    std::vector<float> tmp(static_cast<std::size_t>(w2) * static_cast<std::size_t>(h));
-    for (int j = 0; j < h; ++j)
-      box_resample(cur.data() + static_cast<std::ptrdiff_t>(j) * w, w, tmp.data() + static_cast<std::ptrdiff_t>(j) * w2,
-                   w2, 1, 1);
-    std::vector<float> next(static_cast<std::size_t>(w2) * static_cast<std::size_t>(h2));
-    for (int i = 0; i < w2; ++i) box_resample(tmp.data() + i, h, next.data() + i, h2, w2, w2);
-    cur = std::move(next);
-    w = w2;
-    h = h2;
+    off += static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
   }
 }
 
 float MipTexture::lod(float footprint_m) const noexcept {
   if (!(footprint_m > 0.0f)) return 0.0f;
-  const float l = std::log2(footprint_m * inv_texel_m_);
-  return std::clamp(l, 0.0f, static_cast<float>(levels_.size() - 1));
-}
-
-float MipTexture::bilinear(const Level& l, float x_m, float y_m) noexcept {
-  // Texel centres sit at (i + 0.5) texels; wrap into [0, w) first.
-  float u = x_m * l.inv_texel_x - 0.5f;
-  float v = y_m * l.inv_texel_y - 0.5f;
-  u -= static_cast<float>(floor_int(u * l.inv_width) * l.width);
-  v -= static_cast<float>(floor_int(v * l.inv_height) * l.height);
-  int i = floor_int(u);
-  int j = floor_int(v);
-  // Rounding can leave u a hair outside [0, w); clamp the index and the weight.
-  i = std::clamp(i, 0, l.width - 1);
-  j = std::clamp(j, 0, l.height - 1);
-  const float fu = std::clamp(u - static_cast<float>(i), 0.0f, 1.0f);
-  const float fv = std::clamp(v - static_cast<float>(j), 0.0f, 1.0f);
-  const float* p = l.data.data() + static_cast<std::ptrdiff_t>(j) * l.stride + i;
-  const float a = p[0] + fu * (p[1] - p[0]);
-  const float b = p[l.stride] + fu * (p[l.stride + 1] - p[l.stride]);
-  return a + fv * (b - a);
+  const float l = std::log2(footprint_m * inv_lod_texel_);
+  return std::clamp(l, 0.0f, static_cast<float>(offset_.size() - 1));
 }
 
 float MipTexture::sample_lod(float x_m, float y_m, float lod) const noexcept {
-  const int li = std::clamp(static_cast<int>(lod), 0, static_cast<int>(levels_.size()) - 1);
-  const float t = lod - static_cast<float>(li);
-  const float a = bilinear(levels_[static_cast<std::size_t>(li)], x_m, y_m);
-  if (!(t > 0.0f) || li + 1 >= static_cast<int>(levels_.size())) return a;
-  const float b = bilinear(levels_[static_cast<std::size_t>(li + 1)], x_m, y_m);
-  return a + t * (b - a);
+  const Kernel k{data_.data(), offset_.data(), width_, height_, log2_width_, level_count() - 1, inv_texel_x_,
+                 inv_texel_y_};
+  return sample_scalar(k, x_m, y_m, lod);
+}
+
+void MipTexture::sample_many_scalar(std::span<const float> x_m, std::span<const float> y_m,
+                                    std::span<const float> lod, std::span<float> out) const noexcept {
+  const Kernel k{data_.data(), offset_.data(), width_, height_, log2_width_, level_count() - 1, inv_texel_x_,
+                 inv_texel_y_};
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = sample_scalar(k, x_m[i], y_m[i], lod[i]);
 }
 
 void MipTexture::sample_many(std::span<const float> x_m, std::span<const float> y_m, std::span<const float> lod,
                              std::span<float> out) const noexcept {
-  for (std::size_t k = 0; k < out.size(); ++k) out[k] = sample_lod(x_m[k], y_m[k], lod[k]);
+#ifdef MVNAV_SIM_HAVE_AVX2_KERNEL
+  if (cpu_has_avx2()) {
+    const Kernel k{data_.data(), offset_.data(), width_, height_, log2_width_, level_count() - 1, inv_texel_x_,
+                   inv_texel_y_};
+    sample_many_avx2(k, x_m.data(), y_m.data(), lod.data(), out.data(), out.size());
+    return;
+  }
+#endif
+  sample_many_scalar(x_m, y_m, lod, out);
 }
 
 float MipTexture::texel(int level, int i, int j) const noexcept {
-  const Level& l = levels_[static_cast<std::size_t>(std::clamp(level, 0, level_count() - 1))];
-  i = ((i % l.width) + l.width) % l.width;
-  j = ((j % l.height) + l.height) % l.height;
-  return l.data[static_cast<std::size_t>(j) * static_cast<std::size_t>(l.stride) + static_cast<std::size_t>(i)];
+  const int l = std::clamp(level, 0, level_count() - 1);
+  const int w = width_ >> l;
+  const int h = height_ >> l;
+  i = ((i % w) + w) % w;
+  j = ((j % h) + h) % h;
+  return data_[static_cast<std::size_t>(offset_[static_cast<std::size_t>(l)]) + static_cast<std::size_t>(j) * static_cast<std::size_t>(w) +
+               static_cast<std::size_t>(i)];
 }
 
 TextureSurface::TextureSurface(MipTexture texture) : texture_(std::move(texture)) {}
