@@ -14,11 +14,8 @@ function(mvnav_setup_library target export_name)
 endfunction()
 
 # Pure core: Eigen and the standard library only.
-add_library(mvnav_core
-  src/core/camera.cpp
-  src/core/motion_field.cpp
-  src/core/mv_log.cpp
-  src/core/pose2.cpp)
+file(GLOB MVNAV_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
+add_library(mvnav_core ${MVNAV_CORE_SOURCES})
 mvnav_setup_library(mvnav_core core)
 target_link_libraries(mvnav_core PUBLIC Eigen3::Eigen PRIVATE fmt::fmt)
 set(exported mvnav_core)

@@ -14,9 +14,9 @@ set_tests_properties("tools: mvnav-odom --version" PROPERTIES PASS_REGULAR_EXPRE
 
 # Dump a video's vectors, then read the log back as input: the same vector count.
 add_test(NAME "tools: mvnav-odom --dump-mvs writes the log"
-         COMMAND ${ODOM} ${MEDIA}/good.mp4 --dump-mvs ${MEDIA}/good_mvs.csv)
+         COMMAND ${ODOM} ${MEDIA}/good.mp4 -o ${MEDIA}/good_odom.csv --dump-mvs ${MEDIA}/good_mvs.csv)
 set_tests_properties("tools: mvnav-odom --dump-mvs writes the log" PROPERTIES
-  FIXTURES_REQUIRED tool_media FIXTURES_SETUP tool_log PASS_REGULAR_EXPRESSION "[0-9]+ frames .* [0-9]+ vectors")
+  FIXTURES_REQUIRED tool_media FIXTURES_SETUP tool_log PASS_REGULAR_EXPRESSION "[0-9]+ frames \\(mpeg4 video 160x128\\), distance")
 add_test(NAME "tools: mvnav-odom reads its own log"
          COMMAND ${CMAKE_COMMAND} -DODOM=${ODOM} -DMEDIA=${MEDIA} -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_log_roundtrip.cmake)
 set_tests_properties("tools: mvnav-odom reads its own log" PROPERTIES FIXTURES_REQUIRED "tool_media;tool_log")

@@ -1,57 +1,107 @@
-// mvnav-odom: offline analysis of a recorded video or motion-vector log.
-// This version reads motion fields and writes the motion-vector log (--dump-mvs);
-// the odometry itself comes with the VOdometry issue.
+// mvnav-odom: visual odometry of a recorded video or motion-vector log.
+#include "camera_options.hpp"
 #include "cli_common.hpp"
+#include "field_input.hpp"
+#include "odometry_options.hpp"
+#include "trajectory_writer.hpp"
 
 #include "mvnav/av/ffmpeg_log.hpp"
-#include "mvnav/av/mv_source.hpp"
 #include "mvnav/error.hpp"
 #include "mvnav/mv_log.hpp"
 #include "mvnav/version.hpp"
-#include "field_input.hpp"
+#include "mvnav/vodometry.hpp"
 
 #include <fmt/format.h>
 
 #include <chrono>
-#include <cstdio>
-#include <fstream>
-#include <iostream>
+#include <cmath>
+#include <optional>
 
 namespace {
 
 struct Options {
   std::string input;
+  std::string output = "-";
+  std::string format = "csv";
   std::string dump_mvs;
   int threads = 1;
+  std::optional<double> calibrate_distance_cm;
+  std::optional<double> calibrate_angle_deg;
+  mvnav::tools::CameraFlags camera;
+  mvnav::tools::OdometryFlags odometry;
 };
 
-int run(const Options& opt) {
-  mvnav::tools::FieldInput input(opt.input, opt.threads);
-  mvnav::tools::OutputFile dump(opt.dump_mvs);
-  std::optional<mvnav::MvLogWriter> writer;
-  if (dump.active()) writer.emplace(dump.stream());
+void print_calibration(const Options& opt, const mvnav::VOdometry& vo) {
+  const auto& p = vo.estimator().params();
+  if (opt.calibrate_distance_cm) {
+    const double measured_cm = vo.distance_m() * 100.0;
+    const double truth = *opt.calibrate_distance_cm;
+    if (std::abs(measured_cm) < 1e-9 || truth * measured_cm <= 0)
+      throw mvnav::ConfigError(fmt::format("--calibrate-distance-cm {}: the run measured {:.3f} cm, cannot calibrate "
+                                           "a bias from it (needs the same sign and a non-zero distance)",
+                                           truth, measured_cm));
+    const bool fw = truth > 0;
+    const double bias = mvnav::calibrate_bias(measured_cm, truth) * (fw ? p.fw_bias : p.bw_bias);
+    fmt::print(stderr, "calibration: measured {:.2f} cm, true {:.2f} cm -> {} = {:.4f} (setup file: {} = {:.4f})\n",
+               measured_cm, truth, fw ? "--fw-bias" : "--bw-bias", bias, fw ? "fw-bias" : "bw-bias", bias);
+  }
+  if (opt.calibrate_angle_deg) {
+    const double measured_deg = mvnav::rad_to_deg(vo.turn_rad());
+    const double truth = *opt.calibrate_angle_deg;
+    if (std::abs(measured_deg) < 1e-9 || truth * measured_deg <= 0)
+      throw mvnav::ConfigError(fmt::format("--calibrate-angle-deg {}: the run measured {:.3f} deg, cannot calibrate "
+                                           "a bias from it (needs the same sign and a non-zero angle)",
+                                           truth, measured_deg));
+    const double bias = mvnav::calibrate_bias(measured_deg, truth) * p.turn_bias;
+    fmt::print(stderr, "calibration: measured {:.2f} deg, true {:.2f} deg -> --turn-bias = {:.4f} (setup file: "
+               "turn-bias = {:.4f})\n",
+               measured_deg, truth, bias, bias);
+  }
+}
 
+int run(const Options& opt) {
+  const mvnav::VOdometryParams params = opt.odometry.to_params();
+  (void)opt.camera.to_setup(320, 240);  // flag errors before any output is written
+  mvnav::tools::FieldInput input(opt.input, opt.threads);
+  mvnav::tools::OutputFile out(opt.output);
+  mvnav::tools::OutputFile dump(opt.dump_mvs);
+  std::optional<mvnav::MvLogWriter> mv_writer;
+  if (dump.active()) mv_writer.emplace(dump.stream());
+  mvnav::tools::TrajectoryWriter writer(out.stream(), opt.format == "tum" ? mvnav::tools::TrajectoryFormat::kTum
+                                                                          : mvnav::tools::TrajectoryFormat::kCsv);
+  std::optional<mvnav::VOdometry> vo;
   mvnav::tools::ProgressLine progress(mvnav::tools::stderr_is_terminal());
   mvnav::MotionField field;
-  long long frames = 0;
-  long long vectors = 0;
-  long long intra = 0;
   const auto t0 = std::chrono::steady_clock::now();
   while (input.next(field)) {
-    ++frames;
-    vectors += static_cast<long long>(field.size());
-    if (field.empty()) ++intra;
-    if (writer) writer->write(field);
+    if (!vo) {
+      vo.emplace(opt.camera.to_setup(field.width_px(), field.height_px()), params);
+    } else if (field.width_px() != vo->estimator().lut().setup().width_px ||
+               field.height_px() != vo->estimator().lut().setup().height_px) {
+      throw mvnav::FormatError(fmt::format("'{}': frame {} is {}x{}, earlier frames were {}x{}", opt.input,
+                                           field.frame_index(), field.width_px(), field.height_px(),
+                                           vo->estimator().lut().setup().width_px,
+                                           vo->estimator().lut().setup().height_px));
+    }
+    if (mv_writer) mv_writer->write(field);
+    const mvnav::OdometryStep& step = vo->update(field);
+    writer.write(field, step, *vo);
     const auto p = input.progress();
     progress.update(p.frames_done, p.frames_total ? *p.frames_total : -1);
   }
   progress.finish();
+  if (!vo) throw mvnav::FormatError(fmt::format("'{}' holds no frames", opt.input));
+  out.commit();
   dump.commit();
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  fmt::print(stderr, "{}: {} frames ({} without vectors), {} vectors, {} {}x{}, {:.0f} frames/s{}\n", opt.input, frames,
-             intra, vectors, input.description(), input.width_px(), input.height_px(),
-             secs > 0 ? static_cast<double>(frames) / secs : 0.0,
-             dump.active() ? fmt::format("; motion-vector log written to {}", opt.dump_mvs) : std::string());
+  const auto& pose = vo->pose();
+  fmt::print(stderr,
+             "{}: {} frames ({} {}x{}), distance {:.2f} cm, angle {:.2f} deg, end pose x {:.2f} cm y {:.2f} cm "
+             "yaw {:.2f} deg, {:.0f} frames/s\n",
+             opt.input, vo->frames(), input.description(), input.width_px(), input.height_px(), vo->distance_m() * 100,
+             mvnav::rad_to_deg(vo->turn_rad()), pose.x_m * 100, pose.y_m * 100, mvnav::rad_to_deg(pose.yaw_rad),
+             secs > 0 ? static_cast<double>(vo->frames()) / secs : 0.0);
+  print_calibration(opt, *vo);
   return mvnav::tools::kExitOk;
 }
 
@@ -61,15 +111,34 @@ int main(int argc, char** argv) {
   mvnav::av::set_ffmpeg_log_quiet(true);
   CLI::App app{"mvnav-odom: visual odometry from the motion vectors of a recorded video.\n"
                "INPUT is a video (any file or URL FFmpeg opens whose codec exports motion vectors:\n"
-               "h264, mpeg4, mpeg1/2video, h263) or a motion-vector log written by --dump-mvs.",
+               "h264, mpeg4, mpeg1/2video, h263) or a motion-vector log written by --dump-mvs.\n"
+               "Per-frame CSV (or TUM) on stdout or -o; a summary on stderr.",
                "mvnav-odom"};
   app.set_version_flag("--version", MVNAV_VERSION_STRING);
+  app.set_config("--config", "", "setup file (TOML: key = value per flag, e.g. height-cm = 31)");
+  app.allow_config_extras(false);  // a misspelt key is an error, not silently ignored
   Options opt;
   app.add_option("INPUT", opt.input, "video file, URL or motion-vector log (.csv)")->required();
+  app.add_option("-o,--output", opt.output, "per-frame trajectory file ('-' = stdout)")->capture_default_str();
+  app.add_option("--format", opt.format,
+                 "csv: frame,time_s,type,motion,valid_blocks,step_cm,step_deg,distance_cm,angle_deg,x_cm,y_cm,yaw_deg;"
+                 " tum: 'time_s x_m y_m z_m qx qy qz qw'")
+      ->check(CLI::IsMember({"csv", "tum"}))
+      ->capture_default_str();
   app.add_option("--dump-mvs", opt.dump_mvs,
-                 "write every frame's motion vectors to this CSV log ('-' = stdout); format: see mv_log.hpp");
+                 "also write every frame's motion vectors to this CSV log ('-' = stdout); format: mv_log.hpp");
   app.add_option("--threads", opt.threads, "decoder slice threads (1 = single-threaded)")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
-  return mvnav::tools::run_tool(app, argc, argv, [&] { return run(opt); });
+  app.add_option("--calibrate-distance-cm", opt.calibrate_distance_cm,
+                 "true distance of this run, cm: print the fw/bw bias that would have made it exact");
+  app.add_option("--calibrate-angle-deg", opt.calibrate_angle_deg,
+                 "true turn of this run, degrees (counter-clockwise +): print the turn bias that makes it exact");
+  mvnav::tools::add_camera_flags(app, opt.camera);
+  mvnav::tools::add_odometry_flags(app, opt.odometry);
+  return mvnav::tools::run_tool(app, argc, argv, [&] {
+    if (opt.output == "-" && opt.dump_mvs == "-")
+      throw mvnav::ConfigError("--dump-mvs - and the trajectory both on stdout: give one of them a file");
+    return run(opt);
+  });
 }

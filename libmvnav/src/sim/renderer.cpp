@@ -44,9 +44,8 @@ bool floor_jacobian(const CameraModel& cam, const Eigen::Vector2d& px, double pl
 void RenderQuality::validate() const {
   if (samples_u < 1 || samples_u > 8)
     throw ConfigError(fmt::format("render quality: samples across a pixel must be in 1..8, got {}", samples_u));
-  if (max_samples_v < samples_u || max_samples_v > 32)
-    throw ConfigError(fmt::format("render quality: max samples down a pixel must be in {}..32, got {}", samples_u,
-                                  max_samples_v));
+  if (max_samples_v < 1 || max_samples_v > 32)
+    throw ConfigError(fmt::format("render quality: max samples down a pixel must be in 1..32, got {}", max_samples_v));
 }
 
 void FloorEdge::validate() const {
@@ -110,14 +109,15 @@ FloorRenderer::FloorRenderer(const SceneParams& scene, std::shared_ptr<const Sur
   std::size_t total = 0;
   for (int r = 0; r < height_; ++r) {
     // Anisotropy of the row's floor footprint at the image centre column: how much longer
-    // a pixel's footprint is down the image than across it.
+    // a pixel's footprint is down the image than across it. Samples down the pixel follow
+    // it (see RenderQuality for the rule and what it does to the pixel's response).
     Eigen::Vector2d p, du, dv;
     int nv = scene_.quality.max_samples_v;
     if (floor_jacobian(camera_, {0.5 * width_, r + 0.5}, 0.0, p, du, dv)) {
       const double aniso = dv.norm() / std::max(du.norm(), 1e-12);
-      nv = static_cast<int>(std::lround(nu * aniso));
+      nv = static_cast<int>(std::lround(0.5 * nu * aniso));
     }
-    nv = std::clamp(nv, nu, scene_.quality.max_samples_v);
+    nv = std::clamp(nv, 1, scene_.quality.max_samples_v);
     row_spp_[static_cast<std::size_t>(r)] = nu * nv;
     row_begin_[static_cast<std::size_t>(r)] = total;
     total += static_cast<std::size_t>(width_) * static_cast<std::size_t>(nu * nv);

@@ -66,7 +66,7 @@ void cubic_resample(const float* src, int n, float* dst, int m, int src_step, in
 
 /// Raw parameters of the sampling kernels (shared by the scalar and the AVX2 path).
 struct Kernel {
-  const float* data;
+  const std::uint16_t* data;
   const int* offset;
   int width;       // level 0, power of two
   int height;
@@ -75,6 +75,18 @@ struct Kernel {
   float inv_texel_x;
   float inv_texel_y;
 };
+
+// Texels are 16-bit (reflectance * 65535: far below a grey level, and half the memory
+// of floats) stored in 8x8-texel blocks of 128 bytes, blocks row-major, with one spare
+// block after each row of blocks: texel (x, y) of a level w texels wide is at
+// block_x(x) + block_y(y, block_row_units(w)). The floor an image row sees then sits in
+// few cache lines whatever direction the robot faces (the renderer is bound by cache
+// misses, not arithmetic), and the padding keeps the block-row stride off a power of two
+// (a column of blocks would otherwise fall into one cache set and thrash it).
+inline int block_row_units(int w) noexcept { return 8 * w + 64; }
+inline int block_x(int x) noexcept { return ((x >> 3) << 6) + (x & 7); }
+inline int block_y(int y, int row_units) noexcept { return (y >> 3) * row_units + ((y & 7) << 3); }
+constexpr float kTexelScale = 1.0f / 65535.0f;
 
 inline float tap_scalar(const Kernel& k, float u, float v, int l) noexcept {
   const float s = 1.0f / static_cast<float>(1 << l);  // exact: a power of two
@@ -87,12 +99,13 @@ inline float tap_scalar(const Kernel& k, float u, float v, int l) noexcept {
   const float fy = yf - static_cast<float>(iy);
   const int mx = (k.width >> l) - 1;
   const int my = (k.height >> l) - 1;
-  const int shift = k.log2_width - l;
-  const int x0 = ix & mx, x1 = (ix + 1) & mx;
-  const int r0 = k.offset[l] + ((iy & my) << shift);
-  const int r1 = k.offset[l] + (((iy + 1) & my) << shift);
-  const float p00 = k.data[r0 + x0], p10 = k.data[r0 + x1];
-  const float p01 = k.data[r1 + x0], p11 = k.data[r1 + x1];
+  const int rows = block_row_units(k.width >> l);
+  const int base = k.offset[l];
+  const int x0 = block_x(ix & mx), x1 = block_x((ix + 1) & mx);
+  const int r0 = base + block_y(iy & my, rows);
+  const int r1 = base + block_y((iy + 1) & my, rows);
+  const float p00 = kTexelScale * k.data[r0 + x0], p10 = kTexelScale * k.data[r0 + x1];
+  const float p01 = kTexelScale * k.data[r1 + x0], p11 = kTexelScale * k.data[r1 + x1];
   const float a = p00 + fx * (p10 - p00);
   const float b = p01 + fx * (p11 - p01);
   return a + fy * (b - a);
@@ -114,7 +127,28 @@ inline float sample_scalar(const Kernel& k, float x_m, float y_m, float lod) noe
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define MVNAV_SIM_HAVE_AVX2_KERNEL 1
 
-__attribute__((target("avx2,fma"))) inline __m256 tap_avx2(const Kernel& k, __m256 u, __m256 v, __m256i l) noexcept {
+// Vectors go by reference: passing them by value between functions compiled for
+// different targets would change the ABI (-Wpsabi).
+__attribute__((target("avx2,fma"))) inline void block_x8(const __m256i& x, __m256i& out) noexcept {
+  out = _mm256_add_epi32(_mm256_slli_epi32(_mm256_srli_epi32(x, 3), 6), _mm256_and_si256(x, _mm256_set1_epi32(7)));
+}
+
+__attribute__((target("avx2,fma"))) inline void block_y8(const __m256i& y, const __m256i& rows, __m256i& out) noexcept {
+  out = _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srli_epi32(y, 3), rows),
+                         _mm256_slli_epi32(_mm256_and_si256(y, _mm256_set1_epi32(7)), 3));
+}
+
+/// Eight 16-bit texels as reflectances: gathers 32 bits at 2-byte steps and keeps the low
+/// half (the buffer has spare units at its end, so the upper half never reads past it).
+__attribute__((target("avx2,fma"))) inline void fetch8(const std::uint16_t* data, const __m256i& idx,
+                                                        __m256& out) noexcept {
+  const __m256i raw = _mm256_i32gather_epi32(reinterpret_cast<const int*>(data), idx, 2);
+  out = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_and_si256(raw, _mm256_set1_epi32(0xFFFF))),
+                      _mm256_set1_ps(kTexelScale));
+}
+
+__attribute__((target("avx2,fma"))) inline void tap_avx2(const Kernel& k, const __m256& u, const __m256& v,
+                                                          const __m256i& l, __m256& out) noexcept {
   const __m256i one = _mm256_set1_epi32(1);
   // 2^-l from its exponent bits.
   const __m256 s = _mm256_castsi256_ps(_mm256_slli_epi32(_mm256_sub_epi32(_mm256_set1_epi32(127), l), 23));
@@ -128,19 +162,26 @@ __attribute__((target("avx2,fma"))) inline __m256 tap_avx2(const Kernel& k, __m2
   const __m256 fy = _mm256_sub_ps(yf, _mm256_cvtepi32_ps(iy));
   const __m256i mx = _mm256_sub_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(k.width), l), one);
   const __m256i my = _mm256_sub_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(k.height), l), one);
-  const __m256i shift = _mm256_sub_epi32(_mm256_set1_epi32(k.log2_width), l);
+  // block_row_units(w >> l) = (8 w >> l) + 64
+  const __m256i rows = _mm256_add_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(8 * k.width), l), _mm256_set1_epi32(64));
   const __m256i base = _mm256_i32gather_epi32(k.offset, l, 4);
-  const __m256i x0 = _mm256_and_si256(ix, mx);
-  const __m256i x1 = _mm256_and_si256(_mm256_add_epi32(ix, one), mx);
-  const __m256i r0 = _mm256_add_epi32(base, _mm256_sllv_epi32(_mm256_and_si256(iy, my), shift));
-  const __m256i r1 = _mm256_add_epi32(base, _mm256_sllv_epi32(_mm256_and_si256(_mm256_add_epi32(iy, one), my), shift));
-  const __m256 p00 = _mm256_i32gather_ps(k.data, _mm256_add_epi32(r0, x0), 4);
-  const __m256 p10 = _mm256_i32gather_ps(k.data, _mm256_add_epi32(r0, x1), 4);
-  const __m256 p01 = _mm256_i32gather_ps(k.data, _mm256_add_epi32(r1, x0), 4);
-  const __m256 p11 = _mm256_i32gather_ps(k.data, _mm256_add_epi32(r1, x1), 4);
+  __m256i x0, x1, y0, y1;
+  block_x8(_mm256_and_si256(ix, mx), x0);
+  block_x8(_mm256_and_si256(_mm256_add_epi32(ix, one), mx), x1);
+  block_y8(_mm256_and_si256(iy, my), rows, y0);
+  block_y8(_mm256_and_si256(_mm256_add_epi32(iy, one), my), rows, y1);
+  const __m256i r0 = _mm256_add_epi32(base, y0);
+  const __m256i r1 = _mm256_add_epi32(base, y1);
+  // 16-bit texels: gather 32 bits at 2-byte steps and keep the low half (the buffer has
+  // spare units at its end, so the upper half never reads past it).
+  __m256 p00, p10, p01, p11;
+  fetch8(k.data, _mm256_add_epi32(r0, x0), p00);
+  fetch8(k.data, _mm256_add_epi32(r0, x1), p10);
+  fetch8(k.data, _mm256_add_epi32(r1, x0), p01);
+  fetch8(k.data, _mm256_add_epi32(r1, x1), p11);
   const __m256 a = _mm256_fmadd_ps(fx, _mm256_sub_ps(p10, p00), p00);
   const __m256 b = _mm256_fmadd_ps(fx, _mm256_sub_ps(p11, p01), p01);
-  return _mm256_fmadd_ps(fy, _mm256_sub_ps(b, a), a);
+  out = _mm256_fmadd_ps(fy, _mm256_sub_ps(b, a), a);
 }
 
 __attribute__((target("avx2,fma"))) void sample_many_avx2(const Kernel& k, const float* x, const float* y,
@@ -166,8 +207,9 @@ __attribute__((target("avx2,fma"))) void sample_many_avx2(const Kernel& k, const
     const __m256i l0 = _mm256_min_epi32(_mm256_max_epi32(_mm256_cvttps_epi32(lf), zero), maxl);
     const __m256i l1 = _mm256_min_epi32(_mm256_add_epi32(l0, _mm256_set1_epi32(1)), maxl);
     const __m256 t = _mm256_min_ps(_mm256_max_ps(_mm256_sub_ps(lf, _mm256_cvtepi32_ps(l0)), zerof), onef);
-    const __m256 a = tap_avx2(k, u, v, l0);
-    const __m256 b = tap_avx2(k, u, v, l1);
+    __m256 a, b;
+    tap_avx2(k, u, v, l0, a);
+    tap_avx2(k, u, v, l1, b);
     _mm256_storeu_ps(out + i, _mm256_fmadd_ps(t, _mm256_sub_ps(b, a), a));
   }
   for (; i < n; ++i) out[i] = sample_scalar(k, x[i], y[i], lod[i]);
@@ -189,8 +231,9 @@ MipTexture::MipTexture(int width_px, int height_px, std::span<const float> value
   if (!(texel_m > 0.0) || !std::isfinite(texel_m))
     throw ConfigError(fmt::format("texture: texel size must be a positive number of metres, got {}", texel_m));
 
-  log2_width_ = ceil_log2(width_px);
-  const int log2_height = ceil_log2(height_px);
+  // At least 8 texels each way (the 8x8 blocks), powers of two.
+  log2_width_ = std::max(3, ceil_log2(width_px));
+  const int log2_height = std::max(3, ceil_log2(height_px));
   width_ = 1 << log2_width_;
   height_ = 1 << log2_height;
   // The period stays width_px * texel_m by height_px * texel_m.
@@ -202,33 +245,43 @@ MipTexture::MipTexture(int width_px, int height_px, std::span<const float> value
 
   std::vector<float> src(values.begin(), values.end());
   for (float& v : src) v = std::clamp(std::isfinite(v) ? v : 0.0f, 0.0f, 1.0f);
-  // Level 0 (resampled to the power-of-two size when needed).
+  // Level 0, row-major, resampled to the power-of-two size when needed.
   std::vector<float> tmp(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_px));
   for (int j = 0; j < height_px; ++j)
     cubic_resample(src.data() + static_cast<std::ptrdiff_t>(j) * width_px, width_px,
                    tmp.data() + static_cast<std::ptrdiff_t>(j) * width_, width_, 1, 1);
-  const int levels = std::min(log2_width_, log2_height) + 1;
+  std::vector<float> cur(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_));
+  for (int i = 0; i < width_; ++i) cubic_resample(tmp.data() + i, height_px, cur.data() + i, height_, width_, width_);
+  // Levels down to 8 texels on the shorter side.
+  const int levels = std::min(log2_width_, log2_height) - 2;
   std::size_t total = 0;
-  for (int l = 0; l < levels; ++l) total += static_cast<std::size_t>(width_ >> l) * static_cast<std::size_t>(height_ >> l);
-  data_.resize(total);
+  for (int l = 0; l < levels; ++l)
+    total += static_cast<std::size_t>(block_row_units(width_ >> l)) * static_cast<std::size_t>((height_ >> l) / 8);
+  data_.assign(total + 2, 0);  // + 2 spare units for the vector path's 32-bit reads
   offset_.resize(static_cast<std::size_t>(levels));
-  for (int i = 0; i < width_; ++i) cubic_resample(tmp.data() + i, height_px, data_.data() + i, height_, width_, width_);
   std::size_t off = 0;
   for (int l = 0; l < levels; ++l) {
-    offset_[static_cast<std::size_t>(l)] = static_cast<int>(off);
     const int w = width_ >> l;
     const int h = height_ >> l;
-    if (l > 0) {
-      const float* prev = data_.data() + offset_[static_cast<std::size_t>(l - 1)];
-      float* cur = data_.data() + off;
-      const int pw = w * 2;
+    if (l > 0) {  // exact 2x2 box of the level below (row-major working copy)
+      std::vector<float> next(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
+      const int pw = 2 * w;
       for (int j = 0; j < h; ++j)
         for (int i = 0; i < w; ++i) {
-          const float* p = prev + static_cast<std::ptrdiff_t>(2 * j) * pw + 2 * i;
-          cur[static_cast<std::ptrdiff_t>(j) * w + i] = 0.25f * (p[0] + p[1] + p[pw] + p[pw + 1]);
+          const float* p = cur.data() + static_cast<std::ptrdiff_t>(2 * j) * pw + 2 * i;
+          next[static_cast<std::size_t>(j) * static_cast<std::size_t>(w) + static_cast<std::size_t>(i)] =
+              0.25f * (p[0] + p[1] + p[pw] + p[pw + 1]);
         }
+      cur = std::move(next);
     }
-    off += static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+    offset_[static_cast<std::size_t>(l)] = static_cast<int>(off);
+    const int rows = block_row_units(w);
+    for (int j = 0; j < h; ++j)
+      for (int i = 0; i < w; ++i)
+        data_[off + static_cast<std::size_t>(block_x(i) + block_y(j, rows))] = static_cast<std::uint16_t>(std::lround(
+            65535.0f * std::clamp(cur[static_cast<std::size_t>(j) * static_cast<std::size_t>(w) + static_cast<std::size_t>(i)],
+                                  0.0f, 1.0f)));
+    off += static_cast<std::size_t>(rows) * static_cast<std::size_t>(h / 8);
   }
 }
 
@@ -270,8 +323,8 @@ float MipTexture::texel(int level, int i, int j) const noexcept {
   const int h = height_ >> l;
   i = ((i % w) + w) % w;
   j = ((j % h) + h) % h;
-  return data_[static_cast<std::size_t>(offset_[static_cast<std::size_t>(l)]) + static_cast<std::size_t>(j) * static_cast<std::size_t>(w) +
-               static_cast<std::size_t>(i)];
+  return kTexelScale *
+         data_[static_cast<std::size_t>(offset_[static_cast<std::size_t>(l)] + block_x(i) + block_y(j, block_row_units(w)))];
 }
 
 TextureSurface::TextureSurface(MipTexture texture) : texture_(std::move(texture)) {}

@@ -1,6 +1,6 @@
 # The log written by --dump-mvs reads back as input with the same frames and vectors, and
 # dumping it again gives the identical file.
-execute_process(COMMAND ${ODOM} ${MEDIA}/good_mvs.csv --dump-mvs ${MEDIA}/good_mvs2.csv
+execute_process(COMMAND ${ODOM} ${MEDIA}/good_mvs.csv -o ${MEDIA}/good_odom2.csv --dump-mvs ${MEDIA}/good_mvs2.csv
                 RESULT_VARIABLE rc ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "reading the log failed: ${err}")
@@ -10,6 +10,12 @@ file(SHA256 ${MEDIA}/good_mvs2.csv b)
 if(NOT a STREQUAL b)
   message(FATAL_ERROR "log -> log is not identical")
 endif()
-if(NOT err MATCHES "[0-9]+ frames .* [1-9][0-9]* vectors")
+if(NOT err MATCHES "[0-9]+ frames \\(motion-vector log 160x128\\)")
   message(FATAL_ERROR "unexpected summary: ${err}")
+endif()
+# ... and the odometry of the log equals the odometry of the video.
+file(SHA256 ${MEDIA}/good_odom.csv c)
+file(SHA256 ${MEDIA}/good_odom2.csv d)
+if(NOT c STREQUAL d)
+  message(FATAL_ERROR "odometry from the log differs from odometry from the video")
 endif()

@@ -6,8 +6,8 @@
 ///   (CameraModel::intersect_plane_robot), or with the lower floor beyond an edge;
 /// - each pixel is the mean of a stratified grid of samples over its square area (a box
 ///   filter, as a sensor with full fill factor integrates light). Rows that see the floor
-///   at a grazing angle get more samples down the pixel (up to RenderQuality::max_samples_v),
-///   because their footprint is stretched along the viewing direction;
+///   at a grazing angle get more samples down the pixel, because their footprint is
+///   stretched along the viewing direction (see RenderQuality);
 /// - each sample is itself filtered by the surface over the floor footprint of its share
 ///   of the pixel (Surface::filter_key), so fine texture never aliases.
 ///
@@ -29,10 +29,20 @@
 namespace mvnav::sim {
 
 /// How finely each pixel is integrated.
+///
+/// A pixel of image row v gets samples_u samples across and
+/// nv = clamp(round(samples_u * a / 2), 1, max_samples_v) down, on a stratified grid, where
+/// a is the row's anisotropy (floor footprint length / width at the centre column: 1.9 at
+/// the bottom, 3.4 in the middle, 15 at the top row of the thesis camera). Each sample is
+/// filtered over the larger side of its cell's floor footprint. With the defaults a
+/// sample's filter is about one pixel wide across the row, so a pixel responds like the
+/// pixel box blurred by a one-pixel box across the row (standard deviation 0.41 px instead
+/// of 0.29 px, like a sensor behind an optical low-pass filter) and 0.29-0.3 px down it;
+/// the cap blurs the top rows more. That is 8.3 samples per pixel at 320x240, about 6 ms
+/// per frame on one core. samples_u = 4 halves the extra blur at twice the cost.
 struct RenderQuality {
   int samples_u = 2;      ///< samples across a pixel (1..8)
-  int max_samples_v = 8;  ///< cap on samples down a pixel (samples_u..32); a row gets
-                          ///< round(samples_u * anisotropy), clamped to [samples_u, cap]
+  int max_samples_v = 8;  ///< cap on samples down a pixel (1..32)
   void validate() const;
   friend bool operator==(const RenderQuality&, const RenderQuality&) = default;
 };

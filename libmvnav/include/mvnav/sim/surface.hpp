@@ -6,6 +6,7 @@
 /// reflectances in [0, 1]; the renderer maps 1 to grey level 255.
 #include "mvnav/image.hpp"
 
+#include <cstdint>
 #include <memory>
 #include <span>
 #include <vector>
@@ -60,8 +61,9 @@ class ConstantSurface final : public Surface {
 ///
 /// Storage is power-of-two sized so that wrapping is a bit mask: an image of another size
 /// is first resampled (Catmull-Rom, periodic) to the next power of two up, keeping the
-/// period exactly, so the texel shrinks accordingly. Level k + 1 is the exact 2x2 box
-/// average of level k, down to a side of 1 texel.
+/// period exactly, so the texel shrinks accordingly (and to at least 8 texels each way).
+/// Level k + 1 is the exact 2x2 box average of level k, down to 8 texels on the shorter
+/// side. Texels are stored with 16 bits (1/65535: far below one grey level).
 ///
 /// Sampling is bilinear within a level and linear between levels (trilinear). The level
 /// for a footprint of diameter D matches the spread of a box of width D: a bilinear tap
@@ -106,7 +108,8 @@ class MipTexture {
   float inv_texel_y_ = 0.0f;
   float inv_lod_texel_ = 0.0f;  ///< 1 / (sqrt(3) * geometric-mean texel), 1/m
   std::vector<int> offset_{};   ///< start of each level in data_
-  std::vector<float> data_{};   ///< all levels, row-major, level k is (w >> k) x (h >> k)
+  std::vector<std::uint16_t> data_{};  ///< all levels, 8x8 blocks (see surface.cpp), reflectance * 65535
+
 };
 
 /// A MipTexture as a Surface (the fast path: sample_many() is MipTexture::sample_many()).
