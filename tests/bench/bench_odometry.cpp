@@ -48,6 +48,7 @@
 #include "mvnav/vodometry.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <array>
@@ -68,6 +69,7 @@
 #include <string>
 #include <string_view>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #ifndef MVNAV_SOURCE_DIR
@@ -137,21 +139,28 @@ struct SurfaceSpec {
   mvnav::sim::SensorParams sensor;
 };
 
-SurfaceSpec make_surface(const std::string& name) {
+/// The canonical surface name for a command-line name (aliases: lab, tiles, glossy).
+std::string canonical_surface(const std::string& name) {
+  if (name == "lab") return "brick";
+  if (name == "tiles") return "tile";
+  if (name == "glossy") return "corridor";
+  return name;
+}
+
+SurfaceSpec make_surface(const std::string& cli_name) {
   using namespace mvnav::sim;
+  const std::string name = canonical_surface(cli_name);
   SurfaceSpec spec;
   spec.name = name;
   spec.sensor.noise_sigma_levels = kNoiseSigmaLevels;
-  if (name == "brick" || name == "lab") {
-    spec.name = "brick";
+  if (name == "brick") {
     spec.label = "Lab (brick)";
     const auto image = mvnav::av::read_image_gray(std::string(MVNAV_SOURCE_DIR) + "/examples/data/brick.png");
     spec.surface = make_image_surface(image, kBrickTexelM);
   } else if (name == "carpet") {
     spec.label = "Carpet";
     spec.surface = make_procedural_surface(SurfaceKind::kCarpet, 101);
-  } else if (name == "tile" || name == "tiles") {
-    spec.name = "tile";
+  } else if (name == "tile") {
     spec.label = "Tile (glare)";
     spec.surface = make_procedural_surface(SurfaceKind::kTiles, 102);
     GlareSpot glare;  // a lamp's reflection that moves with the camera, in the evaluated half
@@ -160,12 +169,11 @@ SurfaceSpec make_surface(const std::string& name) {
     glare.radius_px = 28.0;
     glare.strength_levels = 55.0;
     spec.sensor.glare = glare;
-  } else if (name == "corridor" || name == "glossy") {
-    spec.name = "corridor";
+  } else if (name == "corridor") {
     spec.label = "Corridor (glossy)";
     spec.surface = make_procedural_surface(SurfaceKind::kGlossy, 103);
   } else {
-    throw std::invalid_argument(fmt::format("unknown surface '{}' (brick, carpet, tile, corridor)", name));
+    throw std::invalid_argument(fmt::format("unknown surface '{}' (brick, carpet, tile, corridor)", cli_name));
   }
   return spec;
 }
@@ -469,10 +477,9 @@ int main(int argc, char** argv) {
     const SurfaceSpec cal_spec = make_surface(opt.calibrate_on);
     surfaces.push_back(cal_spec);
     for (const auto& name : opt.surfaces) {
-      SurfaceSpec spec = make_surface(name);
       const bool dup = std::any_of(surfaces.begin(), surfaces.end(),
-                                   [&](const SurfaceSpec& s) { return s.name == spec.name; });
-      if (!dup) surfaces.push_back(std::move(spec));
+                                   [&](const SurfaceSpec& s) { return s.name == canonical_surface(name); });
+      if (!dup) surfaces.push_back(make_surface(name));
     }
   } catch (const std::exception& e) {
     fmt::print(stderr, "error: {}\n", e.what());
@@ -482,7 +489,7 @@ int main(int argc, char** argv) {
   std::vector<std::size_t> order;
   for (const auto& name : opt.surfaces)
     for (std::size_t i = 0; i < surfaces.size(); ++i)
-      if (make_surface(name).name == surfaces[i].name &&
+      if (canonical_surface(name) == surfaces[i].name &&
           std::find(order.begin(), order.end(), i) == order.end())
         order.push_back(i);
   if (std::find(order.begin(), order.end(), std::size_t{0}) == order.end()) order.insert(order.begin(), 0);
@@ -499,8 +506,13 @@ int main(int argc, char** argv) {
           j.kind = kind;
           j.level = level;
           j.run = run;
-          j.seed = splitmix64(opt.seed * 1000003ull + si * 7919ull + static_cast<std::uint64_t>(kind) * 104729ull +
-                              static_cast<std::uint64_t>(level) * 1299709ull + static_cast<std::uint64_t>(run));
+          // Depends on the surface's name, not its position in the list: reproducible.
+          std::uint64_t h = splitmix64(opt.seed);
+          for (const char ch : surfaces[si].name) h = splitmix64(h ^ static_cast<unsigned char>(ch));
+          for (const std::uint64_t part : {static_cast<std::uint64_t>(kind), static_cast<std::uint64_t>(level),
+                                           static_cast<std::uint64_t>(run)})
+            h = splitmix64(h ^ part);
+          j.seed = h;
           j.live_calibrated = si != 0;
           jobs.push_back(j);
         }

@@ -42,3 +42,24 @@ odom_refuses("an unknown flag" "--bogus" ${MEDIA}/good.mp4 --bogus)
 add_test(NAME "tools: mvnav-odom exit codes"
          COMMAND ${CMAKE_COMMAND} -DODOM=${ODOM} -DMEDIA=${MEDIA} -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_exit_codes.cmake)
 set_tests_properties("tools: mvnav-odom exit codes" PROPERTIES FIXTURES_REQUIRED tool_media)
+
+# Setup files and flags: the thesis rig's file loads; bad setups are refused naming the flag.
+add_test(NAME "tools: mvnav-odom loads the thesis rig setup file"
+         COMMAND ${ODOM} --config ${PROJECT_SOURCE_DIR}/examples/setups/thesis_rig.toml ${MEDIA}/good.mp4 -o ${MEDIA}/rig.csv)
+set_tests_properties("tools: mvnav-odom loads the thesis rig setup file" PROPERTIES FIXTURES_REQUIRED tool_media)
+file(WRITE ${MVNAV_TOOL_TMP}/misspelt.toml "height-cn = 31\n")
+odom_refuses("a misspelt setup-file key" "height-cn" --config ${MVNAV_TOOL_TMP}/misspelt.toml ${MEDIA}/good.mp4)
+odom_refuses("a negative height" "--height-cm -5: expected a positive height" ${MEDIA}/good.mp4 --height-cm -5)
+odom_refuses("a zero view angle" "--hfov-deg 0: expected a view angle in \\(0, 180\\)" ${MEDIA}/good.mp4 --hfov-deg 0)
+odom_refuses("a 180 degree view angle" "--vfov-deg 180" ${MEDIA}/good.mp4 --vfov-deg 180)
+odom_refuses("an axis above the horizon" "behind the camera|horizon" ${MEDIA}/good.mp4 --axis-distance-cm 3)
+odom_refuses("an unknown method" "--method: .*planarx" ${MEDIA}/good.mp4 --method planarx)
+odom_refuses("an unknown format" "--format" ${MEDIA}/good.mp4 --format xml)
+file(WRITE ${MVNAV_TOOL_TMP}/truncated_line.csv
+  "frame,time_s,type,source,w,h,dst_x,dst_y,motion_x,motion_y,motion_scale,src_x,src_y,frame_w,frame_h\n0,0,I,,,,,,,,,,,320,240\n1,0.1,P,-1,16,16,8,8,0,-4\n")
+odom_refuses("a log with a truncated line" "truncated_line.csv:3: expected 15 comma-separated columns, got 10"
+             ${MVNAV_TOOL_TMP}/truncated_line.csv)
+add_test(NAME "tools: mvnav-odom --format tum"
+         COMMAND ${ODOM} ${MEDIA}/good.mp4 --format tum)
+set_tests_properties("tools: mvnav-odom --format tum" PROPERTIES FIXTURES_REQUIRED tool_media
+  PASS_REGULAR_EXPRESSION "# timestamp tx ty tz qx qy qz qw.*\n0\\.000000 0\\.000000 0\\.000000 0 0 0 0\\.000000000 1\\.000000000")
