@@ -63,3 +63,5 @@ add_test(NAME "tools: mvnav-odom --format tum"
          COMMAND ${ODOM} ${MEDIA}/good.mp4 --format tum)
 set_tests_properties("tools: mvnav-odom --format tum" PROPERTIES FIXTURES_REQUIRED tool_media
   PASS_REGULAR_EXPRESSION "# timestamp tx ty tz qx qy qz qw.*\n0\\.000000 0\\.000000 0\\.000000 0 0 0 0\\.000000000 1\\.000000000")
+odom_refuses("a frame too small for the evaluated area" "evaluated area .* fewer than min_valid_blocks"
+             ${MEDIA}/good.mp4 --eval-top-fraction 0.9)
