@@ -3,7 +3,7 @@
 //
 //   build/tests/bench/mvnav_bench_odometry [--runs N] [--surfaces brick,carpet,tile,corridor]
 //       [--quick] [--threads T] [--calibrate-on SURFACE] [--seed S] [--out-csv FILE]
-//       [--layout surface|thesis|both]
+//       [--layout surface|thesis|both] [--brick-texel-mm X] [--noise X] [--glare X]
 //
 // Experiment (as in the thesis):
 //  - translations forward and backward of 100 cm at 5, 10, 15, 20, 25 cm/s;
@@ -20,7 +20,8 @@
 //  - brick    ("lab"):      examples/data/brick.png tiled at 2 mm per texel (1.02 m period);
 //  - carpet:                procedural carpet (well textured);
 //  - tile:                  procedural 30 cm tiles, little texture, plus a camera-fixed glare
-//                           spot in the evaluated (lower) half of the image;
+//                           spot (centre u 230, v 140 px, sigma 22 px, peak 40 grey levels)
+//                           reaching into the evaluated (lower) half of the image;
 //  - corridor (or glossy):  procedural glossy, low-contrast floor.
 // Calibration (as the thesis did): the calibration surface (default brick) is run with
 // biases 1.0; fw_bias = mean(true/measured) over its forward runs, bw_bias over its
@@ -84,8 +85,13 @@ constexpr double kFrameRateHz = 10.0;
 constexpr double kStillS = 0.5;
 constexpr double kDistanceM = 1.0;
 constexpr double kTurnRateRadS = 7.0 * std::numbers::pi / 180.0;
-constexpr double kBrickTexelM = 0.002;
-constexpr double kNoiseSigmaLevels = 1.5;
+
+/// How the floors look (command-line knobs; the defaults are the experiment's).
+struct LookOptions {
+  double brick_texel_m = 0.002;   ///< brick.png texel size, m
+  double noise_levels = 1.5;      ///< sensor noise on every surface, grey levels
+  double glare_levels = 40.0;     ///< peak of the tile floor's glare spot, grey levels (0 = none)
+};
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
@@ -147,28 +153,28 @@ std::string canonical_surface(const std::string& name) {
   return name;
 }
 
-SurfaceSpec make_surface(const std::string& cli_name) {
+SurfaceSpec make_surface(const std::string& cli_name, const LookOptions& look) {
   using namespace mvnav::sim;
   const std::string name = canonical_surface(cli_name);
   SurfaceSpec spec;
   spec.name = name;
-  spec.sensor.noise_sigma_levels = kNoiseSigmaLevels;
+  spec.sensor.noise_sigma_levels = look.noise_levels;
   if (name == "brick") {
     spec.label = "Lab (brick)";
     const auto image = mvnav::av::read_image_gray(std::string(MVNAV_SOURCE_DIR) + "/examples/data/brick.png");
-    spec.surface = make_image_surface(image, kBrickTexelM);
+    spec.surface = make_image_surface(image, look.brick_texel_m);
   } else if (name == "carpet") {
     spec.label = "Carpet";
     spec.surface = make_procedural_surface(SurfaceKind::kCarpet, 101);
   } else if (name == "tile") {
-    spec.label = "Tile (glare)";
+    spec.label = look.glare_levels > 0.0 ? "Tile (glare)" : "Tile";
     spec.surface = make_procedural_surface(SurfaceKind::kTiles, 102);
     GlareSpot glare;  // a lamp's reflection that moves with the camera, in the evaluated half
-    glare.u_px = 200.0;
-    glare.v_px = 165.0;
-    glare.radius_px = 28.0;
-    glare.strength_levels = 55.0;
-    spec.sensor.glare = glare;
+    glare.u_px = 230.0;
+    glare.v_px = 140.0;
+    glare.radius_px = 22.0;
+    glare.strength_levels = look.glare_levels;
+    if (look.glare_levels > 0.0) spec.sensor.glare = glare;
   } else if (name == "corridor") {
     spec.label = "Corridor (glossy)";
     spec.surface = make_procedural_surface(SurfaceKind::kGlossy, 103);
@@ -216,6 +222,7 @@ struct RunResult {
   bool done = false;
   std::string error;
   double truth = 0.0;  ///< m (translation, signed) or rad (rotation, signed)
+  mvnav::Pose2 start{};  ///< where on the floor the run started (floor frame)
   std::int64_t frames = 0;
   std::array<FilterResult, 2> filters;
 };
@@ -254,6 +261,7 @@ RunResult run_one(const Job& job, const SurfaceSpec& surf, const Biases& cal) {
   std::uniform_real_distribution<double> pos(0.0, 4.0), ang(-std::numbers::pi, std::numbers::pi);
   const double x0 = pos(rng), y0 = pos(rng), yaw0 = ang(rng);
   auto surface = std::make_shared<OffsetSurface>(surf.surface, x0, y0, yaw0);
+  result.start = mvnav::Pose2{x0, y0, yaw0};
 
   sim::Segment seg;
   if (is_translation(job.kind)) {
@@ -341,6 +349,7 @@ struct Options {
   std::string out_csv;
   std::uint64_t seed = 1;
   std::string layout = "both";
+  LookOptions look;
 };
 
 std::vector<std::string> split_commas(std::string_view s) {
@@ -360,6 +369,7 @@ void print_usage(const char* argv0) {
   fmt::print(
       "usage: {} [--runs N] [--surfaces brick,carpet,tile,corridor] [--quick] [--threads T]\n"
       "          [--calibrate-on SURFACE] [--seed S] [--out-csv FILE] [--layout surface|thesis|both]\n"
+      "          [--brick-texel-mm X] [--noise X] [--glare X]\n"
       "The thesis' odometry experiment (Tables 7.1-7.4) in simulation; see the source header.\n"
       "  --runs N          runs per speed/angle and direction (default 10; --quick: 2)\n"
       "  --surfaces LIST   comma-separated: brick (lab), carpet, tile, corridor (= glossy)\n"
@@ -368,7 +378,10 @@ void print_usage(const char* argv0) {
       "  --calibrate-on S  surface the biases are calibrated on (default brick)\n"
       "  --seed S          base seed (default 1)\n"
       "  --out-csv FILE    every run: surface,filter,calibrated,kind,level,run,measured,true,error_pct,...\n"
-      "  --layout L        per-surface tables, thesis-layout tables, or both (default)\n",
+      "  --layout L        per-surface tables, thesis-layout tables, or both (default)\n"
+      "  --brick-texel-mm X  brick.png texel size (default 2 mm: bricks 6.4 x 20 cm, period 1.02 m)\n"
+      "  --noise X         sensor noise, grey levels (default 1.5)\n"
+      "  --glare X         peak of the tile floor's glare spot, grey levels (default 40; 0 = none)\n",
       argv0);
 }
 
@@ -389,6 +402,18 @@ std::optional<Options> parse_args(int argc, char** argv) {
     }
     if (pos != s.size() || pos == 0 || v < lo || v > hi)
       throw std::invalid_argument(fmt::format("{}: expected an integer in {}..{}, got '{}'", flag, lo, hi, s));
+    return v;
+  };
+  auto to_double = [](const std::string& s, std::string_view flag, double lo, double hi) {
+    std::size_t pos = 0;
+    double v = 0.0;
+    try {
+      v = std::stod(s, &pos);
+    } catch (const std::exception&) {
+      pos = 0;
+    }
+    if (pos != s.size() || pos == 0 || !(v >= lo && v <= hi))
+      throw std::invalid_argument(fmt::format("{}: expected a number in {}..{}, got '{}'", flag, lo, hi, s));
     return v;
   };
   for (int i = 1; i < argc; ++i) {
@@ -412,6 +437,12 @@ std::optional<Options> parse_args(int argc, char** argv) {
       o.seed = static_cast<std::uint64_t>(to_int(value(i, a), a, 0, 1 << 30));
     } else if (a == "--out-csv") {
       o.out_csv = value(i, a);
+    } else if (a == "--brick-texel-mm") {
+      o.look.brick_texel_m = to_double(value(i, a), a, 0.01, 100.0) / 1000.0;
+    } else if (a == "--noise") {
+      o.look.noise_levels = to_double(value(i, a), a, 0.0, 64.0);
+    } else if (a == "--glare") {
+      o.look.glare_levels = to_double(value(i, a), a, 0.0, 255.0);
     } else if (a == "--layout") {
       o.layout = value(i, a);
       if (o.layout != "surface" && o.layout != "thesis" && o.layout != "both")
@@ -474,12 +505,12 @@ int main(int argc, char** argv) {
   // Surfaces, calibration surface first.
   std::vector<SurfaceSpec> surfaces;
   try {
-    const SurfaceSpec cal_spec = make_surface(opt.calibrate_on);
+    const SurfaceSpec cal_spec = make_surface(opt.calibrate_on, opt.look);
     surfaces.push_back(cal_spec);
     for (const auto& name : opt.surfaces) {
       const bool dup = std::any_of(surfaces.begin(), surfaces.end(),
                                    [&](const SurfaceSpec& s) { return s.name == canonical_surface(name); });
-      if (!dup) surfaces.push_back(make_surface(name));
+      if (!dup) surfaces.push_back(make_surface(name, opt.look));
     }
   } catch (const std::exception& e) {
     fmt::print(stderr, "error: {}\n", e.what());
@@ -639,7 +670,7 @@ int main(int argc, char** argv) {
     }
     fmt::print(csv,
                "surface,filter,calibrated,kind,level,run,measured,true,error_pct,unit,seed,frames,"
-               "stop_moving_frames,wrong_class_frames\n");
+               "stop_moving_frames,wrong_class_frames,start_x_cm,start_y_cm,start_yaw_deg\n");
     for (std::size_t i = 0; i < jobs.size(); ++i) {
       const Job& j = jobs[i];
       const RunResult& r = results[i];
@@ -648,10 +679,12 @@ int main(int argc, char** argv) {
       const double scale = tr ? 100.0 : 180.0 / std::numbers::pi;
       for (std::size_t f = 0; f < 2; ++f)
         for (std::size_t c = 0; c < 2; ++c)
-          fmt::print(csv, "{},{},{},{},{},{},{:.6f},{:.6f},{:.6f},{},{},{},{},{}\n", surfaces[j.surface].name,
+          fmt::print(csv, "{},{},{},{},{},{},{:.6f},{:.6f},{:.6f},{},{},{},{},{},{:.3f},{:.3f},{:.3f}\n",
+                     surfaces[j.surface].name,
                      kFilterNames[f], c, kind_name(j.kind), j.level, j.run, measured[i][f][c] * scale,
                      r.truth * scale, err_pct(i, f, c), tr ? "cm" : "deg", j.seed, r.frames,
-                     r.filters[f].stop_moving_frames, r.filters[f].wrong_class_frames);
+                     r.filters[f].stop_moving_frames, r.filters[f].wrong_class_frames, r.start.x_m * 100.0,
+                     r.start.y_m * 100.0, r.start.yaw_rad * 180.0 / std::numbers::pi);
     }
     std::fclose(csv);
   }
@@ -682,7 +715,7 @@ int main(int argc, char** argv) {
              opt.runs, fmt::format("{}", fmt::join(speeds, "/")), fmt::format("{}", fmt::join(angles, "/")));
   fmt::print("  surfaces: brick = brick.png at {:.1f} mm/texel; carpet, tile (+glare), corridor = glossy; "
              "noise {} grey levels\n",
-             kBrickTexelM * 1000.0, kNoiseSigmaLevels);
+             opt.look.brick_texel_m * 1000.0, opt.look.noise_levels);
   fmt::print("  error % = (measured - true)/true*100; std = sample standard deviation; MAE = mean |error %|\n");
   fmt::print("  calibrated on '{}' (mean filter): fw_bias {:.4f}  bw_bias {:.4f}  turn_bias {:.4f}\n",
              surfaces[0].name, cal.fw, cal.bw, cal.turn);

@@ -52,7 +52,7 @@ TEST_CASE("bottom, middle and top rows see the floor distances of Eq 4.3-4.4", "
   CHECK(2 * left_d->y() == Approx(0.6702).margin(0.0005));
 }
 
-TEST_CASE("projection and back-projection are inverse; the horizon has no floor", "[core][camera]") {
+TEST_CASE("projection and back-projection are inverse, and the horizon has no floor", "[core][camera]") {
   const mvnav::CameraModel cam(mvnav::CameraSetup{});
   for (double u : {0.5, 100.25, 319.5})
     for (double v : {239.5, 150.0, 40.0}) {

@@ -482,7 +482,8 @@ TEST_CASE("vodometry: B-frame future-reference vectors are ignored", "[core][vod
   // The same blocks' future references see the next frame: the opposite vectors.
   auto b = past;
   b.set_type(mvnav::PictureType::kB);
-  for (const auto& v : exact_field(cam, -0.02, 0.0).vectors()) {
+  const auto next = exact_field(cam, -0.02, 0.0);
+  for (const auto& v : next.vectors()) {
     auto f = v;
     f.source = 1;
     b.add(f);

@@ -1,7 +1,14 @@
 // The renderer checked against the analytic camera model (CameraModel::project_robot), not
 // against itself: where a floor point appears, where a floor edge appears, what lies
-// beyond it, and how the floor moves under each macroblock for a pure forward and a pure
-// turn step (measured on the rendered images by sub-pixel affine Lucas-Kanade).
+// beyond it, and how the floor under each macroblock moves for a pure forward and a pure
+// turn step. Motion is measured on the rendered images two ways:
+// - a dot under every macroblock centre (sized to a few pixels, so its image is band-
+//   limited): its image centroid in both frames against the perspective-exact centroid
+//   integrated through project_robot. This is precise to a few hundredths of a pixel;
+// - block matching (homography Lucas-Kanade) of every 16x16 macroblock on a textured
+//   floor, as an encoder sees it. On texture this is limited to a few hundredths to a
+//   tenth of a pixel by the sensor itself: box pixels alias detail finer than two pixels
+//   (as a real sensor does), and the result does not change with the supersampling rate.
 #include "catch.hpp"
 
 #include "mvnav/camera.hpp"
@@ -23,22 +30,69 @@ using namespace mvnav::sim;
 
 namespace {
 
-/// A small Gaussian dot on a uniform background, filtered analytically: a box of width D
-/// has variance D^2/12, and a Gaussian blurred by it stays close to a Gaussian.
+/// Gaussian dots on a uniform background, filtered analytically: a box of width D has
+/// variance D^2/12, and a Gaussian blurred by it stays close to a Gaussian. Each dot is
+/// elliptical, with its own axes (sigma_a along angle, sigma_b across).
 class DotSurface final : public Surface {
  public:
-  DotSurface(double x_m, double y_m, double sigma_m) : x_(x_m), y_(y_m), s2_(sigma_m * sigma_m) {}
+  struct Dot {
+    Eigen::Vector2d centre;
+    double sigma_a, sigma_b, angle;
+  };
+  DotSurface(double x_m, double y_m, double sigma_m) : dots_{{{x_m, y_m}, sigma_m, sigma_m, 0.0}} {}
+  explicit DotSurface(std::vector<Dot> dots) : dots_(std::move(dots)) {}
   [[nodiscard]] float sample(float x, float y, float footprint) const override {
-    const double s2 = s2_ + static_cast<double>(footprint) * footprint / 12.0;
-    const double r2 = (x - x_) * (x - x_) + (y - y_) * (y - y_);
-    return static_cast<float>(kBackground + kPeak * (s2_ / s2) * std::exp(-0.5 * r2 / s2));
+    const double var = static_cast<double>(footprint) * footprint / 12.0;
+    double v = kBackground;
+    for (const Dot& d : dots_) {
+      const double dx = x - d.centre.x(), dy = y - d.centre.y();
+      const double r_max = 6.0 * std::max(d.sigma_a, d.sigma_b);
+      if (dx * dx + dy * dy > r_max * r_max) continue;
+      const double c = std::cos(d.angle), s = std::sin(d.angle);
+      const double a = c * dx + s * dy, b = -s * dx + c * dy;
+      const double va = d.sigma_a * d.sigma_a + var, vb = d.sigma_b * d.sigma_b + var;
+      v += kPeak * d.sigma_a * d.sigma_b / std::sqrt(va * vb) * std::exp(-0.5 * (a * a / va + b * b / vb));
+    }
+    return static_cast<float>(v);
   }
+  [[nodiscard]] const std::vector<Dot>& dots() const { return dots_; }
   static constexpr double kBackground = 0.2;
   static constexpr double kPeak = 0.6;
 
  private:
-  double x_, y_, s2_;
+  std::vector<Dot> dots_;
 };
+
+/// The image centroid of a dot seen from `pose` as the camera model predicts it: the dot's
+/// reflectance integrated over the floor, each floor point placed by project_robot and
+/// weighted by the image area it covers (|det d(u,v)/d(x,y)|). Exact perspective, no
+/// renderer involved.
+Eigen::Vector2d expected_centroid(const CameraModel& cam, const Pose2& pose, const DotSurface::Dot& d,
+                                  double plane_z = 0.0) {
+  const Pose2 inv = pose.inverse();
+  auto proj = [&](const Eigen::Vector2d& w) {
+    const Eigen::Vector2d r = inv.transform(w);
+    return *cam.project_robot({r.x(), r.y(), plane_z});
+  };
+  const int n = 60;
+  const double c = std::cos(d.angle), s = std::sin(d.angle);
+  const Eigen::Vector2d ea(c, s), eb(-s, c);
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  double wsum = 0.0;
+  for (int j = -n; j <= n; ++j)
+    for (int i = -n; i <= n; ++i) {
+      const double a = 5.0 * d.sigma_a * i / n, b = 5.0 * d.sigma_b * j / n;
+      const Eigen::Vector2d w = d.centre + a * ea + b * eb;
+      const double g = std::exp(-0.5 * (a * a / (d.sigma_a * d.sigma_a) + b * b / (d.sigma_b * d.sigma_b)));
+      const double h = 1e-5;
+      const Eigen::Vector2d du = (proj(w + Eigen::Vector2d(h, 0)) - proj(w - Eigen::Vector2d(h, 0))) / (2 * h);
+      const Eigen::Vector2d dv = (proj(w + Eigen::Vector2d(0, h)) - proj(w - Eigen::Vector2d(0, h))) / (2 * h);
+      const double area = std::abs(du.x() * dv.y() - du.y() * dv.x());
+      sum += g * area * proj(w);
+      wsum += g * area;
+    }
+  return sum / wsum;
+}
 
 struct Image {
   int w = 0, h = 0;
@@ -90,9 +144,26 @@ Eigen::Vector2d centroid(const Image& img, const Eigen::Vector2d& guess, int hal
   return {su / s, sv / s};
 }
 
-/// Where the content of `a` around block centre `c` (16x16 block) went in `b`: affine
-/// Lucas-Kanade (Gauss-Newton on b(x + t + A (x - c)) = a(x)), started from an integer
-/// SSD search within +-3 px of `start`. Returns the displacement t of the block centre.
+/// A dot at robot-frame point (x, y) on the plane z = plane_z seen from `pose`, sized to
+/// about `px` pixels (standard deviation) in the image either way.
+DotSurface::Dot make_dot(const CameraModel& cam, const Pose2& pose, const Eigen::Vector2d& p_robot, double plane_z,
+                         double px) {
+  const Eigen::Vector2d c = *cam.project_robot({p_robot.x(), p_robot.y(), plane_z});
+  auto on_plane = [&](const Eigen::Vector2d& q) { return cam.intersect_plane_robot(q, plane_z)->head<2>().eval(); };
+  const Eigen::Vector2d fu = on_plane(c + Eigen::Vector2d(0.5, 0)) - on_plane(c - Eigen::Vector2d(0.5, 0));
+  const Eigen::Vector2d fv = on_plane(c + Eigen::Vector2d(0, 0.5)) - on_plane(c - Eigen::Vector2d(0, 0.5));
+  DotSurface::Dot d;
+  d.centre = pose.transform(p_robot);
+  d.sigma_a = px * fv.norm();
+  d.sigma_b = px * fu.norm();
+  d.angle = pose.yaw_rad + std::atan2(fv.y(), fv.x());
+  return d;
+}
+
+/// Where the content of `a` around block centre `c` (16x16 block) went in `b`. The floor
+/// is a plane, so frame-to-frame image motion is exactly a homography: Gauss-Newton on
+/// b(W(x)) = a(x), W(r) = c + (t + (I + A) r) / (1 + g . r), r = x - c, started from an
+/// integer SSD search within +-3 px of `start`. Returns t, the displacement of c.
 std::optional<Eigen::Vector2d> track_block(const Image& a, const Image& b, const Eigen::Vector2d& c,
                                            const Eigen::Vector2d& start) {
   const int half = 8;
@@ -113,27 +184,34 @@ std::optional<Eigen::Vector2d> track_block(const Image& a, const Image& b, const
       }
     }
   Eigen::Matrix2d A = Eigen::Matrix2d::Zero();
-  for (int it = 0; it < 30; ++it) {
-    Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+  Eigen::Vector2d g0 = Eigen::Vector2d::Zero();
+  for (int it = 0; it < 50; ++it) {
+    Eigen::Matrix<double, 8, 8> H = Eigen::Matrix<double, 8, 8>::Zero();
+    Eigen::Matrix<double, 8, 1> g = Eigen::Matrix<double, 8, 1>::Zero();
     for (const auto& p : pts) {
-      const Eigen::Vector2d q = p + t + A * (p - c);
-      const double e = b.cubic(q.x(), q.y()) - ref(p);
-      const double gx = 0.5 * (b.cubic(q.x() + 1, q.y()) - b.cubic(q.x() - 1, q.y()));
-      const double gy = 0.5 * (b.cubic(q.x(), q.y() + 1) - b.cubic(q.x(), q.y() - 1));
       const Eigen::Vector2d r = p - c;
-      Eigen::Matrix<double, 6, 1> jac;
-      jac << gx, gy, gx * r.x(), gx * r.y(), gy * r.x(), gy * r.y();
+      const Eigen::Vector2d num = t + (Eigen::Matrix2d::Identity() + A) * r;
+      const double den = 1.0 + g0.dot(r);
+      const Eigen::Vector2d q = c + num / den;
+      const double e = b.cubic(q.x(), q.y()) - ref(p);
+      const Eigen::Vector2d grad(0.5 * (b.cubic(q.x() + 1, q.y()) - b.cubic(q.x() - 1, q.y())),
+                                 0.5 * (b.cubic(q.x(), q.y() + 1) - b.cubic(q.x(), q.y() - 1)));
+      Eigen::Matrix<double, 2, 8> dw;
+      const double d2 = den * den;
+      dw << 1 / den, 0, r.x() / den, r.y() / den, 0, 0, -num.x() * r.x() / d2, -num.x() * r.y() / d2,  //
+          0, 1 / den, 0, 0, r.x() / den, r.y() / den, -num.y() * r.x() / d2, -num.y() * r.y() / d2;
+      const Eigen::Matrix<double, 8, 1> jac = (grad.transpose() * dw).transpose();
       H += jac * jac.transpose();
       g += jac * e;
     }
-    const Eigen::Matrix<double, 6, 1> step = H.ldlt().solve(-g);
+    const Eigen::Matrix<double, 8, 1> step = H.ldlt().solve(-g);
     t += step.head<2>();
     A(0, 0) += step(2);
     A(0, 1) += step(3);
     A(1, 0) += step(4);
     A(1, 1) += step(5);
-    if (step.head<2>().norm() < 1e-5) break;
+    g0 += step.tail<2>();
+    if (step.head<2>().norm() < 1e-6) break;
   }
   if (!t.allFinite()) return std::nullopt;
   return t;
@@ -151,39 +229,106 @@ std::optional<Eigen::Vector2d> predict(const CameraModel& cam, const Pose2& pose
 
 struct MotionStats {
   int blocks = 0;
-  double max_err = 0.0;
+  double max_err = 0.0;          ///< whole frame
   double mean_err = 0.0;
+  double max_err_lower = 0.0;    ///< lower half (the evaluated area of the odometry)
+  double mean_err_lower = 0.0;
   double max_motion = 0.0;
 };
 
-/// Tracks every 16x16 macroblock between the renders at pose0 and pose1 and compares
-/// with the model's prediction.
-MotionStats check_motion(FloorRenderer& r, const Pose2& pose0, const Pose2& pose1) {
+/// Block-matches every 16x16 macroblock between the renders at pose0 and pose1 and compares
+/// with the camera model's prediction for the block centre.
+MotionStats check_block_motion(FloorRenderer& r, const Pose2& pose0, const Pose2& pose1) {
   const Image a = render(r, pose0);
   const Image b = render(r, pose1);
   const CameraModel& cam = r.camera();
   MotionStats st;
-  std::vector<double> errs;
+  int lower = 0;
   for (int my = 0; my < a.h / 16; ++my)
     for (int mx = 0; mx < a.w / 16; ++mx) {
       const Eigen::Vector2d c(mx * 16 + 8, my * 16 + 8);
       const auto pred = predict(cam, pose0, pose1, c);
       if (!pred) continue;
-      const Eigen::Vector2d d = *pred - c;
       // The block must stay inside the next frame (with room for the interpolation).
       if (pred->x() < 11 || pred->x() > a.w - 11 || pred->y() < 11 || pred->y() > a.h - 11) continue;
+      const Eigen::Vector2d d = *pred - c;
       const auto t = track_block(a, b, c, d);
       REQUIRE(t);
       const double e = (*t - d).norm();
-      INFO("block centre " << c.transpose() << " predicted " << d.transpose() << " measured " << t->transpose());
-      CHECK(e < 0.15);
-      errs.push_back(e);
+      ++st.blocks;
+      st.mean_err += e;
       st.max_err = std::max(st.max_err, e);
+      if (c.y() > a.h / 2) {
+        ++lower;
+        st.mean_err_lower += e;
+        st.max_err_lower = std::max(st.max_err_lower, e);
+      }
       st.max_motion = std::max(st.max_motion, d.norm());
     }
-  st.blocks = static_cast<int>(errs.size());
-  for (const double e : errs) st.mean_err += e / static_cast<double>(errs.size());
+  st.mean_err /= std::max(1, st.blocks);
+  st.mean_err_lower /= std::max(1, lower);
   return st;
+}
+
+/// One dot under every macroblock centre (as seen from pose0), each a few pixels wide in
+/// the image; checks every dot's image centroid at pose0 and pose1 against the camera
+/// model and the frame-to-frame motion of the floor under each block centre. Dots are
+/// rendered in 9 interleaved groups so that they never overlap.
+void check_dot_motion(const SceneParams& scene, const Pose2& pose0, const Pose2& pose1, double tol_px) {
+  const CameraModel cam(scene.camera);
+  const int mbw = scene.camera.width_px / 16, mbh = scene.camera.height_px / 16;
+  double worst = 0.0, worst_motion = 0.0;
+  int checked = 0;
+  for (int group = 0; group < 9; ++group) {
+    std::vector<DotSurface::Dot> dots;
+    std::vector<Eigen::Vector2d> centres;
+    for (int my = group / 3; my < mbh; my += 3)
+      for (int mx = group % 3; mx < mbw; mx += 3) {
+        const Eigen::Vector2d c(mx * 16 + 8, my * 16 + 8);
+        const auto f = cam.floor_point_robot(c);
+        if (!f) continue;
+        // Floor extent of one pixel across (b) and down (a) the image at c.
+        const Eigen::Vector2d fu = *cam.floor_point_robot(c + Eigen::Vector2d(0.5, 0)) -
+                                   *cam.floor_point_robot(c - Eigen::Vector2d(0.5, 0));
+        const Eigen::Vector2d fv = *cam.floor_point_robot(c + Eigen::Vector2d(0, 0.5)) -
+                                   *cam.floor_point_robot(c - Eigen::Vector2d(0, 0.5));
+        DotSurface::Dot d;
+        d.centre = pose0.transform(*f);
+        d.sigma_a = 1.8 * fv.norm();  // about 1.8 px in the image either way
+        d.sigma_b = 1.8 * fu.norm();
+        d.angle = pose0.yaw_rad + std::atan2(fv.y(), fv.x());
+        dots.push_back(d);
+        centres.push_back(c);
+      }
+    const auto surface = std::make_shared<DotSurface>(dots);
+    FloorRenderer r(scene, surface);
+    const Image a = render(r, pose0);
+    const Image b = render(r, pose1);
+    for (std::size_t k = 0; k < dots.size(); ++k) {
+      const Eigen::Vector2d e0 = expected_centroid(cam, pose0, dots[k]);
+      const Eigen::Vector2d e1 = expected_centroid(cam, pose1, dots[k]);
+      // Whole dot (and the window) inside both frames.
+      if (std::min({e0.x(), e1.x(), e0.y(), e1.y()}) < 12 ||
+          std::max(e0.x(), e1.x()) > scene.camera.width_px - 12 || std::max(e0.y(), e1.y()) > scene.camera.height_px - 12)
+        continue;
+      const Eigen::Vector2d g0 = centroid(a, e0, 10);
+      const Eigen::Vector2d g1 = centroid(b, e1, 10);
+      // The dot's centroid sits where the block centre's floor point projects, up to the
+      // perspective asymmetry of the dot (a few hundredths of a pixel).
+      INFO("block centre " << centres[k].transpose() << ": expected " << e0.transpose() << " -> " << e1.transpose()
+                           << ", rendered " << g0.transpose() << " -> " << g1.transpose());
+      CHECK((g0 - e0).norm() < tol_px);
+      CHECK((g1 - e1).norm() < tol_px);
+      CHECK(((g1 - g0) - (e1 - e0)).norm() < tol_px);
+      CHECK((e0 - centres[k]).norm() < 0.35);
+      worst = std::max({worst, (g0 - e0).norm(), (g1 - e1).norm()});
+      worst_motion = std::max(worst_motion, (e1 - e0).norm());
+      ++checked;
+    }
+  }
+  INFO("dots checked " << checked << ", worst error " << worst << " px, largest motion " << worst_motion << " px");
+  CHECK(checked > 150);
+  CHECK(worst_motion > 4.0);
 }
 
 }  // namespace
@@ -202,40 +347,64 @@ TEST_CASE("A floor dot appears where the camera model projects it", "[sim][rende
       {{-1.0, 2.0, -2.5}, {0.34 + 2.0, 0.35}},  // far
   };
   for (const Case& k : cases) {
+    // A round dot (3 mm): its centroid is the projection of its centre to within the
+    // perspective asymmetry; and a dot sized to 1.8 px against the exact centroid.
     const Eigen::Vector2d world = k.pose.transform(k.dot_robot);
-    FloorRenderer r(scene, std::make_shared<DotSurface>(world.x(), world.y(), 0.003));
-    const Image img = render(r, k.pose);
     const auto expected = cam.project_robot({k.dot_robot.x(), k.dot_robot.y(), 0.0});
     REQUIRE(expected);
-    const Eigen::Vector2d got = centroid(img, *expected, 12);
-    INFO("dot " << k.dot_robot.transpose() << " expected " << expected->transpose() << " got " << got.transpose());
-    CHECK((got - *expected).norm() < 0.05);
+    if (k.dot_robot.x() < 1.5) {
+      FloorRenderer r(scene, std::make_shared<DotSurface>(world.x(), world.y(), 0.003));
+      const Eigen::Vector2d got = centroid(render(r, k.pose), *expected, 12);
+      INFO("dot " << k.dot_robot.transpose() << " expected " << expected->transpose() << " got " << got.transpose());
+      CHECK((got - *expected).norm() < 0.05);
+    }
+    const DotSurface::Dot dot = make_dot(cam, k.pose, k.dot_robot, 0.0, 1.8);
+    FloorRenderer r(scene, std::make_shared<DotSurface>(std::vector<DotSurface::Dot>{dot}));
+    const Eigen::Vector2d exact = expected_centroid(cam, k.pose, dot);
+    const Eigen::Vector2d got = centroid(render(r, k.pose), exact, 10);
+    INFO("dot " << k.dot_robot.transpose() << " exact centroid " << exact.transpose() << " got " << got.transpose());
+    CHECK((got - exact).norm() < 0.01);
+    CHECK((exact - *expected).norm() < 0.35);
   }
 }
 
 TEST_CASE("A pure forward step moves the floor under each macroblock as the geometry predicts",
           "[sim][renderer]") {
   SceneParams scene;
-  FloorRenderer r(scene, make_procedural_surface(SurfaceKind::kCarpet, 5, 512));
   const Pose2 p0{0.1, 0.05, 0.0};
   const Pose2 p1 = integrate_arc(p0, 0.15, 0.0, 0.1);  // 15 cm/s at 10 fps
-  const MotionStats st = check_motion(r, p0, p1);
-  INFO("blocks " << st.blocks << " mean error " << st.mean_err << " max error " << st.max_err);
-  CHECK(st.blocks > 200);
-  CHECK(st.max_motion > 4.0);
-  CHECK(st.mean_err < 0.05);
+  SECTION("a dot under each macroblock centre") { check_dot_motion(scene, p0, p1, 0.01); }
+  SECTION("block matching on a textured floor") {
+    FloorRenderer r(scene, make_procedural_surface(SurfaceKind::kGlossy, 5, 512));
+    const MotionStats st = check_block_motion(r, p0, p1);
+    INFO("blocks " << st.blocks << ", error mean " << st.mean_err << " max " << st.max_err << "; lower half mean "
+                   << st.mean_err_lower << " max " << st.max_err_lower);
+    CHECK(st.blocks > 200);
+    CHECK(st.max_motion > 4.0);
+    CHECK(st.mean_err_lower < 0.05);
+    CHECK(st.max_err_lower < 0.12);
+    CHECK(st.mean_err < 0.06);
+    CHECK(st.max_err < 0.4);
+  }
 }
 
 TEST_CASE("A pure turn moves the floor under each macroblock as the geometry predicts", "[sim][renderer]") {
   SceneParams scene;
-  FloorRenderer r(scene, make_procedural_surface(SurfaceKind::kCarpet, 6, 512));
   const Pose2 p0{-0.2, 0.3, 0.5};
   const Pose2 p1 = integrate_arc(p0, 0.0, 10.0 * std::numbers::pi / 180.0, 0.1);  // 10 deg/s at 10 fps
-  const MotionStats st = check_motion(r, p0, p1);
-  INFO("blocks " << st.blocks << " mean error " << st.mean_err << " max error " << st.max_err);
-  CHECK(st.blocks > 200);
-  CHECK(st.max_motion > 8.0);
-  CHECK(st.mean_err < 0.05);
+  SECTION("a dot under each macroblock centre") { check_dot_motion(scene, p0, p1, 0.01); }
+  SECTION("block matching on a textured floor") {
+    FloorRenderer r(scene, make_procedural_surface(SurfaceKind::kGlossy, 6, 512));
+    const MotionStats st = check_block_motion(r, p0, p1);
+    INFO("blocks " << st.blocks << ", error mean " << st.mean_err << " max " << st.max_err << "; lower half mean "
+                   << st.mean_err_lower << " max " << st.max_err_lower);
+    CHECK(st.blocks > 200);
+    CHECK(st.max_motion > 8.0);
+    CHECK(st.mean_err_lower < 0.05);
+    CHECK(st.max_err_lower < 0.12);
+    CHECK(st.mean_err < 0.06);
+    CHECK(st.max_err < 0.4);
+  }
 }
 
 TEST_CASE("A floor edge to a void appears where the camera model projects the edge line", "[sim][renderer]") {
@@ -275,18 +444,31 @@ TEST_CASE("Beyond a drop edge the lower floor is seen through exact ray-plane in
   edge.drop_m = 0.25;
   scene.edge = edge;
   const CameraModel cam(scene.camera);
-  // A dot beyond the edge lies on the lower floor (z = -drop) ...
-  const Eigen::Vector3d low(0.34 + 0.8 + 0.4, -0.05, -0.25);
+  // Rays that pass over the edge (camera 0.31 m up, edge 0.8 m out) land on the lower
+  // floor 0.25 m down beyond 0.8 (0.31 + 0.25) / 0.31 = 1.445 m from the camera's foot.
+  // A dot there lies on the lower floor (z = -drop) ...
+  const Eigen::Vector3d low(0.34 + 1.8, -0.05, -0.25);
   {
-    FloorRenderer r(scene, std::make_shared<DotSurface>(low.x(), low.y(), 0.004));
+    const DotSurface::Dot dot = make_dot(cam, {}, low.head<2>(), low.z(), 1.8);
+    FloorRenderer r(scene, std::make_shared<DotSurface>(std::vector<DotSurface::Dot>{dot}));
     const Image img = render(r, {});
-    const auto expected = cam.project_robot(low);
-    REQUIRE(expected);
-    const Eigen::Vector2d got = centroid(img, *expected, 10);
-    INFO("expected " << expected->transpose() << " got " << got.transpose());
-    CHECK((got - *expected).norm() < 0.05);
+    const Eigen::Vector2d exact = expected_centroid(cam, {}, dot, low.z());
+    const Eigen::Vector2d got = centroid(img, exact, 10);
+    INFO("expected " << exact.transpose() << " got " << got.transpose());
+    CHECK((got - exact).norm() < 0.01);
+    CHECK((exact - *cam.project_robot(low)).norm() < 0.1);
     // ... and is not where the same floor point would be at z = 0.
     CHECK((got - *cam.project_robot({low.x(), low.y(), 0.0})).norm() > 10.0);
+  }
+  // A dot on the lower floor closer than 1.445 m is hidden under the edge: where it would
+  // project, the upper floor is seen.
+  {
+    const Eigen::Vector3d hidden(0.34 + 1.2, 0.0, -0.25);
+    const DotSurface::Dot dot = make_dot(cam, {}, hidden.head<2>(), hidden.z(), 1.8);
+    FloorRenderer r(scene, std::make_shared<DotSurface>(std::vector<DotSurface::Dot>{dot}));
+    const Image img = render(r, {});
+    const Eigen::Vector2d at = *cam.project_robot(hidden);
+    CHECK(img.at(static_cast<int>(at.x()), static_cast<int>(at.y())) == Approx(DotSurface::kBackground).margin(1e-6));
   }
   // A dot before the edge stays on the upper floor.
   const Eigen::Vector3d high(0.34 + 0.8 - 0.15, 0.04, 0.0);

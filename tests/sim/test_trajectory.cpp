@@ -49,12 +49,13 @@ TEST_CASE("integrate_arc: straight lines, turns on the spot and w -> 0 are exact
   CHECK(spin.x_m == 0.2);
   CHECK(spin.y_m == 0.1);
   CHECK(spin.yaw_rad == Approx(3.0));
-  // Across the series/closed-form switch the pose is continuous to rounding.
-  const Pose2 a = integrate_arc({}, 0.2, 0.99e-4, 2.0);
-  const Pose2 b = integrate_arc({}, 0.2, 1.01e-4, 2.0);
-  CHECK(std::abs(a.x_m - b.x_m) < 1e-9);
-  CHECK(std::abs(a.y_m - b.y_m) < 1e-9);
-  CHECK(a.y_m == Approx(0.2 / 0.99e-4 * (1.0 - std::cos(0.99e-4 * 2.0))).epsilon(1e-9));
+  // Either side of the series/closed-form switch (|w dt / 2| = 1e-4) the arc is exact:
+  // y = v/w (1 - cos(w t)) = 2 v/w sin^2(w t / 2), written without cancellation.
+  for (const double w : {0.99e-4, 1.01e-4, 1e-7}) {
+    const Pose2 a = integrate_arc({}, 0.2, w, 2.0);
+    CHECK(a.x_m == Approx(0.2 / w * std::sin(w * 2.0)).epsilon(1e-14));
+    CHECK(a.y_m == Approx(2 * 0.2 / w * std::pow(std::sin(w * 1.0), 2)).epsilon(1e-12));
+  }
 }
 
 TEST_CASE("integrating in steps equals integrating at once", "[sim][trajectory]") {

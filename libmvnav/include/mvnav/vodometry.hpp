@@ -68,7 +68,8 @@ struct VOdometryParams {
   double threshold_px = 50.0;       ///< outlier gate half-width around the mean hit point, px (> 0)
   int min_valid_blocks = 35;        ///< fewer winner votes / kept vectors than this -> STOP (>= 1)
   /// Evaluated area: vectors whose block centre row v satisfies v >= eval_top_fraction * H
-  /// (default: the lower half of the image, [0, 1)).
+  /// (default: the lower half of the image, [0, 1)). At 320x240 the default keeps the 8 MB
+  /// rows centred at v = 120..232, the thesis' "active portion" (also the precipice bands).
   double eval_top_fraction = 0.5;
   RobustFilter filter = RobustFilter::kMean;  ///< filter per MB row and over the rows
   /// Drop vectors whose reference block (w x h around the reference position) extends past

@@ -1,0 +1,470 @@
+// mvnav-sim: renders what the thesis camera sees of a flat textured floor while the robot
+// drives, encodes it (mvnav::av::MvEncoder) and writes the exact ground truth.
+// Parsing and wiring only; the simulator is mvnav::sim.
+#include "camera_options.hpp"
+#include "cli_common.hpp"
+#include "field_input.hpp"
+
+#include "mvnav/av/ffmpeg_log.hpp"
+#include "mvnav/av/image_io.hpp"
+#include "mvnav/av/mv_encoder.hpp"
+#include "mvnav/error.hpp"
+#include "mvnav/mv_log.hpp"
+#include "mvnav/sim/procedural.hpp"
+#include "mvnav/sim/simulator.hpp"
+#include "mvnav/version.hpp"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+using mvnav::ConfigError;
+using mvnav::tools::parse_double;
+using mvnav::tools::split_commas;
+
+struct Options {
+  std::vector<std::string> segments;
+  double still_before_s = 0.5;
+  double still_after_s = 0.5;
+  std::string output;
+  std::string truth;
+  std::string mv_log;
+  std::string frames_dir;
+  std::string codec = "mpeg4";
+  int quality = 0;
+  int gop = 0;
+  std::string size = "320x240";
+  double fps = 10.0;
+  mvnav::tools::CameraFlags camera;
+  std::string surface = "carpet";
+  std::string texture;
+  double texel_cm = 0.3;
+  int surface_size_px = 2048;
+  std::vector<std::string> rects;
+  std::optional<double> edge_distance_cm;
+  double edge_angle_deg = 0.0;
+  std::string edge_kind = "drop";
+  double edge_drop_cm = 20.0;
+  double noise_sigma = 0.0;
+  double exposure = 0.0;
+  int blur_subframes = 6;
+  double flicker = 0.0;
+  std::string glare;
+  int supersample = 2;
+  std::uint64_t seed = 1;
+  bool quiet = false;
+};
+
+/// Numbers of a comma-separated flag value, with its flag and field names in every error.
+std::vector<double> parse_fields(const std::string& flag, const std::string& text, const std::vector<std::string>& names,
+                                 std::size_t required) {
+  const std::vector<std::string> parts = split_commas(text);
+  std::string expected;
+  for (std::size_t i = 0; i < names.size(); ++i)
+    expected += (i ? "," : "") + (i < required ? names[i] : "[" + names[i] + "]");
+  if (parts.size() < required || parts.size() > names.size())
+    throw ConfigError(fmt::format("{} '{}': expected {} ({} comma-separated number{}), got {} field{}", flag, text,
+                                  expected, required == names.size() ? fmt::format("{}", required)
+                                                                     : fmt::format("{} to {}", required, names.size()),
+                                  names.size() == 1 ? "" : "s", parts.size(), parts.size() == 1 ? "" : "s"));
+  std::vector<double> v;
+  for (std::size_t i = 0; i < parts.size(); ++i)
+    v.push_back(parse_double(parts[i], fmt::format("{} '{}': {} (field {} of {})", flag, text, names[i], i + 1, expected)));
+  return v;
+}
+
+mvnav::sim::Segment parse_segment(const std::string& text) {
+  const auto v = parse_fields("--segment", text, {"V_CM_S", "W_DEG_S", "SECONDS"}, 3);
+  if (!(v[2] > 0.0))
+    throw ConfigError(fmt::format("--segment '{}': SECONDS must be a positive duration, got {}", text, v[2]));
+  if (std::abs(v[0]) > 1000.0)
+    throw ConfigError(fmt::format("--segment '{}': V_CM_S must be within +-1000 cm/s, got {}", text, v[0]));
+  if (std::abs(v[1]) > 3600.0)
+    throw ConfigError(fmt::format("--segment '{}': W_DEG_S must be within +-3600 deg/s, got {}", text, v[1]));
+  return {v[0] / 100.0, mvnav::deg_to_rad(v[1]), v[2]};
+}
+
+mvnav::sim::FloorRect parse_rect(const std::string& text) {
+  const auto v = parse_fields("--rect", text, {"X_CM", "Y_CM", "LENGTH_CM", "WIDTH_CM", "ANGLE_DEG", "GREY"}, 4);
+  if (!(v[2] > 0.0 && v[3] > 0.0))
+    throw ConfigError(fmt::format("--rect '{}': LENGTH_CM and WIDTH_CM must be positive", text));
+  mvnav::sim::FloorRect r;
+  r.center_x_m = v[0] / 100.0;
+  r.center_y_m = v[1] / 100.0;
+  r.length_m = v[2] / 100.0;
+  r.width_m = v[3] / 100.0;
+  if (v.size() > 4) r.angle_rad = mvnav::deg_to_rad(v[4]);
+  if (v.size() > 5) {
+    if (!(v[5] >= 0.0 && v[5] <= 255.0))
+      throw ConfigError(fmt::format("--rect '{}': GREY must be a grey level 0..255, got {}", text, v[5]));
+    r.reflectance = static_cast<float>(v[5] / 255.0);
+  }
+  return r;
+}
+
+mvnav::sim::GlareSpot parse_glare(const std::string& text) {
+  const auto v = parse_fields("--glare", text, {"U_PX", "V_PX", "RADIUS_PX", "STRENGTH"}, 4);
+  if (!(v[2] > 0.0)) throw ConfigError(fmt::format("--glare '{}': RADIUS_PX must be positive, got {}", text, v[2]));
+  if (!(v[3] >= 0.0 && v[3] <= 1000.0))
+    throw ConfigError(fmt::format("--glare '{}': STRENGTH must be 0..1000 grey levels, got {}", text, v[3]));
+  return {v[0], v[1], v[2], v[3]};
+}
+
+std::pair<int, int> parse_size(const std::string& text) {
+  const auto x = text.find_first_of("xX");
+  auto bad = [&] { return ConfigError(fmt::format("--size '{}': expected WxH in pixels, e.g. 320x240", text)); };
+  if (x == std::string::npos) throw bad();
+  double w = 0, h = 0;
+  try {
+    w = parse_double(text.substr(0, x), "--size width");
+    h = parse_double(text.substr(x + 1), "--size height");
+  } catch (const ConfigError&) {
+    throw bad();
+  }
+  if (w != std::floor(w) || h != std::floor(h) || w < 16 || h < 16 || w > 4096 || h > 4096)
+    throw ConfigError(fmt::format("--size '{}': width and height must be whole numbers of pixels in 16..4096", text));
+  return {static_cast<int>(w), static_cast<int>(h)};
+}
+
+/// The floor surface from --texture or --surface. Texture problems name the flag and file.
+std::shared_ptr<const mvnav::sim::Surface> make_surface(const Options& opt) {
+  if (!opt.texture.empty()) {
+    if (!(opt.texel_cm > 0.0 && opt.texel_cm <= 100.0))
+      throw ConfigError(fmt::format("--texel-cm {}: expected a texel size in (0, 100] cm", opt.texel_cm));
+    std::error_code ec;
+    if (!fs::exists(opt.texture, ec))
+      throw mvnav::IoError(fmt::format("--texture '{}': no such file (expected a PNG image)", opt.texture));
+    if (fs::is_directory(opt.texture, ec))
+      throw mvnav::IoError(fmt::format("--texture '{}': is a directory (expected a PNG image)", opt.texture));
+    mvnav::GrayImage img;
+    try {
+      img = mvnav::av::read_image_gray(opt.texture);
+    } catch (const mvnav::FormatError& e) {
+      throw mvnav::FormatError(fmt::format("--texture '{}': not a readable image (expected a PNG): {}", opt.texture,
+                                           e.what()));
+    } catch (const mvnav::Error& e) {
+      throw mvnav::IoError(fmt::format("--texture '{}': cannot read it: {}", opt.texture, e.what()));
+    }
+    return mvnav::sim::make_image_surface(img, opt.texel_cm / 100.0);
+  }
+  const auto kind = mvnav::sim::surface_kind_from_string(opt.surface);
+  if (!kind) throw ConfigError(fmt::format("--surface '{}': expected carpet, tiles, glossy or paper", opt.surface));
+  return mvnav::sim::make_procedural_surface(*kind, opt.seed, opt.surface_size_px);
+}
+
+/// A video file written under a temporary name (same extension, so the container is the
+/// same) and renamed on commit(); removed if never committed.
+class PendingVideo {
+ public:
+  explicit PendingVideo(const std::string& path) : path_(path) {
+    if (path_.empty()) return;
+    const fs::path p(path_);
+    temp_ = (p.parent_path() / fs::path(p.stem().string() + fmt::format(".part{}", ::getpid()) + p.extension().string()))
+                .string();
+  }
+  ~PendingVideo() {
+    if (!temp_.empty() && !committed_) std::remove(temp_.c_str());
+  }
+  PendingVideo(const PendingVideo&) = delete;
+  PendingVideo& operator=(const PendingVideo&) = delete;
+  [[nodiscard]] const std::string& temp_path() const noexcept { return temp_; }
+  void commit() {
+    if (temp_.empty() || committed_) return;
+    if (std::rename(temp_.c_str(), path_.c_str()) != 0)
+      throw mvnav::IoError(fmt::format("--output '{}': cannot create the file", path_));
+    committed_ = true;
+  }
+
+ private:
+  std::string path_;
+  std::string temp_;
+  bool committed_ = false;
+};
+
+void check_output_dir(const std::string& flag, const std::string& path) {
+  if (path.empty() || path == "-") return;
+  const fs::path dir = fs::path(path).parent_path();
+  std::error_code ec;
+  if (!dir.empty() && !fs::is_directory(dir, ec))
+    throw mvnav::IoError(fmt::format("{} '{}': directory '{}' does not exist", flag, path, dir.string()));
+}
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+int run(const Options& opt) {
+  using Clock = std::chrono::steady_clock;
+  // Everything the command line can get wrong is checked before any output is started.
+  std::vector<mvnav::sim::Segment> segments;
+  for (const std::string& s : opt.segments) segments.push_back(parse_segment(s));
+  const auto [width, height] = parse_size(opt.size);
+  if (!(opt.fps > 0.0 && opt.fps <= 1000.0)) throw ConfigError(fmt::format("--fps {}: expected (0, 1000] Hz", opt.fps));
+  mvnav::sim::SimParams params;
+  params.frame_rate_hz = opt.fps;
+  params.seed = opt.seed;
+  params.scene.camera = opt.camera.to_setup(width, height);
+  params.scene.quality.samples_u = opt.supersample;
+  params.scene.quality.max_samples_v = 4 * opt.supersample;
+  for (const std::string& r : opt.rects) params.scene.rects.push_back(parse_rect(r));
+  if (opt.edge_distance_cm) {
+    mvnav::sim::FloorEdge e;
+    e.distance_m = *opt.edge_distance_cm / 100.0;
+    e.angle_rad = mvnav::deg_to_rad(opt.edge_angle_deg);
+    e.kind = opt.edge_kind == "void"    ? mvnav::sim::EdgeKind::kVoid
+             : opt.edge_kind == "paper" ? mvnav::sim::EdgeKind::kPaper
+                                        : mvnav::sim::EdgeKind::kDrop;
+    if (!(opt.edge_drop_cm > 0.0 && opt.edge_drop_cm <= 1e4))
+      throw ConfigError(fmt::format("--edge-drop-cm {}: expected a positive depth in cm", opt.edge_drop_cm));
+    e.drop_m = opt.edge_drop_cm / 100.0;
+    params.scene.edge = e;
+  }
+  params.sensor.noise_sigma_levels = opt.noise_sigma;
+  params.sensor.exposure_fraction = opt.exposure;
+  params.sensor.blur_subframes = opt.blur_subframes;
+  params.sensor.flicker_amplitude = opt.flicker;
+  if (!opt.glare.empty()) params.sensor.glare = parse_glare(opt.glare);
+  params.validate();
+  const mvnav::sim::Trajectory trajectory(std::move(segments), opt.still_before_s, opt.still_after_s);
+  const std::int64_t frames = trajectory.frame_count(opt.fps);
+  if (frames > 1'000'000)
+    throw ConfigError(fmt::format("the run would take {} frames ({:.0f} s at {} fps); at most 1000000", frames,
+                                  trajectory.duration_s(), opt.fps));
+  check_output_dir("--output", opt.output);
+  check_output_dir("--truth", opt.truth);
+  check_output_dir("--mv-log", opt.mv_log);
+  if (!opt.frames_dir.empty()) {
+    std::error_code ec;
+    if (!fs::is_directory(opt.frames_dir, ec))
+      throw mvnav::IoError(fmt::format("--frames-dir '{}': not an existing directory", opt.frames_dir));
+  }
+
+  const auto t_setup = Clock::now();
+  const auto surface = make_surface(opt);
+  const double surface_ms = ms_since(t_setup);
+  const auto t_tables = Clock::now();
+  mvnav::sim::Simulator sim(params, trajectory, surface);
+  const double tables_ms = ms_since(t_tables);
+
+  // Outputs.
+  PendingVideo video(opt.output);
+  std::optional<mvnav::av::MvEncoder> encoder;
+  if (!opt.output.empty() || !opt.mv_log.empty()) {
+    mvnav::av::EncoderOptions eo;
+    eo.codec = opt.codec;
+    eo.width_px = width;
+    eo.height_px = height;
+    eo.frame_rate_hz = opt.fps;
+    eo.quality = opt.quality;
+    eo.gop_frames = opt.gop;
+    eo.output_path = video.temp_path();
+    encoder.emplace(eo);
+  }
+  mvnav::tools::OutputFile truth_file(opt.truth);
+  mvnav::tools::OutputFile mv_file(opt.mv_log);
+  std::optional<mvnav::MvLogWriter> mv_writer;
+  if (mv_file.active()) mv_writer.emplace(mv_file.stream());
+  const bool with_edge = params.scene.edge.has_value();
+  if (truth_file.active()) truth_file.stream() << mvnav::sim::truth_csv_header(with_edge) << '\n';
+
+  mvnav::tools::ProgressLine progress(!opt.quiet && mvnav::tools::stderr_is_terminal());
+  mvnav::GrayImage frame;
+  mvnav::MotionField field;
+  double render_ms = 0.0, encode_ms = 0.0;
+  const auto t_run = Clock::now();
+  for (std::int64_t i = 0; i < frames; ++i) {
+    const auto t0 = Clock::now();
+    sim.render(i, frame);
+    render_ms += ms_since(t0);
+    if (encoder) {
+      const auto t1 = Clock::now();
+      encoder->encode(frame.view(), field);
+      encode_ms += ms_since(t1);
+      if (mv_writer) mv_writer->write(field);
+    }
+    if (truth_file.active()) truth_file.stream() << mvnav::sim::format_truth_row(sim.truth(i), with_edge) << '\n';
+    if (!opt.frames_dir.empty())
+      mvnav::av::write_png_gray((fs::path(opt.frames_dir) / fmt::format("frame_{:05d}.png", i)).string(), frame);
+    progress.update(i + 1, frames);
+  }
+  if (encoder) {
+    const auto t1 = Clock::now();
+    encoder->finish();
+    encode_ms += ms_since(t1);
+  }
+  progress.finish();
+  const double total_ms = ms_since(t_run);
+  video.commit();
+  truth_file.commit();
+  mv_file.commit();
+
+  if (!opt.quiet) {
+    const double n = static_cast<double>(frames);
+    fmt::print(stderr,
+               "mvnav-sim: {} frames {}x{} at {} fps, {:.2f} s of driving; floor {} ({:.0f} ms to build), "
+               "{:.1f} samples/px ({:.0f} ms tables)\n",
+               frames, width, height, opt.fps, trajectory.duration_s(),
+               opt.texture.empty() ? opt.surface : "'" + opt.texture + "'", surface_ms,
+               static_cast<double>(sim.renderer().sample_count()) / (static_cast<double>(width) * height), tables_ms);
+    fmt::print(stderr, "mvnav-sim: render {:.2f} ms/frame ({:.0f} frames/s)", render_ms / n, 1000.0 * n / render_ms);
+    if (encoder)
+      fmt::print(stderr, ", encode+decode ({}) {:.2f} ms/frame, {:.1f} kB", encoder->encoder_name(), encode_ms / n,
+                 static_cast<double>(encoder->bytes_encoded()) / 1000.0);
+    fmt::print(stderr, "; overall {:.0f} frames/s\n", 1000.0 * n / total_ms);
+  }
+  return mvnav::tools::kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  mvnav::av::set_ffmpeg_log_quiet(true);
+  CLI::App app{
+      "mvnav-sim: renders what the thesis camera sees of a flat textured floor while the robot drives, encodes it "
+      "and writes the exact ground truth.\n"
+      "The robot stands still for --still-before-s, drives each --segment in order (constant velocity, exact "
+      "circular arcs), then stands still for --still-after-s. Frame i is taken at i / fps.\n"
+      "Rendering is exact ray-plane intersection per sample, box-filtered pixels with filtered (mip-mapped) "
+      "texture; see mvnav/sim/renderer.hpp. A summary (frames, render and encode ms/frame, frames/s) goes to "
+      "stderr at the end.\n"
+      "Example: mvnav-sim --segment 10,0,10 --output run.mp4 --truth run.csv",
+      "mvnav-sim"};
+  app.set_version_flag("--version", MVNAV_VERSION_STRING);
+  app.set_config("--config", "", "setup file (TOML: key = value per flag, e.g. height-cm = 31)");
+  app.allow_config_extras(false);
+  Options opt;
+
+  const char* traj = "Trajectory";
+  app.add_option("--segment", opt.segments,
+                 "drive at V_CM_S (forward cm/s, negative = backward) and W_DEG_S (turn rate, degrees/s, "
+                 "counter-clockwise = left positive) for SECONDS (> 0); repeatable, driven in order")
+      ->type_name("V_CM_S,W_DEG_S,SECONDS")
+      ->allow_extra_args(false)
+      ->group(traj);
+  app.add_option("--still-before-s", opt.still_before_s, "standing still before the first segment, s (>= 0)")
+      ->capture_default_str()
+      ->group(traj);
+  app.add_option("--still-after-s", opt.still_after_s, "standing still after the last segment, s (>= 0)")
+      ->capture_default_str()
+      ->group(traj);
+
+  const char* out = "Output";
+  app.add_option("-o,--output", opt.output,
+                 "encoded video, written through the encoder (container from the extension: .mp4, .mkv, .avi, "
+                 ".m4v, .h264 ...); written under a temporary name and renamed when complete")
+      ->group(out);
+  app.add_option("--truth", opt.truth,
+                 "ground-truth CSV, one row per frame: frame,time_s,x_cm,y_cm,yaw_deg of the rotation centre in the "
+                 "start frame (x forward, y left, yaw counter-clockwise, continuous: not wrapped), plus "
+                 "edge_dist_cm with --edge-distance-cm: signed perpendicular distance from the camera's foot point "
+                 "to the edge line, positive while the edge is ahead")
+      ->group(out);
+  app.add_option("--mv-log", opt.mv_log, "also write the decoded motion vectors of every frame (mv_log.hpp format)")
+      ->group(out);
+  app.add_option("--frames-dir", opt.frames_dir, "also write every rendered frame as DIR/frame_NNNNN.png")->group(out);
+  app.add_option("--codec", opt.codec, "video codec: mpeg4 (quarter-pel), h264 = libx264, mpeg2video, h263")
+      ->check(CLI::IsMember({"mpeg4", "h264", "libx264", "mpeg2video", "h263"}))
+      ->capture_default_str()
+      ->group(out);
+  app.add_option("--quality", opt.quality, "quantiser: 0 = codec default; mpeg4/mpeg2video/h263 qscale 1..31, "
+                                           "libx264 crf 0..51 (lower = better)")
+      ->check(CLI::Range(0, 51))
+      ->capture_default_str()
+      ->group(out);
+  app.add_option("--gop", opt.gop, "frames between I-frames (0 = one I-frame at the start only)")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str()
+      ->group(out);
+
+  const char* cam = "Camera setup";
+  app.add_option("--size", opt.size, "frame size, pixels")->type_name("WxH")->capture_default_str()->group(cam);
+  app.add_option("--fps", opt.fps, "frame rate, frames per second")->capture_default_str()->group(cam);
+  mvnav::tools::add_camera_flags(app, opt.camera);
+  app.add_option("--supersample", opt.supersample,
+                 "samples across each pixel (1..8; down a pixel they follow the floor footprint's anisotropy, up to "
+                 "4x this); 2 is alias-free, 4 is sharper and twice as slow")
+      ->check(CLI::Range(1, 8))
+      ->capture_default_str()
+      ->group(cam);
+
+  const char* floor = "Floor";
+  auto* surface_opt =
+      app.add_option("--surface", opt.surface,
+                     "procedural floor: carpet (fine multi-octave noise), tiles (30 cm tiles, dark grout lines, "
+                     "little texture), glossy (low contrast), paper (plain white, textureless)")
+          ->check(CLI::IsMember({"carpet", "tiles", "glossy", "paper"}))
+          ->capture_default_str()
+          ->group(floor);
+  app.add_option("--texture", opt.texture,
+                 "floor photograph (PNG, read with libavcodec; converted to grey), tiled over the floor; image "
+                 "columns run along the start heading")
+      ->excludes(surface_opt)
+      ->group(floor);
+  app.add_option("--texel-cm", opt.texel_cm, "size of one --texture pixel on the floor, cm")
+      ->capture_default_str()
+      ->group(floor);
+  app.add_option("--surface-size-px", opt.surface_size_px,
+                 "procedural texture size (power of two; period = size x about 1 mm); smaller builds faster")
+      ->check(CLI::IsMember({64, 128, 256, 512, 1024, 2048, 4096}))
+      ->capture_default_str()
+      ->group(floor);
+  app.add_option("--rect", opt.rects,
+                 "textureless rectangle on the floor, start frame: centre X_CM,Y_CM, sides LENGTH_CM (along its "
+                 "ANGLE_DEG, default 0 = the start heading) and WIDTH_CM, uniform GREY level (default 153); repeatable")
+      ->type_name("X_CM,Y_CM,LENGTH_CM,WIDTH_CM[,ANGLE_DEG[,GREY]]")
+      ->allow_extra_args(false)
+      ->group(floor);
+  app.add_option("--edge-distance-cm", opt.edge_distance_cm,
+                 "adds a straight floor edge (precipice) this far ahead of the camera's start foot point, measured "
+                 "perpendicular to the edge")
+      ->group(floor);
+  app.add_option("--edge-angle-deg", opt.edge_angle_deg,
+                 "direction of the edge's normal from the start heading, counter-clockwise; 0 = the edge crosses the "
+                 "path at right angles, 40 = the thesis' side approach")
+      ->capture_default_str()
+      ->group(floor);
+  app.add_option("--edge-kind", opt.edge_kind,
+                 "beyond the edge: drop (a lower floor --edge-drop-cm down, same surface), void (black), paper "
+                 "(white paper at floor level, the thesis' simulated precipice)")
+      ->check(CLI::IsMember({"drop", "void", "paper"}))
+      ->capture_default_str()
+      ->group(floor);
+  app.add_option("--edge-drop-cm", opt.edge_drop_cm, "depth of the lower floor for --edge-kind drop, cm")
+      ->capture_default_str()
+      ->group(floor);
+
+  const char* sensor = "Sensor";
+  app.add_option("--noise-sigma", opt.noise_sigma, "Gaussian sensor noise, standard deviation in grey levels (0..64)")
+      ->capture_default_str()
+      ->group(sensor);
+  app.add_option("--exposure", opt.exposure,
+                 "exposure time as a fraction of the frame interval (0..1), centred on the frame time: motion blur")
+      ->capture_default_str()
+      ->group(sensor);
+  app.add_option("--blur-subframes", opt.blur_subframes, "poses averaged over the exposure (2..64)")
+      ->capture_default_str()
+      ->group(sensor);
+  app.add_option("--flicker", opt.flicker,
+                 "brightness flicker: each frame's gain drawn uniformly from [1 - A, 1 + A] (0..0.9)")
+      ->capture_default_str()
+      ->group(sensor);
+  app.add_option("--glare", opt.glare,
+                 "camera-fixed glare spot: Gaussian blob at pixel U_PX,V_PX with sigma RADIUS_PX, STRENGTH grey levels "
+                 "at its centre")
+      ->type_name("U_PX,V_PX,RADIUS_PX,STRENGTH")
+      ->group(sensor);
+  app.add_option("--seed", opt.seed, "random seed (procedural floor, noise, flicker)")->capture_default_str();
+  app.add_flag("-q,--quiet", opt.quiet, "no summary on stderr");
+
+  return mvnav::tools::run_tool(app, argc, argv, [&] { return run(opt); });
+}
