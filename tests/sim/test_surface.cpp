@@ -165,13 +165,31 @@ TEST_CASE("MipTexture and surfaces refuse bad arguments", "[sim][surface]") {
   CHECK_THROWS_AS(make_tile_surface(tp, 1), mvnav::ConfigError);
 }
 
-TEST_CASE("An image surface maps grey 255 to reflectance 1 and tiles the floor", "[sim][surface]") {
+TEST_CASE("An image surface maps grey 255 to reflectance 1, centred on the origin, tiled or mirrored",
+          "[sim][surface]") {
   mvnav::GrayImage img(16, 8, 0);
-  for (int i = 0; i < 16; ++i) img.at(i, 3) = 255;
-  const auto s = make_image_surface(img, 0.01);
-  CHECK(s->sample(0.055f, 0.035f, 0.0f) == Approx(1.0f).margin(1e-4));
-  CHECK(s->sample(0.055f, 0.055f, 0.0f) == Approx(0.0f).margin(1e-4));
-  CHECK(s->sample(0.055f + 0.16f, 0.035f - 0.08f, 0.0f) == Approx(1.0f).margin(1e-4));
+  for (int i = 0; i < 16; ++i) img.at(i, 3) = 255;  // row 3 white: world y in [-0.01, 0)
+  img.at(2, 6) = 100;                                // one texel: world x in [-0.06, -0.05), y in [0.02, 0.03)
+  const auto rep = make_image_surface(img, 0.01, Tiling::kRepeat);
+  CHECK(rep->sample(0.003f, -0.005f, 0.0f) == Approx(1.0f).margin(1e-4));
+  CHECK(rep->sample(0.003f, 0.005f, 0.0f) == Approx(0.0f).margin(1e-4));
+  CHECK(rep->sample(0.003f + 0.16f, -0.005f - 0.08f, 0.0f) == Approx(1.0f).margin(1e-4));
+  CHECK(rep->sample(-0.055f, 0.025f, 0.0f) == Approx(100.0f / 255.0f).margin(1e-4));
+  const auto mir = make_image_surface(img, 0.01);  // mirrored by default: period 0.32 x 0.16
+  CHECK(mir->sample(-0.055f, 0.025f, 0.0f) == Approx(100.0f / 255.0f).margin(1e-4));
+  CHECK(mir->sample(-0.055f + 0.32f, 0.025f + 0.16f, 0.0f) == Approx(100.0f / 255.0f).margin(1e-4));
+  // The mirrored copy to the right: texel 2 of the first copy reappears as texel 2*16-1-2 = 29.
+  CHECK(mir->sample(-0.08f + 0.295f, 0.025f, 0.0f) == Approx(100.0f / 255.0f).margin(1e-4));
+  CHECK(mir->sample(-0.055f + 0.16f, 0.025f, 0.0f) == Approx(0.0f).margin(1e-4));
+}
+
+TEST_CASE("MipTexture: the origin shifts the pattern", "[sim][surface]") {
+  const std::vector<float> img = random_image(32, 32, 9);
+  const MipTexture a(32, 32, img, 0.01);
+  const MipTexture b(32, 32, img, 0.01, -0.123, 0.456);
+  for (const float x : {0.0f, 0.05f, -0.3f})
+    for (const float y : {0.0f, 0.07f})
+      CHECK(b.sample_lod(x, y, 0.5f) == Approx(a.sample_lod(x + 0.123f, y - 0.456f, 0.5f)).margin(1e-4));
 }
 
 TEST_CASE("Procedural surfaces are deterministic from the seed and have the documented statistics",

@@ -55,6 +55,7 @@ struct Options {
   double edge_angle_deg = 0.0;
   std::string edge_kind = "drop";
   double edge_drop_cm = 20.0;
+  double edge_lower_gain = 1.0;
   double noise_sigma = 0.0;
   double exposure = 0.0;
   int blur_subframes = 6;
@@ -208,6 +209,8 @@ int run(const Options& opt) {
   // Everything the command line can get wrong is checked before any output is started.
   std::vector<mvnav::sim::Segment> segments;
   for (const std::string& s : opt.segments) segments.push_back(parse_segment(s));
+  for (const auto& [flag, v] : {std::pair{"--still-before-s", opt.still_before_s}, {"--still-after-s", opt.still_after_s}})
+    if (!(v >= 0.0 && v <= 1e5)) throw ConfigError(fmt::format("{} {}: expected a time >= 0 s", flag, v));
   const auto [width, height] = parse_size(opt.size);
   if (!(opt.fps > 0.0 && opt.fps <= 1000.0)) throw ConfigError(fmt::format("--fps {}: expected (0, 1000] Hz", opt.fps));
   mvnav::sim::SimParams params;
@@ -227,6 +230,9 @@ int run(const Options& opt) {
     if (!(opt.edge_drop_cm > 0.0 && opt.edge_drop_cm <= 1e4))
       throw ConfigError(fmt::format("--edge-drop-cm {}: expected a positive depth in cm", opt.edge_drop_cm));
     e.drop_m = opt.edge_drop_cm / 100.0;
+    if (!(opt.edge_lower_gain >= 0.0 && opt.edge_lower_gain <= 1.0))
+      throw ConfigError(fmt::format("--edge-lower-gain {}: expected a brightness factor in [0, 1]", opt.edge_lower_gain));
+    e.lower_gain = static_cast<float>(opt.edge_lower_gain);
     params.scene.edge = e;
   }
   params.sensor.noise_sigma_levels = opt.noise_sigma;
@@ -440,6 +446,11 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->group(floor);
   app.add_option("--edge-drop-cm", opt.edge_drop_cm, "depth of the lower floor for --edge-kind drop, cm")
+      ->capture_default_str()
+      ->group(floor);
+  app.add_option("--edge-lower-gain", opt.edge_lower_gain,
+                 "brightness factor of the lower floor (0..1; 1 = as lit as the upper floor, so only motion tells "
+                 "the drop)")
       ->capture_default_str()
       ->group(floor);
 

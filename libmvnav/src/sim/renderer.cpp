@@ -172,6 +172,10 @@ FloorRenderer::FloorRenderer(const SceneParams& scene, std::shared_ptr<const Sur
       }
     }
   }
+  for (const FloorRect& rc : scene_.rects)
+    rects_.push_back({static_cast<float>(rc.center_x_m), static_cast<float>(rc.center_y_m),
+                      static_cast<float>(std::cos(rc.angle_rad)), static_cast<float>(std::sin(rc.angle_rad)),
+                      static_cast<float>(0.5 * rc.length_m), static_cast<float>(0.5 * rc.width_m)});
   wx_.resize(max_row);
   wy_.resize(max_row);
   wkey_.resize(max_row);
@@ -256,11 +260,13 @@ void FloorRenderer::render_add(const Pose2& pose, float weight, std::vector<floa
           }
         }
       }
-      if (!scene_.rects.empty()) {
+      if (!rects_.empty()) {
         for (std::size_t k = 0; k < n; ++k) {
           if (mode[k] != kUpper) continue;
-          for (std::size_t i = scene_.rects.size(); i-- > 0;) {
-            if (scene_.rects[i].contains(wx[k], wy[k])) {
+          for (std::size_t i = rects_.size(); i-- > 0;) {
+            const RectTest& t = rects_[i];
+            const float dx = wx[k] - t.cx, dy = wy[k] - t.cy;
+            if (std::abs(t.c * dx + t.s * dy) <= t.half_length && std::abs(t.c * dy - t.s * dx) <= t.half_width) {
               mode[k] = static_cast<std::uint8_t>(kRect0 + i);
               break;
             }

@@ -74,6 +74,8 @@ struct Kernel {
   int max_level;
   float inv_texel_x;
   float inv_texel_y;
+  float origin_u;
+  float origin_v;
 };
 
 // Texels are 16-bit (reflectance * 65535: far below a grey level, and half the memory
@@ -112,8 +114,8 @@ inline float tap_scalar(const Kernel& k, float u, float v, int l) noexcept {
 }
 
 inline float sample_scalar(const Kernel& k, float x_m, float y_m, float lod) noexcept {
-  float u = x_m * k.inv_texel_x;
-  float v = y_m * k.inv_texel_y;
+  float u = x_m * k.inv_texel_x - k.origin_u;
+  float v = y_m * k.inv_texel_y - k.origin_v;
   u -= static_cast<float>(k.width) * static_cast<float>(floor_int(u / static_cast<float>(k.width)));
   v -= static_cast<float>(k.height) * static_cast<float>(floor_int(v / static_cast<float>(k.height)));
   const int l0 = std::clamp(static_cast<int>(lod), 0, k.max_level);
@@ -188,6 +190,8 @@ __attribute__((target("avx2,fma"))) void sample_many_avx2(const Kernel& k, const
                                                            const float* lod, float* out, std::size_t n) noexcept {
   const __m256 itx = _mm256_set1_ps(k.inv_texel_x);
   const __m256 ity = _mm256_set1_ps(k.inv_texel_y);
+  const __m256 ou = _mm256_set1_ps(k.origin_u);
+  const __m256 ov = _mm256_set1_ps(k.origin_v);
   const __m256 w = _mm256_set1_ps(static_cast<float>(k.width));
   const __m256 h = _mm256_set1_ps(static_cast<float>(k.height));
   const __m256 iw = _mm256_set1_ps(1.0f / static_cast<float>(k.width));
@@ -198,8 +202,8 @@ __attribute__((target("avx2,fma"))) void sample_many_avx2(const Kernel& k, const
   const __m256 onef = _mm256_set1_ps(1.0f);
   std::size_t i = 0;
   for (; i + 8 <= n; i += 8) {
-    __m256 u = _mm256_mul_ps(_mm256_loadu_ps(x + i), itx);
-    __m256 v = _mm256_mul_ps(_mm256_loadu_ps(y + i), ity);
+    __m256 u = _mm256_fmsub_ps(_mm256_loadu_ps(x + i), itx, ou);
+    __m256 v = _mm256_fmsub_ps(_mm256_loadu_ps(y + i), ity, ov);
     // Same arithmetic as the scalar path: u - w floor(u / w) (w a power of two, so u / w == u * iw).
     u = _mm256_fnmadd_ps(w, _mm256_floor_ps(_mm256_mul_ps(u, iw)), u);
     v = _mm256_fnmadd_ps(h, _mm256_floor_ps(_mm256_mul_ps(v, ih)), v);
@@ -223,7 +227,8 @@ bool cpu_has_avx2() noexcept {
 
 }  // namespace
 
-MipTexture::MipTexture(int width_px, int height_px, std::span<const float> values, double texel_m) {
+MipTexture::MipTexture(int width_px, int height_px, std::span<const float> values, double texel_m, double origin_x_m,
+                       double origin_y_m) {
   if (width_px <= 0 || height_px <= 0 || width_px > 16384 || height_px > 16384)
     throw ConfigError(fmt::format("texture: size must be 1..16384 each way, got {}x{}", width_px, height_px));
   if (values.size() != static_cast<std::size_t>(width_px) * static_cast<std::size_t>(height_px))
@@ -242,6 +247,10 @@ MipTexture::MipTexture(int width_px, int height_px, std::span<const float> value
   inv_texel_x_ = static_cast<float>(1.0 / texel_x_m_);
   inv_texel_y_ = static_cast<float>(1.0 / texel_y_m_);
   inv_lod_texel_ = static_cast<float>(1.0 / (std::sqrt(3.0) * std::sqrt(texel_x_m_ * texel_y_m_)));
+  if (!std::isfinite(origin_x_m) || !std::isfinite(origin_y_m)) throw ConfigError("texture: origin must be finite");
+  const double ou = origin_x_m / texel_x_m_, ov = origin_y_m / texel_y_m_;
+  origin_u_ = static_cast<float>(ou - width_ * std::floor(ou / width_));
+  origin_v_ = static_cast<float>(ov - height_ * std::floor(ov / height_));
 
   std::vector<float> src(values.begin(), values.end());
   for (float& v : src) v = std::clamp(std::isfinite(v) ? v : 0.0f, 0.0f, 1.0f);
@@ -293,14 +302,14 @@ float MipTexture::lod(float footprint_m) const noexcept {
 
 float MipTexture::sample_lod(float x_m, float y_m, float lod) const noexcept {
   const Kernel k{data_.data(), offset_.data(), width_, height_, log2_width_, level_count() - 1, inv_texel_x_,
-                 inv_texel_y_};
+                 inv_texel_y_, origin_u_, origin_v_};
   return sample_scalar(k, x_m, y_m, lod);
 }
 
 void MipTexture::sample_many_scalar(std::span<const float> x_m, std::span<const float> y_m,
                                     std::span<const float> lod, std::span<float> out) const noexcept {
   const Kernel k{data_.data(), offset_.data(), width_, height_, log2_width_, level_count() - 1, inv_texel_x_,
-                 inv_texel_y_};
+                 inv_texel_y_, origin_u_, origin_v_};
   for (std::size_t i = 0; i < out.size(); ++i) out[i] = sample_scalar(k, x_m[i], y_m[i], lod[i]);
 }
 
@@ -309,7 +318,7 @@ void MipTexture::sample_many(std::span<const float> x_m, std::span<const float> 
 #ifdef MVNAV_SIM_HAVE_AVX2_KERNEL
   if (cpu_has_avx2()) {
     const Kernel k{data_.data(), offset_.data(), width_, height_, log2_width_, level_count() - 1, inv_texel_x_,
-                   inv_texel_y_};
+                   inv_texel_y_, origin_u_, origin_v_};
     sample_many_avx2(k, x_m.data(), y_m.data(), lod.data(), out.data(), out.size());
     return;
   }
@@ -338,13 +347,23 @@ void TextureSurface::sample_many(std::span<const float> x_m, std::span<const flo
   texture_.sample_many(x_m, y_m, key, out);
 }
 
-std::shared_ptr<const Surface> make_image_surface(const GrayImage& image, double texel_m) {
-  if (image.width_px <= 0 || image.height_px <= 0 ||
-      image.pixels.size() != static_cast<std::size_t>(image.width_px) * static_cast<std::size_t>(image.height_px))
+std::shared_ptr<const Surface> make_image_surface(const GrayImage& image, double texel_m, Tiling tiling) {
+  const int w = image.width_px, h = image.height_px;
+  if (w <= 0 || h <= 0 || image.pixels.size() != static_cast<std::size_t>(w) * static_cast<std::size_t>(h))
     throw ConfigError("image surface: the image is empty or its size does not match its pixels");
-  std::vector<float> v(image.pixels.size());
-  for (std::size_t k = 0; k < v.size(); ++k) v[k] = static_cast<float>(image.pixels[k]) / 255.0f;
-  return std::make_shared<TextureSurface>(MipTexture(image.width_px, image.height_px, v, texel_m));
+  const bool mirror = tiling == Tiling::kMirror;
+  const int tw = mirror ? 2 * w : w, th = mirror ? 2 * h : h;
+  std::vector<float> v(static_cast<std::size_t>(tw) * static_cast<std::size_t>(th));
+  for (int j = 0; j < th; ++j)
+    for (int i = 0; i < tw; ++i) {
+      const int si = i < w ? i : 2 * w - 1 - i;  // mirrored copies: i and 2w-1-i show the same texel
+      const int sj = j < h ? j : 2 * h - 1 - j;
+      v[static_cast<std::size_t>(j) * static_cast<std::size_t>(tw) + static_cast<std::size_t>(i)] =
+          static_cast<float>(image.at(si, sj)) / 255.0f;
+    }
+  // Centre of the (first copy of the) image at the origin.
+  return std::make_shared<TextureSurface>(
+      MipTexture(tw, th, v, texel_m, -0.5 * w * texel_m, -0.5 * h * texel_m));
 }
 
 }  // namespace mvnav::sim

@@ -141,6 +141,11 @@ class FloorRenderer {
   std::vector<float> rx_{}, ry_{}, rkey_{};
   std::vector<float> lx_{}, ly_{}, lkey_{};
   std::vector<std::uint8_t> sky_{};
+  // The rectangles with their rotation precomputed.
+  struct RectTest {
+    float cx, cy, c, s, half_length, half_width;
+  };
+  std::vector<RectTest> rects_{};
   // Scratch for one row.
   std::vector<float> wx_{}, wy_{}, wkey_{}, val_{};
   std::vector<std::uint8_t> mode_{};

@@ -55,9 +55,9 @@ class ConstantSurface final : public Surface {
 
 /// A float image tiled (repeated) over the floor, with its mip pyramid.
 ///
-/// Texel (i, j) covers world [i, i+1) x [j, j+1) texels (texel_x_m by texel_y_m): image
-/// columns run along world +x and image rows along world +y; the pattern repeats with
-/// the period width * texel_x by height * texel_y.
+/// Texel (i, j) covers world [i, i+1) x [j, j+1) texels (texel_x_m by texel_y_m) from the
+/// origin (origin_x_m, origin_y_m): image columns run along world +x and image rows along
+/// world +y; the pattern repeats with the period width * texel_x by height * texel_y.
 ///
 /// Storage is power-of-two sized so that wrapping is a bit mask: an image of another size
 /// is first resampled (Catmull-Rom, periodic) to the next power of two up, keeping the
@@ -76,7 +76,8 @@ class MipTexture {
  public:
   /// Precondition: width, height > 0, values.size() == width*height, texel_m > 0.
   /// Values are reflectances (clamped to [0, 1]). Throws ConfigError on bad arguments.
-  MipTexture(int width_px, int height_px, std::span<const float> values, double texel_m);
+  MipTexture(int width_px, int height_px, std::span<const float> values, double texel_m, double origin_x_m = 0.0,
+             double origin_y_m = 0.0);
 
   /// Stored (power-of-two) size, texels.
   [[nodiscard]] int width_px() const noexcept { return width_; }
@@ -106,6 +107,8 @@ class MipTexture {
   double texel_y_m_ = 0.0;
   float inv_texel_x_ = 0.0f;  ///< 1/m, level 0
   float inv_texel_y_ = 0.0f;
+  float origin_u_ = 0.0f;  ///< the origin in level-0 texels, wrapped into one period
+  float origin_v_ = 0.0f;
   float inv_lod_texel_ = 0.0f;  ///< 1 / (sqrt(3) * geometric-mean texel), 1/m
   std::vector<int> offset_{};   ///< start of each level in data_
   std::vector<std::uint16_t> data_{};  ///< all levels, 8x8 blocks (see surface.cpp), reflectance * 65535
@@ -126,9 +129,18 @@ class TextureSurface final : public Surface {
   MipTexture texture_;
 };
 
+/// How an image repeats over the floor.
+enum class Tiling : std::uint8_t {
+  kRepeat,  ///< plain repetition: a photograph that is not tileable shows seams
+  kMirror,  ///< alternate copies mirrored: no seams (period doubled), at the price of mirror lines
+};
+
 /// A grey image (e.g. a photograph read with mvnav::av::read_image_gray) as a floor tiled
-/// with texels of `texel_m` metres; grey 255 = reflectance 1.
+/// with texels of `texel_m` metres; grey 255 = reflectance 1. The image's centre lies at the
+/// start-frame origin (so a seam or mirror line never runs down the middle of the first
+/// frame), its columns along the start heading (+x), its rows along +y.
 /// Throws ConfigError for an empty image or a non-positive texel size.
-[[nodiscard]] std::shared_ptr<const Surface> make_image_surface(const GrayImage& image, double texel_m);
+[[nodiscard]] std::shared_ptr<const Surface> make_image_surface(const GrayImage& image, double texel_m,
+                                                                Tiling tiling = Tiling::kMirror);
 
 }  // namespace mvnav::sim
