@@ -79,15 +79,17 @@ struct Kernel {
 };
 
 // Texels are 16-bit (reflectance * 65535: far below a grey level, and half the memory
-// of floats) stored in 8x8-texel blocks of 128 bytes, blocks row-major, with one spare
-// block after each row of blocks: texel (x, y) of a level w texels wide is at
-// block_x(x) + block_y(y, block_row_units(w)). The floor an image row sees then sits in
-// few cache lines whatever direction the robot faces (the renderer is bound by cache
-// misses, not arithmetic), and the padding keeps the block-row stride off a power of two
-// (a column of blocks would otherwise fall into one cache set and thrash it).
-inline int block_row_units(int w) noexcept { return 8 * w + 64; }
-inline int block_x(int x) noexcept { return ((x >> 3) << 6) + (x & 7); }
-inline int block_y(int y, int row_units) noexcept { return (y >> 3) * row_units + ((y & 7) << 3); }
+// of floats) stored in blocks of 8 rows by 8 texels plus a ninth unit that repeats the
+// first texel of the next block to the right (wrapping at the level's edge). Blocks are
+// row-major; texel (x, y) of a level w texels wide is at block_x(x) + block_y(y, w).
+// Why: the floor an image row sees then sits in few cache lines whatever direction the
+// robot faces (the renderer is bound by memory as much as by arithmetic); the block-row
+// stride 9 w is never a power of two (a column of blocks would otherwise fall into one
+// cache set and thrash it); and texels (x, y) and (x + 1, y) are always adjacent, so
+// one 32-bit read fetches both taps of a bilinear row.
+constexpr int kBlockUnits = 72;  // 8 rows x 9 units
+inline int block_x(int x) noexcept { return (x >> 3) * kBlockUnits + (x & 7); }
+inline int block_y(int y, int w) noexcept { return (y >> 3) * (9 * w) + (y & 7) * 9; }
 constexpr float kTexelScale = 1.0f / 65535.0f;
 
 inline float tap_scalar(const Kernel& k, float u, float v, int l) noexcept {
@@ -101,13 +103,14 @@ inline float tap_scalar(const Kernel& k, float u, float v, int l) noexcept {
   const float fy = yf - static_cast<float>(iy);
   const int mx = (k.width >> l) - 1;
   const int my = (k.height >> l) - 1;
-  const int rows = block_row_units(k.width >> l);
+  const int w = k.width >> l;
   const int base = k.offset[l];
-  const int x0 = block_x(ix & mx), x1 = block_x((ix + 1) & mx);
-  const int r0 = base + block_y(iy & my, rows);
-  const int r1 = base + block_y((iy + 1) & my, rows);
-  const float p00 = kTexelScale * k.data[r0 + x0], p10 = kTexelScale * k.data[r0 + x1];
-  const float p01 = kTexelScale * k.data[r1 + x0], p11 = kTexelScale * k.data[r1 + x1];
+  const int x0 = block_x(ix & mx);
+  const int r0 = base + block_y(iy & my, w) + x0;
+  const int r1 = base + block_y((iy + 1) & my, w) + x0;
+  // (x0 + 1, y) is the next unit (see the layout above).
+  const float p00 = kTexelScale * k.data[r0], p10 = kTexelScale * k.data[r0 + 1];
+  const float p01 = kTexelScale * k.data[r1], p11 = kTexelScale * k.data[r1 + 1];
   const float a = p00 + fx * (p10 - p00);
   const float b = p01 + fx * (p11 - p01);
   return a + fy * (b - a);
@@ -132,21 +135,28 @@ inline float sample_scalar(const Kernel& k, float x_m, float y_m, float lod) noe
 // Vectors go by reference: passing them by value between functions compiled for
 // different targets would change the ABI (-Wpsabi).
 __attribute__((target("avx2,fma"))) inline void block_x8(const __m256i& x, __m256i& out) noexcept {
-  out = _mm256_add_epi32(_mm256_slli_epi32(_mm256_srli_epi32(x, 3), 6), _mm256_and_si256(x, _mm256_set1_epi32(7)));
+  // (x >> 3) * 72 + (x & 7), with 72 b = 64 b + 8 b
+  const __m256i b = _mm256_srli_epi32(x, 3);
+  out = _mm256_add_epi32(_mm256_add_epi32(_mm256_slli_epi32(b, 6), _mm256_slli_epi32(b, 3)),
+                         _mm256_and_si256(x, _mm256_set1_epi32(7)));
 }
 
-__attribute__((target("avx2,fma"))) inline void block_y8(const __m256i& y, const __m256i& rows, __m256i& out) noexcept {
-  out = _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srli_epi32(y, 3), rows),
-                         _mm256_slli_epi32(_mm256_and_si256(y, _mm256_set1_epi32(7)), 3));
+/// block_y() of eight lanes, lw = log2 of the level width per lane.
+__attribute__((target("avx2,fma"))) inline void block_y8(const __m256i& y, const __m256i& lw, __m256i& out) noexcept {
+  // (y >> 3) * 9 w + (y & 7) * 9 = 9 (((y >> 3) << lw) + (y & 7))
+  const __m256i t = _mm256_add_epi32(_mm256_sllv_epi32(_mm256_srli_epi32(y, 3), lw),
+                                     _mm256_and_si256(y, _mm256_set1_epi32(7)));
+  out = _mm256_add_epi32(_mm256_slli_epi32(t, 3), t);
 }
 
-/// Eight 16-bit texels as reflectances: gathers 32 bits at 2-byte steps and keeps the low
-/// half (the buffer has spare units at its end, so the upper half never reads past it).
-__attribute__((target("avx2,fma"))) inline void fetch8(const std::uint16_t* data, const __m256i& idx,
-                                                        __m256& out) noexcept {
+/// Eight pairs of horizontally adjacent 16-bit texels as reflectances: one 32-bit read
+/// per lane at unit idx gives texel x0 (low half) and x0 + 1 (high half).
+__attribute__((target("avx2,fma"))) inline void fetch_pairs8(const std::uint16_t* data, const __m256i& idx,
+                                                              __m256& left, __m256& right) noexcept {
   const __m256i raw = _mm256_i32gather_epi32(reinterpret_cast<const int*>(data), idx, 2);
-  out = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_and_si256(raw, _mm256_set1_epi32(0xFFFF))),
-                      _mm256_set1_ps(kTexelScale));
+  const __m256 scale = _mm256_set1_ps(kTexelScale);
+  left = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_and_si256(raw, _mm256_set1_epi32(0xFFFF))), scale);
+  right = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srli_epi32(raw, 16)), scale);
 }
 
 __attribute__((target("avx2,fma"))) inline void tap_avx2(const Kernel& k, const __m256& u, const __m256& v,
@@ -164,23 +174,21 @@ __attribute__((target("avx2,fma"))) inline void tap_avx2(const Kernel& k, const 
   const __m256 fy = _mm256_sub_ps(yf, _mm256_cvtepi32_ps(iy));
   const __m256i mx = _mm256_sub_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(k.width), l), one);
   const __m256i my = _mm256_sub_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(k.height), l), one);
-  // block_row_units(w >> l) = (8 w >> l) + 64
-  const __m256i rows = _mm256_add_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(8 * k.width), l), _mm256_set1_epi32(64));
-  const __m256i base = _mm256_i32gather_epi32(k.offset, l, 4);
-  __m256i x0, x1, y0, y1;
+  const __m256i lw = _mm256_sub_epi32(_mm256_set1_epi32(k.log2_width), l);
+  // Level l starts at sum_{k<l} 9 (w >> k)(h >> k) / 8 = 3wh/2 - 3 p/2, p = (w >> l)(h >> l)
+  // = wh >> 2l (the same as the offset table, without a gather).
+  const __m256i p = _mm256_srlv_epi32(_mm256_set1_epi32(k.width * k.height), _mm256_add_epi32(l, l));
+  const __m256i base = _mm256_sub_epi32(_mm256_set1_epi32(3 * (k.width * k.height / 2)),
+                                        _mm256_add_epi32(p, _mm256_srli_epi32(p, 1)));
+  __m256i x0, y0, y1;
   block_x8(_mm256_and_si256(ix, mx), x0);
-  block_x8(_mm256_and_si256(_mm256_add_epi32(ix, one), mx), x1);
-  block_y8(_mm256_and_si256(iy, my), rows, y0);
-  block_y8(_mm256_and_si256(_mm256_add_epi32(iy, one), my), rows, y1);
-  const __m256i r0 = _mm256_add_epi32(base, y0);
-  const __m256i r1 = _mm256_add_epi32(base, y1);
-  // 16-bit texels: gather 32 bits at 2-byte steps and keep the low half (the buffer has
-  // spare units at its end, so the upper half never reads past it).
+  block_y8(_mm256_and_si256(iy, my), lw, y0);
+  block_y8(_mm256_and_si256(_mm256_add_epi32(iy, one), my), lw, y1);
+  const __m256i r0 = _mm256_add_epi32(_mm256_add_epi32(base, y0), x0);
+  const __m256i r1 = _mm256_add_epi32(_mm256_add_epi32(base, y1), x0);
   __m256 p00, p10, p01, p11;
-  fetch8(k.data, _mm256_add_epi32(r0, x0), p00);
-  fetch8(k.data, _mm256_add_epi32(r0, x1), p10);
-  fetch8(k.data, _mm256_add_epi32(r1, x0), p01);
-  fetch8(k.data, _mm256_add_epi32(r1, x1), p11);
+  fetch_pairs8(k.data, r0, p00, p10);
+  fetch_pairs8(k.data, r1, p01, p11);
   const __m256 a = _mm256_fmadd_ps(fx, _mm256_sub_ps(p10, p00), p00);
   const __m256 b = _mm256_fmadd_ps(fx, _mm256_sub_ps(p11, p01), p01);
   out = _mm256_fmadd_ps(fy, _mm256_sub_ps(b, a), a);
@@ -265,9 +273,10 @@ MipTexture::MipTexture(int width_px, int height_px, std::span<const float> value
   const int levels = std::min(log2_width_, log2_height) - 2;
   std::size_t total = 0;
   for (int l = 0; l < levels; ++l)
-    total += static_cast<std::size_t>(block_row_units(width_ >> l)) * static_cast<std::size_t>((height_ >> l) / 8);
+    total += static_cast<std::size_t>(9) * static_cast<std::size_t>(width_ >> l) * static_cast<std::size_t>(height_ >> l) / 8;
   data_.assign(total + 2, 0);  // + 2 spare units for the vector path's 32-bit reads
   offset_.resize(static_cast<std::size_t>(levels));
+  // (the vector path computes these offsets in closed form: 3wh/2 - 3 (w >> l)(h >> l) / 2)
   std::size_t off = 0;
   for (int l = 0; l < levels; ++l) {
     const int w = width_ >> l;
@@ -284,13 +293,18 @@ MipTexture::MipTexture(int width_px, int height_px, std::span<const float> value
       cur = std::move(next);
     }
     offset_[static_cast<std::size_t>(l)] = static_cast<int>(off);
-    const int rows = block_row_units(w);
+    auto texel16 = [&](int i, int j) {
+      const float v = std::clamp(cur[static_cast<std::size_t>(j) * static_cast<std::size_t>(w) + static_cast<std::size_t>(i)],
+                                 0.0f, 1.0f);
+      return static_cast<std::uint16_t>(65535.0f * v + 0.5f);
+    };
     for (int j = 0; j < h; ++j)
-      for (int i = 0; i < w; ++i)
-        data_[off + static_cast<std::size_t>(block_x(i) + block_y(j, rows))] = static_cast<std::uint16_t>(std::lround(
-            65535.0f * std::clamp(cur[static_cast<std::size_t>(j) * static_cast<std::size_t>(w) + static_cast<std::size_t>(i)],
-                                  0.0f, 1.0f)));
-    off += static_cast<std::size_t>(rows) * static_cast<std::size_t>(h / 8);
+      for (int i = 0; i < w; ++i) {
+        const std::size_t at = off + static_cast<std::size_t>(block_x(i) + block_y(j, w));
+        data_[at] = texel16(i, j);
+        if ((i & 7) == 7) data_[at + 1] = texel16((i + 1) & (w - 1), j);  // the ninth unit
+      }
+    off += static_cast<std::size_t>(9) * static_cast<std::size_t>(w) * static_cast<std::size_t>(h) / 8;
   }
 }
 
@@ -333,7 +347,7 @@ float MipTexture::texel(int level, int i, int j) const noexcept {
   i = ((i % w) + w) % w;
   j = ((j % h) + h) % h;
   return kTexelScale *
-         data_[static_cast<std::size_t>(offset_[static_cast<std::size_t>(l)] + block_x(i) + block_y(j, block_row_units(w)))];
+         data_[static_cast<std::size_t>(offset_[static_cast<std::size_t>(l)] + block_x(i) + block_y(j, w))];
 }
 
 TextureSurface::TextureSurface(MipTexture texture) : texture_(std::move(texture)) {}
