@@ -7,7 +7,9 @@ target_include_directories(mvnav_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/su
 target_compile_features(mvnav_test_main PUBLIC cxx_std_20)
 
 # Where tests find shared and generated data.
-set(MVNAV_TESTDATA_DIR ${PROJECT_SOURCE_DIR}/../shared/testdata CACHE PATH "The shared test data folder")
+# Test inputs shipped in the repository (copied from the project's shared test data; see
+# tests/data/*/SOURCES.md).
+set(MVNAV_TESTDATA_DIR ${PROJECT_SOURCE_DIR}/tests/data)
 set(MVNAV_TEST_DEFS MVNAV_TESTDATA_DIR="${MVNAV_TESTDATA_DIR}"
                     MVNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                     MVNAV_TEST_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}/tmp")

@@ -36,8 +36,15 @@
 // surfaces a calibrated VOdometry runs live on the same fields and the replay is checked
 // against it.
 //
-// Costs about 6 ms per frame for rendering plus ~1.5 ms for the encoder on one core; a full
-// run (4 surfaces x 180 runs, ~146k frames) takes on the order of 10 minutes on 2 cores.
+// Output: per surface, filter and calibration a table in the layout of Tables 7.1/7.2
+// (speed rows; FW/BW std %, MAE % and the signed mean %) and of Tables 7.3/7.4 (angle rows;
+// LEFT/RIGHT likewise), then Tables 7.1-7.4 in the thesis' own layout ("std (MAE)" per
+// speed/angle and surface, mean and median filter, calibrated and uncalibrated), then how
+// often a moving frame was classified STOP or as the wrong motion.
+//
+// Cost: ~8-11 ms of CPU per frame (rendering ~6 ms, mpeg4 encode + decode, 4 estimators);
+// the full run (4 surfaces x 180 runs, 147k frames) is ~1600 CPU-seconds: about 13-14
+// minutes on two idle cores (23.6 minutes measured on a 2-core machine shared with builds).
 #include "mvnav/av/ffmpeg_log.hpp"
 #include "mvnav/av/image_io.hpp"
 #include "mvnav/av/mv_encoder.hpp"
@@ -713,9 +720,9 @@ int main(int argc, char** argv) {
   fmt::print("  camera: thesis rig (h 31 cm, d 100 cm, 35.5 x 27 deg, z_c 34 cm), 320x240, 10 fps, mpeg4 qpel\n");
   fmt::print("  runs: {} per cell; translation 100 cm at {} cm/s; rotation {} deg at 7 deg/s; still 0.5 s\n",
              opt.runs, fmt::format("{}", fmt::join(speeds, "/")), fmt::format("{}", fmt::join(angles, "/")));
-  fmt::print("  surfaces: brick = brick.png at {:.1f} mm/texel; carpet, tile (+glare), corridor = glossy; "
-             "noise {} grey levels\n",
-             opt.look.brick_texel_m * 1000.0, opt.look.noise_levels);
+  fmt::print("  surfaces: brick = brick.png at {:.1f} mm/texel; carpet; tile (glare peak {} levels); "
+             "corridor = glossy; noise {} grey levels\n",
+             opt.look.brick_texel_m * 1000.0, opt.look.glare_levels, opt.look.noise_levels);
   fmt::print("  error % = (measured - true)/true*100; std = sample standard deviation; MAE = mean |error %|\n");
   fmt::print("  calibrated on '{}' (mean filter): fw_bias {:.4f}  bw_bias {:.4f}  turn_bias {:.4f}\n",
              surfaces[0].name, cal.fw, cal.bw, cal.turn);

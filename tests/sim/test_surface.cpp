@@ -13,6 +13,9 @@ using namespace mvnav::sim;
 
 namespace {
 
+/// Texels are stored with 8 bits: half a step of rounding (plus float slack).
+constexpr double kQuantum = 0.5 / 255.0 + 1e-6;
+
 std::vector<float> random_image(int w, int h, unsigned seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> u(0.0f, 1.0f);
@@ -45,13 +48,13 @@ TEST_CASE("MipTexture: level 0 reproduces the texels at their centres and interp
     for (int i = 0; i < w; i += 7) {
       const float x = static_cast<float>((i + 0.5) * texel);
       const float y = static_cast<float>((j + 0.5) * texel);
-      CHECK(t.sample_lod(x, y, 0.0f) == Approx(img[static_cast<std::size_t>(j * w + i)]).margin(2e-5));
-      CHECK(t.texel(0, i, j) == Approx(img[static_cast<std::size_t>(j * w + i)]).margin(1e-5));
+      CHECK(t.sample_lod(x, y, 0.0f) == Approx(img[static_cast<std::size_t>(j * w + i)]).margin(kQuantum));
+      CHECK(t.texel(0, i, j) == Approx(img[static_cast<std::size_t>(j * w + i)]).margin(kQuantum));
     }
   }
   // Half way between two texel centres along x: their mean.
   const float xm = static_cast<float>(11.0 * texel), ym = static_cast<float>(4.5 * texel);
-  CHECK(t.sample_lod(xm, ym, 0.0f) == Approx(0.5 * (img[4 * w + 10] + img[4 * w + 11])).margin(2e-5));
+  CHECK(t.sample_lod(xm, ym, 0.0f) == Approx(0.5 * (img[4 * w + 10] + img[4 * w + 11])).margin(kQuantum));
 }
 
 TEST_CASE("MipTexture: the pattern repeats with its period, also for negative coordinates", "[sim][surface]") {
@@ -79,7 +82,7 @@ TEST_CASE("MipTexture: levels are exact box averages and keep the mean", "[sim][
       double s = 0.0;
       for (int b = 0; b < 4; ++b)
         for (int a = 0; a < 4; ++a) s += img[static_cast<std::size_t>((4 * j + b) * n + 4 * i + a)];
-      CHECK(t.texel(2, i, j) == Approx(s / 16.0).margin(2e-5));
+      CHECK(t.texel(2, i, j) == Approx(s / 16.0).margin(3 * kQuantum));  // three roundings
     }
   double mean = 0.0;
   for (const float v : img) mean += v;

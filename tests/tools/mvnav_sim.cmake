@@ -117,6 +117,13 @@ sim_run("refuses a negative still time" 2 "--still-before-s -1: expected a time 
 sim_run("refuses a nonsensical still time" 2 "--still-after-s nan: expected a time >= 0 s" ARGS ${SIM_SMALL} --still-after-s nan)
 sim_run("refuses a bad frame size" 2 "--size '320': expected WxH in pixels" ARGS --size 320)
 sim_run("refuses a bad codec" 2 "--codec: vp9 not in" ARGS ${SIM_FAST} --codec vp9)
+sim_run("refuses a quality out of the codec's range" 2
+  "--codec mpeg4 --quality 40 .*--output '.*never.mp4': encoder quality for mpeg4 must be 0 \\(default\\) or 1..31"
+  ABSENT ${SIM_TMP}/never.mp4 ARGS ${SIM_FAST} --quality 40 --output ${SIM_TMP}/never.mp4)
+sim_run("refuses an odd frame size for the encoder" 2 "--size 161x121 --output '.*never.mp4': encoder frame size must be even"
+  ABSENT ${SIM_TMP}/never.mp4 ARGS --size 161x121 -q --output ${SIM_TMP}/never.mp4)
+sim_run("refuses an unknown container" 2 "--output '.*never.xyz': cannot tell the container of '.*never.xyz'"
+  ARGS ${SIM_FAST} --output ${SIM_TMP}/never.xyz)
 sim_run("refuses a bad glare spot" 2 "--glare '1,2,3': expected U_PX,V_PX,RADIUS_PX,STRENGTH" ARGS ${SIM_FAST} --glare 1,2,3)
 sim_run("refuses a bad rectangle" 2 "--rect '1,2,-3,4': LENGTH_CM and WIDTH_CM must be positive"
   ARGS ${SIM_FAST} --rect 1,2,-3,4)
@@ -128,4 +135,6 @@ sim_run("refuses an output in a missing directory" 3 "--output '.*nowhere/x.mp4'
   ARGS ${SIM_FAST} --output ${SIM_TMP}/nowhere/x.mp4)
 sim_run("refuses a missing frames directory" 3 "--frames-dir '.*nowhere': not an existing directory"
   ARGS ${SIM_FAST} --frames-dir ${SIM_TMP}/nowhere)
+sim_run("refuses video on stdout" 2 "--output -: the video cannot go to stdout" ARGS ${SIM_FAST} --output -)
+sim_run("refuses two outputs on stdout" 2 "--truth - and --mv-log - both on stdout" ARGS ${SIM_FAST} --truth - --mv-log -)
 sim_run("refuses an unknown flag" 2 "--bogus" ARGS ${SIM_FAST} --bogus)

@@ -20,6 +20,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -246,6 +247,9 @@ int run(const Options& opt) {
   if (frames > 1'000'000)
     throw ConfigError(fmt::format("the run would take {} frames ({:.0f} s at {} fps); at most 1000000", frames,
                                   trajectory.duration_s(), opt.fps));
+  if (opt.output == "-") throw ConfigError("--output -: the video cannot go to stdout; give a file name");
+  if (opt.truth == "-" && opt.mv_log == "-")
+    throw ConfigError("--truth - and --mv-log - both on stdout: give one of them a file");
   check_output_dir("--output", opt.output);
   check_output_dir("--truth", opt.truth);
   check_output_dir("--mv-log", opt.mv_log);
@@ -255,14 +259,7 @@ int run(const Options& opt) {
       throw mvnav::IoError(fmt::format("--frames-dir '{}': not an existing directory", opt.frames_dir));
   }
 
-  const auto t_setup = Clock::now();
-  const auto surface = make_surface(opt);
-  const double surface_ms = ms_since(t_setup);
-  const auto t_tables = Clock::now();
-  mvnav::sim::Simulator sim(params, trajectory, surface);
-  const double tables_ms = ms_since(t_tables);
-
-  // Outputs.
+  // Outputs (temporary names until the run completes).
   PendingVideo video(opt.output);
   std::optional<mvnav::av::MvEncoder> encoder;
   if (!opt.output.empty() || !opt.mv_log.empty()) {
@@ -274,8 +271,31 @@ int run(const Options& opt) {
     eo.quality = opt.quality;
     eo.gop_frames = opt.gop;
     eo.output_path = video.temp_path();
-    encoder.emplace(eo);
+    // Encoder errors name the flags (and the output file by its real name, not the temporary one).
+    auto reword = [&](const std::string& what) {
+      std::string m = what;
+      if (!video.temp_path().empty())
+        for (std::size_t at; (at = m.find(video.temp_path())) != std::string::npos;)
+          m.replace(at, video.temp_path().size(), opt.output);
+      return fmt::format("--codec {} --quality {} --gop {} --size {}{}: {}", opt.codec, opt.quality, opt.gop, opt.size,
+                         opt.output.empty() ? "" : " --output '" + opt.output + "'", m);
+    };
+    try {
+      encoder.emplace(eo);
+    } catch (const ConfigError& e) {
+      throw ConfigError(reword(e.what()));
+    } catch (const mvnav::Error& e) {
+      throw mvnav::IoError(reword(e.what()));
+    }
   }
+  // The floor and the simulator (after the outputs: encoder settings fail fast).
+  const auto t_setup = Clock::now();
+  const auto surface = make_surface(opt);
+  const double surface_ms = ms_since(t_setup);
+  const auto t_tables = Clock::now();
+  mvnav::sim::Simulator sim(params, trajectory, surface);
+  const double tables_ms = ms_since(t_tables);
+
   mvnav::tools::OutputFile truth_file(opt.truth);
   mvnav::tools::OutputFile mv_file(opt.mv_log);
   std::optional<mvnav::MvLogWriter> mv_writer;
@@ -286,11 +306,13 @@ int run(const Options& opt) {
   mvnav::tools::ProgressLine progress(!opt.quiet && mvnav::tools::stderr_is_terminal());
   mvnav::GrayImage frame;
   mvnav::MotionField field;
-  double render_ms = 0.0, encode_ms = 0.0;
+  double render_ms = 0.0, encode_ms = 0.0, render_cpu_ms = 0.0;
   const auto t_run = Clock::now();
   for (std::int64_t i = 0; i < frames; ++i) {
     const auto t0 = Clock::now();
+    const std::clock_t c0 = std::clock();
     sim.render(i, frame);
+    render_cpu_ms += 1000.0 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
     render_ms += ms_since(t0);
     if (encoder) {
       const auto t1 = Clock::now();
@@ -322,7 +344,9 @@ int run(const Options& opt) {
                frames, width, height, opt.fps, trajectory.duration_s(),
                opt.texture.empty() ? opt.surface : "'" + opt.texture + "'", surface_ms,
                static_cast<double>(sim.renderer().sample_count()) / (static_cast<double>(width) * height), tables_ms);
-    fmt::print(stderr, "mvnav-sim: render {:.2f} ms/frame ({:.0f} frames/s)", render_ms / n, 1000.0 * n / render_ms);
+    // Wall-clock times; the render's CPU time too, which a busy machine does not inflate.
+    fmt::print(stderr, "mvnav-sim: render {:.2f} ms/frame ({:.0f} frames/s; CPU {:.2f} ms/frame)", render_ms / n,
+               1000.0 * n / render_ms, render_cpu_ms / n);
     if (encoder)
       fmt::print(stderr, ", encode+decode ({}) {:.2f} ms/frame, {:.1f} kB", encoder->encoder_name(), encode_ms / n,
                  static_cast<double>(encoder->bytes_encoded()) / 1000.0);

@@ -66,7 +66,7 @@ void cubic_resample(const float* src, int n, float* dst, int m, int src_step, in
 
 /// Raw parameters of the sampling kernels (shared by the scalar and the AVX2 path).
 struct Kernel {
-  const std::uint16_t* data;
+  const MipTexture::Texel* data;
   const int* offset;
   int width;       // level 0, power of two
   int height;
@@ -78,19 +78,23 @@ struct Kernel {
   float origin_v;
 };
 
-// Texels are 16-bit (reflectance * 65535: far below a grey level, and half the memory
-// of floats) stored in blocks of 8 rows by 8 texels plus a ninth unit that repeats the
-// first texel of the next block to the right (wrapping at the level's edge). Blocks are
-// row-major; texel (x, y) of a level w texels wide is at block_x(x) + block_y(y, w).
-// Why: the floor an image row sees then sits in few cache lines whatever direction the
-// robot faces (the renderer is bound by memory as much as by arithmetic); the block-row
-// stride 9 w is never a power of two (a column of blocks would otherwise fall into one
-// cache set and thrash it); and texels (x, y) and (x + 1, y) are always adjacent, so
-// one 32-bit read fetches both taps of a bilinear row.
+// Texels are 8-bit (reflectance * 255, as a photograph has them), stored in blocks of 8
+// rows by 9 units: 8 texels plus a ninth that repeats the first texel of the next block
+// to the right (wrapping at the level's edge). Blocks are row-major; texel (x, y) of a
+// level w texels wide is at block_x(x) + block_y(y, w). Why:
+// - the renderer is bound by memory traffic: 8-bit texels render about twice as fast as
+//   16-bit ones (measured at 320x240 on the 2048^2 carpet);
+// - a bilinear footprint sits in one or two cache lines whatever direction the robot faces;
+// - the block-row stride 9 w is never a power of two (a column of blocks would otherwise
+//   fall into one cache set and thrash it);
+// - texels (x, y) and (x + 1, y) are always adjacent, so one 32-bit read fetches both
+//   taps of a bilinear row.
 constexpr int kBlockUnits = 72;  // 8 rows x 9 units
 inline int block_x(int x) noexcept { return (x >> 3) * kBlockUnits + (x & 7); }
 inline int block_y(int y, int w) noexcept { return (y >> 3) * (9 * w) + (y & 7) * 9; }
-constexpr float kTexelScale = 1.0f / 65535.0f;
+constexpr int kTexelBits = 8 * static_cast<int>(sizeof(MipTexture::Texel));
+constexpr float kTexelMax = static_cast<float>((1u << kTexelBits) - 1u);
+constexpr float kTexelScale = 1.0f / kTexelMax;
 
 inline float tap_scalar(const Kernel& k, float u, float v, int l) noexcept {
   const float s = 1.0f / static_cast<float>(1 << l);  // exact: a power of two
@@ -149,14 +153,15 @@ __attribute__((target("avx2,fma"))) inline void block_y8(const __m256i& y, const
   out = _mm256_add_epi32(_mm256_slli_epi32(t, 3), t);
 }
 
-/// Eight pairs of horizontally adjacent 16-bit texels as reflectances: one 32-bit read
-/// per lane at unit idx gives texel x0 (low half) and x0 + 1 (high half).
-__attribute__((target("avx2,fma"))) inline void fetch_pairs8(const std::uint16_t* data, const __m256i& idx,
+/// Eight pairs of horizontally adjacent texels as reflectances: one 32-bit read
+/// per lane at unit idx gives texel x0 (lowest byte) and x0 + 1 (the next).
+__attribute__((target("avx2,fma"))) inline void fetch_pairs8(const MipTexture::Texel* data, const __m256i& idx,
                                                               __m256& left, __m256& right) noexcept {
-  const __m256i raw = _mm256_i32gather_epi32(reinterpret_cast<const int*>(data), idx, 2);
+  const __m256i raw = _mm256_i32gather_epi32(reinterpret_cast<const int*>(data), idx, sizeof(MipTexture::Texel));
   const __m256 scale = _mm256_set1_ps(kTexelScale);
-  left = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_and_si256(raw, _mm256_set1_epi32(0xFFFF))), scale);
-  right = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srli_epi32(raw, 16)), scale);
+  const __m256i mask = _mm256_set1_epi32(static_cast<int>((1u << kTexelBits) - 1u));
+  left = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_and_si256(raw, mask)), scale);
+  right = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(raw, kTexelBits), mask)), scale);
 }
 
 __attribute__((target("avx2,fma"))) inline void tap_avx2(const Kernel& k, const __m256& u, const __m256& v,
@@ -228,7 +233,10 @@ __attribute__((target("avx2,fma"))) void sample_many_avx2(const Kernel& k, const
 }
 
 bool cpu_has_avx2() noexcept {
-  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  static const bool has = [] {
+    __builtin_cpu_init();  // needed when first called from a static initialiser
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  }();
   return has;
 }
 #endif
@@ -263,18 +271,23 @@ MipTexture::MipTexture(int width_px, int height_px, std::span<const float> value
   std::vector<float> src(values.begin(), values.end());
   for (float& v : src) v = std::clamp(std::isfinite(v) ? v : 0.0f, 0.0f, 1.0f);
   // Level 0, row-major, resampled to the power-of-two size when needed.
-  std::vector<float> tmp(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_px));
-  for (int j = 0; j < height_px; ++j)
-    cubic_resample(src.data() + static_cast<std::ptrdiff_t>(j) * width_px, width_px,
-                   tmp.data() + static_cast<std::ptrdiff_t>(j) * width_, width_, 1, 1);
-  std::vector<float> cur(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_));
-  for (int i = 0; i < width_; ++i) cubic_resample(tmp.data() + i, height_px, cur.data() + i, height_, width_, width_);
+  std::vector<float> cur;
+  if (width_ == width_px && height_ == height_px) {
+    cur = std::move(src);
+  } else {
+    std::vector<float> tmp(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_px));
+    for (int j = 0; j < height_px; ++j)
+      cubic_resample(src.data() + static_cast<std::ptrdiff_t>(j) * width_px, width_px,
+                     tmp.data() + static_cast<std::ptrdiff_t>(j) * width_, width_, 1, 1);
+    cur.resize(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_));
+    for (int i = 0; i < width_; ++i) cubic_resample(tmp.data() + i, height_px, cur.data() + i, height_, width_, width_);
+  }
   // Levels down to 8 texels on the shorter side.
   const int levels = std::min(log2_width_, log2_height) - 2;
   std::size_t total = 0;
   for (int l = 0; l < levels; ++l)
     total += static_cast<std::size_t>(9) * static_cast<std::size_t>(width_ >> l) * static_cast<std::size_t>(height_ >> l) / 8;
-  data_.assign(total + 2, 0);  // + 2 spare units for the vector path's 32-bit reads
+  data_.assign(total + 4, 0);  // spare units for the vector path's 32-bit reads
   offset_.resize(static_cast<std::size_t>(levels));
   // (the vector path computes these offsets in closed form: 3wh/2 - 3 (w >> l)(h >> l) / 2)
   std::size_t off = 0;
@@ -296,7 +309,7 @@ MipTexture::MipTexture(int width_px, int height_px, std::span<const float> value
     auto texel16 = [&](int i, int j) {
       const float v = std::clamp(cur[static_cast<std::size_t>(j) * static_cast<std::size_t>(w) + static_cast<std::size_t>(i)],
                                  0.0f, 1.0f);
-      return static_cast<std::uint16_t>(65535.0f * v + 0.5f);
+      return static_cast<MipTexture::Texel>(kTexelMax * v + 0.5f);
     };
     for (int j = 0; j < h; ++j)
       for (int i = 0; i < w; ++i) {

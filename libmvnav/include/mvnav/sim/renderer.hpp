@@ -38,8 +38,8 @@ namespace mvnav::sim {
 /// sample's filter is about one pixel wide across the row, so a pixel responds like the
 /// pixel box blurred by a one-pixel box across the row (standard deviation 0.41 px instead
 /// of 0.29 px, like a sensor behind an optical low-pass filter) and 0.29-0.3 px down it;
-/// the cap blurs the top rows more. That is 8.3 samples per pixel at 320x240, about 6 ms
-/// per frame on one core. samples_u = 4 halves the extra blur at twice the cost.
+/// the cap blurs the top rows more. That is 8.3 samples per pixel at 320x240, 3-5 ms per
+/// frame on one core (AVX2). samples_u = 4 halves the extra blur at twice the cost.
 struct RenderQuality {
   int samples_u = 2;      ///< samples across a pixel (1..8)
   int max_samples_v = 8;  ///< cap on samples down a pixel (1..32)
@@ -94,9 +94,9 @@ struct FloorRect {
 
 /// Everything about the scene except the floor surface and the sensor.
 struct SceneParams {
-  CameraSetup camera{};
-  RenderQuality quality{};
-  std::optional<FloorEdge> edge{};
+  CameraSetup camera{};             ///< the camera and frame size (thesis rig by default)
+  RenderQuality quality{};          ///< anti-aliasing
+  std::optional<FloorEdge> edge{};  ///< a precipice, or none
   std::vector<FloorRect> rects{};  ///< drawn on the upper floor, later ones on top
   float sky_reflectance = 0.0f;    ///< for rays at or above the horizon, [0, 1]
   /// Throws ConfigError naming the field.
@@ -117,6 +117,7 @@ class FloorRenderer {
   /// exposure). Precondition: poses is not empty.
   void render(std::span<const Pose2> poses, std::vector<float>& out);
 
+  /// The camera model the renderer casts its rays with.
   [[nodiscard]] const CameraModel& camera() const noexcept { return camera_; }
   [[nodiscard]] const SceneParams& scene() const noexcept { return scene_; }
   [[nodiscard]] const Surface& surface() const noexcept { return *surface_; }

@@ -43,8 +43,11 @@ class Simulator {
   /// Throws ConfigError when the parameters are invalid or the surface is null.
   Simulator(const SimParams& params, Trajectory trajectory, std::shared_ptr<const Surface> surface);
 
+  /// Frames covering the trajectory, start and end included (Trajectory::frame_count).
   [[nodiscard]] std::int64_t frame_count() const noexcept { return frame_count_; }
+  /// Time of a frame, s: frame / frame rate.
   [[nodiscard]] double frame_time_s(std::int64_t frame) const noexcept;
+  /// Exact ground truth of a frame.
   [[nodiscard]] FrameTruth truth(std::int64_t frame) const noexcept;
   /// Renders frame `frame` (any order; deterministic) into `out` (resized to the camera size).
   void render(std::int64_t frame, GrayImage& out);

@@ -53,7 +53,7 @@ class ConstantSurface final : public Surface {
   float reflectance_;
 };
 
-/// A float image tiled (repeated) over the floor, with its mip pyramid.
+/// An image tiled (repeated) over the floor, with its mip pyramid.
 ///
 /// Texel (i, j) covers world [i, i+1) x [j, j+1) texels (texel_x_m by texel_y_m) from the
 /// origin (origin_x_m, origin_y_m): image columns run along world +x and image rows along
@@ -63,7 +63,10 @@ class ConstantSurface final : public Surface {
 /// is first resampled (Catmull-Rom, periodic) to the next power of two up, keeping the
 /// period exactly, so the texel shrinks accordingly (and to at least 8 texels each way).
 /// Level k + 1 is the exact 2x2 box average of level k, down to 8 texels on the shorter
-/// side. Texels are stored with 16 bits (1/65535: far below one grey level).
+/// side. Texels are stored with 8 bits, as a photograph has them: procedural floors are
+/// rounded to 1/255 of reflectance, a fixed pattern under half a grey level that moves
+/// with the floor. (The renderer is bound by memory traffic; 8-bit texels render twice as
+/// fast as 16-bit ones.)
 ///
 /// Sampling is bilinear within a level and linear between levels (trilinear). The level
 /// for a footprint of diameter D matches the spread of a box of width D: a bilinear tap
@@ -74,7 +77,10 @@ class ConstantSurface final : public Surface {
 /// computes the same values).
 class MipTexture {
  public:
-  /// Precondition: width, height > 0, values.size() == width*height, texel_m > 0.
+  /// Storage type of one texel (reflectance scaled to the type's full range).
+  using Texel = std::uint8_t;
+  /// Precondition: width, height in 1..16384, values.size() == width*height (row-major),
+  /// texel_m > 0, a finite origin (m, start frame: where texel (0, 0)'s corner lies).
   /// Values are reflectances (clamped to [0, 1]). Throws ConfigError on bad arguments.
   MipTexture(int width_px, int height_px, std::span<const float> values, double texel_m, double origin_x_m = 0.0,
              double origin_y_m = 0.0);
@@ -111,7 +117,7 @@ class MipTexture {
   float origin_v_ = 0.0f;
   float inv_lod_texel_ = 0.0f;  ///< 1 / (sqrt(3) * geometric-mean texel), 1/m
   std::vector<int> offset_{};   ///< start of each level in data_
-  std::vector<std::uint16_t> data_{};  ///< all levels, 8x8 blocks (see surface.cpp), reflectance * 65535
+  std::vector<Texel> data_{};  ///< all levels, 8x8 blocks (see surface.cpp), reflectance * max
 
 };
 
