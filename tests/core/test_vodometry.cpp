@@ -761,3 +761,34 @@ TEST_CASE("vodometry: estimate_step cost on a 300-vector field", "[.][bench]") {
               "free function forward %.2f, turn %.2f\n",
               est_fw, est_turn, med_turn, free_fw, free_turn);
 }
+
+TEST_CASE("vodometry: the value gate drops vectors matched one texture period off", "[core][vodometry]") {
+  // A brick floor lets the encoder match some blocks a brick length off along the rows:
+  // same direction (the heading gate keeps them), five times too long.
+  const mvnav::CameraSetup s{};
+  const mvnav::CameraModel cam(s);
+  const mvnav::LookupTable lut(s);
+  for (const double dpsi : {deg_to_rad(0.7), deg_to_rad(-1.5)}) {
+    mvnav::MotionField f = exact_field(cam, 0.0, dpsi);
+    int changed = 0;
+    for (std::size_t i = 0; i < f.size(); i += 5) {
+      auto& v = f.mutable_vectors()[i];
+      v.motion_x *= 5;
+      v.motion_y *= 5;
+      ++changed;
+    }
+    REQUIRE(changed > 20);
+    const auto gated = mvnav::estimate_step(f, lut, {});
+    const auto thesis = mvnav::estimate_step(f, lut, {.value_gate_sigma = 0.0});
+    REQUIRE(gated.status == StepStatus::kOk);
+    CHECK(std::abs(gated.yaw_rad - dpsi) < 0.01 * std::abs(dpsi));
+    CHECK(std::abs(thesis.yaw_rad - dpsi) > 0.05 * std::abs(dpsi));  // without it the mean is pulled off
+    CHECK(gated.valid_blocks < thesis.valid_blocks);
+  }
+  // The same for translation.
+  mvnav::MotionField fw = exact_field(cam, 0.02, 0.0);
+  for (std::size_t i = 0; i < fw.size(); i += 5) fw.mutable_vectors()[i].motion_y *= 4;
+  const auto gated = mvnav::estimate_step(fw, lut, {});
+  CHECK(gated.forward_m == Approx(0.02).epsilon(0.01));
+  CHECK(std::abs(mvnav::estimate_step(fw, lut, {.value_gate_sigma = 0.0}).forward_m - 0.02) > 0.001);
+}

@@ -31,6 +31,10 @@ void add_odometry_flags(CLI::App& app, OdometryFlags& f) {
       ->check(CLI::Range(0.0, 0.99))->group(group)->capture_default_str();
   app.add_option("--filter", f.filter, "per-row and over-rows filter: mean or median")
       ->check(CLI::IsMember({"mean", "median"}))->group(group)->capture_default_str();
+  app.add_option("--value-gate-sigma", f.params.value_gate_sigma,
+                 "drop vectors whose own estimate is this many robust sigmas from the frame's median "
+                 "(0 = off, the thesis' behaviour)")
+      ->check(CLI::Range(0.0, 1000.0))->group(group)->capture_default_str();
   app.add_flag("--keep-leaving-blocks", f.keep_leaving_blocks,
                "also use vectors whose reference block leaves the frame (the thesis' behaviour; "
                "encoders clip them)")

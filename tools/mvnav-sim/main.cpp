@@ -422,7 +422,7 @@ int main(int argc, char** argv) {
   mvnav::tools::add_camera_flags(app, opt.camera);
   app.add_option("--supersample", opt.supersample,
                  "samples across each pixel (1..8; down a pixel they follow the floor footprint's anisotropy, up to "
-                 "4x this); 2 is alias-free, 4 is sharper and twice as slow")
+                 "4x this); 2 is alias-free, 4 is sharper and four times as slow")
       ->check(CLI::Range(1, 8))
       ->capture_default_str()
       ->group(cam);

@@ -76,6 +76,14 @@ struct VOdometryParams {
   /// the frame: encoders clip such vectors, which shortens turns by ~2 % (ALGORITHMS.md §6).
   /// False gives the thesis' behaviour (every vector in the area is used).
   bool drop_leaving_blocks = true;
+  /// Beyond the thesis: after the heading gate, a kept vector whose own estimate (step or
+  /// yaw) lies more than value_gate_sigma robust standard deviations from the frame's
+  /// median is dropped before filtering. The robust sigma is 1.4826 * MAD, at least 5 % of
+  /// |median| and at least 2 mm / 0.1 deg (quarter-pel rounding alone spreads the values). The heading gate looks only at
+  /// directions, so a block matched one texture period off (a brick length on a brick floor:
+  /// 40-56 px vectors where the motion is 8 px) passed it and moved a mean by 15-60 %.
+  /// 0 disables (the thesis' behaviour).
+  double value_gate_sigma = 3.0;
 
   /// Throws ConfigError naming the field when a value is out of range.
   void validate() const;

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <limits>
 
 namespace mvnav {
@@ -81,7 +82,8 @@ constexpr int kMbSize = 16;
 
 template <typename PerVector>
 std::optional<double> estimate_kept(const MotionField& field, Classification& c, detail::StepScratch& scratch,
-                                    RobustFilter filter, PerVector&& per_vector) {
+                                    RobustFilter filter, double value_gate_sigma, double sigma_floor,
+                                    PerVector&& per_vector) {
   scratch.row_values.clear();
   const auto vs = field.vectors();
   const std::size_t n = std::min(vs.size(), c.vectors.size());
@@ -92,13 +94,33 @@ std::optional<double> estimate_kept(const MotionField& field, Classification& c,
     rec.value = value.value_or(kNaN);
     if (value) scratch.row_values.emplace_back(mb_row_of(vs[i]), *value);
   }
+  if (value_gate_sigma > 0.0 && scratch.row_values.size() >= 3) {
+    // Robust value gate (VOdometryParams::value_gate_sigma): median and MAD of the values.
+    auto& tmp = scratch.group;
+    tmp.clear();
+    for (const auto& rv : scratch.row_values) tmp.push_back(rv.second);
+    const double med = apply_filter(tmp, RobustFilter::kMedian);
+    for (double& x : tmp) x = std::abs(x - med);
+    const double mad = apply_filter(tmp, RobustFilter::kMedian);
+    const double sigma = std::max({1.4826 * mad, 0.05 * std::abs(med), sigma_floor});
+    const double limit = value_gate_sigma * sigma;
+    for (std::size_t i = 0; i < n; ++i) {
+      VectorVote& rec = c.vectors[i];
+      if (rec.kept && std::isfinite(rec.value) && std::abs(rec.value - med) > limit) {
+        rec.kept = false;
+        --c.kept;
+      }
+    }
+    std::erase_if(scratch.row_values, [&](const std::pair<int, double>& rv) { return std::abs(rv.second - med) > limit; });
+  }
   return filter_rows(scratch, filter);
 }
 
 std::optional<double> translation_into(const MotionField& field, Classification& c, const LookupTable& lut,
                                        const VOdometryParams& params, detail::StepScratch& scratch) {
   if (c.motion != MotionClass::kForward && c.motion != MotionClass::kBackward) return std::nullopt;
-  const auto result = estimate_kept(field, c, scratch, params.filter, [&lut](const BlockVector& bv) -> std::optional<double> {
+  constexpr double kSigmaFloorM = 0.002;  // value gate: never tighter than +-3 * 2 mm
+  const auto result = estimate_kept(field, c, scratch, params.filter, params.value_gate_sigma, kSigmaFloorM, [&lut](const BlockVector& bv) -> std::optional<double> {
     const double v_cur = bv.dst_y;
     const double v_ref = v_cur + bv.motion_px().y();
     const auto y_cur = lut.distance_m(v_cur);
@@ -113,7 +135,8 @@ std::optional<double> translation_into(const MotionField& field, Classification&
 std::optional<double> rotation_into(const MotionField& field, Classification& c, const LookupTable& lut,
                                     const VOdometryParams& params, detail::StepScratch& scratch) {
   if (c.motion != MotionClass::kLeft && c.motion != MotionClass::kRight) return std::nullopt;
-  const auto result = estimate_kept(field, c, scratch, params.filter, [&lut](const BlockVector& bv) -> std::optional<double> {
+  constexpr double kSigmaFloorRad = 0.1 * std::numbers::pi / 180.0;  // never tighter than +-3 * 0.1 deg
+  const auto result = estimate_kept(field, c, scratch, params.filter, params.value_gate_sigma, kSigmaFloorRad, [&lut](const BlockVector& bv) -> std::optional<double> {
     const auto p_cur = lut.floor_point_robot(bv.center_px());
     const auto p_prev = lut.floor_point_robot(bv.reference_px());
     if (!p_cur || !p_prev) return std::nullopt;
@@ -162,7 +185,8 @@ OdometryStep estimate_into(const MotionField& field, const LookupTable& lut, con
   const bool translation = c.motion == MotionClass::kForward || c.motion == MotionClass::kBackward;
   const auto value = translation ? translation_into(field, c, lut, params, scratch)
                                  : rotation_into(field, c, lut, params, scratch);
-  if (!value) return step;
+  step.valid_blocks = c.kept;  // after the value gate
+  if (!value || c.kept < params.min_valid_blocks) return step;
   step.status = StepStatus::kOk;
   step.motion = c.motion;
   (translation ? step.forward_m : step.yaw_rad) = *value;
@@ -201,6 +225,8 @@ void VOdometryParams::validate() const {
   positive(bw_bias, "bw_bias");
   positive(turn_bias, "turn_bias");
   positive(threshold_px, "threshold_px");
+  if (!(value_gate_sigma >= 0.0) || !std::isfinite(value_gate_sigma))
+    throw ConfigError(fmt::format("visual odometry: value_gate_sigma must be >= 0 (0 = off), got {}", value_gate_sigma));
   if (min_valid_blocks < 1)
     throw ConfigError(fmt::format("visual odometry: min_valid_blocks must be at least 1, got {}", min_valid_blocks));
   if (!(eval_top_fraction >= 0.0 && eval_top_fraction < 1.0))
