@@ -65,3 +65,18 @@ set_tests_properties("tools: mvnav-odom --format tum" PROPERTIES FIXTURES_REQUIR
   PASS_REGULAR_EXPRESSION "# timestamp tx ty tz qx qy qz qw.*\n0\\.000000 0\\.000000 0\\.000000 0 0 0 0\\.000000000 1\\.000000000")
 odom_refuses("a frame too small for the evaluated area" "evaluated area .* fewer than min_valid_blocks"
              ${MEDIA}/good.mp4 --eval-top-fraction 0.9)
+
+# The README sample: the simulated 100 cm are reported within 1 %, and --calibrate prints
+# the bias that would have made the run exact.
+add_test(NAME "tools: mvnav-odom measures the README sample within 1 %"
+         COMMAND ${CMAKE_COMMAND} -DODOM=${ODOM} -DSAMPLE=${PROJECT_SOURCE_DIR}/examples/data/forward_100cm_brick.mp4
+                 -DTRUTH=${PROJECT_SOURCE_DIR}/examples/data/forward_100cm_brick_truth.csv
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_sample.cmake)
+add_test(NAME "tools: mvnav-odom --calibrate-distance-cm"
+         COMMAND ${ODOM} ${PROJECT_SOURCE_DIR}/examples/data/forward_100cm_brick.mp4 -o ${MVNAV_TOOL_TMP}/cal.csv
+                 --calibrate-distance-cm 100)
+set_tests_properties("tools: mvnav-odom --calibrate-distance-cm" PROPERTIES
+  PASS_REGULAR_EXPRESSION "true 100.00 cm -> --fw-bias = 1\\.00[0-9]+")
+odom_refuses("a calibration of the wrong sign" "--calibrate-distance-cm -100"
+             ${PROJECT_SOURCE_DIR}/examples/data/forward_100cm_brick.mp4 -o ${MVNAV_TOOL_TMP}/cal2.csv
+             --calibrate-distance-cm -100)
