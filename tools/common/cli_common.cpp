@@ -37,6 +37,9 @@ int run_tool(CLI::App& app, int argc, char** argv, const std::function<int()>& b
   } catch (const CLI::ParseError& e) {
     fmt::print(stderr, "{}: error: {}\n", name, e.what());
     return kExitUsage;
+  } catch (const OutputError& e) {
+    fmt::print(stderr, "{}: error: {}\n", name, e.what());
+    return kExitOutput;
   } catch (const mvnav::Error& e) {
     fmt::print(stderr, "{}: error: {}\n", name, e.what());
     return kExitInput;

@@ -1,6 +1,8 @@
 #pragma once
 /// @file cli_common.hpp  What every mvnav-* tool shares: exit codes, the error-to-exit-code
 /// wrapper, and small parsing helpers. Not installed; tools only.
+#include "mvnav/error.hpp"
+
 #include <CLI/CLI.hpp>
 
 #include <functional>
@@ -17,6 +19,12 @@ enum ExitCode : int {
   kExitInput = 3,       ///< input missing, unreadable, malformed or not decodable
   kExitOutput = 4,      ///< output could not be written
   kExitInternal = 70,   ///< a bug: an unexpected exception
+};
+
+/// An output file or stream that could not be written (exit code kExitOutput).
+class OutputError : public mvnav::IoError {
+ public:
+  using mvnav::IoError::IoError;
 };
 
 /// Parses with `app`, then runs `body`; maps CLI11 errors and mvnav::Error kinds to the

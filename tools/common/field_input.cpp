@@ -1,5 +1,7 @@
 #include "field_input.hpp"
 
+#include "cli_common.hpp"
+
 #include "mvnav/error.hpp"
 
 #include <fmt/format.h>
@@ -70,7 +72,7 @@ OutputFile::OutputFile(std::string path) : path_(std::move(path)) {
   if (path_.empty() || path_ == "-") return;
   part_ = path_ + ".part";
   file_ = std::make_unique<std::ofstream>(part_, std::ios::binary | std::ios::trunc);
-  if (!*file_) throw IoError(fmt::format("cannot write '{}'", path_));
+  if (!*file_) throw OutputError(fmt::format("cannot write '{}'", path_));
 }
 
 OutputFile::~OutputFile() {
@@ -95,8 +97,8 @@ void OutputFile::commit() {
   file_->flush();
   const bool ok = static_cast<bool>(*file_);
   file_->close();
-  if (!ok || file_->fail()) throw IoError(fmt::format("writing '{}' failed (disk full?)", path_));
-  if (std::rename(part_.c_str(), path_.c_str()) != 0) throw IoError(fmt::format("cannot create '{}'", path_));
+  if (!ok || file_->fail()) throw OutputError(fmt::format("writing '{}' failed (disk full?)", path_));
+  if (std::rename(part_.c_str(), path_.c_str()) != 0) throw OutputError(fmt::format("cannot create '{}'", path_));
   committed_ = true;
 }
 
