@@ -85,7 +85,8 @@ int run(const Options& opt) {
     }
     if (mv_writer) mv_writer->write(field);
     const mvnav::OdometryStep& step = vo->update(field);
-    writer.write(field, step, *vo);
+    writer.write(field, {mvnav::to_string(step.motion), step.valid_blocks, step.forward_m, step.yaw_rad,
+                         vo->distance_m(), vo->turn_rad(), vo->pose()});
     const auto p = input.progress();
     progress.update(p.frames_done, p.frames_total ? *p.frames_total : -1);
   }

@@ -1,0 +1,132 @@
+#pragma once
+/// @file planar.hpp  Planar egomotion from encoder motion vectors: a robust 2-D rigid fit
+/// (forward, lateral, yaw together, so arcs are one motion) of floor-projected vectors,
+/// with a covariance per step. Goes beyond the thesis' one-motion-per-frame model
+/// (ALGORITHMS.md §7).
+///
+/// Model. Each usable vector gives a floor point seen now, q_cur = floor(dst), and where
+/// the same floor point was in the previous robot frame, q_prev = floor(dst + motion/scale)
+/// (both from LookupTable::floor_point_robot, robot frame, m). The robot's motion from the
+/// previous to the current frame is T_prev_cur = (R(yaw), t):  q_prev = R(yaw) q_cur + t.
+/// So forward_m = t.x, lateral_m = t.y (the rotation centre's displacement, expressed in the
+/// previous robot frame) and yaw_rad = yaw (counter-clockwise positive). This is the same
+/// transform as mvnav::Pose2{forward_m, lateral_m, yaw_rad}.
+///
+/// Estimator: MSAC over 2-point samples (fixed seed and iteration count: deterministic)
+/// for the start, then IRLS with a Cauchy loss, each step a closed-form weighted 2-D
+/// Procrustes fit. Residuals are normalised by each point's floor scale (m per px at the
+/// reference pixel), so the fit works in "pixel-equivalent" units where the quarter-pel
+/// rounding error is the same everywhere in the frame.
+///
+/// Pure: no printing, no clocks. PlanarEstimator keeps scratch buffers so that repeated
+/// calls do not allocate once the buffers have grown; estimate_planar() gives the same result.
+#include "mvnav/geometry.hpp"
+#include "mvnav/motion_field.hpp"
+#include "mvnav/vodometry.hpp"
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <vector>
+
+namespace mvnav {
+
+/// Outcome of a planar estimate. Only kOk and kAtSearchLimit carry a motion estimate.
+enum class PlanarStatus : std::uint8_t {
+  kOk,              ///< estimated
+  kNoVectors,       ///< a P/B field without any vector (all intra or skipped): zero step
+  kIntraFrame,      ///< an I-frame (or an empty field of unknown type): no motion information
+  kTooFewVectors,   ///< fewer than PlanarParams::min_vectors usable vectors: zero step
+  kDegenerate,      ///< the usable floor points do not constrain the rotation (e.g. all at one
+                    ///< point, or the normal matrix is ill-conditioned): zero step
+  kAtSearchLimit,   ///< estimated, but more than at_limit_share of the usable vectors lie within
+                    ///< 1 px of the encoder's search range: the step is probably truncated
+};
+
+/// "ok", "no vectors", "intra frame", "too few vectors", "degenerate", "at search limit".
+[[nodiscard]] const char* to_string(PlanarStatus status) noexcept;
+
+/// Parameters of estimate_planar(). Use designated initialisers.
+struct PlanarParams {
+  /// Evaluated area: vectors whose block centre row v >= eval_top_fraction * H, [0, 1).
+  /// Default 0.4: at 320x240 the rows from v = 96 (floor 1.5-2.3 m ahead of the camera foot
+  /// is excluded: one quarter-pel there spans > 1 cm of floor).
+  double eval_top_fraction = 0.4;
+  int min_vectors = 12;              ///< fewer usable vectors -> kTooFewVectors (>= 3)
+  /// Encoder search range, px; 0 = unknown (the at-limit check is skipped). (>= 0)
+  double search_range_px = 0.0;
+  /// Share of usable vectors with max(|mx|, |my|) >= search_range_px - 1 above which the
+  /// status is kAtSearchLimit, (0, 1].
+  double at_limit_share = 0.2;
+  /// Drop vectors whose reference block (w x h around the reference) leaves the frame:
+  /// encoders clip them (ALGORITHMS.md §6).
+  bool drop_leaving_blocks = true;
+  int ransac_iterations = 64;        ///< 2-point MSAC samples for the start (>= 0; 0: unweighted start)
+  std::uint32_t ransac_seed = 12345; ///< fixed seed: results are deterministic
+  /// MSAC inlier threshold, pixel-equivalent residual (|r| / floor scale), px (> 0).
+  double ransac_threshold_px = 1.0;
+  int irls_iterations = 20;          ///< maximum IRLS steps (>= 1)
+  double cauchy_c = 2.3849;          ///< Cauchy constant in robust sigmas (95 % efficiency) (> 0)
+  /// Floor of the robust residual sigma, pixel-equivalent px (> 0). Quarter-pel rounding alone
+  /// gives 0.25/sqrt(12) = 0.072 px per component; the floor keeps an exact field from giving
+  /// a zero covariance. 0.05 px is about 1 mm of floor at the bottom rows.
+  double min_sigma_px = 0.05;
+  double inlier_sigma = 3.0;         ///< a vector is an inlier when |e| < inlier_sigma * sigma (> 0)
+  /// Rank test of the 3x3 normal matrix (parameters tx, ty in m and yaw in rad): smallest
+  /// over largest eigenvalue below this -> kDegenerate, (0, 1).
+  double degenerate_ratio = 1e-9;
+  /// Lever arm that converts yaw into a floor displacement for the dominant-motion class, m (> 0).
+  double lever_arm_m = 0.5;
+  /// Steps with hypot(forward, lateral) and |yaw| * lever_arm_m both below this are kStop, m (>= 0).
+  double stop_threshold_m = 0.001;
+
+  /// Throws ConfigError naming the field when a value is out of range.
+  void validate() const;
+  friend bool operator==(const PlanarParams&, const PlanarParams&) = default;
+};
+
+/// One frame's planar step, T_prev_cur = Pose2{forward_m, lateral_m, yaw_rad}.
+struct PlanarStep {
+  PlanarStatus status = PlanarStatus::kNoVectors;
+  double forward_m = 0.0;   ///< t.x, m (previous robot frame)
+  double lateral_m = 0.0;   ///< t.y, m, positive to the left
+  double yaw_rad = 0.0;     ///< rotation, rad, counter-clockwise positive
+  /// Covariance of (x, y, yaw) in m^2, m rad, rad^2 - the x,y,yaw block of the row-major 6x6
+  /// nav_msgs/Odometry pose covariance (indices 0,1,5). sigma^2 (J^T W J)^-1 of the final
+  /// weighted least squares. Zero unless the status carries an estimate.
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+  int inliers = 0;          ///< usable vectors with |e| < inlier_sigma * sigma at the solution
+  int used = 0;             ///< usable vectors (past reference, in the area, on the floor)
+  double sigma_px = 0.0;    ///< robust residual sigma, pixel-equivalent px
+  MotionClass dominant = MotionClass::kStop;  ///< which of forward and yaw*lever dominates
+};
+
+/// Allocation-free (after warm-up) planar estimator. Not thread-safe; one per thread.
+class PlanarEstimator {
+ public:
+  /// Throws ConfigError for invalid params.
+  explicit PlanarEstimator(const PlanarParams& params = {});
+  [[nodiscard]] const PlanarParams& params() const noexcept { return params_; }
+  /// Same result as estimate_planar(field, lut, params()). Throws ConfigError when the
+  /// field's frame size differs from the LUT's.
+  [[nodiscard]] PlanarStep estimate(const MotionField& field, const LookupTable& lut);
+
+ private:
+  struct Point {
+    Eigen::Vector2d cur;   ///< q_cur, m
+    Eigen::Vector2d prev;  ///< q_prev, m
+    double prior_w = 1.0;  ///< 1 / scale^2, scale = floor m per px at the reference
+    double w = 1.0;        ///< current IRLS weight (prior * robust)
+    double e = 0.0;        ///< current pixel-equivalent residual norm
+  };
+  PlanarParams params_;
+  std::vector<Point> points_;
+  std::vector<double> scratch_;
+};
+
+/// Robust planar step of one frame (see the file comment). Pure. Throws ConfigError for
+/// invalid params or a field whose frame size differs from the LUT's.
+[[nodiscard]] PlanarStep estimate_planar(const MotionField& field, const LookupTable& lut,
+                                         const PlanarParams& params = {});
+
+}  // namespace mvnav
