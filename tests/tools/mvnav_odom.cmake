@@ -80,3 +80,13 @@ set_tests_properties("tools: mvnav-odom --calibrate-distance-cm" PROPERTIES
 odom_refuses("a calibration of the wrong sign" "--calibrate-distance-cm -100"
              ${PROJECT_SOURCE_DIR}/examples/data/forward_100cm_brick.mp4 -o ${MVNAV_TOOL_TMP}/cal2.csv
              --calibrate-distance-cm -100)
+
+# --method planar (experimental): runs on the sample and reports the 100 cm within 3 %
+# (its current accuracy on encoder fields; the thesis method is within 1 %).
+add_test(NAME "tools: mvnav-odom --method planar on the sample"
+         COMMAND ${ODOM} ${PROJECT_SOURCE_DIR}/examples/data/forward_100cm_brick.mp4 --method planar -o ${MVNAV_TOOL_TMP}/planar.csv)
+set_tests_properties("tools: mvnav-odom --method planar on the sample" PROPERTIES
+  PASS_REGULAR_EXPRESSION "77 frames .*distance (9[7-9]|10[0-2])\\.[0-9]+ cm")
+odom_refuses("--calibrate with the planar method" "applies to --method thesis"
+             ${PROJECT_SOURCE_DIR}/examples/data/forward_100cm_brick.mp4 --method planar -o ${MVNAV_TOOL_TMP}/planar2.csv
+             --calibrate-distance-cm 100)

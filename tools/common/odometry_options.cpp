@@ -12,8 +12,11 @@ VOdometryParams OdometryFlags::to_params() const {
 
 void add_odometry_flags(CLI::App& app, OdometryFlags& f) {
   const char* group = "Odometry method";
-  app.add_option("--method", f.method, "estimation method: thesis (virtual-square vote, LUT translation)")
-      ->check(CLI::IsMember({"thesis"}))
+  app.add_option("--method", f.method,
+                 "estimation method: thesis (virtual-square vote, LUT translation, one motion per frame) or "
+                 "planar (EXPERIMENTAL: robust rigid floor-motion fit, forward, lateral and turn together, no biases; "
+                 "not yet tuned on encoder fields, see the README)")
+      ->check(CLI::IsMember({"thesis", "planar"}))
       ->group(group)->capture_default_str();
   app.add_option("--fw-bias", f.params.fw_bias, "FORWARD distance calibration factor (thesis rig: 0.97)")
       ->check(CLI::PositiveNumber)->group(group)->capture_default_str();

@@ -8,11 +8,13 @@
 #include "mvnav/av/ffmpeg_log.hpp"
 #include "mvnav/error.hpp"
 #include "mvnav/mv_log.hpp"
+#include "mvnav/planar.hpp"
 #include "mvnav/version.hpp"
 #include "mvnav/vodometry.hpp"
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <optional>
@@ -70,10 +72,20 @@ int run(const Options& opt) {
   mvnav::tools::TrajectoryWriter writer(out.stream(), opt.format == "tum" ? mvnav::tools::TrajectoryFormat::kTum
                                                                           : mvnav::tools::TrajectoryFormat::kCsv);
   std::optional<mvnav::VOdometry> vo;
+  const bool planar = opt.odometry.method == "planar";
+  mvnav::PlanarParams planar_params;
+  planar_params.eval_top_fraction = params.eval_top_fraction;
+  planar_params.drop_leaving_blocks = params.drop_leaving_blocks;
+  planar_params.validate();
+  mvnav::PlanarEstimator planar_estimator(planar_params);
+  mvnav::tools::TrajectoryRow planar_row;  // accumulated state of the planar method
+  mvnav::PlanarStep planar_last;           // an I-frame repeats it
   mvnav::tools::ProgressLine progress(mvnav::tools::stderr_is_terminal());
   mvnav::MotionField field;
   const auto t0 = std::chrono::steady_clock::now();
+  std::int64_t frames = 0;
   while (input.next(field)) {
+    ++frames;
     if (!vo) {
       vo.emplace(opt.camera.to_setup(field.width_px(), field.height_px()), params);
     } else if (field.width_px() != vo->estimator().lut().setup().width_px ||
@@ -84,9 +96,31 @@ int run(const Options& opt) {
                                            vo->estimator().lut().setup().height_px));
     }
     if (mv_writer) mv_writer->write(field);
-    const mvnav::OdometryStep& step = vo->update(field);
-    writer.write(field, {mvnav::to_string(step.motion), step.valid_blocks, step.forward_m, step.yaw_rad,
-                         vo->distance_m(), vo->turn_rad(), vo->pose()});
+    if (planar) {
+      mvnav::PlanarStep st = planar_estimator.estimate(field, vo->estimator().lut());
+      if (st.status == mvnav::PlanarStatus::kIntraFrame) {
+        st.forward_m = planar_last.forward_m;
+        st.lateral_m = planar_last.lateral_m;
+        st.yaw_rad = planar_last.yaw_rad;
+        st.dominant = planar_last.dominant;
+      } else if (st.status != mvnav::PlanarStatus::kOk && st.status != mvnav::PlanarStatus::kAtSearchLimit) {
+        st.forward_m = st.lateral_m = st.yaw_rad = 0.0;
+        st.dominant = mvnav::MotionClass::kStop;
+      }
+      planar_last = st;
+      planar_row.motion = mvnav::to_string(st.dominant);
+      planar_row.valid_blocks = st.inliers;
+      planar_row.step_m = st.forward_m;
+      planar_row.step_rad = st.yaw_rad;
+      planar_row.distance_m += st.forward_m;
+      planar_row.angle_rad += st.yaw_rad;
+      planar_row.pose = mvnav::compose(planar_row.pose, mvnav::Pose2{st.forward_m, st.lateral_m, st.yaw_rad});
+      writer.write(field, planar_row);
+    } else {
+      const mvnav::OdometryStep& step = vo->update(field);
+      writer.write(field, {mvnav::to_string(step.motion), step.valid_blocks, step.forward_m, step.yaw_rad,
+                           vo->distance_m(), vo->turn_rad(), vo->pose()});
+    }
     const auto p = input.progress();
     progress.update(p.frames_done, p.frames_total ? *p.frames_total : -1);
   }
@@ -95,13 +129,17 @@ int run(const Options& opt) {
   out.commit();
   dump.commit();
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const auto& pose = vo->pose();
+  const mvnav::Pose2 pose = planar ? planar_row.pose : vo->pose();
+  const double distance_m = planar ? planar_row.distance_m : vo->distance_m();
+  const double turn_rad = planar ? planar_row.angle_rad : vo->turn_rad();
   fmt::print(stderr,
              "{}: {} frames ({} {}x{}), distance {:.2f} cm, angle {:.2f} deg, end pose x {:.2f} cm y {:.2f} cm "
              "yaw {:.2f} deg, {:.0f} frames/s\n",
-             opt.input, vo->frames(), input.description(), input.width_px(), input.height_px(), vo->distance_m() * 100,
-             mvnav::rad_to_deg(vo->turn_rad()), pose.x_m * 100, pose.y_m * 100, mvnav::rad_to_deg(pose.yaw_rad),
-             secs > 0 ? static_cast<double>(vo->frames()) / secs : 0.0);
+             opt.input, frames, input.description(), input.width_px(), input.height_px(), distance_m * 100,
+             mvnav::rad_to_deg(turn_rad), pose.x_m * 100, pose.y_m * 100, mvnav::rad_to_deg(pose.yaw_rad),
+             secs > 0 ? static_cast<double>(frames) / secs : 0.0);
+  if (planar && (opt.calibrate_distance_cm || opt.calibrate_angle_deg))
+    throw mvnav::ConfigError("--calibrate-* applies to --method thesis (the planar method takes no biases)");
   print_calibration(opt, *vo);
   return mvnav::tools::kExitOk;
 }

@@ -61,7 +61,12 @@ struct PlanarParams {
   /// Drop vectors whose reference block (w x h around the reference) leaves the frame:
   /// encoders clip them (ALGORITHMS.md §6).
   bool drop_leaving_blocks = true;
-  int ransac_iterations = 64;        ///< 2-point MSAC samples for the start (>= 0; 0: unweighted start)
+  /// Weight each vector by 1/scale^2, scale = its floor metres per pixel at the reference
+  /// (false: every vector weighs as if scale were 4 mm/px; for comparison only).
+  bool scale_weighting = true;
+  /// 2-point MSAC samples for the start (>= 0; 0: start from the prior-weighted fit). 32 samples
+  /// miss an all-inlier pair with 40 % outliers with probability 0.64^32 = 6e-7.
+  int ransac_iterations = 32;
   std::uint32_t ransac_seed = 12345; ///< fixed seed: results are deterministic
   /// MSAC inlier threshold, pixel-equivalent residual (|r| / floor scale), px (> 0).
   double ransac_threshold_px = 1.0;
@@ -98,6 +103,7 @@ struct PlanarStep {
   int inliers = 0;          ///< usable vectors with |e| < inlier_sigma * sigma at the solution
   int used = 0;             ///< usable vectors (past reference, in the area, on the floor)
   double sigma_px = 0.0;    ///< robust residual sigma, pixel-equivalent px
+  int iterations = 0;       ///< IRLS steps taken
   MotionClass dominant = MotionClass::kStop;  ///< which of forward and yaw*lever dominates
 };
 
@@ -116,6 +122,7 @@ class PlanarEstimator {
     Eigen::Vector2d cur;   ///< q_cur, m
     Eigen::Vector2d prev;  ///< q_prev, m
     double prior_w = 1.0;  ///< 1 / scale^2, scale = floor m per px at the reference
+    double sqrt_prior_w = 1.0;
     double w = 1.0;        ///< current IRLS weight (prior * robust)
     double e = 0.0;        ///< current pixel-equivalent residual norm
   };
