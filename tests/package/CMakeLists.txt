@@ -4,6 +4,7 @@ if(MVNAV_INSTALL)
   add_test(NAME "package: install, find_package and pkg-config consumers"
            COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DWORK=${CMAKE_CURRENT_BINARY_DIR}/work
                    -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/consumer -DGENERATOR=${CMAKE_GENERATOR}
+                   -DEXAMPLES=${PROJECT_SOURCE_DIR}/examples
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_package.cmake)
   set_tests_properties("package: install, find_package and pkg-config consumers" PROPERTIES TIMEOUT 300)
   add_test(NAME "package: consumer against the build tree"

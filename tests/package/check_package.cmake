@@ -25,6 +25,13 @@ run(${WORK}/cmake-consumer/consumer)
 if(NOT LAST_OUT MATCHES "h264=1")
   message(FATAL_ERROR "cmake consumer printed: ${LAST_OUT}")
 endif()
+# The examples build stand-alone against the installed package, as a user builds them.
+run(${CMAKE_COMMAND} -S ${EXAMPLES} -B ${WORK}/examples -G ${GENERATOR} -DCMAKE_PREFIX_PATH=${WORK}/prefix)
+run(${CMAKE_COMMAND} --build ${WORK}/examples)
+run(${WORK}/examples/mvnav_example_field_stats)
+if(NOT LAST_OUT MATCHES "20 x 15 macroblocks, 140 hold a vector")
+  message(FATAL_ERROR "field_stats example printed: ${LAST_OUT}")
+endif()
 # pkg-config consumer
 set(ENV{PKG_CONFIG_PATH} ${WORK}/prefix/lib/pkgconfig)
 run(pkg-config --cflags --libs mvnav)
