@@ -74,12 +74,12 @@ int run(const Options& opt) {
   std::optional<mvnav::VOdometry> vo;
   const bool planar = opt.odometry.method == "planar";
   mvnav::PlanarParams planar_params;
-  planar_params.eval_top_fraction = params.eval_top_fraction;
+  // The planar fit uses more of the image by default (0.4); an explicit --eval-top-fraction wins.
+  if (params.eval_top_fraction != mvnav::VOdometryParams{}.eval_top_fraction)
+    planar_params.eval_top_fraction = params.eval_top_fraction;
   planar_params.drop_leaving_blocks = params.drop_leaving_blocks;
   planar_params.validate();
-  mvnav::PlanarEstimator planar_estimator(planar_params);
-  mvnav::tools::TrajectoryRow planar_row;  // accumulated state of the planar method
-  mvnav::PlanarStep planar_last;           // an I-frame repeats it
+  std::optional<mvnav::PlanarOdometry> po;
   mvnav::tools::ProgressLine progress(mvnav::tools::stderr_is_terminal());
   mvnav::MotionField field;
   const auto t0 = std::chrono::steady_clock::now();
@@ -97,25 +97,10 @@ int run(const Options& opt) {
     }
     if (mv_writer) mv_writer->write(field);
     if (planar) {
-      mvnav::PlanarStep st = planar_estimator.estimate(field, vo->estimator().lut());
-      if (st.status == mvnav::PlanarStatus::kIntraFrame) {
-        st.forward_m = planar_last.forward_m;
-        st.lateral_m = planar_last.lateral_m;
-        st.yaw_rad = planar_last.yaw_rad;
-        st.dominant = planar_last.dominant;
-      } else if (st.status != mvnav::PlanarStatus::kOk && st.status != mvnav::PlanarStatus::kAtSearchLimit) {
-        st.forward_m = st.lateral_m = st.yaw_rad = 0.0;
-        st.dominant = mvnav::MotionClass::kStop;
-      }
-      planar_last = st;
-      planar_row.motion = mvnav::to_string(st.dominant);
-      planar_row.valid_blocks = st.inliers;
-      planar_row.step_m = st.forward_m;
-      planar_row.step_rad = st.yaw_rad;
-      planar_row.distance_m += st.forward_m;
-      planar_row.angle_rad += st.yaw_rad;
-      planar_row.pose = mvnav::compose(planar_row.pose, mvnav::Pose2{st.forward_m, st.lateral_m, st.yaw_rad});
-      writer.write(field, planar_row);
+      if (!po) po.emplace(vo->estimator().lut().setup(), planar_params);
+      const mvnav::PlanarStep& st = po->update(field);
+      writer.write(field, {mvnav::to_string(st.dominant), st.inliers, st.forward_m, st.yaw_rad, po->distance_m(),
+                           po->turn_rad(), po->pose()});
     } else {
       const mvnav::OdometryStep& step = vo->update(field);
       writer.write(field, {mvnav::to_string(step.motion), step.valid_blocks, step.forward_m, step.yaw_rad,
@@ -129,9 +114,9 @@ int run(const Options& opt) {
   out.commit();
   dump.commit();
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const mvnav::Pose2 pose = planar ? planar_row.pose : vo->pose();
-  const double distance_m = planar ? planar_row.distance_m : vo->distance_m();
-  const double turn_rad = planar ? planar_row.angle_rad : vo->turn_rad();
+  const mvnav::Pose2 pose = po ? po->pose() : vo->pose();
+  const double distance_m = po ? po->distance_m() : vo->distance_m();
+  const double turn_rad = po ? po->turn_rad() : vo->turn_rad();
   fmt::print(stderr,
              "{}: {} frames ({} {}x{}), distance {:.2f} cm, angle {:.2f} deg, end pose x {:.2f} cm y {:.2f} cm "
              "yaw {:.2f} deg, {:.0f} frames/s\n",

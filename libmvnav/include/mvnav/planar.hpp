@@ -22,6 +22,7 @@
 /// calls do not allocate once the buffers have grown; estimate_planar() gives the same result.
 #include "mvnav/geometry.hpp"
 #include "mvnav/motion_field.hpp"
+#include "mvnav/pose2.hpp"
 #include "mvnav/vodometry.hpp"
 
 #include <Eigen/Core>
@@ -129,6 +130,37 @@ class PlanarEstimator {
   PlanarParams params_;
   std::vector<Point> points_;
   std::vector<double> scratch_;
+};
+
+/// Accumulates planar steps into distance, turn and the pose of the rotation centre (the
+/// planar counterpart of VOdometry). An intra frame repeats the previous step (Chapter VI);
+/// kAtSearchLimit keeps its estimate; every other non-kOk status is a zero step (STOP).
+/// Not thread-safe.
+class PlanarOdometry {
+ public:
+  /// Builds the LUT of `setup`; throws ConfigError for invalid setup or params.
+  explicit PlanarOdometry(const CameraSetup& setup, const PlanarParams& params = {});
+  /// Feeds the next frame (display order); returns the step applied.
+  const PlanarStep& update(const MotionField& field);
+
+  [[nodiscard]] const PlanarStep& last_step() const noexcept { return last_; }
+  /// Accumulated signed forward travel, m.
+  [[nodiscard]] double distance_m() const noexcept { return distance_m_; }
+  /// Accumulated turn (counter-clockwise positive, not wrapped), rad.
+  [[nodiscard]] double turn_rad() const noexcept { return turn_rad_; }
+  /// Pose of the rotation centre in the start frame.
+  [[nodiscard]] const Pose2& pose() const noexcept { return pose_; }
+  [[nodiscard]] std::int64_t frames() const noexcept { return frames_; }
+  [[nodiscard]] const LookupTable& lut() const noexcept { return lut_; }
+
+ private:
+  LookupTable lut_;
+  PlanarEstimator estimator_;
+  PlanarStep last_{};
+  Pose2 pose_{};
+  double distance_m_ = 0.0;
+  double turn_rad_ = 0.0;
+  std::int64_t frames_ = 0;
 };
 
 /// Robust planar step of one frame (see the file comment). Pure. Throws ConfigError for

@@ -317,4 +317,28 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
   return step;
 }
 
+PlanarOdometry::PlanarOdometry(const CameraSetup& setup, const PlanarParams& params)
+    : lut_(setup), estimator_(params) {
+  last_.dominant = MotionClass::kStop;
+}
+
+const PlanarStep& PlanarOdometry::update(const MotionField& field) {
+  PlanarStep s = estimator_.estimate(field, lut_);
+  if (s.status == PlanarStatus::kIntraFrame) {
+    s.forward_m = last_.forward_m;
+    s.lateral_m = last_.lateral_m;
+    s.yaw_rad = last_.yaw_rad;
+    s.dominant = last_.dominant;
+  } else if (s.status != PlanarStatus::kOk && s.status != PlanarStatus::kAtSearchLimit) {
+    s.forward_m = s.lateral_m = s.yaw_rad = 0.0;
+    s.dominant = MotionClass::kStop;
+  }
+  pose_ = compose(pose_, Pose2{s.forward_m, s.lateral_m, s.yaw_rad});
+  distance_m_ += s.forward_m;
+  turn_rad_ += s.yaw_rad;
+  ++frames_;
+  last_ = s;
+  return last_;
+}
+
 }  // namespace mvnav
