@@ -438,3 +438,36 @@ TEST_CASE("planar: benchmark", "[.][bench]") {
     CHECK(us > 0.0);
   }
 }
+
+TEST_CASE("planar: PlanarOdometry integrates arcs, repeats the step over an I-frame, stops otherwise",
+          "[core][planar]") {
+  const mvnav::CameraSetup s{};
+  const mvnav::CameraModel cam(s);
+  mvnav::PlanarOdometry odo(s);
+  const double dx = 0.012, dpsi = mvnav::deg_to_rad(0.8);
+  mvnav::Pose2 truth;
+  for (int i = 0; i < 20; ++i) {
+    mvnav::MotionField f = make_field(cam, dx, 0.0, dpsi, 4);
+    f.set_frame_index(i);
+    if (i == 10) {  // an I-frame: no vectors, the previous step is assumed
+      f.mutable_vectors().clear();
+      f.set_type(mvnav::PictureType::kI);
+    }
+    (void)odo.update(f);
+    truth = mvnav::compose(truth, mvnav::Pose2{dx, 0.0, dpsi});
+  }
+  CHECK(odo.frames() == 20);
+  // Quarter-pel fields: ~0.03 mm and 2e-5 rad per frame measured. A STOP instead of the
+  // repeated step at the I-frame would be 12 mm and 14 mrad short, far outside these margins.
+  CHECK(odo.distance_m() == Approx(20 * dx).margin(2e-3));
+  CHECK(odo.turn_rad() == Approx(20 * dpsi).margin(2e-3));
+  CHECK(odo.pose().x_m == Approx(truth.x_m).margin(2e-3));
+  CHECK(odo.pose().y_m == Approx(truth.y_m).margin(2e-3));
+  // An empty P-frame is STOP: a zero step.
+  mvnav::MotionField empty;
+  empty.reset(20, 2.0, mvnav::PictureType::kP, 320, 240);
+  const auto& st = odo.update(empty);
+  CHECK(st.forward_m == 0.0);
+  CHECK(st.yaw_rad == 0.0);
+  CHECK(st.dominant == mvnav::MotionClass::kStop);
+}
