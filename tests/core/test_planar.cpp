@@ -1,6 +1,7 @@
 // Planar egomotion (robust 2-D rigid fit of floor-projected vectors) on synthetic fields
 // built from the exact camera model.
 #include "catch.hpp"
+#include "synthetic_field.hpp"
 
 #include "mvnav/camera.hpp"
 #include "mvnav/error.hpp"
@@ -35,37 +36,11 @@ constexpr double TOL_YAW_QPEL = 0.03 * 3.14159265358979 / 180.0;  // rad
 constexpr double TOL_T_OUTLIER = 0.0004;               // m
 constexpr double TOL_YAW_OUTLIER = 0.025 * 3.14159265358979 / 180.0;  // rad
 
-/// The field of a robot motion T_prev_cur = Pose2{dx, dy, dpsi}: for every 16x16 macroblock
-/// centre, its floor point now, that point in the previous robot frame, its pixel there and
-/// motion = round((ref - dst) * scale) at motion_scale `scale` (65535 makes the rounding
-/// negligible: 1/131070 px). Blocks without floor point or reference are left out.
+/// The field of a robot motion T_prev_cur = Pose2{dx, dy, dpsi} at motion_scale `scale`
+/// (tests/support/synthetic_field.hpp; 65535 makes the rounding negligible).
 mvnav::MotionField make_field(const mvnav::CameraModel& cam, double dx_m, double dy_m, double dpsi_rad,
                               std::uint16_t scale, mvnav::PictureType type = mvnav::PictureType::kP) {
-  const auto& s = cam.setup();
-  mvnav::MotionField f(s.width_px, s.height_px);
-  f.reset(1, 0.1, type, s.width_px, s.height_px);
-  const mvnav::Pose2 T_prev_cur{dx_m, dy_m, dpsi_rad};
-  const double sc = scale;
-  for (int r = 0; r < f.mb_rows(); ++r)
-    for (int c = 0; c < f.mb_cols(); ++c) {
-      const Eigen::Vector2d dst(c * 16 + 8, r * 16 + 8);
-      const auto p_cur = cam.floor_point_robot(dst);
-      if (!p_cur) continue;
-      const Eigen::Vector2d p_prev = T_prev_cur.transform(*p_cur);
-      const auto ref = cam.project_robot({p_prev.x(), p_prev.y(), 0.0});
-      if (!ref) continue;
-      mvnav::BlockVector v;
-      v.source = -1;
-      v.dst_x = static_cast<std::int16_t>(dst.x());
-      v.dst_y = static_cast<std::int16_t>(dst.y());
-      v.motion_scale = scale;
-      v.motion_x = static_cast<std::int32_t>(std::lround((ref->x() - dst.x()) * sc));
-      v.motion_y = static_cast<std::int32_t>(std::lround((ref->y() - dst.y()) * sc));
-      v.src_x = static_cast<std::int16_t>(std::floor(ref->x()));
-      v.src_y = static_cast<std::int16_t>(std::floor(ref->y()));
-      f.add(v);
-    }
-  return f;
+  return mvnav::testing::exact_field(cam, dx_m, dy_m, dpsi_rad, scale, type);
 }
 
 /// Replaces `share` of the vectors with v >= 0.4 H by uniform random vectors up to +-max_px.

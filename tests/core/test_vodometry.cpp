@@ -1,5 +1,6 @@
 // Visual odometry (thesis Chapter V-VI) on motion fields built from the exact camera model.
 #include "catch.hpp"
+#include "synthetic_field.hpp"
 
 #include "mvnav/camera.hpp"
 #include "mvnav/error.hpp"
@@ -20,37 +21,10 @@ using mvnav::StepStatus;
 
 namespace {
 
-/// The exact field of a robot motion: for every 16x16 macroblock centre, the floor point it
-/// sees now (current robot frame), that point in the previous robot frame
-/// (p_prev = T_prev_cur p_cur, T_prev_cur = the robot's motion: forward dx, then yaw dpsi),
-/// its pixel there, and the vector motion = round((ref - dst) * 4) at motion_scale 4.
-/// Blocks whose floor point or reference does not exist are left out.
+/// The exact quarter-pel field of forward dx then yaw dpsi (tests/support/synthetic_field.hpp).
 mvnav::MotionField exact_field(const mvnav::CameraModel& cam, double dx_m, double dpsi_rad,
                                mvnav::PictureType type = mvnav::PictureType::kP) {
-  const auto& s = cam.setup();
-  mvnav::MotionField f(s.width_px, s.height_px);
-  f.reset(1, 0.1, type, s.width_px, s.height_px);
-  const mvnav::Pose2 T_prev_cur{dx_m, 0.0, dpsi_rad};
-  for (int r = 0; r < f.mb_rows(); ++r)
-    for (int c = 0; c < f.mb_cols(); ++c) {
-      const Eigen::Vector2d dst(c * 16 + 8, r * 16 + 8);
-      const auto p_cur = cam.floor_point_robot(dst);
-      if (!p_cur) continue;
-      const Eigen::Vector2d p_prev = T_prev_cur.transform(*p_cur);
-      const auto ref = cam.project_robot({p_prev.x(), p_prev.y(), 0.0});
-      if (!ref) continue;
-      mvnav::BlockVector v;
-      v.source = -1;
-      v.dst_x = static_cast<std::int16_t>(dst.x());
-      v.dst_y = static_cast<std::int16_t>(dst.y());
-      v.motion_scale = 4;
-      v.motion_x = static_cast<std::int32_t>(std::lround((ref->x() - dst.x()) * 4));
-      v.motion_y = static_cast<std::int32_t>(std::lround((ref->y() - dst.y()) * 4));
-      v.src_x = static_cast<std::int16_t>(v.dst_x + v.motion_x / 4);
-      v.src_y = static_cast<std::int16_t>(v.dst_y + v.motion_y / 4);
-      f.add(v);
-    }
-  return f;
+  return mvnav::testing::exact_field(cam, dx_m, 0.0, dpsi_rad, 4, type);
 }
 
 /// Replaces a share of the evaluated area's vectors (v >= H/2) by uniform random vectors of
