@@ -238,9 +238,16 @@ struct Biases {
   double fw = 1.0, bw = 1.0, turn = 1.0;
 };
 
+/// --row-weighting (set once by main before any run).
+mvnav::RowWeighting g_row_weighting = mvnav::VOdometryParams{}.row_weighting;
+/// --leaving-tolerance-px (set once by main before any run).
+double g_leaving_tolerance_px = mvnav::VOdometryParams{}.leaving_tolerance_px;
+
 mvnav::VOdometryParams make_params(mvnav::RobustFilter filter, const Biases& b) {
   mvnav::VOdometryParams p;
   p.filter = filter;
+  p.row_weighting = g_row_weighting;
+  p.leaving_tolerance_px = g_leaving_tolerance_px;
   p.fw_bias = b.fw;
   p.bw_bias = b.bw;
   p.turn_bias = b.turn;
@@ -376,7 +383,8 @@ void print_usage(const char* argv0) {
   fmt::print(
       "usage: {} [--runs N] [--surfaces brick,carpet,tile,corridor] [--quick] [--threads T]\n"
       "          [--calibrate-on SURFACE] [--seed S] [--out-csv FILE] [--layout surface|thesis|both]\n"
-      "          [--brick-texel-mm X] [--noise X] [--glare X]\n"
+      "          [--brick-texel-mm X] [--noise X] [--glare X] [--row-weighting equal|displacement]\n"
+      "          [--leaving-tolerance-px X]\n"
       "The thesis' odometry experiment (Tables 7.1-7.4) in simulation; see the source header.\n"
       "  --runs N          runs per speed/angle and direction (default 10; --quick: 2)\n"
       "  --surfaces LIST   comma-separated: brick (lab), carpet, tile, corridor (= glossy)\n"
@@ -388,7 +396,11 @@ void print_usage(const char* argv0) {
       "  --layout L        per-surface tables, thesis-layout tables, or both (default)\n"
       "  --brick-texel-mm X  brick.png texel size (default 2 mm: bricks 6.4 x 20 cm, period 1.02 m)\n"
       "  --noise X         sensor noise, grey levels (default 1.5)\n"
-      "  --glare X         peak of the tile floor's glare spot, grey levels (default 40; 0 = none)\n",
+      "  --glare X         peak of the tile floor's glare spot, grey levels (default 40; 0 = none)\n"
+      "  --row-weighting W mean filter over MB rows: equal (thesis) or displacement (default: the\n"
+      "                    library's VOdometryParams default)\n"
+      "  --leaving-tolerance-px X  overhang of a reference block past the frame still used, px\n"
+      "                    (default: the library's VOdometryParams default)\n",
       argv0);
 }
 
@@ -450,6 +462,13 @@ std::optional<Options> parse_args(int argc, char** argv) {
       o.look.noise_levels = to_double(value(i, a), a, 0.0, 64.0);
     } else if (a == "--glare") {
       o.look.glare_levels = to_double(value(i, a), a, 0.0, 255.0);
+    } else if (a == "--row-weighting") {
+      const std::string w = value(i, a);
+      if (w == "equal") g_row_weighting = mvnav::RowWeighting::kEqual;
+      else if (w == "displacement") g_row_weighting = mvnav::RowWeighting::kDisplacement;
+      else throw std::invalid_argument("--row-weighting: expected equal or displacement");
+    } else if (a == "--leaving-tolerance-px") {
+      g_leaving_tolerance_px = to_double(value(i, a), a, 0.0, 64.0);
     } else if (a == "--layout") {
       o.layout = value(i, a);
       if (o.layout != "surface" && o.layout != "thesis" && o.layout != "both")

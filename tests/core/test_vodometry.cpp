@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <random>
 #include <vector>
 
@@ -165,6 +166,52 @@ TEST_CASE("vodometry: translation over a sweep of steps is unbiased", "[core][vo
     CHECK(worst < 0.0004);                   // measured 0.32 mm (mean), 0.36 mm (median)
     CHECK(std::abs(sum / n) < 0.00002);      // measured -0.004 mm, +0.003 mm
   }
+}
+
+TEST_CASE("vodometry: RowWeighting::kDisplacement weights each row by its mean vector length",
+          "[core][vodometry]") {
+  const mvnav::CameraSetup s{};
+  const mvnav::CameraModel cam(s);
+  const mvnav::LookupTable lut(s);
+  const double dx = 0.01;
+  // A near-exact field (1/65535 px) whose short top row (v = 120, ~1.4 px) was rounded a
+  // quarter pel long (+18 %), as a codec's sub-pel rounding does.
+  auto field = mvnav::testing::exact_field(cam, dx, 0.0, 0.0, 65535);
+  for (auto& v : field.mutable_vectors())
+    if (v.dst_y == 120) v.motion_y -= 65535 / 4;  // forward: the reference lies above, motion_y < 0
+  mvnav::StepDebug dbg;
+  const auto equal = mvnav::estimate_step(field, lut, {}, &dbg);
+  const auto weighted = mvnav::estimate_step(field, lut, {.row_weighting = mvnav::RowWeighting::kDisplacement});
+  REQUIRE(equal.status == StepStatus::kOk);
+  REQUIRE(weighted.status == StepStatus::kOk);
+  // Oracle from the per-vector records: per row the mean value and the mean |motion_y|.
+  std::map<int, std::pair<double, double>> sum;  // row -> (sum value, sum |my| px)
+  std::map<int, int> count;
+  const auto vs = field.vectors();
+  for (std::size_t i = 0; i < vs.size(); ++i) {
+    const auto& rec = dbg.classification.vectors[i];
+    if (!rec.kept) continue;
+    sum[vs[i].dst_y].first += rec.value;
+    sum[vs[i].dst_y].second += std::abs(vs[i].motion_px().y());
+    ++count[vs[i].dst_y];
+  }
+  REQUIRE(sum.size() == 8);
+  double mean_of_rows = 0.0, num = 0.0, den = 0.0;
+  for (const auto& [row, sv] : sum) {
+    const double n = count[row];
+    mean_of_rows += sv.first / n / 8.0;
+    num += (sv.second / n) * (sv.first / n);
+    den += sv.second / n;
+  }
+  CHECK(equal.forward_m == Approx(mean_of_rows).epsilon(1e-12));
+  CHECK(weighted.forward_m == Approx(num / den).epsilon(1e-12));
+  // The long rows dilute the short row's rounding error.
+  CHECK(std::abs(weighted.forward_m - dx) < 0.7 * std::abs(equal.forward_m - dx));  // measured 0.61
+  // The median filter ignores the weighting.
+  const auto med = mvnav::estimate_step(field, lut, {.filter = mvnav::RobustFilter::kMedian});
+  const auto med_w = mvnav::estimate_step(
+      field, lut, {.filter = mvnav::RobustFilter::kMedian, .row_weighting = mvnav::RowWeighting::kDisplacement});
+  CHECK(med.forward_m == med_w.forward_m);
 }
 
 TEST_CASE("vodometry: the biases scale the estimate", "[core][vodometry]") {
@@ -408,6 +455,22 @@ TEST_CASE("vodometry: single vectors vote by the side of the virtual square they
   CHECK(one(312, 200, 8.0, 0.0).vectors[0].use == mvnav::VectorUse::kLeavesFrame);
   CHECK(one(300, 200, 4.0, 0.0).motion == MotionClass::kRight);  // reference block 296..312 stays inside
   CHECK(one(312, 200, 0.0, -8.0).motion == MotionClass::kForward);  // touching the edge is inside
+  {
+    // leaving_tolerance_px: the block 308..324 overhangs by 4 px.
+    auto with_tolerance = [&](double tol) {
+      mvnav::MotionField f(320, 240);
+      f.reset(0, 0.0, mvnav::PictureType::kP, 320, 240);
+      mvnav::BlockVector v;
+      v.dst_x = 312;
+      v.dst_y = 200;
+      v.motion_scale = 4;
+      v.motion_x = 16;  // 4 px right
+      f.add(v);
+      return mvnav::classify_motion(f, g, {.min_valid_blocks = 1, .leaving_tolerance_px = tol});
+    };
+    CHECK(with_tolerance(3.75).vectors[0].use == mvnav::VectorUse::kLeavesFrame);
+    CHECK(with_tolerance(4.0).motion == MotionClass::kRight);
+  }
 }
 
 // ---------------------------------------------------------------------------------------
@@ -655,6 +718,8 @@ TEST_CASE("vodometry: params validation names the field", "[core][vodometry]") {
   bad({.eval_top_fraction = 1.0}, "eval_top_fraction");
   bad({.eval_top_fraction = -0.1}, "eval_top_fraction");
   bad({.filter = static_cast<mvnav::RobustFilter>(7)}, "filter");
+  bad({.row_weighting = static_cast<mvnav::RowWeighting>(9)}, "row_weighting");
+  bad({.leaving_tolerance_px = -0.5}, "leaving_tolerance_px");
   mvnav::CameraSetup s{};
   CHECK_THROWS_WITH(mvnav::VOdometry(s, {.fw_bias = 0.0}), Catch::Contains("fw_bias"));
 }

@@ -6,6 +6,7 @@ VOdometryParams OdometryFlags::to_params() const {
   VOdometryParams p = params;
   p.filter = filter == "median" ? RobustFilter::kMedian : RobustFilter::kMean;
   p.drop_leaving_blocks = !keep_leaving_blocks;
+  p.row_weighting = row_weighting == "displacement" ? RowWeighting::kDisplacement : RowWeighting::kEqual;
   p.validate();
   return p;
 }
@@ -34,6 +35,13 @@ void add_odometry_flags(CLI::App& app, OdometryFlags& f) {
       ->check(CLI::Range(0.0, 0.99))->group(group)->capture_default_str();
   app.add_option("--filter", f.filter, "per-row and over-rows filter: mean or median")
       ->check(CLI::IsMember({"mean", "median"}))->group(group)->capture_default_str();
+  app.add_option("--row-weighting", f.row_weighting,
+                 "mean filter over MB rows: equal (thesis) or displacement (rows weighted by their mean vector "
+                 "length, px: evens out the codec's sub-pel rounding)")
+      ->check(CLI::IsMember({"equal", "displacement"}))->group(group)->capture_default_str();
+  app.add_option("--leaving-tolerance-px", f.params.leaving_tolerance_px,
+                 "a reference block may overhang the frame by this many px and still be used")
+      ->check(CLI::Range(0.0, 64.0))->group(group)->capture_default_str();
   app.add_option("--value-gate-sigma", f.params.value_gate_sigma,
                  "drop vectors whose own estimate is this many robust sigmas from the frame's median "
                  "(0 = off, the thesis' behaviour)")

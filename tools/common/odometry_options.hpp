@@ -13,6 +13,7 @@ struct OdometryFlags {
   std::string method = "thesis";
   VOdometryParams params{};
   std::string filter = "mean";
+  std::string row_weighting = "equal";
   bool keep_leaving_blocks = false;
 
   /// The params with the string-valued flags applied; validated (ConfigError names the flag).

@@ -57,6 +57,12 @@ enum class StepStatus : std::uint8_t {
 /// Per-vector and per-row filter (thesis: "either mean or median").
 enum class RobustFilter : std::uint8_t { kMean, kMedian };
 
+/// How the mean filter combines the per-row results.
+enum class RowWeighting : std::uint8_t {
+  kEqual,         ///< every MB row counts the same (the thesis)
+  kDisplacement,  ///< each row weighted by its mean vector length in px (see VOdometryParams)
+};
+
 /// Parameters of the visual odometry (Fig 6.4). Defaults are neutral (biases 1.0); the
 /// thesis' calibrated settings were fw_bias 0.97, bw_bias 1.00, turn_bias 0.75 (the last one
 /// compensated its uncorrected rotation model, see estimate_rotation()).
@@ -72,10 +78,23 @@ struct VOdometryParams {
   /// rows centred at v = 120..232, the thesis' "active portion" (also the precipice bands).
   double eval_top_fraction = 0.5;
   RobustFilter filter = RobustFilter::kMean;  ///< filter per MB row and over the rows
+  /// Beyond the thesis: with the mean filter, weight each row's result by its mean vector
+  /// length in px (the y component for translation, x for rotation). Vectors are rounded to the codec's sub-pel step, so a row whose vectors
+  /// are short carries a larger relative error; at constant speed every frame rounds the
+  /// same way, so the error does not average out over a run. Weighting by length makes the
+  /// estimate (sum of rounding errors) / (sum of lengths) instead of the mean of per-row
+  /// relative errors. Ignored by the median filter.
+  RowWeighting row_weighting = RowWeighting::kEqual;
   /// Drop vectors whose reference block (w x h around the reference position) extends past
   /// the frame: encoders clip such vectors, which shortens turns by ~2 % (ALGORITHMS.md §6).
   /// False gives the thesis' behaviour (every vector in the area is used).
   bool drop_leaving_blocks = true;
+  /// With drop_leaving_blocks: a reference block may overhang the frame by up to this many
+  /// px and still count (>= 0). The encoder matches an overhanging block against its edge
+  /// padding, which pulls the vector short in proportion to the overhang; a small overhang
+  /// costs little, while dropping the whole bottom row (slow backward driving, vectors of
+  /// ~2 px) loses one of the eight rows that average the sub-pel rounding.
+  double leaving_tolerance_px = 0.0;
   /// Beyond the thesis: after the heading gate, a kept vector whose own estimate (step or
   /// yaw) lies more than value_gate_sigma robust standard deviations from the frame's
   /// median is dropped before filtering. The robust sigma is 1.4826 * MAD, at least 5 % of
@@ -217,9 +236,15 @@ int reject_outliers(Classification& classification, const VOdometryParams& param
 namespace detail {
 /// Reusable buffers of one estimate (implementation detail of VOdometryEstimator).
 struct StepScratch {
-  std::vector<std::pair<int, double>> row_values;  ///< (MB row, per-vector value)
-  std::vector<double> group;                       ///< one row's values
-  std::vector<double> rows;                        ///< per-row results
+  struct RowValue {
+    int row;        ///< MB row of the vector
+    double value;   ///< the vector's own estimate (step m or yaw rad)
+    double px;      ///< |motion| along the estimate's axis, px (y: translation, x: rotation)
+  };
+  std::vector<RowValue> row_values;  ///< per-vector values of the kept vectors
+  std::vector<double> group;         ///< one row's values
+  std::vector<double> rows;          ///< per-row results
+  std::vector<double> row_px;        ///< per-row mean vector length, px
 };
 }  // namespace detail
 

@@ -39,11 +39,13 @@ constexpr int kMbSize = 16;
   return s * dy;
 }
 
-[[nodiscard]] bool reference_leaves_frame(const BlockVector& bv, int width_px, int height_px) noexcept {
+[[nodiscard]] bool reference_leaves_frame(const BlockVector& bv, int width_px, int height_px,
+                                          double tolerance_px) noexcept {
   const Eigen::Vector2d ref = bv.reference_px();
   const double hw = bv.w / 2.0;
   const double hh = bv.h / 2.0;
-  return ref.x() - hw < 0.0 || ref.x() + hw > width_px || ref.y() - hh < 0.0 || ref.y() + hh > height_px;
+  const double t = tolerance_px;
+  return ref.x() - hw < -t || ref.x() + hw > width_px + t || ref.y() - hh < -t || ref.y() + hh > height_px + t;
 }
 
 /// Mean or median of a non-empty range (reorders it for the median).
@@ -62,18 +64,37 @@ constexpr int kMbSize = 16;
   return sum / static_cast<double>(xs.size());
 }
 
-/// The filter per MB row, then over the row results. nullopt when there are no values.
-[[nodiscard]] std::optional<double> filter_rows(detail::StepScratch& scratch, RobustFilter filter) {
+/// The filter per MB row, then over the row results (weighted by each row's mean vector
+/// length with RowWeighting::kDisplacement and the mean filter). nullopt when there are no values.
+[[nodiscard]] std::optional<double> filter_rows(detail::StepScratch& scratch, RobustFilter filter,
+                                                RowWeighting weighting) {
   auto& items = scratch.row_values;
   if (items.empty()) return std::nullopt;
-  auto by_row = [](const std::pair<int, double>& a, const std::pair<int, double>& b) { return a.first < b.first; };
+  auto by_row = [](const detail::StepScratch::RowValue& a, const detail::StepScratch::RowValue& b) {
+    return a.row < b.row;
+  };
   if (!std::is_sorted(items.begin(), items.end(), by_row)) std::stable_sort(items.begin(), items.end(), by_row);
   scratch.rows.clear();
+  scratch.row_px.clear();
   for (std::size_t i = 0; i < items.size();) {
     scratch.group.clear();
-    const int row = items[i].first;
-    for (; i < items.size() && items[i].first == row; ++i) scratch.group.push_back(items[i].second);
+    const int row = items[i].row;
+    double px_sum = 0.0;
+    for (; i < items.size() && items[i].row == row; ++i) {
+      scratch.group.push_back(items[i].value);
+      px_sum += items[i].px;
+    }
+    scratch.row_px.push_back(px_sum / static_cast<double>(scratch.group.size()));
     scratch.rows.push_back(apply_filter(scratch.group, filter));
+  }
+  if (filter == RobustFilter::kMean && weighting == RowWeighting::kDisplacement) {
+    double num = 0.0;
+    double den = 0.0;
+    for (std::size_t r = 0; r < scratch.rows.size(); ++r) {
+      num += scratch.row_px[r] * scratch.rows[r];
+      den += scratch.row_px[r];
+    }
+    if (den > 0.0) return num / den;
   }
   return apply_filter(scratch.rows, filter);
 }
@@ -82,8 +103,9 @@ constexpr int kMbSize = 16;
 
 template <typename PerVector>
 std::optional<double> estimate_kept(const MotionField& field, Classification& c, detail::StepScratch& scratch,
-                                    RobustFilter filter, double value_gate_sigma, double sigma_floor,
+                                    const VOdometryParams& params, double sigma_floor, int weight_axis,
                                     PerVector&& per_vector) {
+  const double value_gate_sigma = params.value_gate_sigma;
   scratch.row_values.clear();
   const auto vs = field.vectors();
   const std::size_t n = std::min(vs.size(), c.vectors.size());
@@ -92,13 +114,13 @@ std::optional<double> estimate_kept(const MotionField& field, Classification& c,
     if (!rec.kept) continue;
     const std::optional<double> value = per_vector(vs[i]);
     rec.value = value.value_or(kNaN);
-    if (value) scratch.row_values.emplace_back(mb_row_of(vs[i]), *value);
+    if (value) scratch.row_values.push_back({mb_row_of(vs[i]), *value, std::abs(vs[i].motion_px()[weight_axis])});
   }
   if (value_gate_sigma > 0.0 && scratch.row_values.size() >= 3) {
     // Robust value gate (VOdometryParams::value_gate_sigma): median and MAD of the values.
     auto& tmp = scratch.group;
     tmp.clear();
-    for (const auto& rv : scratch.row_values) tmp.push_back(rv.second);
+    for (const auto& rv : scratch.row_values) tmp.push_back(rv.value);
     const double med = apply_filter(tmp, RobustFilter::kMedian);
     for (double& x : tmp) x = std::abs(x - med);
     const double mad = apply_filter(tmp, RobustFilter::kMedian);
@@ -111,16 +133,17 @@ std::optional<double> estimate_kept(const MotionField& field, Classification& c,
         --c.kept;
       }
     }
-    std::erase_if(scratch.row_values, [&](const std::pair<int, double>& rv) { return std::abs(rv.second - med) > limit; });
+    std::erase_if(scratch.row_values,
+                  [&](const detail::StepScratch::RowValue& rv) { return std::abs(rv.value - med) > limit; });
   }
-  return filter_rows(scratch, filter);
+  return filter_rows(scratch, params.filter, params.row_weighting);
 }
 
 std::optional<double> translation_into(const MotionField& field, Classification& c, const LookupTable& lut,
                                        const VOdometryParams& params, detail::StepScratch& scratch) {
   if (c.motion != MotionClass::kForward && c.motion != MotionClass::kBackward) return std::nullopt;
   constexpr double kSigmaFloorM = 0.002;  // value gate: never tighter than +-3 * 2 mm
-  const auto result = estimate_kept(field, c, scratch, params.filter, params.value_gate_sigma, kSigmaFloorM, [&lut](const BlockVector& bv) -> std::optional<double> {
+  const auto result = estimate_kept(field, c, scratch, params, kSigmaFloorM, /*weight_axis=*/1, [&lut](const BlockVector& bv) -> std::optional<double> {
     const double v_cur = bv.dst_y;
     const double v_ref = v_cur + bv.motion_px().y();
     const auto y_cur = lut.distance_m(v_cur);
@@ -136,7 +159,7 @@ std::optional<double> rotation_into(const MotionField& field, Classification& c,
                                     const VOdometryParams& params, detail::StepScratch& scratch) {
   if (c.motion != MotionClass::kLeft && c.motion != MotionClass::kRight) return std::nullopt;
   constexpr double kSigmaFloorRad = 0.1 * std::numbers::pi / 180.0;  // never tighter than +-3 * 0.1 deg
-  const auto result = estimate_kept(field, c, scratch, params.filter, params.value_gate_sigma, kSigmaFloorRad, [&lut](const BlockVector& bv) -> std::optional<double> {
+  const auto result = estimate_kept(field, c, scratch, params, kSigmaFloorRad, /*weight_axis=*/0, [&lut](const BlockVector& bv) -> std::optional<double> {
     const auto p_cur = lut.floor_point_robot(bv.center_px());
     const auto p_prev = lut.floor_point_robot(bv.reference_px());
     if (!p_cur || !p_prev) return std::nullopt;
@@ -227,6 +250,9 @@ void VOdometryParams::validate() const {
   positive(threshold_px, "threshold_px");
   if (!(value_gate_sigma >= 0.0) || !std::isfinite(value_gate_sigma))
     throw ConfigError(fmt::format("visual odometry: value_gate_sigma must be >= 0 (0 = off), got {}", value_gate_sigma));
+  if (!(leaving_tolerance_px >= 0.0) || !std::isfinite(leaving_tolerance_px))
+    throw ConfigError(
+        fmt::format("visual odometry: leaving_tolerance_px must be a finite number >= 0, got {}", leaving_tolerance_px));
   if (min_valid_blocks < 1)
     throw ConfigError(fmt::format("visual odometry: min_valid_blocks must be at least 1, got {}", min_valid_blocks));
   if (!(eval_top_fraction >= 0.0 && eval_top_fraction < 1.0))
@@ -235,6 +261,9 @@ void VOdometryParams::validate() const {
   if (filter != RobustFilter::kMean && filter != RobustFilter::kMedian)
     throw ConfigError(fmt::format("visual odometry: filter must be mean or median, got value {}",
                                   static_cast<int>(filter)));
+  if (row_weighting != RowWeighting::kEqual && row_weighting != RowWeighting::kDisplacement)
+    throw ConfigError(fmt::format("visual odometry: row_weighting must be equal or displacement, got value {}",
+                                  static_cast<int>(row_weighting)));
 }
 
 void VOdometryParams::validate_for(const CameraGeometry& geometry) const {
@@ -296,7 +325,7 @@ void classify_motion(const MotionField& field, const CameraGeometry& geometry, c
       rec.use = VectorUse::kZero;
       continue;
     }
-    if (params.drop_leaving_blocks && reference_leaves_frame(bv, field.width_px(), field.height_px())) {
+    if (params.drop_leaving_blocks && reference_leaves_frame(bv, field.width_px(), field.height_px(), params.leaving_tolerance_px)) {
       rec.use = VectorUse::kLeavesFrame;
       continue;
     }
