@@ -292,7 +292,7 @@ TEST_CASE("vodometry: a LEFT turn's vectors point left and their reference block
   const mvnav::LookupTable lut(s);
   const auto field = exact_field(cam, 0.0, deg_to_rad(1.0));
   mvnav::StepDebug dbg;
-  const auto step = mvnav::estimate_step(field, lut, {}, &dbg);
+  const auto step = mvnav::estimate_step(field, lut, {.leaving_tolerance_px = 0.0}, &dbg);
   REQUIRE(step.motion == MotionClass::kLeft);
   int leaving = 0;
   for (std::size_t i = 0; i < field.size(); ++i) {
@@ -310,6 +310,18 @@ TEST_CASE("vodometry: a LEFT turn's vectors point left and their reference block
   }
   CHECK(leaving > 8);
   CHECK(leaving < 20);
+  // The default 2 px overhang tolerance keeps the bottom row (it overhangs by < 2 px) and
+  // still drops the leftmost column (the turn moves its references ~8 px out).
+  mvnav::StepDebug tol;
+  const auto tolerant = mvnav::estimate_step(field, lut, {}, &tol);
+  REQUIRE(tolerant.motion == MotionClass::kLeft);
+  int leaving_tol = 0;
+  for (std::size_t i = 0; i < field.size(); ++i) {
+    if (tol.classification.vectors[i].use != mvnav::VectorUse::kLeavesFrame) continue;
+    ++leaving_tol;
+    CHECK(field.vectors()[i].dst_x == 8);
+  }
+  CHECK(leaving_tol == 8);
   // With drop_leaving_blocks off (the thesis), they vote as well.
   mvnav::StepDebug all;
   const auto thesis = mvnav::estimate_step(field, lut, {.drop_leaving_blocks = false}, &all);

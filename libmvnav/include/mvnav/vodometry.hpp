@@ -93,8 +93,11 @@ struct VOdometryParams {
   /// px and still count (>= 0). The encoder matches an overhanging block against its edge
   /// padding, which pulls the vector short in proportion to the overhang; a small overhang
   /// costs little, while dropping the whole bottom row (slow backward driving, vectors of
-  /// ~2 px) loses one of the eight rows that average the sub-pel rounding.
-  double leaving_tolerance_px = 0.0;
+  /// ~2 px) loses one of the eight rows that average the sub-pel rounding. Bench, carpet,
+  /// 100 cm backward at 5 cm/s: +1.75 % with 0 px, +0.86 % with 2 px (every other cell within
+  /// 0.2 % of its 0 px value: rotations and faster runs overhang by more than 2 px anyway).
+  /// 0 drops every overhanging block.
+  double leaving_tolerance_px = 2.0;
   /// Beyond the thesis: after the heading gate, a kept vector whose own estimate (step or
   /// yaw) lies more than value_gate_sigma robust standard deviations from the frame's
   /// median is dropped before filtering. The robust sigma is 1.4826 * MAD, at least 5 % of
