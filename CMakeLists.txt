@@ -9,6 +9,7 @@ else()
 endif()
 
 option(MVNAV_WITH_FFMPEG "Build mvnav::av (FFmpeg reader/encoder)" ON)
+option(MVNAV_WITH_PIONEER "Build mvnav::pioneer (Pioneer 2 serial driver, POSIX)" ON)
 option(MVNAV_BUILD_TOOLS "Build the mvnav-* command-line tools" ${MVNAV_MASTER_PROJECT})
 option(MVNAV_BUILD_TESTS "Build the tests" ${MVNAV_MASTER_PROJECT})
 option(MVNAV_BUILD_EXAMPLES "Build the examples" ${MVNAV_MASTER_PROJECT})

@@ -40,4 +40,13 @@ if(MVNAV_WITH_FFMPEG)
   list(APPEND exported mvnav_av)
 endif()
 
+# Pioneer 2 serial driver and simulated robot: POSIX termios inside, mvnav::core for Pose2.
+if(MVNAV_WITH_PIONEER)
+  file(GLOB MVNAV_PIONEER_SOURCES CONFIGURE_DEPENDS src/pioneer/*.cpp)
+  add_library(mvnav_pioneer ${MVNAV_PIONEER_SOURCES})
+  mvnav_setup_library(mvnav_pioneer pioneer)
+  target_link_libraries(mvnav_pioneer PUBLIC mvnav_core PRIVATE fmt::fmt)
+  list(APPEND exported mvnav_pioneer)
+endif()
+
 set(MVNAV_EXPORTED_TARGETS ${exported} PARENT_SCOPE)
