@@ -32,13 +32,23 @@ endif()
 if(MVNAV_WITH_FFMPEG)
   add_library(mvnav_av
     src/av/image_io.cpp
+    src/av/live_source.cpp
     src/av/mv_encoder.cpp
     src/av/mv_source.cpp
-    src/av/util.cpp)
+    src/av/util.cpp
+    src/av/v4l2_controls.cpp
+    src/av/video_writer.cpp)
   mvnav_setup_library(mvnav_av av)
   target_link_libraries(mvnav_av PUBLIC mvnav_core PRIVATE fmt::fmt PkgConfig::FFMPEG)
   list(APPEND exported mvnav_av)
 endif()
+
+# Pictures (overlays, SVG maps and charts): drawing only, no FFmpeg (mvnav::av encodes them).
+file(GLOB MVNAV_VIZ_SOURCES CONFIGURE_DEPENDS src/viz/*.cpp)
+add_library(mvnav_viz ${MVNAV_VIZ_SOURCES})
+mvnav_setup_library(mvnav_viz viz)
+target_link_libraries(mvnav_viz PUBLIC mvnav_core PRIVATE fmt::fmt)
+list(APPEND exported mvnav_viz)
 
 # Pioneer 2 serial driver and simulated robot: POSIX termios inside, mvnav::core for Pose2.
 if(MVNAV_WITH_PIONEER)

@@ -31,6 +31,7 @@ function(mvnav_add_test_dir dir)
 endfunction()
 
 mvnav_add_test_dir(core LIBS mvnav::core)
+mvnav_add_test_dir(viz LIBS mvnav::viz)
 if(TARGET mvnav_sim)
   mvnav_add_test_dir(sim LIBS mvnav::sim mvnav::av)
 endif()

@@ -7,8 +7,24 @@ endif()
 
 # The thesis' odometry experiment (Tables 7.1-7.4) in simulation; see bench_odometry.cpp.
 if(TARGET mvnav::sim AND TARGET mvnav::av)
-  add_executable(mvnav_bench_odometry bench_odometry.cpp)
-  target_link_libraries(mvnav_bench_odometry PRIVATE mvnav::sim mvnav::av fmt::fmt)
+  add_executable(mvnav_bench_odometry bench_odometry.cpp bench_charts.cpp)
+  target_link_libraries(mvnav_bench_odometry PRIVATE mvnav::sim mvnav::av mvnav::viz fmt::fmt)
   target_compile_definitions(mvnav_bench_odometry PRIVATE MVNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   mvnav_enable_warnings(mvnav_bench_odometry)
+endif()
+
+# The thesis' precipice experiments (Tables 7.5-7.7) in simulation; see bench_precipice.cpp.
+if(TARGET mvnav::sim AND TARGET mvnav::av)
+  add_executable(mvnav_bench_precipice bench_precipice.cpp)
+  target_link_libraries(mvnav_bench_precipice PRIVATE mvnav::sim mvnav::av fmt::fmt)
+  target_compile_definitions(mvnav_bench_precipice PRIVATE MVNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  mvnav_enable_warnings(mvnav_bench_precipice)
+endif()
+
+# The live path (LiveSource): frames/s and latency, raw frames through the encoder and H.264
+# decoded directly; see bench_live.cpp.
+if(TARGET mvnav::av AND TARGET mvnav_test_media)
+  add_executable(mvnav_bench_live bench_live.cpp)
+  target_link_libraries(mvnav_bench_live PRIVATE mvnav::av mvnav_test_media fmt::fmt)
+  mvnav_enable_warnings(mvnav_bench_live)
 endif()

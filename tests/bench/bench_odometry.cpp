@@ -55,6 +55,8 @@
 #include "mvnav/sim/trajectory.hpp"
 #include "mvnav/vodometry.hpp"
 
+#include "bench_charts.hpp"
+
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
@@ -361,6 +363,7 @@ struct Options {
   int threads = 2;
   std::string calibrate_on = "brick";
   std::string out_csv;
+  std::string svg_dir;  ///< --svg-dir: SVG figures of the tables (bench_charts.hpp)
   std::uint64_t seed = 1;
   std::string layout = "both";
   LookOptions look;
@@ -393,6 +396,7 @@ void print_usage(const char* argv0) {
       "  --calibrate-on S  surface the biases are calibrated on (default brick)\n"
       "  --seed S          base seed (default 1)\n"
       "  --out-csv FILE    every run: surface,filter,calibrated,kind,level,run,measured,true,error_pct,...\n"
+      "  --svg-dir DIR     also write SVG figures (thesis Figs 7.2-7.13: error per run, std and MAE per speed/angle)\n"
       "  --layout L        per-surface tables, thesis-layout tables, or both (default)\n"
       "  --brick-texel-mm X  brick.png texel size (default 2 mm: bricks 6.4 x 20 cm, period 1.02 m)\n"
       "  --noise X         sensor noise, grey levels (default 1.5)\n"
@@ -456,6 +460,8 @@ std::optional<Options> parse_args(int argc, char** argv) {
       o.seed = static_cast<std::uint64_t>(to_int(value(i, a), a, 0, 1 << 30));
     } else if (a == "--out-csv") {
       o.out_csv = value(i, a);
+    } else if (a == "--svg-dir") {
+      o.svg_dir = value(i, a);
     } else if (a == "--brick-texel-mm") {
       o.look.brick_texel_m = to_double(value(i, a), a, 0.01, 100.0) / 1000.0;
     } else if (a == "--noise") {
@@ -817,6 +823,23 @@ int main(int argc, char** argv) {
       fmt::print("  {:<18} {:<6}  {:6.2f} | {:6.2f}\n", surfaces[s].label, kFilterNames[f],
                  100.0 * static_cast<double>(d[1]) / moving, 100.0 * static_cast<double>(d[2]) / moving);
     }
+  if (!opt.svg_dir.empty()) {
+    std::vector<mvnav::bench::ErrorRecord> records;
+    for (std::size_t i = 0; i < jobs.size(); ++i) {
+      if (!results[i].done) continue;
+      for (std::size_t f = 0; f < 2; ++f)
+        for (std::size_t c = 0; c < 2; ++c)
+          records.push_back({surfaces[jobs[i].surface].label, kind_name(jobs[i].kind), jobs[i].level, kFilterNames[f],
+                             c == 1, jobs[i].run, err_pct(i, f, c)});
+    }
+    try {
+      const auto files = mvnav::bench::write_odometry_charts(opt.svg_dir, records);
+      fmt::print(stderr, "wrote {} SVG figures to {}\n", files.size(), opt.svg_dir);
+    } catch (const std::exception& e) {
+      fmt::print(stderr, "error: {}\n", e.what());
+      return 1;
+    }
+  }
   fmt::print(stderr, "done in {:.0f} s\n", wall_s);
   return failed == 0 ? 0 : 1;
 }

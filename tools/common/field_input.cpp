@@ -43,8 +43,10 @@ FieldInput::FieldInput(const std::string& path, int threads) : path_(path) {
   height_px_ = video_->height_px();
 }
 
-bool FieldInput::next(MotionField& out) {
-  if (video_) return video_->next(out);
+bool FieldInput::next(MotionField& out) { return next(out, nullptr); }
+
+bool FieldInput::next(MotionField& out, GrayImage* luma) {
+  if (video_) return video_->next(out, luma);
   if (!log_->next(out)) return false;
   ++frames_;
   width_px_ = out.width_px();

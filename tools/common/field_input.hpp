@@ -20,6 +20,11 @@ class FieldInput {
   /// Throws mvnav::Error kinds naming `path` when it cannot be read.
   FieldInput(const std::string& path, int threads);
   bool next(MotionField& out);
+  /// Same; for a video, `luma` (when given) also receives the frame's luma plane. A log
+  /// has no pictures: `luma` is left untouched.
+  bool next(MotionField& out, GrayImage* luma);
+  /// True when the input is a video (it has pictures), false for a motion-vector log.
+  [[nodiscard]] bool is_video() const noexcept { return video_.has_value(); }
   [[nodiscard]] mvnav::av::Progress progress() const;
   /// "mpeg4 video" or "motion-vector log".
   [[nodiscard]] std::string description() const;

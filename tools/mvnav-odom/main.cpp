@@ -3,6 +3,7 @@
 #include "cli_common.hpp"
 #include "field_input.hpp"
 #include "odometry_options.hpp"
+#include "pictures.hpp"
 #include "trajectory_writer.hpp"
 
 #include "mvnav/av/ffmpeg_log.hpp"
@@ -31,6 +32,7 @@ struct Options {
   std::optional<double> calibrate_angle_deg;
   mvnav::tools::CameraFlags camera;
   mvnav::tools::OdometryFlags odometry;
+  mvnav::tools::PictureFlags pictures;
 };
 
 void print_calibration(const Options& opt, const mvnav::VOdometry& vo) {
@@ -65,6 +67,9 @@ int run(const Options& opt) {
   const mvnav::VOdometryParams params = opt.odometry.to_params();
   (void)opt.camera.to_setup(320, 240);  // flag errors before any output is written
   mvnav::tools::FieldInput input(opt.input, opt.threads);
+  mvnav::tools::Pictures pictures(opt.pictures, opt.input, input.is_video());
+  mvnav::GrayImage luma;
+  mvnav::StepDebug debug;
   mvnav::tools::OutputFile out(opt.output);
   mvnav::tools::OutputFile dump(opt.dump_mvs);
   std::optional<mvnav::MvLogWriter> mv_writer;
@@ -84,7 +89,7 @@ int run(const Options& opt) {
   mvnav::MotionField field;
   const auto t0 = std::chrono::steady_clock::now();
   std::int64_t frames = 0;
-  while (input.next(field)) {
+  while (input.next(field, pictures.wants_frames() ? &luma : nullptr)) {
     ++frames;
     if (!vo) {
       vo.emplace(opt.camera.to_setup(field.width_px(), field.height_px()), params);
@@ -101,16 +106,27 @@ int run(const Options& opt) {
       const mvnav::PlanarStep& st = po->update(field);
       writer.write(field, {mvnav::to_string(st.dominant), st.inliers, st.forward_m, st.yaw_rad, po->distance_m(),
                            po->turn_rad(), po->pose()});
+      if (opt.pictures.any())
+        pictures.add({&field, &luma, nullptr,
+                      mvnav::tools::overlay_text(field, mvnav::StepStatus::kOk, st.dominant, st.inliers, st.forward_m,
+                                                 st.yaw_rad, po->distance_m(), po->turn_rad(), po->pose())},
+                     vo->estimator().lut().setup(), planar_params.eval_top_fraction, input.frame_rate_hz());
     } else {
-      const mvnav::OdometryStep& step = vo->update(field);
+      const mvnav::OdometryStep& step = vo->update(field, pictures.wants_frames() ? &debug : nullptr);
       writer.write(field, {mvnav::to_string(step.motion), step.valid_blocks, step.forward_m, step.yaw_rad,
                            vo->distance_m(), vo->turn_rad(), vo->pose()});
+      if (opt.pictures.any())
+        pictures.add({&field, &luma, &debug.classification,
+                      mvnav::tools::overlay_text(field, step.status, step.motion, step.valid_blocks, step.forward_m,
+                                                 step.yaw_rad, vo->distance_m(), vo->turn_rad(), vo->pose())},
+                     vo->estimator().lut().setup(), params.eval_top_fraction, input.frame_rate_hz());
     }
     const auto p = input.progress();
     progress.update(p.frames_done, p.frames_total ? *p.frames_total : -1);
   }
   progress.finish();
   if (!vo) throw mvnav::FormatError(fmt::format("'{}' holds no frames", opt.input));
+  pictures.finish();
   out.commit();
   dump.commit();
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -160,6 +176,7 @@ int main(int argc, char** argv) {
                  "true turn of this run, degrees (counter-clockwise +): print the turn bias that makes it exact");
   mvnav::tools::add_camera_flags(app, opt.camera);
   mvnav::tools::add_odometry_flags(app, opt.odometry);
+  mvnav::tools::add_picture_flags(app, opt.pictures);
   return mvnav::tools::run_tool(app, argc, argv, [&] {
     if (opt.output == "-" && opt.dump_mvs == "-")
       throw mvnav::ConfigError("--dump-mvs - and the trajectory both on stdout: give one of them a file");

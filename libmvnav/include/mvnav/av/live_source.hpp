@@ -1,0 +1,221 @@
+#pragma once
+/// @file live_source.hpp  The live pipeline: a camera (V4L2 through libavdevice), any
+/// libavformat URL, or a file -> motion fields with bounded latency.
+///
+/// A reader thread grabs and decodes frames. Raw frames (yuyv422, decoded mjpeg, ...) go
+/// through MvEncoder (mpeg4 quarter-pel by default) and its zero-delay motion field; a
+/// stream whose codec exports vectors (H.264 from a UVC camera, mpeg4 files) is decoded
+/// directly, with no re-encode. Fields go into a drop-oldest queue of 1-2 frames: the
+/// consumer always gets the newest, and a consumer that falls behind makes the queue drop
+/// the oldest field, counted. Each field carries the time its frame was captured.
+///
+/// Endings: a regular file that ends (complete) is the normal end (next() returns false).
+/// Everything else that stops the stream -- a live stream's end, a read error, a file
+/// shorter than its header says, no frame for `stall_timeout_s` -- throws StreamLost
+/// naming the input: for a robot that is "stop", never "all clear".
+#include "mvnav/av/mv_encoder.hpp"
+#include "mvnav/error.hpp"
+#include "mvnav/motion_field.hpp"
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace mvnav::av {
+
+using LiveClock = std::chrono::steady_clock;
+
+/// The live input stopped mid-run (device gone, stream ended or stalled, truncated file).
+class StreamLost : public IoError {
+ public:
+  using IoError::IoError;
+};
+
+/// A bounded queue that never blocks its producer: pushing into a full queue drops the
+/// oldest item and counts it. Thread-safe (one or more producers and consumers).
+template <typename T>
+class LatestQueue {
+ public:
+  enum class PopResult { kItem, kTimeout, kClosed };
+
+  /// capacity >= 1 (ConfigError otherwise).
+  explicit LatestQueue(std::size_t capacity) : capacity_(capacity) {
+    if (capacity < 1) throw ConfigError("LatestQueue capacity must be at least 1");
+  }
+
+  /// Adds `value`; when full, first drops the oldest item. Returns false (and drops
+  /// nothing) after close().
+  bool push(T value) {
+    {
+      std::lock_guard lock(mutex_);
+      if (closed_) return false;
+      if (items_.size() >= capacity_) {
+        items_.pop_front();
+        ++dropped_;
+      }
+      items_.push_back(std::move(value));
+      ++pushed_;
+    }
+    ready_.notify_one();
+    return true;
+  }
+
+  /// Waits up to `timeout` for the oldest queued item. Items queued before close() are
+  /// still delivered; kClosed only once the queue is closed and empty.
+  template <typename Rep, typename Period>
+  PopResult pop(T& out, std::chrono::duration<Rep, Period> timeout) {
+    std::unique_lock lock(mutex_);
+    if (!ready_.wait_for(lock, timeout, [&] { return !items_.empty() || closed_; })) return PopResult::kTimeout;
+    if (items_.empty()) return PopResult::kClosed;
+    out = std::move(items_.front());
+    items_.pop_front();
+    return PopResult::kItem;
+  }
+
+  /// No more pushes; wakes every waiting consumer.
+  void close() {
+    {
+      std::lock_guard lock(mutex_);
+      closed_ = true;
+    }
+    ready_.notify_all();
+  }
+
+  [[nodiscard]] std::int64_t dropped() const {
+    std::lock_guard lock(mutex_);
+    return dropped_;
+  }
+  [[nodiscard]] std::int64_t pushed() const {
+    std::lock_guard lock(mutex_);
+    return pushed_;
+  }
+  [[nodiscard]] std::size_t size() const {
+    std::lock_guard lock(mutex_);
+    return items_.size();
+  }
+
+ private:
+  std::size_t capacity_;
+  mutable std::mutex mutex_;
+  std::condition_variable ready_;
+  std::deque<T> items_;
+  std::int64_t dropped_ = 0;
+  std::int64_t pushed_ = 0;
+  bool closed_ = false;
+};
+
+/// How to open a live input.
+struct LiveOptions {
+  /// Demuxer by name; empty = "v4l2" for /dev/video* (and other /dev/ nodes), else probe.
+  std::string input_format{};
+  /// Capture size to ask a camera for (both 0 = the camera's default).
+  int width_px = 0;
+  int height_px = 0;
+  /// Frame rate to ask a camera for, Hz (0 = the camera's default).
+  double frame_rate_hz = 0.0;
+  /// The camera's pixel format or codec ("yuyv422", "mjpeg", "h264", ...; empty = default).
+  std::string pixel_format{};
+  /// Pace the input at its frame rate (a file then behaves like a camera).
+  bool realtime = false;
+  /// Switch a V4L2 camera's automatic exposure, gain and white balance off.
+  bool lock_controls = true;
+  /// Fields held for the consumer, 1..2; more would be stale.
+  int queue_frames = 1;
+  /// No frame for this long after the first = StreamLost, s.
+  double stall_timeout_s = 2.0;
+  /// Opening (and the first frame) may take this long, s.
+  double open_timeout_s = 10.0;
+  /// Re-encode even a stream whose codec exports vectors (mvnav-capture: a file tuned
+  /// for motion fields whatever the camera sends).
+  bool force_reencode = false;
+  /// Encoder for raw frames: codec, quality, GOP, search range, output file, threads.
+  /// Its size and frame rate are taken from the input (sizes cropped to even).
+  EncoderOptions encoder{};
+  /// Decoder threads (slice threads only).
+  int decoder_threads = 1;
+  /// End normally after this many frames (0 = no limit).
+  std::int64_t max_frames = 0;
+
+  /// Throws ConfigError naming the field.
+  void validate() const;
+};
+
+/// One delivered frame.
+struct LiveFrame {
+  /// Its motion field: frame_index = capture sequence number from 0 (a gap = frames
+  /// dropped before the consumer), time_s = stream time from the first frame.
+  MotionField field;
+  /// When the frame was captured: read from the device (for --realtime files: when its
+  /// paced arrival time came).
+  LiveClock::time_point captured{};
+  /// When its motion field was ready for the consumer.
+  LiveClock::time_point ready{};
+  /// Fields dropped before the consumer so far (the whole run).
+  std::int64_t dropped_total = 0;
+
+  /// Capture -> field ready, ms.
+  [[nodiscard]] double pipeline_latency_ms() const noexcept {
+    return std::chrono::duration<double, std::milli>(ready - captured).count();
+  }
+  /// Capture -> `now`, ms (e.g. when a decision was made).
+  [[nodiscard]] double latency_ms(LiveClock::time_point now = LiveClock::now()) const noexcept {
+    return std::chrono::duration<double, std::milli>(now - captured).count();
+  }
+};
+
+/// Counters of a running source.
+struct LiveStats {
+  std::int64_t frames_captured = 0;   ///< frames turned into fields by the reader
+  std::int64_t frames_delivered = 0;  ///< fields handed to the consumer
+  std::int64_t frames_dropped = 0;    ///< fields dropped because the consumer was behind
+};
+
+/// Camera / URL / file -> motion fields, newest first. Not copyable or movable (owns a
+/// thread); next() and finish() from one consumer thread, stop() from any thread.
+class LiveSource {
+ public:
+  /// Opens `input` and starts the reader thread. Throws IoError (missing or busy device,
+  /// cannot open), ConfigError (bad options, unsupported pixel format or size),
+  /// DecodeError (no decoder), each naming the input.
+  LiveSource(const std::string& input, const LiveOptions& options = {});
+  LiveSource(const LiveSource&) = delete;
+  LiveSource& operator=(const LiveSource&) = delete;
+  /// Stops the reader; an unfinished encoder output file is deleted. Never hangs: a
+  /// reader blocked in a read that cannot be interrupted (a stalled pipe) is left to end
+  /// on its own after `stall_timeout_s` (it owns its share of the state).
+  ~LiveSource();
+
+  /// Waits for the newest field. true: `out` holds it. false: the input ended normally
+  /// (a complete file, or after stop()). Throws StreamLost when the stream stopped
+  /// mid-run (see the file comment), other mvnav::Error kinds for decode failures.
+  bool next(LiveFrame& out);
+  /// Asks the reader to stop; next() then returns false. Thread-safe, idempotent.
+  void stop() noexcept;
+  /// Stops the reader (waiting up to `stall_timeout_s`), and completes the encoder's
+  /// output file (renamed from ".part"). Throws IoError when the file cannot be finished.
+  void finish();
+
+  [[nodiscard]] const std::string& input() const noexcept;
+  /// e.g. "v4l2 camera '/dev/video0': rawvideo yuyv422 640x480 at 30 Hz, re-encoded with mpeg4".
+  [[nodiscard]] std::string description() const;
+  /// One line per automatic camera control (empty for files and URLs).
+  [[nodiscard]] const std::vector<std::string>& control_report() const noexcept;
+  [[nodiscard]] bool is_camera() const noexcept;
+  /// True when raw frames go through the encoder (false: vectors decoded directly).
+  [[nodiscard]] bool reencodes() const noexcept;
+  [[nodiscard]] int width_px() const noexcept;
+  [[nodiscard]] int height_px() const noexcept;
+  [[nodiscard]] double frame_rate_hz() const noexcept;
+  [[nodiscard]] LiveStats stats() const;
+
+ private:
+  struct Impl;
+  std::shared_ptr<Impl> impl_;  // shared with the reader thread
+};
+
+}  // namespace mvnav::av

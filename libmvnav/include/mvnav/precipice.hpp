@@ -1,0 +1,370 @@
+#pragma once
+/// @file precipice.hpp  Precipice (floor edge) detection from encoder motion vectors: the
+/// thesis method (§5 "Approach to Precipice Detection", Fig 5.8; Chapter VI Eq 6.1-6.2;
+/// Chapter VIII "Alternative Method"), ALGORITHMS.md §5, plus a stair-step extension.
+///
+/// Per frame, on the field the odometry classified (precipice_step()):
+///  1. Layout (PrecipiceLayout): the lower 8 macroblock rows at 320x240 are cut into three
+///     bands of 5 patches, WATCHING (top, 4x3 MBs), WARNING (middle, 4x3), PANIC (bottom, 4x2),
+///     scaled with the frame size.
+///  2. Patch value: the mean or median, over the patch's non-zero past-reference vectors, of
+///     the floor step each vector implies through the flat-floor lookup table (Eq 5.1),
+///     Y(v_ref) - Y(v_cur), m per frame. A patch without such vectors reads 0.
+///  3. Quantise: a patch is valid (1) when it has vectors and its value is at least
+///     patch_ratio x the reference step; a band is invalid when more than half of its
+///     patches are 0 (invalid).
+///  4. State machine: WATCHING when its band has been invalid for persistence_frames (3)
+///     consecutive frames; WARNING likewise, but only raised while WATCHING is flagged;
+///     PANIC, checked every frame, when WARNING is flagged and fewer than half of the PANIC
+///     band's patches are valid. A flagged band clears after recovery_frames (3) consecutive
+///     valid frames. PANIC does not need WATCHING to still be flagged (the trench case).
+///     PANIC is raised only while the robot moves (or is commanded) FORWARD.
+///
+/// Methods (PrecipiceParams::method):
+///  - kThesis: the reference step is the PANIC band's average value of the same frame and
+///    patch_ratio is 0.5 (the thesis' "half of the average value of the bottom row"). It
+///    sees texture ending (white paper, a dark void: patches without vectors) but not a
+///    lower floor with texture: a floor H below the camera's floor, seen at height h, reads
+///    h/(h+H) of the true step through the flat-floor table (0.63 for an 18 cm stair step at
+///    h = 31 cm), far above one half, and once the edge reaches the PANIC band the reference
+///    itself drops.
+///  - kHeldReference (default): the same bands and state machine with three changes that
+///    let it see a textured lower floor (a stair step) and keep seeing it:
+///    1. a tighter patch_ratio, 0.85: a lower floor H down reads h/(h+H) of the step, below
+///       0.85 for H > 5.5 cm at h = 31 cm, so 10 cm (0.76) and 18 cm (0.63) are seen;
+///    2. a *held* reference: the median of the PANIC band's averages of the last 5 frames in
+///       which the WARNING and PANIC bands were valid, used while WATCHING or WARNING is
+///       flagged or the WARNING band was invalid in the previous frame. Otherwise the
+///       reference would sink with the PANIC band once the edge reaches it, and the view
+///       beyond a passed edge (all lower floor) would read "all clear";
+///    3. per-band baselines (min_baseline_ratio) for the encoder's short-vector bias at low
+///       speed, and an upper bound (patch_upper_ratio) against the random long vectors a
+///       textureless surface gives under sensor noise.
+///    A robot that slows down while the reference is held reads as danger (fail-safe).
+///    Chosen because it met the bench's target (bench_precipice.cpp; numbers in
+///    tests/bench/results/precipice_full.txt) where the thesis rule misses the step and the
+///    stairwell's textured lower floor, and the slope trigger adds nothing at 10 fps.
+///  - kSlope (Chapter VIII alternative): the thesis rule, plus a band is also invalid when
+///    the least-squares slope (Eq 6.1-6.2) of its last trend_frames values *relative to the
+///    reference step* (band average / reference, per frame) is below
+///    -slope_threshold_per_frame. The relative value makes the trigger blind to the robot's
+///    own speed changes, which move every band alike (a plain slope of the band values
+///    fires on every deceleration).
+///
+/// Fail-safe: while the robot is (commanded) forward, a frame the detector cannot judge is
+/// danger (PANIC with the reason): too few vectors in the bands, a stale frame (the caller
+/// passes its age), a gap in frame indices or time, too many frames in a row without
+/// vectors (I-frames), or a commanded-forward robot whose field says another motion.
+///
+/// Conventions: SI units; pixels and vectors as in motion_field.hpp. The core never prints,
+/// opens files or reads clocks: frame age comes from the caller.
+#include "mvnav/camera.hpp"
+#include "mvnav/geometry.hpp"
+#include "mvnav/motion_field.hpp"
+#include "mvnav/vodometry.hpp"
+
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <string_view>
+#include <vector>
+
+namespace mvnav {
+
+/// Number of bands (WATCHING, WARNING, PANIC) and patches per band (Fig 5.8).
+inline constexpr int kPrecipiceBands = 3;
+inline constexpr int kPatchesPerBand = 5;
+
+/// Index of a band in PrecipiceReport::bands and PrecipiceLayout::bands.
+enum class Band : std::uint8_t { kWatching = 0, kWarning = 1, kPanic = 2 };
+
+/// The detector's overall state: the highest flag raised.
+enum class CliffState : std::uint8_t { kClear, kWatching, kWarning, kPanic };
+
+/// "CLEAR", "WATCHING", "WARNING", "PANIC".
+[[nodiscard]] std::string_view to_string(CliffState state) noexcept;
+
+/// Why the state is what it is.
+enum class DangerReason : std::uint8_t {
+  kNone,            ///< no flag raised
+  kEdge,            ///< band evidence (the state machine) raised WATCHING/WARNING/PANIC
+  kTooFewVectors,   ///< forward, but the bands hold fewer than min_vectors non-zero vectors
+  kStaleFrame,      ///< forward, but the frame is older than max_frame_age_s
+  kFrameGap,        ///< forward, but frames were skipped (index or time gap)
+  kNoData,          ///< forward, but more than max_blind_frames frames in a row carried no vectors
+  kMotionMismatch,  ///< commanded forward, but the field's motion has been BACKWARD/LEFT/RIGHT
+                    ///< for more than max_mismatch_frames frames
+};
+
+/// "none", "edge", "too few vectors", "stale frame", "frame gap", "no data", "motion mismatch".
+[[nodiscard]] std::string_view to_string(DangerReason reason) noexcept;
+
+/// How the reference step is taken and bands are judged (see the file comment).
+enum class PrecipiceMethod : std::uint8_t {
+  kThesis,         ///< reference = this frame's PANIC band average
+  kHeldReference,  ///< reference held while the edge is near (default; sees stair steps)
+  kSlope,          ///< thesis rule plus the least-squares slope trigger (Chapter VIII)
+};
+
+/// "thesis", "held-reference", "slope".
+[[nodiscard]] std::string_view to_string(PrecipiceMethod method) noexcept;
+
+/// Parameters of the precipice detector. Defaults: the kHeldReference method (patch_ratio
+/// 0.85, median, baselines, upper bound), the one that passes the simulated experiments
+/// (tests/bench/bench_precipice.cpp: every approach, stair step included, PANICs with the
+/// camera >= 15 cm from the edge; no false PANIC on edge-free runs).
+/// PrecipiceParams::thesis() gives the thesis' own settings (kThesis, mean, ratio 0.5, no
+/// upper bound, no baselines), PrecipiceParams::slope() the thesis rule plus the slope trigger.
+/// Use designated initialisers: `PrecipiceParams{.filter = RobustFilter::kMean}`.
+struct PrecipiceParams {
+  PrecipiceMethod method = PrecipiceMethod::kHeldReference;
+  /// Patch value filter over the patch's vectors (thesis: "mean/median").
+  RobustFilter filter = RobustFilter::kMedian;
+  /// A patch is valid when its value >= patch_ratio x reference step (x the band's baseline
+  /// ratio with kHeldReference), (0, 1]. Thesis: 0.5.
+  double patch_ratio = 0.85;
+  /// ... and when its value <= patch_upper_ratio x the same, (>= 1; infinity disables).
+  /// A textureless surface under sensor noise gives random vectors, often far too long;
+  /// they are no floor evidence. Thesis: infinity (no upper bound).
+  double patch_upper_ratio = 1.6;
+  /// kHeldReference: the WATCHING and WARNING bands are judged against
+  /// reference x baseline, the median of the band's relative value (band average /
+  /// reference) over its last 16 trusted frames, clamped to [min_baseline_ratio, 1]. On a
+  /// flat floor the encoder reads the farther bands up to ~20 % short at 5 cm/s (short
+  /// vectors are pulled toward the predictor); the baseline takes that out. A frame is
+  /// trusted for a band when its relative value is >= min_baseline_ratio and either the
+  /// band has fewer than 3 trusted frames (warm-up) or no flag is raised, both far bands
+  /// are valid and the value lies within 0.06 of the current baseline (so the gradual drop
+  /// of an approaching edge is not learned). A robot that starts with an edge already in
+  /// view learns at most a drop to min_baseline_ratio. (0, 1]; 1 disables the baseline.
+  double min_baseline_ratio = 0.75;
+  /// Consecutive invalid frames that raise WATCHING / WARNING (>= 1). Thesis: 3.
+  int persistence_frames = 3;
+  /// Consecutive valid frames that clear a raised WATCHING / WARNING (>= 1). Thesis: 3.
+  int recovery_frames = 3;
+  /// Values in each band's least-squares line (Eq 6.1-6.2), [2, 64]. Thesis: 10.
+  int trend_frames = 10;
+  /// kSlope: a band is invalid when the slope of its relative value (band average /
+  /// reference step) over the last trend_frames frames is below -slope_threshold_per_frame
+  /// (> 0), once trend_frames values are there.
+  double slope_threshold_per_frame = 0.05;
+  /// Fewer non-zero vectors than this in the three bands, while forward: danger (>= 0).
+  int min_vectors = 20;
+  /// Frames allowed to be missing between two fields (index jump - 1), while forward (>= 0).
+  int max_skipped_frames = 1;
+  /// Largest time between two fields, s, while forward (> 0; infinity disables).
+  double max_frame_interval_s = 0.35;
+  /// Oldest frame age the caller may pass in PrecipiceContext, s (> 0; infinity disables).
+  double max_frame_age_s = 0.3;
+  /// Consecutive frames without vectors (I-frames) that repeat the previous judgement
+  /// before they count as danger, while forward (>= 0). The thesis repeats the previous
+  /// motion over an I-frame.
+  int max_blind_frames = 1;
+  /// Without commanded_forward: frames a FORWARD belief outlives odometry STOP frames (too
+  /// few vectors), which then are danger (kTooFewVectors); a robot cannot stop at once, and
+  /// a floor ending in a textureless surface empties the field before PANIC (>= 0).
+  int forward_hold_frames = 3;
+  /// Commanded forward: consecutive frames the odometry may classify BACKWARD/LEFT/RIGHT
+  /// (the bands are still judged) before that is danger (kMotionMismatch) (>= 0). Single
+  /// misclassified frames are common at 5 cm/s on low-texture floors.
+  int max_mismatch_frames = 2;
+
+  /// The thesis' settings: kThesis, mean filter, patch_ratio 0.5, 3/3 frames, 10 values.
+  [[nodiscard]] static PrecipiceParams thesis();
+  /// The thesis' rule plus the slope trigger of Chapter VIII.
+  [[nodiscard]] static PrecipiceParams slope();
+
+  /// Throws ConfigError naming the field when a value is out of range.
+  void validate() const;
+  friend bool operator==(const PrecipiceParams&, const PrecipiceParams&) = default;
+};
+
+/// A rectangle of macroblock cells, half-open: [col_begin, col_end) x [row_begin, row_end).
+struct MbRect {
+  int col_begin = 0;
+  int col_end = 0;
+  int row_begin = 0;
+  int row_end = 0;
+  [[nodiscard]] bool contains(int col, int row) const noexcept {
+    return col >= col_begin && col < col_end && row >= row_begin && row < row_end;
+  }
+  friend bool operator==(const MbRect&, const MbRect&) = default;
+};
+
+/// The band/patch layout of one frame size (Fig 5.8), in macroblock cells.
+///
+/// The active area is the lower n = round(8 H / 240) MB rows (8 at 240 px, 16 at 480 px)
+/// ending at the last macroblock row; WATCHING and WARNING get floor(3n/8) rows each and
+/// PANIC the rest (3/3/2 at 240 px, 6/6/4 at 480 px). Patch c of 5 covers MB columns
+/// [c*C/5, (c+1)*C/5) of the C columns (4 MBs each at 320 px, 8 at 640 px).
+struct PrecipiceLayout {
+  int width_px = 0;
+  int height_px = 0;
+  int mb_cols = 0;
+  int mb_rows = 0;
+  /// bands[b][p]: patch p (left to right) of band b (Band order: WATCHING, WARNING, PANIC).
+  std::array<std::array<MbRect, kPatchesPerBand>, kPrecipiceBands> bands{};
+
+  /// The layout for a frame size. Throws ConfigError when the frame is too small for it
+  /// (fewer than 5 MB columns or 3 active MB rows).
+  [[nodiscard]] static PrecipiceLayout for_frame(int width_px, int height_px);
+  /// Band and patch of the cell, or false when the cell is outside the active area.
+  [[nodiscard]] bool locate(int col, int row, int& band, int& patch) const noexcept;
+  friend bool operator==(const PrecipiceLayout&, const PrecipiceLayout&) = default;
+};
+
+/// Least-squares line g(x) = a + b x through a band's last values (Eq 6.1-6.2); x counts
+/// frames, the newest value at x = count - 1.
+struct TrendLine {
+  int count = 0;                ///< values in the fit (0..trend_frames)
+  double intercept_m = 0.0;     ///< a, m per frame
+  double slope_m_per_frame = 0.0;  ///< b, m per frame per frame (0 with fewer than 2 values)
+  /// g(count): the value predicted for the next frame, m per frame.
+  [[nodiscard]] double predicted_next_m() const noexcept { return intercept_m + slope_m_per_frame * count; }
+};
+
+/// One band's evidence in one frame.
+struct BandEvidence {
+  /// Patch values: implied floor step, m per frame (0 when the patch has no vectors).
+  std::array<double, kPatchesPerBand> patch_step_m{};
+  /// Non-zero past-reference vectors used per patch.
+  std::array<int, kPatchesPerBand> patch_vectors{};
+  /// Quantised patch values (1 = valid).
+  std::array<bool, kPatchesPerBand> patch_valid{};
+  int valid_patches = 0;     ///< number of valid patches
+  bool valid = true;         ///< false when more than half of the patches are invalid
+  double mean_step_m = 0.0;  ///< average of the patch values (zeros included), m per frame
+  TrendLine trend{};         ///< least-squares line over the last trend_frames mean_step_m
+  /// mean_step_m / reference step of this frame (0 without a reference).
+  double relative_step = 0.0;
+  /// The baseline relative value the band was judged against (1 except kHeldReference).
+  double baseline_ratio = 1.0;
+  /// Least-squares slope of relative_step over the last trend_frames frames, per frame
+  /// (0 with fewer than 2 values); the kSlope trigger.
+  double relative_slope_per_frame = 0.0;
+  int invalid_run = 0;       ///< consecutive judged frames with this band invalid
+  int valid_run = 0;         ///< consecutive judged frames with this band valid
+  bool flagged = false;      ///< WATCHING / WARNING / PANIC flag of this band
+};
+
+/// What the caller knows beyond the field.
+struct PrecipiceContext {
+  /// The robot is commanded (believed) to drive forward. Then every frame counts as
+  /// forward and its bands are judged whatever the odometry class; a frame with fewer than
+  /// min_vectors band vectors (a STOP field) is danger, and so is an odometry class of
+  /// BACKWARD/LEFT/RIGHT for more than max_mismatch_frames frames. When false, forward
+  /// comes from the odometry class (FORWARD, see forward_hold_frames).
+  bool commanded_forward = false;
+  /// Age of the frame when it reaches the detector (now - capture time), s; NaN: unknown,
+  /// not checked.
+  double frame_age_s = std::numeric_limits<double>::quiet_NaN();
+};
+
+/// One frame's result.
+struct PrecipiceReport {
+  std::int64_t frame_index = 0;  ///< the field's frame index
+  double time_s = 0.0;           ///< the field's time
+  CliffState state = CliffState::kClear;  ///< highest flag (PANIC also on fail-safe danger)
+  bool watching = false;         ///< WATCHING flag
+  bool warning = false;          ///< WARNING flag
+  bool panic = false;            ///< stop now: state machine PANIC or fail-safe danger
+  DangerReason reason = DangerReason::kNone;
+  bool forward = false;          ///< the frame counted as forward motion
+  bool judged = false;           ///< the bands were evaluated and the state machine stepped
+  int band_vectors = 0;          ///< non-zero vectors in the three bands
+  double reference_step_m = 0.0; ///< the reference step the patches were quantised against
+  bool reference_held = false;   ///< kHeldReference: the reference was held this frame
+  double odometry_step_m = 0.0;  ///< the odometry's forward step of the same field, m
+  std::array<BandEvidence, kPrecipiceBands> bands{};  ///< Band order
+
+  [[nodiscard]] const BandEvidence& band(Band b) const noexcept { return bands[static_cast<std::size_t>(b)]; }
+};
+
+/// Everything precipice_step() carries between frames. Value type; start from `{}`.
+struct PrecipiceState {
+  bool started = false;               ///< a frame has been seen
+  std::int64_t last_frame_index = 0;  ///< previous field's index
+  double last_time_s = 0.0;           ///< previous field's time
+  int blind_frames = 0;               ///< consecutive frames without vectors
+  int stop_frames = 0;                ///< consecutive non-FORWARD odometry frames
+  int mismatch_frames = 0;            ///< consecutive BACKWARD/LEFT/RIGHT frames while commanded forward
+  bool believed_forward = false;      ///< the previous frame counted as forward
+  /// kHeldReference: the PANIC band averages of the last trusted frames (both WARNING and
+  /// PANIC bands valid, WARNING not flagged); the held reference is their median.
+  std::array<double, 5> trusted_reference_m{};
+  int trusted_count = 0;
+  int trusted_head = 0;
+  /// kHeldReference: per band, the relative values of its last 16 trusted frames.
+  std::array<std::array<double, 16>, kPrecipiceBands> baseline_ring{};
+  std::array<int, kPrecipiceBands> baseline_count{};
+  std::array<int, kPrecipiceBands> baseline_head{};
+  /// Per band: rings of the last trend_frames mean values and relative values (newest at
+  /// history_head - 1).
+  std::array<std::array<double, 64>, kPrecipiceBands> history{};
+  std::array<std::array<double, 64>, kPrecipiceBands> relative_history{};
+  int history_count = 0;
+  int history_head = 0;
+  PrecipiceReport last{};             ///< the previous report (repeated over an I-frame)
+};
+
+/// The per-band evidence of one field, without the state machine: patch values, validity
+/// against `reference_step_m` (<= 0 or NaN: the PANIC band's average of this field): patch
+/// p of band b is valid when it has vectors and
+/// patch_ratio * ref * baseline[b] <= value <= patch_upper_ratio * ref * baseline[b].
+/// Pure. `bands[].trend`, runs and flags are left default.
+/// Throws ConfigError when the field's size differs from the lut's (an empty field is fine).
+[[nodiscard]] std::array<BandEvidence, kPrecipiceBands> evaluate_bands(
+    const MotionField& field, const LookupTable& lut, const PrecipiceParams& params,
+    double reference_step_m = std::numeric_limits<double>::quiet_NaN(),
+    const std::array<double, kPrecipiceBands>& baseline = {1.0, 1.0, 1.0});
+
+/// One step of the detector (pure apart from `state`): takes the field, the odometry step
+/// of the same field (estimate_step() / VOdometryEstimator) and the caller's context, and
+/// returns the frame's report, updating `state`.
+///  - Not forward (odometry class not FORWARD, not commanded forward): nothing is judged,
+///    the WATCHING/WARNING flags stay as they were, PANIC is false, the held reference and
+///    trend history are dropped.
+///  - An I-frame (step.status kIntraFrame, or picture type I) repeats the previous
+///    judgement up to max_blind_frames frames, then is danger (kNoData) while forward. A
+///    P-frame without vectors is data: too few vectors.
+///  - Forward with a stale frame / frame gap / too few band vectors / commanded forward but
+///    another motion: PANIC with that reason; the state machine does not advance.
+/// @param lut  tables of the camera that produced the field
+/// Preconditions: params.validate() passed. Throws ConfigError when a non-empty field's
+/// frame size differs from the lut's.
+[[nodiscard]] PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field,
+                                             const OdometryStep& step, const LookupTable& lut,
+                                             const PrecipiceParams& params,
+                                             const PrecipiceContext& context = {});
+
+/// Thin stateful wrapper of precipice_step(). Not thread-safe (one per stream).
+class PrecipiceDetector {
+ public:
+  /// Builds the lookup table; validates setup and params (ConfigError naming the field).
+  explicit PrecipiceDetector(const CameraSetup& setup, const PrecipiceParams& params = {});
+  /// Uses a copy of an existing lookup table; validates params.
+  explicit PrecipiceDetector(const LookupTable& lut, const PrecipiceParams& params = {});
+
+  /// Feeds the next field (display order) with its odometry step; returns the report
+  /// (valid until the next update()).
+  const PrecipiceReport& update(const MotionField& field, const OdometryStep& step,
+                                const PrecipiceContext& context = {});
+  /// Forgets everything: flags, runs, history, reference.
+  void reset() noexcept;
+
+  [[nodiscard]] const PrecipiceReport& last_report() const noexcept { return report_; }
+  [[nodiscard]] const PrecipiceState& state() const noexcept { return state_; }
+  [[nodiscard]] const PrecipiceParams& params() const noexcept { return params_; }
+  [[nodiscard]] const LookupTable& lut() const noexcept { return lut_; }
+  /// The layout for the lut's frame size.
+  [[nodiscard]] const PrecipiceLayout& layout() const noexcept { return layout_; }
+
+ private:
+  LookupTable lut_;
+  PrecipiceParams params_;
+  PrecipiceLayout layout_;
+  PrecipiceState state_{};
+  PrecipiceReport report_{};
+};
+
+}  // namespace mvnav

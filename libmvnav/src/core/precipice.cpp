@@ -1,0 +1,474 @@
+#include "mvnav/precipice.hpp"
+
+#include "mvnav/error.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace mvnav {
+
+namespace {
+
+constexpr int kMbSize = 16;
+constexpr std::size_t kBands = kPrecipiceBands;
+constexpr std::size_t kPatches = kPatchesPerBand;
+constexpr std::size_t kWatch = static_cast<std::size_t>(Band::kWatching);
+constexpr std::size_t kWarn = static_cast<std::size_t>(Band::kWarning);
+constexpr std::size_t kPanicBand = static_cast<std::size_t>(Band::kPanic);
+
+/// Mean or median of a non-empty range (reorders it for the median).
+[[nodiscard]] double filter_values(std::vector<double>& xs, RobustFilter filter) noexcept {
+  if (filter == RobustFilter::kMedian) {
+    const std::size_t n = xs.size();
+    const auto mid = xs.begin() + static_cast<std::ptrdiff_t>(n / 2);
+    std::nth_element(xs.begin(), mid, xs.end());
+    const double upper = *mid;
+    if (n % 2 == 1) return upper;
+    const double lower = *std::max_element(xs.begin(), mid);
+    return 0.5 * (lower + upper);
+  }
+  double sum = 0.0;
+  for (const double x : xs) sum += x;
+  return sum / static_cast<double>(xs.size());
+}
+
+/// Least-squares line through (0, y0), (1, y1), ... (Eq 6.1-6.2).
+[[nodiscard]] TrendLine fit_line(const double* ys, int n) noexcept {
+  TrendLine line;
+  line.count = n;
+  if (n <= 0) return line;
+  double sx = 0.0, sxx = 0.0, sy = 0.0, sxy = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double x = i;
+    sx += x;
+    sxx += x * x;
+    sy += ys[i];
+    sxy += x * ys[i];
+  }
+  const double l = n;
+  const double det = l * sxx - sx * sx;  // A11 A22 - A12 A21
+  if (n >= 2 && det > 0.0) line.slope_m_per_frame = (l * sxy - sx * sy) / det;
+  line.intercept_m = (sy - line.slope_m_per_frame * sx) / l;
+  return line;
+}
+
+[[nodiscard]] CliffState state_of(bool watching, bool warning, bool panic) noexcept {
+  if (panic) return CliffState::kPanic;
+  if (warning) return CliffState::kWarning;
+  if (watching) return CliffState::kWatching;
+  return CliffState::kClear;
+}
+
+/// Median of the trusted reference ring (0 when empty).
+[[nodiscard]] double held_reference(const PrecipiceState& s) {
+  if (s.trusted_count <= 0) return 0.0;
+  std::vector<double> v(s.trusted_reference_m.begin(), s.trusted_reference_m.begin() + s.trusted_count);
+  std::sort(v.begin(), v.end());
+  const auto n = v.size();
+  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+void push_trusted(PrecipiceState& s, double value) noexcept {
+  const int cap = static_cast<int>(s.trusted_reference_m.size());
+  s.trusted_reference_m[static_cast<std::size_t>(s.trusted_head)] = value;
+  s.trusted_head = (s.trusted_head + 1) % cap;
+  s.trusted_count = std::min(cap, s.trusted_count + 1);
+}
+
+/// The band's baseline relative value: median of its trusted ring, clamped to [lo, 1].
+[[nodiscard]] double band_baseline(const PrecipiceState& s, std::size_t b, double lo) {
+  const int n = s.baseline_count[b];
+  if (n <= 0) return 1.0;
+  std::vector<double> v(s.baseline_ring[b].begin(), s.baseline_ring[b].begin() + n);
+  std::sort(v.begin(), v.end());
+  const auto k = v.size();
+  const double med = k % 2 == 1 ? v[k / 2] : 0.5 * (v[k / 2 - 1] + v[k / 2]);
+  return std::clamp(med, lo, 1.0);
+}
+
+void push_baseline(PrecipiceState& s, std::size_t b, double value) noexcept {
+  const int cap = static_cast<int>(s.baseline_ring[b].size());
+  s.baseline_ring[b][static_cast<std::size_t>(s.baseline_head[b])] = value;
+  s.baseline_head[b] = (s.baseline_head[b] + 1) % cap;
+  s.baseline_count[b] = std::min(cap, s.baseline_count[b] + 1);
+}
+
+void forget_motion(PrecipiceState& s) noexcept {
+  s.baseline_count = {};
+  s.baseline_head = {};
+  s.trusted_count = 0;
+  s.trusted_head = 0;
+  s.history_count = 0;
+  s.history_head = 0;
+}
+
+}  // namespace
+
+std::string_view to_string(CliffState state) noexcept {
+  switch (state) {
+    case CliffState::kClear: return "CLEAR";
+    case CliffState::kWatching: return "WATCHING";
+    case CliffState::kWarning: return "WARNING";
+    case CliffState::kPanic: return "PANIC";
+  }
+  return "?";
+}
+
+std::string_view to_string(DangerReason reason) noexcept {
+  switch (reason) {
+    case DangerReason::kNone: return "none";
+    case DangerReason::kEdge: return "edge";
+    case DangerReason::kTooFewVectors: return "too few vectors";
+    case DangerReason::kStaleFrame: return "stale frame";
+    case DangerReason::kFrameGap: return "frame gap";
+    case DangerReason::kNoData: return "no data";
+    case DangerReason::kMotionMismatch: return "motion mismatch";
+  }
+  return "?";
+}
+
+std::string_view to_string(PrecipiceMethod method) noexcept {
+  switch (method) {
+    case PrecipiceMethod::kThesis: return "thesis";
+    case PrecipiceMethod::kHeldReference: return "held-reference";
+    case PrecipiceMethod::kSlope: return "slope";
+  }
+  return "?";
+}
+
+PrecipiceParams PrecipiceParams::thesis() {
+  PrecipiceParams p;
+  p.method = PrecipiceMethod::kThesis;
+  p.filter = RobustFilter::kMean;
+  p.patch_ratio = 0.5;
+  p.persistence_frames = 3;
+  p.recovery_frames = 3;
+  p.trend_frames = 10;
+  p.patch_upper_ratio = std::numeric_limits<double>::infinity();
+  p.min_baseline_ratio = 1.0;
+  return p;
+}
+
+PrecipiceParams PrecipiceParams::slope() {
+  PrecipiceParams p = thesis();
+  p.method = PrecipiceMethod::kSlope;
+  return p;
+}
+
+void PrecipiceParams::validate() const {
+  auto fail = [](const char* field, const std::string& expected, const std::string& got) {
+    throw ConfigError(fmt::format("precipice parameter {}: expected {}, got {}", field, expected, got));
+  };
+  if (method != PrecipiceMethod::kThesis && method != PrecipiceMethod::kHeldReference &&
+      method != PrecipiceMethod::kSlope)
+    fail("method", "thesis, held-reference or slope", std::to_string(static_cast<int>(method)));
+  if (filter != RobustFilter::kMean && filter != RobustFilter::kMedian)
+    fail("filter", "mean or median", std::to_string(static_cast<int>(filter)));
+  if (!(patch_ratio > 0.0 && patch_ratio <= 1.0)) fail("patch_ratio", "a value in (0, 1]", fmt::format("{}", patch_ratio));
+  if (!(patch_upper_ratio >= 1.0))
+    fail("patch_upper_ratio", "a value >= 1 (infinity disables)", fmt::format("{}", patch_upper_ratio));
+  if (!(min_baseline_ratio > 0.0 && min_baseline_ratio <= 1.0))
+    fail("min_baseline_ratio", "a value in (0, 1]", fmt::format("{}", min_baseline_ratio));
+  if (persistence_frames < 1) fail("persistence_frames", ">= 1", std::to_string(persistence_frames));
+  if (recovery_frames < 1) fail("recovery_frames", ">= 1", std::to_string(recovery_frames));
+  if (trend_frames < 2 || trend_frames > 64) fail("trend_frames", "2..64", std::to_string(trend_frames));
+  if (!(slope_threshold_per_frame > 0.0) || !std::isfinite(slope_threshold_per_frame))
+    fail("slope_threshold_per_frame", "a finite value > 0", fmt::format("{}", slope_threshold_per_frame));
+  if (min_vectors < 0) fail("min_vectors", ">= 0", std::to_string(min_vectors));
+  if (max_skipped_frames < 0) fail("max_skipped_frames", ">= 0", std::to_string(max_skipped_frames));
+  if (!(max_frame_interval_s > 0.0))
+    fail("max_frame_interval_s", "> 0 s (infinity disables)", fmt::format("{}", max_frame_interval_s));
+  if (!(max_frame_age_s > 0.0)) fail("max_frame_age_s", "> 0 s (infinity disables)", fmt::format("{}", max_frame_age_s));
+  if (max_blind_frames < 0) fail("max_blind_frames", ">= 0", std::to_string(max_blind_frames));
+  if (forward_hold_frames < 0) fail("forward_hold_frames", ">= 0", std::to_string(forward_hold_frames));
+  if (max_mismatch_frames < 0) fail("max_mismatch_frames", ">= 0", std::to_string(max_mismatch_frames));
+}
+
+PrecipiceLayout PrecipiceLayout::for_frame(int width_px, int height_px) {
+  if (width_px <= 0 || height_px <= 0)
+    throw ConfigError(fmt::format("precipice layout: frame size {}x{} px is not positive", width_px, height_px));
+  PrecipiceLayout l;
+  l.width_px = width_px;
+  l.height_px = height_px;
+  l.mb_cols = (width_px + kMbSize - 1) / kMbSize;
+  l.mb_rows = (height_px + kMbSize - 1) / kMbSize;
+  const int n = std::min(l.mb_rows, static_cast<int>(std::lround(8.0 * height_px / 240.0)));
+  if (l.mb_cols < kPatchesPerBand || n < kPrecipiceBands)
+    throw ConfigError(fmt::format("precipice layout: frame {}x{} px is too small (needs >= {} macroblock columns and "
+                                  ">= {} active macroblock rows)",
+                                  width_px, height_px, kPatchesPerBand, kPrecipiceBands));
+  const int outer = (3 * n) / 8 > 0 ? (3 * n) / 8 : 1;
+  const std::array<int, kBands> rows{outer, outer, n - 2 * outer};
+  int row = l.mb_rows - n;
+  for (std::size_t b = 0; b < kBands; ++b) {
+    for (std::size_t p = 0; p < kPatches; ++p) {
+      const int pi = static_cast<int>(p);
+      l.bands[b][p] = MbRect{pi * l.mb_cols / kPatchesPerBand, (pi + 1) * l.mb_cols / kPatchesPerBand, row,
+                             row + rows[b]};
+    }
+    row += rows[b];
+  }
+  return l;
+}
+
+bool PrecipiceLayout::locate(int col, int row, int& band, int& patch) const noexcept {
+  for (std::size_t b = 0; b < kBands; ++b) {
+    const auto& first = bands[b][0];
+    if (row < first.row_begin || row >= first.row_end) continue;
+    for (std::size_t p = 0; p < kPatches; ++p)
+      if (bands[b][p].contains(col, row)) {
+        band = static_cast<int>(b);
+        patch = static_cast<int>(p);
+        return true;
+      }
+  }
+  return false;
+}
+
+std::array<BandEvidence, kPrecipiceBands> evaluate_bands(const MotionField& field, const LookupTable& lut,
+                                                         const PrecipiceParams& params, double reference_step_m,
+                                                         const std::array<double, kPrecipiceBands>& baseline) {
+  if (!field.empty() && (field.width_px() != lut.width_px() || field.height_px() != lut.height_px()))
+    throw ConfigError(fmt::format("precipice: field is {}x{} px but the camera setup is {}x{} px", field.width_px(),
+                                  field.height_px(), lut.width_px(), lut.height_px()));
+  const PrecipiceLayout layout = PrecipiceLayout::for_frame(lut.width_px(), lut.height_px());
+  std::array<std::vector<double>, kBands * kPatches> values;
+  for (const BlockVector& bv : field.vectors()) {
+    if (bv.direction() != RefDirection::kPast || bv.is_zero()) continue;
+    const int col = std::clamp(static_cast<int>(bv.dst_x) / kMbSize, 0, layout.mb_cols - 1);
+    const int row = std::clamp(static_cast<int>(bv.dst_y) / kMbSize, 0, layout.mb_rows - 1);
+    int band = 0, patch = 0;
+    if (!layout.locate(col, row, band, patch)) continue;
+    const auto y_cur = lut.distance_m(static_cast<double>(bv.dst_y));
+    const auto y_ref = lut.distance_m(bv.reference_px().y());
+    if (!y_cur || !y_ref) continue;
+    values[static_cast<std::size_t>(band) * kPatches + static_cast<std::size_t>(patch)].push_back(*y_ref - *y_cur);
+  }
+  std::array<BandEvidence, kBands> out{};
+  for (std::size_t b = 0; b < kBands; ++b) {
+    double sum = 0.0;
+    for (std::size_t p = 0; p < kPatches; ++p) {
+      auto& v = values[b * kPatches + p];
+      out[b].patch_vectors[p] = static_cast<int>(v.size());
+      out[b].patch_step_m[p] = v.empty() ? 0.0 : filter_values(v, params.filter);
+      sum += out[b].patch_step_m[p];
+    }
+    out[b].mean_step_m = sum / static_cast<double>(kPatches);
+  }
+  double ref = reference_step_m;
+  if (!(ref > 0.0)) ref = out[kPanicBand].mean_step_m;
+  for (std::size_t b = 0; b < kBands; ++b) {
+    auto& band = out[b];
+    band.baseline_ratio = baseline[b];
+    const double expected = ref * baseline[b];
+    const double lo = params.patch_ratio * expected;
+    const double hi = params.patch_upper_ratio * expected;
+    band.valid_patches = 0;
+    for (std::size_t p = 0; p < kPatches; ++p) {
+      const double x = band.patch_step_m[p];
+      band.patch_valid[p] = band.patch_vectors[p] > 0 && x > 0.0 && x >= lo && (x <= hi || !(expected > 0.0));
+      if (band.patch_valid[p]) ++band.valid_patches;
+    }
+    band.valid = 2 * (kPatchesPerBand - band.valid_patches) <= kPatchesPerBand;
+  }
+  return out;
+}
+
+PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, const OdometryStep& step,
+                               const LookupTable& lut, const PrecipiceParams& params,
+                               const PrecipiceContext& context) {
+  if (!field.empty() && (field.width_px() != lut.width_px() || field.height_px() != lut.height_px()))
+    throw ConfigError(fmt::format("precipice: field is {}x{} px but the camera setup is {}x{} px", field.width_px(),
+                                  field.height_px(), lut.width_px(), lut.height_px()));
+  const PrecipiceReport& prev = state.last;
+  const bool has_info = step.status != StepStatus::kIntraFrame && field.type() != PictureType::kI;
+
+  // Forward belief: commanded, classified FORWARD, or a recent FORWARD belief outliving a
+  // few STOP frames (a field that empties while driving forward is suspicious, not a stop).
+  bool forward = false;
+  if (!has_info) {
+    forward = context.commanded_forward || (state.started && state.believed_forward);
+  } else if (context.commanded_forward || step.motion == MotionClass::kForward) {
+    forward = true;
+  } else if (step.motion == MotionClass::kStop && state.started && state.believed_forward &&
+             state.stop_frames < params.forward_hold_frames) {
+    forward = true;
+  }
+
+  // Fail-safe checks that do not need the field's content.
+  DangerReason fail = DangerReason::kNone;
+  if (forward) {
+    if (std::isfinite(context.frame_age_s) && context.frame_age_s > params.max_frame_age_s) {
+      fail = DangerReason::kStaleFrame;
+    } else if (state.started) {
+      const std::int64_t skipped = field.frame_index() - state.last_frame_index - 1;
+      const double dt = field.time_s() - state.last_time_s;
+      if (skipped > params.max_skipped_frames || skipped < 0 || dt > params.max_frame_interval_s)
+        fail = DangerReason::kFrameGap;
+    }
+  }
+
+  PrecipiceReport r;
+  if (!has_info) {
+    // An I-frame or an empty field: repeat the previous judgement (Chapter VI).
+    ++state.blind_frames;
+    r = prev;
+    r.judged = false;
+    r.forward = forward;
+    if (!forward) r.panic = false;
+    if (forward && fail == DangerReason::kNone && state.blind_frames > params.max_blind_frames)
+      fail = DangerReason::kNoData;
+    if (fail == DangerReason::kNone && !r.panic) {
+      r.state = state_of(r.watching, r.warning, false);
+      r.reason = r.state == CliffState::kClear ? DangerReason::kNone : DangerReason::kEdge;
+    }
+  } else {
+    state.blind_frames = 0;
+    r.bands = prev.bands;  // runs and flags carry over
+    r.watching = prev.watching;
+    r.warning = prev.warning;
+    r.forward = forward;
+    r.odometry_step_m = step.forward_m;
+    if (!forward) state.mismatch_frames = 0;
+    if (step.motion == MotionClass::kForward) {
+      state.stop_frames = 0;
+    } else {
+      ++state.stop_frames;
+      if (!forward && state.stop_frames >= params.recovery_frames) forget_motion(state);
+    }
+    if (forward) {
+      const bool mismatch = context.commanded_forward && step.motion != MotionClass::kForward &&
+                            step.motion != MotionClass::kStop;
+      state.mismatch_frames = mismatch ? state.mismatch_frames + 1 : 0;
+      if (fail == DangerReason::kNone && state.mismatch_frames > params.max_mismatch_frames)
+        fail = DangerReason::kMotionMismatch;
+      // Reference step.
+      const bool hold = params.method == PrecipiceMethod::kHeldReference && state.trusted_count > 0 &&
+                        (prev.warning || prev.watching || !prev.bands[kWarn].valid);
+      const double ref_in = hold ? held_reference(state) : std::numeric_limits<double>::quiet_NaN();
+      std::array<double, kBands> baseline{1.0, 1.0, 1.0};
+      if (params.method == PrecipiceMethod::kHeldReference)
+        for (const std::size_t b : {kWatch, kWarn}) baseline[b] = band_baseline(state, b, params.min_baseline_ratio);
+      auto ev = evaluate_bands(field, lut, params, ref_in, baseline);
+      const double ref = hold ? ref_in : ev[kPanicBand].mean_step_m;
+      r.reference_step_m = ref;
+      r.reference_held = hold;
+      r.band_vectors = 0;
+      for (const auto& b : ev)
+        for (const int n : b.patch_vectors) r.band_vectors += n;
+      if (fail == DangerReason::kNone && r.band_vectors < params.min_vectors) fail = DangerReason::kTooFewVectors;
+
+      if (fail == DangerReason::kNone) {
+        // Trend history (Eq 6.1-6.2) over the judged frames.
+        const int cap = params.trend_frames;
+        if (state.history_count > cap) state.history_count = cap;
+        for (std::size_t b = 0; b < kBands; ++b) {
+          ev[b].relative_step = ref > 0.0 ? ev[b].mean_step_m / ref : 0.0;
+          state.history[b][static_cast<std::size_t>(state.history_head % 64)] = ev[b].mean_step_m;
+          state.relative_history[b][static_cast<std::size_t>(state.history_head % 64)] = ev[b].relative_step;
+        }
+        state.history_head = (state.history_head + 1) % 64;
+        state.history_count = std::min(cap, state.history_count + 1);
+        for (std::size_t b = 0; b < kBands; ++b) {
+          std::array<double, 64> ys{};
+          std::array<double, 64> rs{};
+          for (int i = 0; i < state.history_count; ++i) {
+            const auto k = static_cast<std::size_t>(((state.history_head - state.history_count + i) % 64 + 64) % 64);
+            ys[static_cast<std::size_t>(i)] = state.history[b][k];
+            rs[static_cast<std::size_t>(i)] = state.relative_history[b][k];
+          }
+          ev[b].trend = fit_line(ys.data(), state.history_count);
+          ev[b].relative_slope_per_frame = fit_line(rs.data(), state.history_count).slope_m_per_frame;
+          if (params.method == PrecipiceMethod::kSlope && ev[b].trend.count >= cap &&
+              ev[b].relative_slope_per_frame < -params.slope_threshold_per_frame)
+            ev[b].valid = false;
+        }
+        // State machine (§5): runs, flags, recovery, PANIC every frame.
+        for (std::size_t b = 0; b < kBands; ++b) {
+          ev[b].invalid_run = ev[b].valid ? 0 : prev.bands[b].invalid_run + 1;
+          ev[b].valid_run = ev[b].valid ? prev.bands[b].valid_run + 1 : 0;
+          ev[b].flagged = prev.bands[b].flagged;
+        }
+        auto& watch = ev[kWatch];
+        auto& warn = ev[kWarn];
+        auto& pan = ev[kPanicBand];
+        if (!watch.flagged && watch.invalid_run >= params.persistence_frames) watch.flagged = true;
+        else if (watch.flagged && watch.valid_run >= params.recovery_frames) watch.flagged = false;
+        if (!warn.flagged && warn.invalid_run >= params.persistence_frames && watch.flagged) warn.flagged = true;
+        else if (warn.flagged && warn.valid_run >= params.recovery_frames) warn.flagged = false;
+        pan.flagged = warn.flagged && 2 * pan.valid_patches < kPatchesPerBand;
+        r.bands = ev;
+        r.watching = watch.flagged;
+        r.warning = warn.flagged;
+        r.panic = pan.flagged;
+        r.judged = true;
+        // Trusted reference for kHeldReference: both near bands valid, WARNING not raised.
+        if (warn.valid && pan.valid && !warn.flagged && pan.mean_step_m > 0.0) push_trusted(state, pan.mean_step_m);
+        // Baselines learn only on a quiet floor (no flag, both far bands valid) and only from
+        // values close to the current baseline, so an edge's gradual drop is not learned.
+        const bool quiet = !watch.flagged && !warn.flagged && watch.valid && warn.valid;
+        if (params.method == PrecipiceMethod::kHeldReference)
+          for (const std::size_t b : {kWatch, kWarn}) {
+            const double rel = ev[b].relative_step;
+            const double base = band_baseline(state, b, params.min_baseline_ratio);
+            const bool warmup = state.baseline_count[b] < 3;
+            if (rel >= params.min_baseline_ratio && (warmup || (quiet && std::abs(rel - base) <= 0.06)))
+              push_baseline(state, b, rel);
+          }
+      } else {
+        // Evidence only; the state machine does not advance on a frame it cannot judge.
+        for (std::size_t b = 0; b < kBands; ++b) {
+          ev[b].trend = prev.bands[b].trend;
+          ev[b].relative_slope_per_frame = prev.bands[b].relative_slope_per_frame;
+          ev[b].invalid_run = prev.bands[b].invalid_run;
+          ev[b].valid_run = prev.bands[b].valid_run;
+          ev[b].flagged = prev.bands[b].flagged;
+        }
+        r.bands = ev;
+        r.panic = false;
+      }
+    } else {
+      r.panic = false;  // PANIC only while forward; WATCHING/WARNING stay as they were
+      r.bands[kPanicBand].flagged = false;
+    }
+    r.state = state_of(r.watching, r.warning, r.panic);
+    r.reason = r.state == CliffState::kClear ? DangerReason::kNone : DangerReason::kEdge;
+  }
+
+  if (fail != DangerReason::kNone) {
+    r.panic = true;
+    r.state = CliffState::kPanic;
+    r.reason = fail;
+  }
+  r.frame_index = field.frame_index();
+  r.time_s = field.time_s();
+  state.started = true;
+  state.believed_forward = forward;
+  state.last_frame_index = field.frame_index();
+  state.last_time_s = field.time_s();
+  state.last = r;
+  return r;
+}
+
+PrecipiceDetector::PrecipiceDetector(const CameraSetup& setup, const PrecipiceParams& params)
+    : PrecipiceDetector(LookupTable(setup), params) {}
+
+PrecipiceDetector::PrecipiceDetector(const LookupTable& lut, const PrecipiceParams& params)
+    : lut_(lut), params_(params), layout_(PrecipiceLayout::for_frame(lut.width_px(), lut.height_px())) {
+  params_.validate();
+}
+
+const PrecipiceReport& PrecipiceDetector::update(const MotionField& field, const OdometryStep& step,
+                                                 const PrecipiceContext& context) {
+  report_ = precipice_step(state_, field, step, lut_, params_, context);
+  return report_;
+}
+
+void PrecipiceDetector::reset() noexcept {
+  state_ = PrecipiceState{};
+  report_ = PrecipiceReport{};
+}
+
+}  // namespace mvnav

@@ -1,0 +1,99 @@
+#include "live_options.hpp"
+
+#include "cli_common.hpp"
+
+#include "mvnav/error.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <cstdio>
+
+namespace mvnav::tools {
+
+mvnav::av::LiveOptions LiveFlags::to_options() const {
+  mvnav::av::LiveOptions o;
+  if (!size.empty()) {
+    const auto x = size.find_first_of("xX");
+    const auto bad = [&] { return ConfigError(fmt::format("--size '{}': expected WxH in pixels, e.g. 640x480", size)); };
+    if (x == std::string::npos) throw bad();
+    double w = 0, h = 0;
+    try {
+      w = parse_double(size.substr(0, x), "--size width");
+      h = parse_double(size.substr(x + 1), "--size height");
+    } catch (const ConfigError&) {
+      throw bad();
+    }
+    if (w != std::floor(w) || h != std::floor(h) || w < 16 || h < 16 || w > 8192 || h > 8192)
+      throw ConfigError(fmt::format("--size '{}': width and height must be whole numbers of pixels in 16..8192", size));
+    o.width_px = static_cast<int>(w);
+    o.height_px = static_cast<int>(h);
+  }
+  const auto named = [](const char* flag, const auto& value, auto&& fn) {
+    try {
+      fn();
+    } catch (const ConfigError& e) {
+      throw ConfigError(fmt::format("{} {}: {}", flag, value, e.what()));
+    }
+  };
+  o.frame_rate_hz = fps;
+  o.pixel_format = pixel_format;
+  o.input_format = input_format;
+  o.realtime = realtime;
+  o.lock_controls = !keep_auto_controls;
+  o.queue_frames = queue_frames;
+  o.stall_timeout_s = stall_timeout_s;
+  o.open_timeout_s = open_timeout_s;
+  o.encoder.codec = codec;
+  o.encoder.quality = quality;
+  o.encoder.gop_frames = gop;
+  named("--fps", fps, [&] { if (!(fps >= 0.0 && fps <= 1000.0)) throw ConfigError("expected 0 (camera default) or a rate up to 1000 Hz"); });
+  named("--pixel-format", pixel_format, [&] { mvnav::av::LiveOptions t; t.pixel_format = pixel_format; t.validate(); });
+  named("--stall-timeout-s", stall_timeout_s, [&] { mvnav::av::LiveOptions t; t.stall_timeout_s = stall_timeout_s; t.validate(); });
+  named("--open-timeout-s", open_timeout_s, [&] { mvnav::av::LiveOptions t; t.open_timeout_s = open_timeout_s; t.validate(); });
+  named("--codec/--quality/--gop", codec, [&] { o.encoder.validate(); });
+  o.validate();
+  return o;
+}
+
+void add_live_flags(CLI::App& app, LiveFlags& f) {
+  const char* group = "Live input";
+  app.add_flag("--realtime", f.realtime,
+               "pace a file at its frame rate, so it runs exactly like a camera (the live code path without one)")
+      ->group(group);
+  app.add_option("--size", f.size, "capture size to ask the camera for, WxH pixels (default: the camera's)")
+      ->type_name("WxH")->group(group);
+  app.add_option("--fps", f.fps, "frame rate to ask the camera for, Hz (0 = the camera's default)")
+      ->capture_default_str()->group(group);
+  app.add_option("--pixel-format", f.pixel_format,
+                 "camera pixel format or codec: yuyv422, mjpeg, h264, ... (default: the camera's); raw and mjpeg "
+                 "frames are re-encoded for their motion vectors, h264 is decoded directly")
+      ->group(group);
+  app.add_option("--input-format", f.input_format, "FFmpeg demuxer (default: v4l2 for /dev/*, else probed)")->group(group);
+  app.add_option("--stall-timeout-s", f.stall_timeout_s,
+                 "no frame for this long = the stream is lost (PANIC / error), s")
+      ->capture_default_str()->group(group);
+  app.add_option("--open-timeout-s", f.open_timeout_s, "opening and the first frame may take this long, s")
+      ->capture_default_str()->group(group);
+  app.add_option("--queue-frames", f.queue_frames,
+                 "frames held for the processing, 1 or 2; when it falls behind the oldest is dropped (counted)")
+      ->check(CLI::Range(1, 2))->capture_default_str()->group(group);
+  app.add_flag("--keep-auto-controls", f.keep_auto_controls,
+               "leave the camera's automatic exposure, gain and white balance on (default: switched off, since "
+               "auto brightness creates false motion)")
+      ->group(group);
+  const char* enc = "Encoder for raw frames";
+  app.add_option("--codec", f.codec, "encoder for raw camera frames: mpeg4 (quarter-pel), h264 = libx264, mpeg2video, h263")
+      ->check(CLI::IsMember({"mpeg4", "h264", "libx264", "mpeg2video", "h263"}))->capture_default_str()->group(enc);
+  app.add_option("--quality", f.quality, "quantiser: 0 = codec default; mpeg4/mpeg2video/h263 qscale 1..31, libx264 crf")
+      ->check(CLI::Range(0, 51))->capture_default_str()->group(enc);
+  app.add_option("--gop", f.gop, "frames between I-frames (0 = one I-frame at the start only)")
+      ->check(CLI::Range(0, 100000))->capture_default_str()->group(enc);
+}
+
+void print_live_setup(const std::string& tool, const mvnav::av::LiveSource& live) {
+  fmt::print(stderr, "{}: {}\n", tool, live.description());
+  for (const auto& line : live.control_report()) fmt::print(stderr, "{}: camera control {}\n", tool, line);
+}
+
+}  // namespace mvnav::tools

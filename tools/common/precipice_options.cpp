@@ -1,0 +1,74 @@
+#include "precipice_options.hpp"
+
+#include "mvnav/error.hpp"
+
+#include <fmt/format.h>
+
+namespace mvnav::tools {
+
+PrecipiceParams PrecipiceFlags::to_params() const {
+  PrecipiceParams p = method == "thesis" ? PrecipiceParams::thesis()
+                      : method == "slope" ? PrecipiceParams::slope()
+                                          : PrecipiceParams{};
+  if (filter) p.filter = *filter == "mean" ? RobustFilter::kMean : RobustFilter::kMedian;
+  if (patch_ratio) p.patch_ratio = *patch_ratio;
+  if (persistence_frames) p.persistence_frames = *persistence_frames;
+  if (recovery_frames) p.recovery_frames = *recovery_frames;
+  if (trend_frames) p.trend_frames = *trend_frames;
+  if (slope_threshold_per_frame) p.slope_threshold_per_frame = *slope_threshold_per_frame;
+  if (min_band_vectors) p.min_vectors = *min_band_vectors;
+  if (max_skipped_frames) p.max_skipped_frames = *max_skipped_frames;
+  if (max_frame_interval_s) p.max_frame_interval_s = *max_frame_interval_s;
+  if (max_frame_age_s) p.max_frame_age_s = *max_frame_age_s;
+  if (max_blind_frames) p.max_blind_frames = *max_blind_frames;
+  if (forward_hold_frames) p.forward_hold_frames = *forward_hold_frames;
+  if (max_mismatch_frames) p.max_mismatch_frames = *max_mismatch_frames;
+  try {
+    p.validate();
+  } catch (const ConfigError& e) {
+    throw ConfigError(fmt::format("precipice detection (--precipice-method {}): {}", method, e.what()));
+  }
+  return p;
+}
+
+void add_precipice_flags(CLI::App& app, PrecipiceFlags& f) {
+  const char* g = "Precipice detection";
+  app.add_option("--precipice-method", f.method,
+                 "held-reference (default: the thesis' bands and state machine with the reference step held while "
+                 "the edge is near, patch ratio 0.85; sees stair steps of 10 cm and more), thesis (the thesis' own "
+                 "rule: half of this frame's PANIC band average, mean filter), slope (thesis rule plus the "
+                 "least-squares slope trigger of Chapter VIII)")
+      ->check(CLI::IsMember({"held-reference", "thesis", "slope"}))->capture_default_str()->group(g);
+  app.add_option("--patch-filter", f.filter, "patch value over its vectors: mean or median (default: the method's)")
+      ->check(CLI::IsMember({"mean", "median"}))->group(g);
+  app.add_option("--patch-ratio", f.patch_ratio,
+                 "a patch is valid when its step is at least this fraction of the reference step, (0, 1] "
+                 "(default: the method's, thesis 0.5)")->group(g);
+  app.add_option("--persistence-frames", f.persistence_frames, "invalid frames in a row that raise a band's flag (3)")
+      ->group(g);
+  app.add_option("--recovery-frames", f.recovery_frames, "valid frames in a row that clear a raised flag (3)")->group(g);
+  app.add_option("--trend-frames", f.trend_frames, "values in each band's least-squares line, 2..64 (10)")->group(g);
+  app.add_option("--slope-threshold-per-frame", f.slope_threshold_per_frame,
+                 "slope method: a band is invalid when the slope of its value relative to the reference step is below minus this, per frame")->group(g);
+  app.add_option("--min-band-vectors", f.min_band_vectors,
+                 "fewer non-zero vectors than this in the three bands while forward = danger (PANIC)")->group(g);
+  app.add_option("--max-skipped-frames", f.max_skipped_frames,
+                 "frames that may be missing between two fields while forward; more = danger (PANIC)")->group(g);
+  app.add_option("--max-frame-interval-s", f.max_frame_interval_s,
+                 "largest time between two fields while forward, s; more = danger (PANIC)")->group(g);
+  app.add_option("--max-frame-age-s", f.max_frame_age_s,
+                 "oldest a frame may be (capture -> decision) while forward, s; older = danger (PANIC)")->group(g);
+  app.add_option("--max-blind-frames", f.max_blind_frames,
+                 "frames without vectors (I-frames) in a row that repeat the last judgement before they are danger")
+      ->group(g);
+  app.add_option("--forward-hold-frames", f.forward_hold_frames,
+                 "frames a FORWARD belief outlives odometry STOP frames (then: too few vectors = danger)")->group(g);
+  app.add_option("--max-mismatch-frames", f.max_mismatch_frames,
+                 "commanded forward: frames in a row the odometry may say BACKWARD/LEFT/RIGHT before that is danger")
+      ->group(g);
+  app.add_flag("--commanded-forward", f.commanded_forward,
+               "the robot is commanded forward for the whole run: every frame is judged, and a frame that cannot be "
+               "judged is danger")->group(g);
+}
+
+}  // namespace mvnav::tools

@@ -1,0 +1,123 @@
+// mvnav-capture: records a camera (or a URL / file) to a video encoded for clean motion
+// fields plus its motion-vector log, for later offline analysis (the thesis' SAVE function).
+// Parsing and wiring only; the pipeline is mvnav::av::LiveSource.
+#include "cli_common.hpp"
+#include "field_input.hpp"
+#include "live_options.hpp"
+
+#include "mvnav/av/ffmpeg_log.hpp"
+#include "mvnav/av/live_source.hpp"
+#include "mvnav/error.hpp"
+#include "mvnav/mv_log.hpp"
+#include "mvnav/version.hpp"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <optional>
+
+namespace {
+
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void on_signal(int) { g_interrupted = 1; }
+
+struct Options {
+  std::string input;
+  std::string output;
+  std::string mv_log;
+  double seconds = 0.0;
+  std::int64_t frames = 0;
+  mvnav::tools::LiveFlags live;
+};
+
+int run(const Options& opt) {
+  if (!(opt.seconds >= 0.0)) throw mvnav::ConfigError(fmt::format("--seconds {}: expected a duration >= 0 s", opt.seconds));
+  if (opt.output == "-") throw mvnav::ConfigError("-o -: the video cannot go to stdout; give a file name");
+  {
+    std::error_code ec;
+    const auto dir = std::filesystem::path(opt.output).parent_path();
+    if (!dir.empty() && !std::filesystem::is_directory(dir, ec))
+      throw mvnav::tools::OutputError(fmt::format("-o '{}': directory '{}' does not exist", opt.output, dir.string()));
+  }
+  mvnav::av::LiveOptions lo = opt.live.to_options();
+  lo.force_reencode = true;  // the recording is always encoded for motion fields
+  lo.encoder.output_path = opt.output;
+  lo.max_frames = opt.frames;
+  lo.queue_frames = 2;  // the log writer is fast; keep every frame it can get
+  mvnav::tools::OutputFile log_file(opt.mv_log);
+  std::optional<mvnav::MvLogWriter> log;
+  if (log_file.active()) log.emplace(log_file.stream());
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+
+  mvnav::av::LiveSource live(opt.input, lo);
+  mvnav::tools::print_live_setup("mvnav-capture", live);
+  const bool tty = mvnav::tools::stderr_is_terminal();
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  auto last_status = t0;
+  std::optional<double> first_time_s;
+  std::string lost;
+  mvnav::av::LiveFrame frame;
+  const auto status = [&](const char* end) {
+    const auto st = live.stats();
+    const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
+    fmt::print(stderr, "{}mvnav-capture: {} frames, {:.1f} frames/s, {} dropped, {:.1f} s{}", tty ? "\r" : "",
+               st.frames_captured, secs > 0 ? static_cast<double>(st.frames_captured) / secs : 0.0, st.frames_dropped,
+               secs, end);
+  };
+  try {
+    while (!g_interrupted && live.next(frame)) {
+      if (!first_time_s) first_time_s = frame.field.time_s();
+      if (log) log->write(frame.field);
+      const auto now = Clock::now();
+      if (now - last_status > (tty ? std::chrono::milliseconds(250) : std::chrono::milliseconds(10000))) {
+        status(tty ? "   " : "\n");
+        last_status = now;
+      }
+      if (opt.seconds > 0 && frame.field.time_s() - *first_time_s >= opt.seconds) break;
+    }
+  } catch (const mvnav::av::StreamLost& e) {
+    lost = e.what();  // keep what was recorded up to the loss, then report it
+  }
+  live.finish();  // encoder flushed, trailer written, <output>.part renamed
+  log_file.commit();
+  status("\n");
+  if (g_interrupted) fmt::print(stderr, "mvnav-capture: interrupted; '{}' is complete\n", opt.output);
+  if (!lost.empty())
+    throw mvnav::av::StreamLost(fmt::format("{} (the {} frames recorded before are in '{}')", lost,
+                                            live.stats().frames_captured, opt.output));
+  return mvnav::tools::kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  mvnav::av::set_ffmpeg_log_quiet(true);
+  CLI::App app{"mvnav-capture: records a camera to a video encoded for clean motion fields (P-frames only, one\n"
+               "reference, quarter-pel mpeg4 by default) plus its motion-vector log, for offline analysis\n"
+               "with mvnav-odom / mvnav-cliff. INPUT is a V4L2 camera (/dev/videoN), any FFmpeg URL, or a file\n"
+               "(--realtime paces it like a camera). Camera auto exposure, gain and white balance are switched\n"
+               "off (reported). Frames/s and dropped frames are shown while it runs. Ctrl-C (SIGINT/SIGTERM)\n"
+               "stops it with a complete file. Output files appear under their name only when complete.\n"
+               "Exit codes: 0 ok (also after Ctrl-C), 2 usage, 3 input (missing/busy camera, unsupported\n"
+               "format, stream lost mid-run: what was recorded before is kept), 4 output, 70 internal.",
+               "mvnav-capture"};
+  app.set_version_flag("--version", MVNAV_VERSION_STRING);
+  app.set_config("--config", "", "setup file (TOML: key = value per flag, e.g. size = \"640x480\")");
+  app.allow_config_extras(false);
+  Options opt;
+  app.add_option("INPUT", opt.input, "camera device (/dev/video0), FFmpeg URL, or video file")->required();
+  app.add_option("-o,--output", opt.output, "recorded video (container from the extension: .mp4, .mkv, .avi, .ts)")
+      ->required();
+  app.add_option("--mv-log", opt.mv_log, "also write the motion vectors of every frame delivered (mv_log.hpp format; "
+                                         "'-' = stdout)");
+  app.add_option("--seconds", opt.seconds, "stop after this much stream time, s (0 = until the end or Ctrl-C)")
+      ->capture_default_str();
+  app.add_option("--frames", opt.frames, "stop after this many frames (0 = no limit)")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  mvnav::tools::add_live_flags(app, opt.live);
+  return mvnav::tools::run_tool(app, argc, argv, [&] { return run(opt); });
+}

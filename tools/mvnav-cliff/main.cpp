@@ -1,0 +1,149 @@
+// mvnav-cliff: live precipice detection. Camera / URL / file -> motion fields
+// (mvnav::av::LiveSource) -> odometry class (VOdometryEstimator) -> PrecipiceDetector,
+// one CSV row per frame. Parsing and wiring only.
+#include "camera_options.hpp"
+#include "cli_common.hpp"
+#include "field_input.hpp"
+#include "live_options.hpp"
+#include "odometry_options.hpp"
+#include "precipice_options.hpp"
+
+#include "mvnav/av/ffmpeg_log.hpp"
+#include "mvnav/av/live_source.hpp"
+#include "mvnav/error.hpp"
+#include "mvnav/precipice.hpp"
+#include "mvnav/version.hpp"
+#include "mvnav/vodometry.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <csignal>
+#include <vector>
+
+namespace {
+
+constexpr int kExitPanic = 10;  ///< --stop-on-panic: stopped at the first PANIC
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void on_signal(int) { g_interrupted = 1; }
+
+struct Options {
+  std::string input;
+  std::string output = "-";
+  bool stop_on_panic = false;
+  mvnav::tools::CameraFlags camera;
+  mvnav::tools::OdometryFlags odometry;
+  mvnav::tools::PrecipiceFlags precipice;
+  mvnav::tools::LiveFlags live;
+};
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  const auto k = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5);
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
+int run(const Options& opt) {
+  if (opt.odometry.method != "thesis")
+    throw mvnav::ConfigError(fmt::format("--method {}: mvnav-cliff needs the thesis classifier (it judges FORWARD "
+                                         "frames); use --method thesis", opt.odometry.method));
+  const mvnav::VOdometryParams vparams = opt.odometry.to_params();
+  const mvnav::PrecipiceParams pparams = opt.precipice.to_params();
+  (void)opt.camera.to_setup(320, 240);  // flag errors before anything is opened
+  const mvnav::av::LiveOptions lo = opt.live.to_options();
+  mvnav::tools::OutputFile out(opt.output);
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  mvnav::av::LiveSource live(opt.input, lo);
+  mvnav::tools::print_live_setup("mvnav-cliff", live);
+  mvnav::VOdometryEstimator vo(opt.camera.to_setup(live.width_px(), live.height_px()), vparams);
+  mvnav::PrecipiceDetector detector(vo.lut(), pparams);
+  std::ostream& os = out.stream();
+  os << "frame,time_s,motion,watching,warning,panic,state,latency_ms\n";
+  const bool tty = mvnav::tools::stderr_is_terminal();
+  std::vector<double> latencies;
+  std::int64_t frames = 0, panics = 0, first_panic = -1;
+  mvnav::av::LiveFrame frame;
+  const auto summary = [&] {
+    const auto st = live.stats();
+    fmt::print(stderr, "{}mvnav-cliff: {} frames, {} PANIC{}, latency capture->decision median {:.1f} ms, p95 {:.1f} ms, "
+               "max {:.1f} ms, {} dropped\n", tty && frames > 0 ? "\n" : "", frames, panics,
+               first_panic >= 0 ? fmt::format(" (first at frame {})", first_panic) : "", percentile(latencies, 0.5),
+               percentile(latencies, 0.95), percentile(latencies, 1.0), st.frames_dropped);
+  };
+  while (!g_interrupted) {
+    try {
+      if (!live.next(frame)) break;
+    } catch (const mvnav::Error&) {
+      // Lost mid-run: the last row says PANIC, then the error and a non-zero exit.
+      const auto& last = detector.last_report();
+      os << fmt::format("{},{:.6f},LOST,{:d},{:d},1,PANIC,{:.3f}\n", frames > 0 ? frame.field.frame_index() + 1 : 0,
+                        frames > 0 ? frame.field.time_s() : 0.0, last.watching, last.warning,
+                        frames > 0 ? frame.latency_ms() : 0.0);
+      out.commit();
+      summary();
+      fmt::print(stderr, "mvnav-cliff: PANIC: the input was lost mid-run\n");
+      throw;
+    }
+    const mvnav::OdometryStep step = vo.estimate(frame.field);
+    mvnav::PrecipiceContext ctx;
+    ctx.commanded_forward = opt.precipice.commanded_forward;
+    ctx.frame_age_s = frame.latency_ms() / 1000.0;
+    const mvnav::PrecipiceReport& r = detector.update(frame.field, step, ctx);
+    const double latency_ms = frame.latency_ms();  // capture -> decision
+    latencies.push_back(latency_ms);
+    ++frames;
+    if (r.panic) {
+      ++panics;
+      if (first_panic < 0) first_panic = frame.field.frame_index();
+    }
+    os << fmt::format("{},{:.6f},{},{:d},{:d},{:d},{},{:.3f}\n", frame.field.frame_index(), frame.field.time_s(),
+                      mvnav::to_string(step.motion), r.watching, r.warning, r.panic, mvnav::to_string(r.state),
+                      latency_ms);
+    if (tty)
+      fmt::print(stderr, "\rframe {:6d} {:8} {:8} {:>15} {:6.1f} ms {:4d} dropped ", frame.field.frame_index(),
+                 mvnav::to_string(step.motion), mvnav::to_string(r.state),
+                 r.panic ? mvnav::to_string(r.reason) : std::string_view{}, latency_ms, frame.dropped_total);
+    if (r.panic && opt.stop_on_panic) {
+      live.stop();
+      out.commit();
+      summary();
+      fmt::print(stderr, "mvnav-cliff: PANIC at frame {} ({:.3f} s, {}): stopping (exit {})\n",
+                 frame.field.frame_index(), frame.field.time_s(), mvnav::to_string(r.reason), kExitPanic);
+      return kExitPanic;
+    }
+  }
+  out.commit();
+  summary();
+  if (frames == 0) throw mvnav::FormatError(fmt::format("'{}' delivered no frames", opt.input));
+  return mvnav::tools::kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  mvnav::av::set_ffmpeg_log_quiet(true);
+  CLI::App app{"mvnav-cliff: live precipice (floor edge) detection from encoder motion vectors.\n"
+               "INPUT is a V4L2 camera (/dev/videoN), any FFmpeg URL, or a video file (--realtime paces it like a\n"
+               "camera). Raw camera frames are re-encoded for their vectors; H.264 is decoded directly.\n"
+               "Per-frame CSV on stdout or -o: frame,time_s,motion,watching,warning,panic,state,latency_ms\n"
+               "(state CLEAR/WATCHING/WARNING/PANIC; latency = frame capture -> decision, ms). A one-line live\n"
+               "status on stderr when it is a terminal. Same setup file and camera/odometry flags as mvnav-odom.\n"
+               "Exit codes: 0 the input ended (no --stop-on-panic, or no PANIC), 10 --stop-on-panic stopped at the\n"
+               "first PANIC, 2 usage, 3 input: missing/busy camera, unsupported format, or the input lost mid-run\n"
+               "(its last CSV row is motion LOST, state PANIC), 4 output, 70 internal.",
+               "mvnav-cliff"};
+  app.set_version_flag("--version", MVNAV_VERSION_STRING);
+  app.set_config("--config", "", "setup file (TOML: key = value per flag, e.g. height-cm = 31)");
+  app.allow_config_extras(false);
+  Options opt;
+  app.add_option("INPUT", opt.input, "camera device (/dev/video0), FFmpeg URL, or video file")->required();
+  app.add_option("-o,--output", opt.output, "per-frame CSV file ('-' = stdout)")->capture_default_str();
+  app.add_flag("--stop-on-panic", opt.stop_on_panic, "exit with code 10 at the first PANIC (after writing its row)");
+  mvnav::tools::add_camera_flags(app, opt.camera);
+  mvnav::tools::add_odometry_flags(app, opt.odometry);
+  mvnav::tools::add_precipice_flags(app, opt.precipice);
+  mvnav::tools::add_live_flags(app, opt.live);
+  return mvnav::tools::run_tool(app, argc, argv, [&] { return run(opt); });
+}
