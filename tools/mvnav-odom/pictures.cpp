@@ -142,6 +142,7 @@ void Pictures::add(const PictureFrame& frame, const CameraSetup& setup, double e
       if (!video_) {
         av::VideoWriterOptions o;
         o.frame_rate_hz = frame_rate_hz > 0 ? frame_rate_hz : 10.0;
+        o.threads = 2;
         video_ = std::make_unique<av::VideoWriter>(flags_.overlay, canvas_.width_px(), canvas_.height_px(), o);
       }
       video_->write(view_of(canvas_));
