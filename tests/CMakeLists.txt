@@ -45,6 +45,16 @@ if(MVNAV_WITH_FFMPEG)
   target_link_libraries(mvnav_test_media PRIVATE PkgConfig::FFMPEG)
   mvnav_add_test_dir(av LIBS mvnav::av mvnav_test_media)
 endif()
+# The closed loop in simulation (support/closed_loop.hpp): SimRobot + driver + renderer +
+# encoder + odometry + precipice detector, on a virtual clock. Used by loop/ and bench/.
+if(TARGET mvnav_pioneer AND TARGET mvnav_sim)
+  add_library(mvnav_loop_support STATIC support/closed_loop.cpp)
+  target_include_directories(mvnav_loop_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+  target_link_libraries(mvnav_loop_support PUBLIC mvnav::sim mvnav::av mvnav::pioneer PRIVATE fmt::fmt)
+  target_compile_definitions(mvnav_loop_support PRIVATE MVNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  mvnav_enable_warnings(mvnav_loop_support)
+  mvnav_add_test_dir(loop LIBS mvnav_loop_support)
+endif()
 
 if(MVNAV_BUILD_TOOLS)
   add_subdirectory(tools)

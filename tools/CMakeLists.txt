@@ -29,5 +29,5 @@ if(TARGET mvnav_sim)
 endif()
 if(TARGET mvnav_pioneer)
   mvnav_add_tool(mvnav-pioneer LIBS mvnav::pioneer)
-  mvnav_add_tool(mvnav-pioneer-sim LIBS mvnav::pioneer)
+  mvnav_add_tool(mvnav-pioneer-sim LIBS mvnav::pioneer mvnav::sim mvnav::av)  # sim: --render-to
 endif()

@@ -28,3 +28,12 @@ if(TARGET mvnav::av AND TARGET mvnav_test_media)
   target_link_libraries(mvnav_bench_live PRIVATE mvnav::av mvnav_test_media fmt::fmt)
   mvnav_enable_warnings(mvnav_bench_live)
 endif()
+
+# Table 7.5 re-run closed loop (simulated Pioneer + serial protocol + renderer from the true
+# pose); see bench_closed_loop.cpp and tests/support/closed_loop.hpp.
+if(TARGET mvnav_loop_support)
+  add_executable(mvnav_bench_closed_loop bench_closed_loop.cpp)
+  target_link_libraries(mvnav_bench_closed_loop PRIVATE mvnav_loop_support fmt::fmt)
+  target_compile_definitions(mvnav_bench_closed_loop PRIVATE MVNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  mvnav_enable_warnings(mvnav_bench_closed_loop)
+endif()

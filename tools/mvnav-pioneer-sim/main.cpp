@@ -2,6 +2,7 @@
 // Prints the pty's slave path (one line) on stdout; point mvnav-pioneer --port at it.
 // The robot itself is mvnav::pioneer::SimRobot; this is the pty plumbing around it.
 #include "cli_common.hpp"
+#include "render.hpp"
 
 #include "mvnav/error.hpp"
 #include "mvnav/pioneer/sim_robot.hpp"
@@ -9,6 +10,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -18,6 +20,7 @@
 #include <fcntl.h>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <numbers>
 #include <poll.h>
 #include <stdlib.h>
@@ -90,6 +93,7 @@ struct Options {
   bool exit_after_close = false;
   double max_seconds = 0.0;
   std::string link;
+  mvnav::tools::RenderFlags render;  ///< --render-to and its camera/floor flags (render.hpp)
 };
 
 void write_pose(const std::string& path, const SimRobot& r) {
@@ -125,6 +129,10 @@ int run(const Options& o) {
   so.encoder.drift_rad_per_m = o.encoder_drift_deg_per_m * kDeg;
   if (o.max_seconds < 0.0) throw ConfigError(fmt::format("--max-seconds {}: expected >= 0 (0 = no limit)", o.max_seconds));
   SimRobot robot(so);  // validates (ConfigError names the field)
+  // The closed loop's camera: frames rendered from the robot's true pose (render.hpp).
+  std::optional<mvnav::tools::RobotCamera> camera;
+  if (!o.render.render_to.empty() || !o.render.truth.empty()) camera.emplace(o.render, so.start_pose);
+  std::signal(SIGPIPE, SIG_IGN);  // a FIFO reader that goes away is an EPIPE, handled there
 
   Pty pty;
   if (!o.link.empty()) {
@@ -147,7 +155,12 @@ int run(const Options& o) {
   std::uint64_t dropped = 0;
   while (g_signal == 0) {
     pollfd p{pty.master(), POLLIN, 0};
-    ::poll(&p, 1, 5);
+    int wait_ms = 5;
+    if (camera) {
+      const double to_frame_ms = 1000.0 * (camera->next_frame_s() - std::chrono::duration<double>(Clock::now() - t0).count());
+      wait_ms = std::clamp(static_cast<int>(std::floor(to_frame_ms)), 0, 5);
+    }
+    ::poll(&p, 1, wait_ms);
     std::uint8_t buf[512];
     while (true) {
       const ssize_t n = ::read(pty.master(), buf, sizeof buf);
@@ -162,6 +175,7 @@ int run(const Options& o) {
       first = false;
       if (::write(pty.master(), chunk.data(), chunk.size()) != static_cast<ssize_t>(chunk.size())) ++dropped;
     }
+    if (camera) camera->service(robot);
     if (o.exit_after_close && robot.stats().sessions_opened > 0 && robot.session() != SimSession::kOpen) {
       if (closed_at < 0) closed_at = now_s;
       if (now_s - closed_at > 0.2) break;
@@ -172,6 +186,7 @@ int run(const Options& o) {
     }
   }
   if (!o.pose_out.empty()) write_pose(o.pose_out, robot);
+  if (camera) std::fprintf(stderr, "mvnav-pioneer-sim: %s\n", camera->finish(robot).c_str());
   if (!o.link.empty()) {
     std::error_code ec;
     std::filesystem::remove(o.link, ec);
@@ -194,7 +209,9 @@ int main(int argc, char** argv) {
   CLI::App app{"mvnav-pioneer-sim: a simulated Pioneer 2AT on a pseudo-terminal (pioneer-protocol.md §10).\n"
                "Prints the pty path on stdout, then serves it in real time until SIGINT/SIGTERM (or --exit-after-close\n"
                "/ --max-seconds). SIPs every 100 ms while open, motors disabled until ENABLE, 300 mm/s^2 and\n"
-               "100 deg/s^2 limits, 2 s watchdog. The true pose goes to --pose-out on exit.",
+               "100 deg/s^2 limits, 2 s watchdog. The true pose goes to --pose-out on exit.\n"
+               "--render-to FIFO: also the robot's camera for a closed loop: renders the floor from the TRUE pose at\n"
+               "--fps in real time (raw gray8 frames), with a per-frame --truth CSV and a summary line on exit.",
                "mvnav-pioneer-sim"};
   app.set_version_flag("--version", MVNAV_VERSION_STRING);
   Options o;
@@ -215,5 +232,6 @@ int main(int argc, char** argv) {
   app.add_flag("--exit-after-close", o.exit_after_close, "exit 0.2 s after the first client session closes");
   app.add_option("--max-seconds", o.max_seconds, "exit after this long, s (0 = no limit)");
   app.add_option("--link", o.link, "also make this symlink to the pty (and print it instead)");
+  mvnav::tools::add_render_flags(app, o.render);
   return mvnav::tools::run_tool(app, argc, argv, [&] { return run(o); });
 }
