@@ -212,13 +212,15 @@ int PioneerDriver::poll(milliseconds wait) {
     while (auto p = parser_.next())
       if (handle(*p)) ++sips;
     const Clock::time_point t = now();
-    if (t >= deadline) break;
+    // Past the deadline (always so for poll(0)) only what is already pending is read: the
+    // port is drained without waiting before the link-lost check.
+    const bool due = t >= deadline;
     // Wake in time for the next PULSE and for the link-lost check.
     const Clock::time_point wake =
         std::min({deadline, last_send_ + options_.keepalive, last_sip_time_ + options_.sip_timeout + milliseconds(1)});
-    const std::size_t n = port_.read(buffer, sips > 0 ? milliseconds(0) : ceil_ms(wake - t));
+    const std::size_t n = port_.read(buffer, sips > 0 || due ? milliseconds(0) : ceil_ms(wake - t));
     if (n == 0) {
-      if (sips > 0) break;
+      if (sips > 0 || due) break;
       check_link();
     }
     parser_.feed(std::span<const std::uint8_t>(buffer.data(), n));
