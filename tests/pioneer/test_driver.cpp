@@ -321,3 +321,20 @@ TEST_CASE("velocity commands: rounding, clamping to the model's limits, VEL2", "
   CHECK(u.right == -5);
   CHECK_THROWS_AS(driver.set_velocity(std::nan(""), 0), mvnav::ConfigError);
 }
+
+TEST_CASE("poll(0) after a busy spell reads the SIPs that queued up: no false link loss", "[pioneer][driver]") {
+  // A frame loop calls poll(0) once per frame; if the caller was busy for longer than the
+  // link-lost timeout (1 s) while the robot kept sending, the queued SIPs prove the link.
+  SimRobot robot;
+  SimRobotPort port(robot);
+  PioneerDriver driver(port, on_clock(port.clock()));
+  driver.connect();
+  port.idle(1500ms);  // the caller is busy; SIPs keep arriving at 10 Hz
+  int sips = 0;
+  REQUIRE_NOTHROW(sips = driver.poll(0ms));
+  CHECK(sips >= 10);
+  // And with nothing pending for longer than the timeout, poll(0) does report the loss.
+  port.disconnect();
+  port.idle(1500ms);
+  CHECK_THROWS(driver.poll(0ms));
+}
