@@ -22,12 +22,12 @@ function(mvnav_add_tool name)
 endfunction()
 
 mvnav_add_tool(mvnav-odom LIBS mvnav::av mvnav::viz)
-mvnav_add_tool(mvnav-cliff LIBS mvnav::av)
 mvnav_add_tool(mvnav-capture LIBS mvnav::av)
 if(TARGET mvnav_sim)
   mvnav_add_tool(mvnav-sim LIBS mvnav::sim mvnav::av)
 endif()
 if(TARGET mvnav_pioneer)
+  mvnav_add_tool(mvnav-cliff LIBS mvnav::av mvnav::pioneer mvnav::viz)  # --pioneer: drive and stop a robot
   mvnav_add_tool(mvnav-pioneer LIBS mvnav::pioneer)
   mvnav_add_tool(mvnav-pioneer-sim LIBS mvnav::pioneer mvnav::sim mvnav::av)  # sim: --render-to
 endif()

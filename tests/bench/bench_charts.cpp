@@ -9,6 +9,7 @@
 #include <map>
 #include <set>
 #include <stdexcept>
+#include <tuple>
 
 namespace mvnav::bench {
 
@@ -109,6 +110,108 @@ std::vector<std::string> write_odometry_charts(const std::string& dir, const std
       if (!any) continue;
       const std::string path = fmt::format("{}/{}{}_{}.svg", dir, prefix, mae ? "mae" : "std", kind);
       write_svg_file(path, viz::line_chart_svg(c));
+      written.push_back(path);
+    }
+  }
+  return written;
+}
+
+std::vector<std::string> write_precipice_charts(const std::string& dir, const std::vector<StopRecord>& records,
+                                                const std::string& prefix) {
+  std::vector<std::string> written;
+  std::vector<std::string> edges, methods;  // first-seen order
+  for (const StopRecord& r : records) {
+    if (std::find(edges.begin(), edges.end(), r.edge) == edges.end()) edges.push_back(r.edge);
+    if (std::find(methods.begin(), methods.end(), r.method) == methods.end()) methods.push_back(r.method);
+  }
+  struct Cell {
+    int runs = 0;
+    int panics = 0;
+    double panic_sum = 0.0;
+    double stop_sum = 0.0;
+    [[nodiscard]] double mean(bool standstill) const {
+      return panics > 0 ? (standstill ? stop_sum : panic_sum) / panics : std::nan("");
+    }
+  };
+  for (const std::string& edge : edges) {
+    // (method, approach, speed) -> cell
+    std::map<std::tuple<std::string, std::string, int>, Cell> cells;
+    std::set<int> speeds;
+    for (const StopRecord& r : records) {
+      if (r.edge != edge) continue;
+      Cell& c = cells[{r.method, r.approach, r.speed_cm_s}];
+      ++c.runs;
+      if (r.panicked && std::isfinite(r.panic_cm)) {
+        ++c.panics;
+        c.panic_sum += r.panic_cm;
+        c.stop_sum += r.standstill_cm;
+      }
+      if (r.approach == "front") speeds.insert(r.speed_cm_s);
+    }
+    auto missed = [&](const std::string& method, const std::string& approach, const std::vector<int>& levels) {
+      int m = 0;
+      for (const int v : levels) {
+        const auto it = cells.find({method, approach, v});
+        if (it != cells.end()) m += it->second.runs - it->second.panics;
+      }
+      return m;
+    };
+    // Distance per speed, head on.
+    viz::LineChart chart;
+    chart.title = fmt::format("Distance to the edge per speed, head on, {} (mean of the runs)", edge);
+    chart.x_label = "speed (cm/s)";
+    chart.y_label = "camera foot point to the edge (cm)";
+    chart.width_px = 900.0;  // room for the legend's names
+    const std::vector<int> levels(speeds.begin(), speeds.end());
+    for (const std::string& method : methods)
+      for (const bool standstill : {false, true}) {
+        const int miss = missed(method, "front", levels);
+        viz::Series s{fmt::format("{} {}{}", method, standstill ? "standstill" : "at PANIC",
+                                  miss > 0 ? fmt::format(" ({} missed)", miss) : ""),
+                      {}};
+        for (const int v : levels) {
+          const auto it = cells.find({method, "front", v});
+          s.points.emplace_back(v, it == cells.end() ? std::nan("") : it->second.mean(standstill));
+        }
+        chart.series.push_back(std::move(s));
+      }
+    bool any = false;
+    for (const auto& s : chart.series)
+      for (const auto& p : s.points) any = any || std::isfinite(p.second);
+    if (any) {
+      const std::string path = fmt::format("{}/{}{}_speed.svg", dir, prefix, slug(edge));
+      write_svg_file(path, viz::line_chart_svg(chart));
+      written.push_back(path);
+    }
+    // Side approaches at 15 cm/s.
+    viz::BarChart bars;
+    bars.title = fmt::format("Distance to the edge by approach, 15 cm/s, {} (mean of the runs)", edge);
+    bars.x_label = "approach (edge at 40 deg for left / right)";
+    bars.y_label = "camera foot point to the edge (cm)";
+    bars.width_px = 900.0;
+    const std::vector<std::string> approaches = {"left", "front", "right"};
+    bars.group_labels = {"Left", "Front", "Right"};
+    for (const std::string& method : methods)
+      for (const bool standstill : {false, true}) {
+        int miss = 0;
+        for (const auto& a : approaches) miss += missed(method, a, {15});
+        bars.series_names.push_back(fmt::format("{} {}{}", method, standstill ? "standstill" : "at PANIC",
+                                                miss > 0 ? fmt::format(" ({} missed)", miss) : ""));
+      }
+    bool any_bar = false;
+    for (const auto& a : approaches) {
+      std::vector<double> row;
+      for (const std::string& method : methods)
+        for (const bool standstill : {false, true}) {
+          const auto it = cells.find({method, a, 15});
+          row.push_back(it == cells.end() ? std::nan("") : it->second.mean(standstill));
+          any_bar = any_bar || std::isfinite(row.back());
+        }
+      bars.values.push_back(std::move(row));
+    }
+    if (any_bar) {
+      const std::string path = fmt::format("{}/{}{}_side.svg", dir, prefix, slug(edge));
+      write_svg_file(path, viz::bar_chart_svg(bars));
       written.push_back(path);
     }
   }

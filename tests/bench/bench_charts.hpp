@@ -35,3 +35,29 @@ std::vector<std::string> write_odometry_charts(const std::string& dir, const std
                                                const std::string& prefix = "odometry_");
 
 }  // namespace mvnav::bench
+
+namespace mvnav::bench {
+
+/// One precipice run's result for one detector method (bench_precipice.cpp).
+struct StopRecord {
+  std::string edge;        ///< edge kind label, e.g. "paper", "stairwell", "step18"
+  std::string method;      ///< "default", "thesis", "slope"
+  std::string approach;    ///< "front", "left", "right"
+  int speed_cm_s = 0;
+  bool panicked = false;
+  double panic_cm = 0.0;       ///< camera foot point to the edge at the first PANIC, cm
+  double standstill_cm = 0.0;  ///< the same where the robot comes to rest (stop model), cm
+};
+
+/// The precipice figures (thesis Figs 7.15-7.19) into `dir` (must exist), per edge kind:
+///  - <prefix><edge>_speed.svg  distance to the edge at PANIC and at standstill per speed,
+///                              head on, mean over the runs that PANICked, one line per
+///                              method and distance (Figs 7.15-7.17);
+///  - <prefix><edge>_side.svg   the same at 15 cm/s as bars for Left / Front / Right
+///                              (Figs 7.18-7.19, Tables 7.6/7.7).
+/// Missed runs (no PANIC) are left out of the means and counted in the legend names.
+/// Returns the paths written.
+std::vector<std::string> write_precipice_charts(const std::string& dir, const std::vector<StopRecord>& records,
+                                                const std::string& prefix = "precipice_");
+
+}  // namespace mvnav::bench

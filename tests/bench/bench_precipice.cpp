@@ -3,7 +3,7 @@
 //
 //   build/tests/bench/mvnav_bench_precipice [--runs N] [--quick] [--threads T] [--seed S]
 //       [--out-csv FILE] [--latency-ms L] [--decel-mm-s2 A] [--start-cm D]
-//       [--edge-surface brick] [--surfaces brick,carpet,tile,corridor]
+//       [--edge-surface brick] [--surfaces brick,carpet,tile,corridor] [--svg-dir DIR]
 //
 // Experiments (the robot is commanded forward at constant speed from the first frame; the
 // detectors get PrecipiceContext::commanded_forward = true, like a live robot):
@@ -40,6 +40,8 @@
 // (trial rows, Left/Front/Right, Avg, StdDev) per edge kind and method, at PANIC and at
 // standstill; the edge-free table (false PANIC runs and frames per surface and speed, with
 // the fail-safe reasons); the wall time.
+#include "bench_charts.hpp"
+
 #include "mvnav/av/ffmpeg_log.hpp"
 #include "mvnav/av/image_io.hpp"
 #include "mvnav/av/mv_encoder.hpp"
@@ -58,6 +60,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <cstdint>
 #include <cstdio>
 #include <exception>
@@ -229,6 +232,7 @@ struct Options {
   std::string trace;         ///< per-frame rows of every run and method (debugging)
   std::string only_beyond;   ///< run only this edge kind (none, paper, stairwell, step18)
   int only_speed = 0;        ///< run only this speed (0 = all)
+  std::string svg_dir;       ///< write the figures (bench_charts.hpp) here
 };
 
 std::mutex g_trace_mutex;
@@ -366,7 +370,9 @@ void usage(const char* argv0) {
       "  --edge-surface S  floor for the edge runs (default brick)\n"
       "  --surfaces LIST   floors for the edge-free runs (default brick,carpet,tile,corridor)\n"
       "  --trace FILE      per-frame CSV of every run and method (bands, flags, state)\n"
-      "  --only-beyond K   only edge kind K (none, paper, stairwell, step18); --only-speed S: only S cm/s\n",
+      "  --only-beyond K   only edge kind K (none, paper, stairwell, step18); --only-speed S: only S cm/s\n"
+      "  --svg-dir DIR     also write SVG figures (distance at PANIC / standstill per speed and per approach,\n"
+      "                    per edge kind and method; thesis Figs 7.15-7.19) into DIR (must exist)\n",
       argv0);
 }
 
@@ -432,6 +438,8 @@ std::optional<Options> parse(int argc, char** argv) {
       o.only_beyond = value(i, a);
     } else if (a == "--only-speed") {
       o.only_speed = static_cast<int>(number(value(i, a), a, 1, 100));
+    } else if (a == "--svg-dir") {
+      o.svg_dir = value(i, a);
     } else if (a == "--surfaces") {
       o.surfaces = split_commas(value(i, a));
       surfaces_given = true;
@@ -455,6 +463,10 @@ int main(int argc, char** argv) {
     opt = *p;
   } catch (const std::exception& e) {
     fmt::print(stderr, "error: {}\n", e.what());
+    return 2;
+  }
+  if (!opt.svg_dir.empty() && !std::filesystem::is_directory(opt.svg_dir)) {
+    fmt::print(stderr, "error: --svg-dir '{}' is not an existing directory\n", opt.svg_dir);
     return 2;
   }
   mvnav::av::set_ffmpeg_log_quiet(true);
@@ -629,7 +641,8 @@ int main(int argc, char** argv) {
               }
             if (std::isfinite(v)) cols[c].push_back(v);
             else if (m == 0 && c != 1) target_met = false;
-            line += " " + (std::isfinite(v) ? cell(v, 8) : fmt::format("{:>8}", "miss"));
+            line += ' ';  // (not " " + string: GCC 12 warns -Wrestrict on that at -O2)
+            line += std::isfinite(v) ? cell(v, 8) : fmt::format("{:>8}", "miss");
           }
           fmt::print("{}\n", line);
         }
@@ -637,9 +650,9 @@ int main(int argc, char** argv) {
                     mn = fmt::format("{:>7}", "Min");
         for (std::size_t c = 0; c < 3; ++c) {
           const auto st = stats_of(cols[c]);
-          avg += " " + cell(st.mean, 8);
-          sd += " " + cell(st.sd, 8);
-          mn += " " + cell(st.min, 8);
+          (avg += ' ') += cell(st.mean, 8);
+          (sd += ' ') += cell(st.sd, 8);
+          (mn += ' ') += cell(st.min, 8);
           if (m == 0 && !standstill && !(st.min >= 15.0)) target_met = false;
         }
         fmt::print("{}\n{}\n{}\n\n", avg, sd, mn);
@@ -708,6 +721,32 @@ int main(int argc, char** argv) {
     const bool ok = std::fclose(f) == 0;
     if (!ok || std::rename(part.c_str(), opt.out_csv.c_str()) != 0) {
       fmt::print(stderr, "error: cannot write {}\n", opt.out_csv);
+      return 4;
+    }
+  }
+  if (!opt.svg_dir.empty()) {
+    std::vector<mvnav::bench::StopRecord> recs;
+    for (std::size_t i = 0; i < jobs.size(); ++i) {
+      const Job& j = jobs[i];
+      if (j.beyond == Beyond::kNone || !results[i].done) continue;
+      for (std::size_t m = 0; m < kMethods; ++m) {
+        const auto& mr = results[i].methods[m];
+        mvnav::bench::StopRecord r;
+        r.edge = beyond_name(j.beyond);
+        r.method = kMethodNames[m];
+        r.approach = approach_name(j.approach);
+        r.speed_cm_s = j.speed_cm_s;
+        r.panicked = mr.panicked && std::isfinite(mr.panic_edge_m);
+        r.panic_cm = mr.panic_edge_m * 100;
+        r.standstill_cm = standstill_m(mr.panic_edge_m, j.speed_cm_s / 100.0, edge_angle(j.approach), opt) * 100;
+        recs.push_back(r);
+      }
+    }
+    try {
+      for (const auto& path : mvnav::bench::write_precipice_charts(opt.svg_dir, recs))
+        fmt::print(stderr, "wrote {}\n", path);
+    } catch (const std::exception& e) {
+      fmt::print(stderr, "error: {}\n", e.what());
       return 4;
     }
   }

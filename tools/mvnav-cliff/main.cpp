@@ -3,10 +3,12 @@
 // one CSV row per frame. Parsing and wiring only.
 #include "camera_options.hpp"
 #include "cli_common.hpp"
+#include "cliff_pictures.hpp"
 #include "field_input.hpp"
 #include "live_options.hpp"
 #include "odometry_options.hpp"
 #include "precipice_options.hpp"
+#include "robot_link.hpp"
 
 #include "mvnav/av/ffmpeg_log.hpp"
 #include "mvnav/av/live_source.hpp"
@@ -19,6 +21,7 @@
 
 #include <algorithm>
 #include <csignal>
+#include <optional>
 #include <vector>
 
 namespace {
@@ -35,6 +38,8 @@ struct Options {
   mvnav::tools::OdometryFlags odometry;
   mvnav::tools::PrecipiceFlags precipice;
   mvnav::tools::LiveFlags live;
+  mvnav::tools::RobotFlags robot;
+  mvnav::tools::CliffPictureFlags pictures;  // --overlay, --snapshot: cliff_pictures.hpp
 };
 
 double percentile(std::vector<double> v, double q) {
@@ -51,7 +56,11 @@ int run(const Options& opt) {
   const mvnav::VOdometryParams vparams = opt.odometry.to_params();
   const mvnav::PrecipiceParams pparams = opt.precipice.to_params();
   (void)opt.camera.to_setup(320, 240);  // flag errors before anything is opened
-  const mvnav::av::LiveOptions lo = opt.live.to_options();
+  if (!opt.robot.enabled() && (opt.robot.drive_cm_s > 0.0 || !opt.robot.wheel_log.empty()))
+    throw mvnav::ConfigError("--drive-cm-s and --wheel-log need --pioneer DEV");
+  mvnav::av::LiveOptions lo = opt.live.to_options();
+  lo.copy_luma = opt.pictures.any();
+  mvnav::tools::CliffPictures pictures(opt.pictures, opt.input);
   mvnav::tools::OutputFile out(opt.output);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
@@ -59,6 +68,19 @@ int run(const Options& opt) {
   mvnav::tools::print_live_setup("mvnav-cliff", live);
   mvnav::VOdometryEstimator vo(opt.camera.to_setup(live.width_px(), live.height_px()), vparams);
   mvnav::PrecipiceDetector detector(vo.lut(), pparams);
+  mvnav::VOdometry visual(vo.lut().setup(), vparams);  // accumulated visual odometry (--wheel-log)
+  mvnav::StepDebug debug;  // the vectors' votes, for the pictures
+  pictures.start(vo.lut().setup(), detector.layout(), vparams.eval_top_fraction, live.frame_rate_hz());
+  mvnav::tools::OutputFile wheel_log(opt.robot.wheel_log);
+  if (wheel_log.active()) mvnav::tools::write_wheel_log_header(wheel_log.stream());
+  std::optional<mvnav::tools::RobotLink> robot;
+  if (opt.robot.enabled()) {
+    robot.emplace(opt.robot);
+    fmt::print(stderr, "mvnav-cliff: robot {}{}\n", robot->describe(),
+               opt.robot.drive_cm_s > 0.0 ? fmt::format(", driving forward at {} cm/s once frames arrive",
+                                                        opt.robot.drive_cm_s)
+                                          : std::string(", not driven (stopped on PANIC)"));
+  }
   std::ostream& os = out.stream();
   os << "frame,time_s,motion,watching,warning,panic,state,latency_ms\n";
   const bool tty = mvnav::tools::stderr_is_terminal();
@@ -76,21 +98,29 @@ int run(const Options& opt) {
     try {
       if (!live.next(frame)) break;
     } catch (const mvnav::Error&) {
-      // Lost mid-run: the last row says PANIC, then the error and a non-zero exit.
+      // Lost mid-run: stop the robot, the last row says PANIC, then the error and a non-zero exit.
+      if (robot) robot->panic_stop();
       const auto& last = detector.last_report();
       os << fmt::format("{},{:.6f},LOST,{:d},{:d},1,PANIC,{:.3f}\n", frames > 0 ? frame.field.frame_index() + 1 : 0,
                         frames > 0 ? frame.field.time_s() : 0.0, last.watching, last.warning,
                         frames > 0 ? frame.latency_ms() : 0.0);
       out.commit();
       summary();
+      pictures.finish_quietly();
+      if (pictures.active()) fmt::print(stderr, "mvnav-cliff: {}\n", pictures.summary());
       fmt::print(stderr, "mvnav-cliff: PANIC: the input was lost mid-run\n");
       throw;
     }
-    const mvnav::OdometryStep step = vo.estimate(frame.field);
+    const mvnav::OdometryStep step = vo.estimate(frame.field, pictures.active() ? &debug : nullptr);
+    if (robot) robot->service();  // keep-alive, wheel odometry; throws if the link is lost
     mvnav::PrecipiceContext ctx;
-    ctx.commanded_forward = opt.precipice.commanded_forward;
+    ctx.commanded_forward = opt.precipice.commanded_forward || (robot && robot->commanded_forward());
     ctx.frame_age_s = frame.latency_ms() / 1000.0;
     const mvnav::PrecipiceReport& r = detector.update(frame.field, step, ctx);
+    if (robot) {
+      if (r.panic) robot->panic_stop();  // within the frame that raised PANIC
+      else if (frames == 0 && r.state != mvnav::CliffState::kPanic) robot->start_driving();
+    }
     const double latency_ms = frame.latency_ms();  // capture -> decision
     latencies.push_back(latency_ms);
     ++frames;
@@ -98,6 +128,10 @@ int run(const Options& opt) {
       ++panics;
       if (first_panic < 0) first_panic = frame.field.frame_index();
     }
+    visual.apply(step);
+    if (wheel_log.active() && robot)
+      mvnav::tools::write_wheel_log_row(wheel_log.stream(), frame.field.frame_index(), frame.field.time_s(),
+                                        visual.distance_m(), visual.turn_rad(), robot->state(), robot->commanded_forward());
     os << fmt::format("{},{:.6f},{},{:d},{:d},{:d},{},{:.3f}\n", frame.field.frame_index(), frame.field.time_s(),
                       mvnav::to_string(step.motion), r.watching, r.warning, r.panic, mvnav::to_string(r.state),
                       latency_ms);
@@ -105,18 +139,25 @@ int run(const Options& opt) {
       fmt::print(stderr, "\rframe {:6d} {:8} {:8} {:>15} {:6.1f} ms {:4d} dropped ", frame.field.frame_index(),
                  mvnav::to_string(step.motion), mvnav::to_string(r.state),
                  r.panic ? mvnav::to_string(r.reason) : std::string_view{}, latency_ms, frame.dropped_total);
+    pictures.offer(frame, step, &debug.classification, r, visual);  // after the decision; never blocks
     if (r.panic && opt.stop_on_panic) {
       live.stop();
       out.commit();
+      if (wheel_log.active()) wheel_log.commit();
       summary();
+      pictures.finish_quietly();
+      if (pictures.active()) fmt::print(stderr, "mvnav-cliff: {}\n", pictures.summary());
       fmt::print(stderr, "mvnav-cliff: PANIC at frame {} ({:.3f} s, {}): stopping (exit {})\n",
                  frame.field.frame_index(), frame.field.time_s(), mvnav::to_string(r.reason), kExitPanic);
       return kExitPanic;
     }
   }
   out.commit();
+  if (wheel_log.active()) wheel_log.commit();
   summary();
   if (frames == 0) throw mvnav::FormatError(fmt::format("'{}' delivered no frames", opt.input));
+  pictures.finish();  // throws when a picture could not be written or a snapshot frame was missing
+  if (pictures.active()) fmt::print(stderr, "mvnav-cliff: {}\n", pictures.summary());
   return mvnav::tools::kExitOk;
 }
 
@@ -132,7 +173,10 @@ int main(int argc, char** argv) {
                "status on stderr when it is a terminal. Same setup file and camera/odometry flags as mvnav-odom.\n"
                "Exit codes: 0 the input ended (no --stop-on-panic, or no PANIC), 10 --stop-on-panic stopped at the\n"
                "first PANIC, 2 usage, 3 input: missing/busy camera, unsupported format, or the input lost mid-run\n"
-               "(its last CSV row is motion LOST, state PANIC), 4 output, 70 internal.",
+               "(its last CSV row is motion LOST, state PANIC), 4 output, 70 internal.\n"
+               "With --pioneer DEV the robot drives forward at --drive-cm-s once frames arrive and is stopped within\n"
+               "the frame that raises PANIC (it then stays stopped); it is also stopped on Ctrl-C, at the end of the\n"
+               "input and on any error.",
                "mvnav-cliff"};
   app.set_version_flag("--version", MVNAV_VERSION_STRING);
   app.set_config("--config", "", "setup file (TOML: key = value per flag, e.g. height-cm = 31)");
@@ -145,5 +189,7 @@ int main(int argc, char** argv) {
   mvnav::tools::add_odometry_flags(app, opt.odometry);
   mvnav::tools::add_precipice_flags(app, opt.precipice);
   mvnav::tools::add_live_flags(app, opt.live);
+  mvnav::tools::add_robot_flags(app, opt.robot);
+  mvnav::tools::add_cliff_picture_flags(app, opt.pictures);
   return mvnav::tools::run_tool(app, argc, argv, [&] { return run(opt); });
 }

@@ -11,6 +11,7 @@ extern "C" {
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cmath>
@@ -72,6 +73,24 @@ void copy_vectors(const AVFrame* f, MotionField& out) {
     const AVMotionVector& m = mvs[i];
     vs[i] = BlockVector{m.source, m.w, m.h, m.src_x, m.src_y, m.dst_x, m.dst_y, m.motion_x, m.motion_y, m.motion_scale};
   }
+}
+
+/// Copies an 8-bit plane into `out` (storage reused).
+void copy_plane(const std::uint8_t* data, int stride, int w, int h, GrayImage& out) {
+  out.width_px = w;
+  out.height_px = h;
+  out.pixels.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
+  std::uint8_t* dst = out.pixels.data();
+  for (int y = 0; y < h; ++y, dst += w) std::copy_n(data + static_cast<std::ptrdiff_t>(y) * stride, w, dst);
+}
+
+/// True when plane 0 of `pf` holds 8-bit luma, one byte per pixel (planar YUV, NV12, grey).
+bool has_luma_plane(AVPixelFormat pf) noexcept {
+  const AVPixFmtDescriptor* d = av_pix_fmt_desc_get(pf);
+  if (d == nullptr || (d->flags & (AV_PIX_FMT_FLAG_RGB | AV_PIX_FMT_FLAG_PAL | AV_PIX_FMT_FLAG_HWACCEL)) != 0)
+    return false;
+  return d->nb_components >= 1 && d->comp[0].plane == 0 && d->comp[0].step == 1 && d->comp[0].depth == 8 &&
+         d->comp[0].shift == 0;
 }
 
 std::string rate_text(double hz) { return fmt::format("{:.4g}", hz); }
@@ -432,9 +451,16 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
       encoder->encode(view, out.field);
       out.field.set_frame_index(index);
       out.field.set_time_s(t);
+      if (options.copy_luma) copy_plane(view.data[0], view.stride[0], view.width_px, view.height_px, out.luma);
     } else {
       out.field.reset(index, t, picture_type(f->pict_type), f->width, f->height);
       copy_vectors(f, out.field);
+      if (options.copy_luma) {
+        if (has_luma_plane(static_cast<AVPixelFormat>(f->format)))
+          copy_plane(f->data[0], f->linesize[0], f->width, f->height, out.luma);
+        else
+          out.luma = GrayImage{};
+      }
     }
     out.ready = LiveClock::now();
     captured.store(index + 1);

@@ -57,6 +57,8 @@ void OverlayStyle::validate() const {
     throw ConfigError(fmt::format("overlay arrow_gain {}: expected a number in (0, 100]", arrow_gain));
   if (max_margin_px < 0 || max_margin_px > 1000)
     throw ConfigError(fmt::format("overlay max_margin_px {}: expected 0..1000", max_margin_px));
+  if (extra_panel_lines < 0 || extra_panel_lines > 16)
+    throw ConfigError(fmt::format("overlay extra_panel_lines {}: expected 0..16", extra_panel_lines));
 }
 
 OverlayLayout overlay_layout(const CameraGeometry& geometry, const OverlayStyle& style) {
@@ -85,7 +87,9 @@ OverlayLayout overlay_layout(const CameraGeometry& geometry, const OverlayStyle&
   }
   l.panel_y_px = y;
   const int lines = kPanelLines + (style.legend ? kLegendLines : 0);
-  l.height_px = round_up_even(y + lines * line_h + 2 * pad);
+  l.extra_y_px = y + pad + lines * line_h;
+  l.extra_lines = style.extra_panel_lines;
+  l.height_px = round_up_even(y + (lines + style.extra_panel_lines) * line_h + 2 * pad);
   return l;
 }
 
@@ -249,15 +253,21 @@ void OdometryOverlay::render(const GrayImage& luma, const MotionField& field, co
 
 void draw_cliff_overlay(RgbImage& out, const OverlayLayout& l, std::span<const PatchRect> patches,
                         std::span<const std::uint8_t> patch_valid, const std::array<BandState, 3>& bands) noexcept {
-  static constexpr Rgb kValid{40, 220, 60}, kInvalid{255, 40, 40}, kAmber{255, 170, 0}, kGrey{90, 90, 90},
-      kText{240, 240, 240}, kDark{16, 16, 16};
+  draw_cliff_overlay(out, l, patches, patch_valid, bands, CliffPalette{});
+}
+
+void draw_cliff_overlay(RgbImage& out, const OverlayLayout& l, std::span<const PatchRect> patches,
+                        std::span<const std::uint8_t> patch_valid, const std::array<BandState, 3>& bands,
+                        const CliffPalette& pal) noexcept {
+  const Rgb kValid = pal.valid, kInvalid = pal.invalid, kAmber = pal.amber, kGrey = pal.grey, kText = pal.text,
+            kDark = pal.dark;
   const int s = l.scale;
   for (std::size_t i = 0; i < patches.size(); ++i) {
     const PatchRect& p = patches[i];
     const bool ok = i < patch_valid.size() && patch_valid[i] != 0;
     const Rgb c = ok ? kValid : kInvalid;
     const int x = static_cast<int>(l.canvas_x(p.x_px)), y = static_cast<int>(l.canvas_y(p.y_px));
-    blend_rect(out, x, y, p.w_px * s, p.h_px * s, c, 0.3);
+    blend_rect(out, x, y, p.w_px * s, p.h_px * s, c, pal.patch_alpha);
     draw_rect(out, x, y, p.w_px * s, p.h_px * s, c, std::max(1, s / 2));
   }
   if (l.bars_height_px <= 0) return;

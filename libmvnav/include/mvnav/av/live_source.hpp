@@ -15,6 +15,7 @@
 /// naming the input: for a robot that is "stop", never "all clear".
 #include "mvnav/av/mv_encoder.hpp"
 #include "mvnav/error.hpp"
+#include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
 
 #include <chrono>
@@ -140,6 +141,9 @@ struct LiveOptions {
   int decoder_threads = 1;
   /// End normally after this many frames (0 = no limit).
   std::int64_t max_frames = 0;
+  /// Also deliver each frame's luma (LiveFrame::luma): one copy of the Y plane per frame
+  /// on the reader thread. Off by default, so the live path stays cheap (for overlays).
+  bool copy_luma = false;
 
   /// Throws ConfigError naming the field.
   void validate() const;
@@ -157,6 +161,10 @@ struct LiveFrame {
   LiveClock::time_point ready{};
   /// Fields dropped before the consumer so far (the whole run).
   std::int64_t dropped_total = 0;
+  /// With LiveOptions::copy_luma: the frame's luma, the field's size (the picture the
+  /// vectors were computed on; empty when the decoded format has no 8-bit luma plane).
+  /// Empty otherwise.
+  GrayImage luma;
 
   /// Capture -> field ready, ms.
   [[nodiscard]] double pipeline_latency_ms() const noexcept {

@@ -58,6 +58,10 @@ struct OverlayStyle {
   int max_margin_px = 48;      ///< at most this many frame pixels of margin above the frame
   bool status_bars = false;    ///< reserve the strip of the precipice detector's three bars
   bool legend = true;          ///< legend lines in the panel
+  /// Text lines reserved below the odometry panel (and its legend) for a caller's own
+  /// lines, e.g. the cliff overlay's state and legend (0..16). OverlayLayout::extra_y_px
+  /// is their top.
+  int extra_panel_lines = 0;
   OverlayPalette palette{};
   /// Throws ConfigError naming the field when a value is out of range.
   void validate() const;
@@ -76,6 +80,8 @@ struct OverlayLayout {
   int bars_y_px = 0;      ///< top of the status-bar strip (height bars_height_px; 0 when none)
   int bars_height_px = 0;
   int panel_y_px = 0;     ///< top of the text panel (it runs to the bottom)
+  int extra_y_px = 0;     ///< top of the OverlayStyle::extra_panel_lines lines (their count in extra_lines)
+  int extra_lines = 0;
   /// Canvas position of frame point (u, v), frame px (sub-pixel; the corner convention of
   /// motion_field.hpp is kept: frame pixel (i, j) covers canvas [x0 + i s, x0 + (i+1) s)).
   [[nodiscard]] double canvas_x(double u_px) const noexcept { return frame_x_px + u_px * scale; }
@@ -151,6 +157,17 @@ struct PatchRect {
   int h_px = 0;
 };
 
+/// Colours of the cliff overlay (draw_cliff_overlay).
+struct CliffPalette {
+  Rgb valid{40, 220, 60};     ///< valid patch (shade and outline)
+  Rgb invalid{255, 40, 40};   ///< invalid patch; flagged band's bar
+  Rgb amber{255, 170, 0};     ///< bar of a band invalid this frame, not (yet) flagged
+  Rgb grey{90, 90, 90};       ///< bar of a valid band
+  Rgb text{240, 240, 240};    ///< bar label on grey
+  Rgb dark{16, 16, 16};       ///< bar label on amber / red
+  double patch_alpha = 0.3;   ///< opacity of the patch shading, [0, 1]
+};
+
 /// State of one band's status bar.
 enum class BandState : std::uint8_t {
   kValid,    ///< band valid this frame
@@ -165,5 +182,9 @@ enum class BandState : std::uint8_t {
 /// @param patch_valid  one entry per patch, non-zero = valid; missing entries count invalid
 void draw_cliff_overlay(RgbImage& out, const OverlayLayout& layout, std::span<const PatchRect> patches,
                         std::span<const std::uint8_t> patch_valid, const std::array<BandState, 3>& bands) noexcept;
+/// Same with the colours of `palette` (the overload above uses CliffPalette{}).
+void draw_cliff_overlay(RgbImage& out, const OverlayLayout& layout, std::span<const PatchRect> patches,
+                        std::span<const std::uint8_t> patch_valid, const std::array<BandState, 3>& bands,
+                        const CliffPalette& palette) noexcept;
 
 }  // namespace mvnav::viz
