@@ -490,6 +490,113 @@ TEST_CASE("precipice: no alarm on a flat floor at any speed, with speed changes"
   }
 }
 
+namespace {
+
+/// The WARNING band's patches 0-2 read `ratio` of the step (the encoder's short-vector bias
+/// at low speed: in the closed loop one such frame during a start from rest made the
+/// detector hold its reference).
+mvnav::MotionField short_warning(const mvnav::CameraModel& cam, const mvnav::MotionField& f, double dx_m,
+                                 double ratio) {
+  const auto layout = mvnav::PrecipiceLayout::for_frame(f.width_px(), f.height_px());
+  const auto low = flat(cam, ratio * dx_m, f.frame_index());
+  mvnav::MotionField out = f;
+  out.mutable_vectors().clear();
+  for (const auto& v : f.vectors()) {
+    int b = -1, p = -1;
+    if (layout.locate(v.dst_x / 16, v.dst_y / 16, b, p) && b == 1 && p < 3) continue;
+    out.add(v);
+  }
+  for (const auto& w : low.vectors()) {
+    int b = -1, p = -1;
+    if (layout.locate(w.dst_x / 16, w.dst_y / 16, b, p) && b == 1 && p < 3) out.add(w);
+  }
+  return out;
+}
+
+/// A start from rest as in the closed loop: 5 still frames, then 300 mm/s^2 at 10 fps (the
+/// step grows 3 mm per frame) to 50 cm/s (5 cm per frame), then `cruise` frames at that
+/// speed. commanded_forward switches on once the step is half the final one (before that
+/// the odometry's FORWARD class decides). Frame `short_frame` (counted from the first moving
+/// frame; -1: none) has a short WARNING band. `edge_m`: an edge that far ahead of the camera
+/// at the start (infinity: none). Returns the reports and sets panic_edge_m.
+Run start_from_rest(const mvnav::CameraModel& cam, const PrecipiceParams& params, int short_frame, int cruise,
+                    double edge_m = kInf, Beyond kind = Beyond::kPaper, double drop_m = 0.0) {
+  const mvnav::LookupTable lut(cam.setup());
+  mvnav::PrecipiceDetector det(lut, params);
+  Run run;
+  std::int64_t i = 0;
+  for (; i < 5; ++i) run.reports.push_back(det.update(flat(cam, 0.0, i), stop_step()));
+  const double top = 0.05, accel_step = 0.3 * 0.1 * 0.1;  // m per frame, m per frame per frame
+  double travelled = 0.0;
+  for (int k = 1; k <= 200; ++k, ++i) {
+    const double dx = std::min(top, accel_step * k);
+    const int ramp_frames = static_cast<int>(std::ceil(top / accel_step));
+    if (k > ramp_frames + cruise) break;
+    travelled += dx;
+    const double edge = edge_m - travelled;
+    if (edge < 0.2) break;
+    auto f = std::isinf(edge_m) ? flat(cam, dx, i) : approach(cam, lut, dx, edge, kind, drop_m, i);
+    if (k - 1 == short_frame) f = short_warning(cam, f, dx, 0.55);
+    run.reports.push_back(det.update(f, forward_step(dx), {.commanded_forward = dx >= 0.5 * top}));
+    if (run.reports.back().panic && std::isnan(run.panic_edge_m)) run.panic_edge_m = edge;
+  }
+  return run;
+}
+
+}  // namespace
+
+TEST_CASE("precipice: no PANIC while speeding up from rest, a held reference follows the speed",
+          "[core][precipice]") {
+  const mvnav::CameraModel cam{mvnav::CameraSetup{}};
+  // One short WARNING frame anywhere in the ramp (0.3 ... 5 cm per frame), or none.
+  int reanchored = 0;
+  for (int short_frame = -1; short_frame < 17; ++short_frame) {
+    INFO("short WARNING band in ramp frame " << short_frame);
+    const auto run = start_from_rest(cam, PrecipiceParams{}, short_frame, 20);
+    REQUIRE(run.reports.size() == 5 + 17 + 20);
+    for (const auto& r : run.reports) {
+      INFO("frame " << r.frame_index << " state " << to_string(r.state) << " ref " << r.reference_step_m);
+      CHECK_FALSE(r.panic);
+      CHECK(r.state != CliffState::kWarning);
+      if (r.reference_reanchored) {
+        ++reanchored;
+        CHECK_FALSE(r.reference_held);
+      }
+    }
+    // At cruise the reference is the true step, held or not.
+    CHECK(run.reports.back().reference_step_m == Approx(0.05).epsilon(0.02));
+    CHECK(run.reports.back().state == CliffState::kClear);
+  }
+  CHECK(reanchored > 0);  // the hold was taken and dropped on the way up
+  // The failure this guards against: without the re-anchor, a hold taken early in the ramp
+  // lags the speed until every patch is above patch_upper_ratio x the held step.
+  const auto stale = start_from_rest(cam, PrecipiceParams{.speedup_ratio = kInf}, 2, 20);
+  bool stale_panic = false;
+  for (const auto& r : stale.reports) stale_panic = stale_panic || (r.panic && r.reason == DangerReason::kEdge);
+  CHECK(stale_panic);
+}
+
+TEST_CASE("precipice: after a start from rest a stair step and white paper still PANIC in view",
+          "[core][precipice]") {
+  const mvnav::CameraModel cam{mvnav::CameraSetup{}};
+  const double bottom_m = mvnav::derive_geometry(cam.setup()).bottom_distance_m;
+  for (const int short_frame : {-1, 3, 12}) {
+    for (const auto& [kind, drop] : {std::pair{Beyond::kPaper, 0.0}, std::pair{Beyond::kDrop, 0.18},
+                                     std::pair{Beyond::kDrop, 0.10}, std::pair{Beyond::kDrop, 1.5}}) {
+      INFO("short frame " << short_frame << " drop " << drop);
+      // 1.6 m ahead: the ramp takes 41 cm, the edge enters WATCHING (~1 m) at cruise speed.
+      const auto run = start_from_rest(cam, PrecipiceParams{}, short_frame, 100, 1.6, kind, drop);
+      REQUIRE_FALSE(std::isnan(run.panic_edge_m));
+      CHECK(run.panic_edge_m >= bottom_m - 0.05 - 1e-9);
+      CHECK(run.panic_edge_m <= 0.75);
+      CHECK(run.reports.back().panic);  // still PANIC once only the lower floor / paper is seen
+    }
+    // A 4 cm step is no precipice, accelerating or not.
+    const auto small = start_from_rest(cam, PrecipiceParams{}, short_frame, 100, 1.6, Beyond::kDrop, 0.04);
+    CHECK(std::isnan(small.panic_edge_m));
+  }
+}
+
 TEST_CASE("precipice: least-squares trend over the last 10 band values (Eq 6.1-6.2)", "[core][precipice]") {
   const mvnav::CameraModel cam{mvnav::CameraSetup{}};
   mvnav::PrecipiceDetector det(cam.setup(), PrecipiceParams{.trend_frames = 10});
@@ -560,6 +667,8 @@ TEST_CASE("precipice: parameter validation names the field", "[core][precipice]"
       {PrecipiceParams{.max_mismatch_frames = -1}, "max_mismatch_frames"},
       {PrecipiceParams{.patch_upper_ratio = 0.9}, "patch_upper_ratio"},
       {PrecipiceParams{.min_baseline_ratio = 0.0}, "min_baseline_ratio"},
+      {PrecipiceParams{.speedup_ratio = 0.99}, "speedup_ratio"},
+      {PrecipiceParams{.speedup_ratio = std::nan("")}, "speedup_ratio"},
   };
   for (const auto& [p, field] : bad) {
     INFO(field);

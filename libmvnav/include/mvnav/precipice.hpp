@@ -40,6 +40,12 @@
 ///    3. per-band baselines (min_baseline_ratio) for the encoder's short-vector bias at low
 ///       speed, and an upper bound (patch_upper_ratio) against the random long vectors a
 ///       textureless surface gives under sensor noise.
+///    4. a held reference is dropped (re-anchored to this frame's PANIC band) when the PANIC
+///       band reads more than speedup_ratio x the held value and the WARNING and PANIC bands
+///       are valid against this frame's own PANIC band: the robot has sped up (an edge only
+///       shortens or removes the near bands' vectors). Without it, a hold taken during a
+///       start from rest (one noisy WARNING frame suffices) lags the rising speed until every
+///       patch reads above patch_upper_ratio x the held value: a false PANIC.
 ///    A robot that slows down while the reference is held reads as danger (fail-safe).
 ///    Chosen because it met the bench's target (bench_precipice.cpp; numbers in
 ///    tests/bench/results/precipice_full.txt) where the thesis rule misses the step and the
@@ -127,6 +133,11 @@ struct PrecipiceParams {
   /// A textureless surface under sensor noise gives random vectors, often far too long;
   /// they are no floor evidence. Thesis: infinity (no upper bound).
   double patch_upper_ratio = 1.6;
+  /// kHeldReference: a held reference is re-anchored to this frame's PANIC band average
+  /// when that average exceeds speedup_ratio x the held value and the WARNING and PANIC
+  /// bands are valid against it (the robot accelerated; an edge never lengthens the near
+  /// bands' vectors). (>= 1; infinity disables.)
+  double speedup_ratio = 1.15;
   /// kHeldReference: the WATCHING and WARNING bands are judged against
   /// reference x baseline, the median of the band's relative value (band average /
   /// reference) over its last 16 trusted frames, clamped to [min_baseline_ratio, 1]. On a
@@ -274,6 +285,9 @@ struct PrecipiceReport {
   int band_vectors = 0;          ///< non-zero vectors in the three bands
   double reference_step_m = 0.0; ///< the reference step the patches were quantised against
   bool reference_held = false;   ///< kHeldReference: the reference was held this frame
+  /// kHeldReference: a hold was due but dropped for this frame's PANIC band (speed-up,
+  /// PrecipiceParams::speedup_ratio); reference_held is then false.
+  bool reference_reanchored = false;
   double odometry_step_m = 0.0;  ///< the odometry's forward step of the same field, m
   std::array<BandEvidence, kPrecipiceBands> bands{};  ///< Band order
 

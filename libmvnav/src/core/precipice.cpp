@@ -169,6 +169,8 @@ void PrecipiceParams::validate() const {
   if (!(patch_ratio > 0.0 && patch_ratio <= 1.0)) fail("patch_ratio", "a value in (0, 1]", fmt::format("{}", patch_ratio));
   if (!(patch_upper_ratio >= 1.0))
     fail("patch_upper_ratio", "a value >= 1 (infinity disables)", fmt::format("{}", patch_upper_ratio));
+  if (!(speedup_ratio >= 1.0))
+    fail("speedup_ratio", "a value >= 1 (infinity disables)", fmt::format("{}", speedup_ratio));
   if (!(min_baseline_ratio > 0.0 && min_baseline_ratio <= 1.0))
     fail("min_baseline_ratio", "a value in (0, 1]", fmt::format("{}", min_baseline_ratio));
   if (persistence_frames < 1) fail("persistence_frames", ">= 1", std::to_string(persistence_frames));
@@ -345,16 +347,29 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
       if (fail == DangerReason::kNone && state.mismatch_frames > params.max_mismatch_frames)
         fail = DangerReason::kMotionMismatch;
       // Reference step.
-      const bool hold = params.method == PrecipiceMethod::kHeldReference && state.trusted_count > 0 &&
-                        (prev.warning || prev.watching || !prev.bands[kWarn].valid);
+      bool hold = params.method == PrecipiceMethod::kHeldReference && state.trusted_count > 0 &&
+                  (prev.warning || prev.watching || !prev.bands[kWarn].valid);
       const double ref_in = hold ? held_reference(state) : std::numeric_limits<double>::quiet_NaN();
       std::array<double, kBands> baseline{1.0, 1.0, 1.0};
       if (params.method == PrecipiceMethod::kHeldReference)
         for (const std::size_t b : {kWatch, kWarn}) baseline[b] = band_baseline(state, b, params.min_baseline_ratio);
       auto ev = evaluate_bands(field, lut, params, ref_in, baseline);
+      // Speed-up: an edge only shortens or removes the near bands' vectors, so a PANIC band
+      // reading well above the held reference, with the WARNING and PANIC bands consistent
+      // with this frame's own PANIC band, is the robot accelerating: drop the stale hold.
+      bool reanchored = false;
+      if (hold && ev[kPanicBand].mean_step_m > params.speedup_ratio * ref_in) {
+        auto now = evaluate_bands(field, lut, params, std::numeric_limits<double>::quiet_NaN(), baseline);
+        if (now[kWarn].valid && now[kPanicBand].valid) {
+          ev = now;
+          hold = false;
+          reanchored = true;
+        }
+      }
       const double ref = hold ? ref_in : ev[kPanicBand].mean_step_m;
       r.reference_step_m = ref;
       r.reference_held = hold;
+      r.reference_reanchored = reanchored;
       r.band_vectors = 0;
       for (const auto& b : ev)
         for (const int n : b.patch_vectors) r.band_vectors += n;
