@@ -77,7 +77,8 @@ void add_picture_flags(CLI::App& app, PictureFlags& f) {
       ->capture_default_str()
       ->group(g);
   app.add_option("--overlay-scale", f.overlay_scale,
-                 "upscale factor of overlay and snapshots (0 = auto: about 640 px wide)")
+                 "upscale factor of overlay and snapshots (0 = auto: x1 with --overlay, whose encoding cost grows with the "
+                 "pixels; snapshots alone about 640 px wide)")
       ->check(CLI::Range(0, 8))
       ->capture_default_str()
       ->group(g);
@@ -132,7 +133,10 @@ void Pictures::add(const PictureFrame& frame, const CameraSetup& setup, double e
   if (!snap && flags_.overlay.empty()) return;
   if (!overlay_) {
     viz::OverlayStyle style;
-    style.scale = flags_.overlay_scale;
+    // Auto: x1 when writing a video (the encoder's cost grows with the pixels: at x2 a
+    // 320x240 run costs 7.4x a plain run, at x1 2.8x; the 5x7 font stays legible), about
+    // 640 px wide for snapshots alone.
+    style.scale = flags_.overlay_scale != 0 ? flags_.overlay_scale : (flags_.overlay.empty() ? 0 : 1);
     overlay_.emplace(derive_geometry(setup), style, eval_top_fraction);
   }
   const GrayImage empty;

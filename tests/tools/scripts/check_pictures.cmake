@@ -33,10 +33,25 @@ foreach(p ${pngs})
   endif()
   set(size "${w}x${h}")
 endforeach()
-# The 320 px frame is drawn at x2: 640 px wide, taller than the 480 px frame (margin and panel).
+# With an overlay video the auto scale is x1: 320 px wide, taller than the 240 px frame
+# (margin and panel).
+if(NOT w EQUAL in_w OR h LESS 240 OR NOT h LESS 400)
+  message(FATAL_ERROR "snapshot size ${w}x${h}: expected ${in_w} wide and 240..400 high")
+endif()
+# Snapshots alone are drawn at x2: 640 px wide, 480..800 high.
+execute_process(COMMAND ${ODOM} ${SAMPLE} -o ${D}/odom2.csv --snapshot 5 --snapshot-dir ${D} --snapshot-name alone.png
+                RESULT_VARIABLE rc ERROR_VARIABLE err3)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "mvnav-odom --snapshot alone failed (${rc}): ${err3}")
+endif()
+file(READ ${D}/alone.png head2 LIMIT 24 HEX)
+string(SUBSTRING "${head2}" 32 8 wh2)
+string(SUBSTRING "${head2}" 40 8 hh2)
+math(EXPR w2 "0x${wh2}")
+math(EXPR h2 "0x${hh2}")
 math(EXPR want_w "${in_w} * 2")
-if(NOT w EQUAL want_w OR h LESS 480 OR NOT h LESS 800)
-  message(FATAL_ERROR "snapshot size ${w}x${h}: expected ${want_w} wide and 480..800 high")
+if(NOT w2 EQUAL want_w OR h2 LESS 480 OR NOT h2 LESS 800)
+  message(FATAL_ERROR "snapshot-only size ${w2}x${h2}: expected ${want_w} wide and 480..800 high")
 endif()
 # The overlay video decodes (mvnav-odom reads it) with every input frame, at the snapshots' size.
 execute_process(COMMAND ${ODOM} ${D}/overlay.mp4 -o ${D}/overlay_odom.csv RESULT_VARIABLE rc ERROR_VARIABLE err2)
