@@ -3,7 +3,7 @@
 if(NOT TARGET mvnav-cliff OR NOT TARGET mvnav-pioneer-sim)
   return()
 endif()
-foreach(speed 20 40)
+foreach(speed 20 50)
   set(name "tools: mvnav-cliff --pioneer drives the simulated robot at ${speed} cm/s and stops it before the edge")
   add_test(NAME "${name}"
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/cliff_pioneer.sh $<TARGET_FILE:mvnav-pioneer-sim>

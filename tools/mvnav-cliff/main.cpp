@@ -68,6 +68,7 @@ int run(const Options& opt) {
   mvnav::tools::print_live_setup("mvnav-cliff", live);
   mvnav::VOdometryEstimator vo(opt.camera.to_setup(live.width_px(), live.height_px()), vparams);
   mvnav::PrecipiceDetector detector(vo.lut(), pparams);
+  const double near_view_m = vo.lut().geometry().bottom_distance_m;  // nearest floor in view (camera foot point)
   mvnav::VOdometry visual(vo.lut().setup(), vparams);  // accumulated visual odometry (--wheel-log)
   mvnav::StepDebug debug;  // the vectors' votes, for the pictures
   pictures.start(vo.lut().setup(), detector.layout(), vparams.eval_top_fraction, live.frame_rate_hz());
@@ -99,7 +100,7 @@ int run(const Options& opt) {
       if (!live.next(frame)) break;
     } catch (const mvnav::Error&) {
       // Lost mid-run: stop the robot, the last row says PANIC, then the error and a non-zero exit.
-      if (robot) robot->panic_stop();
+      if (robot) robot->panic_stop(near_view_m);
       const auto& last = detector.last_report();
       os << fmt::format("{},{:.6f},LOST,{:d},{:d},1,PANIC,{:.3f}\n", frames > 0 ? frame.field.frame_index() + 1 : 0,
                         frames > 0 ? frame.field.time_s() : 0.0, last.watching, last.warning,
@@ -118,7 +119,9 @@ int run(const Options& opt) {
     ctx.frame_age_s = frame.latency_ms() / 1000.0;
     const mvnav::PrecipiceReport& r = detector.update(frame.field, step, ctx);
     if (robot) {
-      if (r.panic) robot->panic_stop();  // within the frame that raised PANIC
+      if (r.panic && robot->panic_stop(near_view_m))  // within the frame that raised PANIC
+        fmt::print(stderr, "mvnav-cliff: E_STOP sent (STOP could not brake in time from {:.0f} cm/s)\n",
+                   robot->state().vel_m_s * 100.0);
       else if (frames == 0 && r.state != mvnav::CliffState::kPanic) robot->start_driving();
     }
     const double latency_ms = frame.latency_ms();  // capture -> decision

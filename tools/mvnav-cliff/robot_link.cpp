@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -26,8 +27,14 @@ void add_robot_flags(CLI::App& app, RobotFlags& f) {
       ->group(group)
       ->capture_default_str();
   app.add_option("--panic-stop", f.panic_stop,
-                 "with --pioneer: stop (decelerate within the robot's limits) or estop (E_STOP: at once)")
-      ->check(CLI::IsMember({"stop", "estop"}))
+                 "with --pioneer: stop (decelerate within the robot's limits), estop (E_STOP: at once), or auto "
+                 "(E_STOP when braking at --decel-mm-s2 after 150 ms latency would not end 10 cm short of the nearest "
+                 "floor in view, else STOP)")
+      ->check(CLI::IsMember({"auto", "stop", "estop"}))
+      ->group(group)
+      ->capture_default_str();
+  app.add_option("--decel-mm-s2", f.decel_mm_s2, "with --panic-stop auto: the robot's STOP deceleration, mm/s^2")
+      ->check(CLI::Range(10.0, 10000.0))
       ->group(group)
       ->capture_default_str();
   app.add_option("--wheel-log", f.wheel_log,
@@ -68,14 +75,21 @@ void RobotLink::start_driving() {
 
 void RobotLink::service() { driver_->poll(std::chrono::milliseconds(0)); }
 
-void RobotLink::panic_stop() {
-  if (stops_sent_ > 0 && !driving_) return;
-  if (flags_.panic_stop == "estop")
+bool RobotLink::panic_stop(double near_view_m, double margin_m) {
+  if (stops_sent_ > 0 && !driving_) return false;
+  bool estop = flags_.panic_stop == "estop";
+  if (flags_.panic_stop == "auto") {
+    const double v = std::max(0.0, driver_->state().vel_m_s);
+    const double braking_m = v * flags_.latency_s + v * v / (2.0 * flags_.decel_mm_s2 / 1000.0);
+    estop = braking_m > near_view_m - margin_m;
+  }
+  if (estop)
     driver_->emergency_stop();
   else
     driver_->stop();
   driving_ = false;
   ++stops_sent_;
+  return estop;
 }
 
 void write_wheel_log_header(std::ostream& os) {

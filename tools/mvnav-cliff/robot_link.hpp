@@ -20,13 +20,15 @@ struct RobotFlags {
   std::string port;                 ///< --pioneer DEV; empty = no robot
   int baud = 9600;                  ///< --pioneer-baud
   double drive_cm_s = 0.0;          ///< --drive-cm-s: forward speed while CLEAR (0 = do not drive)
-  std::string panic_stop = "stop";  ///< --panic-stop stop|estop
+  std::string panic_stop = "auto";  ///< --panic-stop auto|stop|estop
+  double decel_mm_s2 = 300.0;       ///< --decel-mm-s2: the robot's STOP deceleration (P2OS default)
+  double latency_s = 0.15;          ///< camera + processing latency assumed by --panic-stop auto
   std::string wheel_log;            ///< --wheel-log FILE: wheel vs visual odometry per frame
 
   [[nodiscard]] bool enabled() const noexcept { return !port.empty(); }
 };
 
-/// Adds --pioneer, --pioneer-baud, --drive-cm-s, --panic-stop, --wheel-log.
+/// Adds --pioneer, --pioneer-baud, --drive-cm-s, --panic-stop, --decel-mm-s2, --wheel-log.
 void add_robot_flags(CLI::App& app, RobotFlags& flags);
 
 /// One session with the robot for the length of a mvnav-cliff run.
@@ -55,8 +57,11 @@ class RobotLink {
   [[nodiscard]] bool commanded_forward() const noexcept {
     return driving_ && driver_->state().vel_m_s >= 0.5 * flags_.drive_cm_s / 100.0;
   }
-  /// STOP (or E_STOP with --panic-stop estop), at once. Idempotent.
-  void panic_stop();
+  /// STOP or E_STOP, at once (--panic-stop; auto: E_STOP when braking from the current
+  /// wheel speed, v * latency + v^2 / (2 decel), would not end `margin_m` short of
+  /// `near_view_m`, the nearest floor the camera sees, else STOP). Idempotent.
+  /// @return true if E_STOP was sent.
+  bool panic_stop(double near_view_m, double margin_m = 0.10);
   /// The robot's wheel odometry (from its SIPs).
   [[nodiscard]] const pioneer::RobotState& state() const noexcept { return driver_->state(); }
   /// Stop commands sent so far.
