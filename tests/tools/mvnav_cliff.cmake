@@ -38,6 +38,7 @@ cliff_check("refuses an unknown pixel format" 2 "--pixel-format yuv9000: pixel f
 cliff_check("refuses the planar method" 2 "--method planar: mvnav-cliff needs the thesis classifier" none
   ${CLIFF_TMP}/flat.mp4 --method planar)
 cliff_check("refuses a bad precipice parameter" 2 "patch_ratio" none ${CLIFF_TMP}/flat.mp4 --patch-ratio 1.5)
+cliff_check("refuses a speed-up ratio below 1" 2 "speedup_ratio: expected a value >= 1" none ${CLIFF_TMP}/flat.mp4 --speedup-ratio 0.5)
 set_tests_properties("tools: mvnav-cliff refuses a missing camera at once" PROPERTIES TIMEOUT 10)
 
 add_test(NAME "tools: mvnav-cliff --help documents the CSV and exit 10" COMMAND ${CLIFF} --help)

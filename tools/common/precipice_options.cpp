@@ -23,6 +23,7 @@ PrecipiceParams PrecipiceFlags::to_params() const {
   if (max_blind_frames) p.max_blind_frames = *max_blind_frames;
   if (forward_hold_frames) p.forward_hold_frames = *forward_hold_frames;
   if (max_mismatch_frames) p.max_mismatch_frames = *max_mismatch_frames;
+  if (speedup_ratio) p.speedup_ratio = *speedup_ratio;
   try {
     p.validate();
   } catch (const ConfigError& e) {
@@ -66,6 +67,9 @@ void add_precipice_flags(CLI::App& app, PrecipiceFlags& f) {
   app.add_option("--max-mismatch-frames", f.max_mismatch_frames,
                  "commanded forward: frames in a row the odometry may say BACKWARD/LEFT/RIGHT before that is danger")
       ->group(g);
+  app.add_option("--speedup-ratio", f.speedup_ratio,
+                 "held-reference: a held reference is re-anchored when the PANIC band reads more than this times it "
+                 "and the near bands agree (the robot sped up), >= 1 (default 1.15; inf = never)")->group(g);
   app.add_flag("--commanded-forward", f.commanded_forward,
                "the robot is commanded forward for the whole run: every frame is judged, and a frame that cannot be "
                "judged is danger")->group(g);

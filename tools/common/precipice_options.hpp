@@ -26,6 +26,7 @@ struct PrecipiceFlags {
   std::optional<int> max_blind_frames;
   std::optional<int> forward_hold_frames;
   std::optional<int> max_mismatch_frames;
+  std::optional<double> speedup_ratio;
   bool commanded_forward = false;
 
   /// The method's defaults with the given flags applied; validated (ConfigError names the flag).
