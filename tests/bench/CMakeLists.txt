@@ -37,3 +37,11 @@ if(TARGET mvnav_loop_support)
   target_compile_definitions(mvnav_bench_closed_loop PRIVATE MVNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   mvnav_enable_warnings(mvnav_bench_closed_loop)
 endif()
+
+# Dead reckoning: a 4 m square and arcs, thesis and planar side by side, return error, APE
+# and RPE (trajectory_metrics.hpp); see bench_square.cpp.
+if(TARGET mvnav::sim AND TARGET mvnav::av)
+  add_executable(mvnav_bench_square bench_square.cpp)
+  target_link_libraries(mvnav_bench_square PRIVATE mvnav::sim mvnav::av fmt::fmt)
+  mvnav_enable_warnings(mvnav_bench_square)
+endif()
