@@ -112,41 +112,6 @@ std::uint64_t splitmix64(std::uint64_t x) {
 }
 
 // ---------------------------------------------------------------------------------------
-// A surface seen from a random start pose: the simulator always starts at the origin, so
-// the floor is moved instead. World (start-frame) point p maps to floor point
-// R(yaw0) p + (x0, y0). Footprints are rotation invariant, so filter keys pass through.
-class OffsetSurface final : public mvnav::sim::Surface {
- public:
-  OffsetSurface(std::shared_ptr<const mvnav::sim::Surface> inner, double x0_m, double y0_m, double yaw0_rad)
-      : inner_(std::move(inner)),
-        c_(static_cast<float>(std::cos(yaw0_rad))),
-        s_(static_cast<float>(std::sin(yaw0_rad))),
-        x0_(static_cast<float>(x0_m)),
-        y0_(static_cast<float>(y0_m)) {}
-
-  [[nodiscard]] float sample(float x_m, float y_m, float footprint_m) const override {
-    return inner_->sample(c_ * x_m - s_ * y_m + x0_, s_ * x_m + c_ * y_m + y0_, footprint_m);
-  }
-  [[nodiscard]] float filter_key(float footprint_m) const override { return inner_->filter_key(footprint_m); }
-  void sample_many(std::span<const float> x_m, std::span<const float> y_m, std::span<const float> key,
-                   std::span<float> out) const override {
-    // Scratch per thread: surfaces must be safe for concurrent readers.
-    thread_local std::vector<float> fx, fy;
-    fx.resize(x_m.size());
-    fy.resize(x_m.size());
-    for (std::size_t k = 0; k < x_m.size(); ++k) {
-      fx[k] = c_ * x_m[k] - s_ * y_m[k] + x0_;
-      fy[k] = s_ * x_m[k] + c_ * y_m[k] + y0_;
-    }
-    inner_->sample_many(fx, fy, key, out);
-  }
-
- private:
-  std::shared_ptr<const mvnav::sim::Surface> inner_;
-  float c_, s_, x0_, y0_;
-};
-
-// ---------------------------------------------------------------------------------------
 struct SurfaceSpec {
   std::string name;   ///< as on the command line
   std::string label;  ///< thesis name
@@ -276,7 +241,7 @@ RunResult run_one(const Job& job, const SurfaceSpec& surf, const Biases& cal) {
   std::mt19937_64 rng(job.seed);
   std::uniform_real_distribution<double> pos(0.0, 4.0), ang(-std::numbers::pi, std::numbers::pi);
   const double x0 = pos(rng), y0 = pos(rng), yaw0 = ang(rng);
-  auto surface = std::make_shared<OffsetSurface>(surf.surface, x0, y0, yaw0);
+  auto surface = mvnav::sim::make_moved_surface(surf.surface, x0, y0, yaw0);
   result.start = mvnav::Pose2{x0, y0, yaw0};
 
   sim::Segment seg;

@@ -97,37 +97,6 @@ std::uint64_t mix(std::uint64_t x) {
   return x ^ (x >> 31);
 }
 
-/// A surface moved and turned under the robot (the simulator always starts at the origin):
-/// start-frame point p samples the inner surface at R(yaw0) p + (x0, y0).
-class MovedSurface final : public mvnav::sim::Surface {
- public:
-  MovedSurface(std::shared_ptr<const mvnav::sim::Surface> inner, double x0, double y0, double yaw0)
-      : inner_(std::move(inner)),
-        c_(static_cast<float>(std::cos(yaw0))),
-        s_(static_cast<float>(std::sin(yaw0))),
-        x0_(static_cast<float>(x0)),
-        y0_(static_cast<float>(y0)) {}
-  [[nodiscard]] float sample(float x, float y, float footprint_m) const override {
-    return inner_->sample(c_ * x - s_ * y + x0_, s_ * x + c_ * y + y0_, footprint_m);
-  }
-  [[nodiscard]] float filter_key(float footprint_m) const override { return inner_->filter_key(footprint_m); }
-  void sample_many(std::span<const float> xs, std::span<const float> ys, std::span<const float> key,
-                   std::span<float> out) const override {
-    thread_local std::vector<float> mx, my;
-    mx.resize(xs.size());
-    my.resize(xs.size());
-    for (std::size_t k = 0; k < xs.size(); ++k) {
-      mx[k] = c_ * xs[k] - s_ * ys[k] + x0_;
-      my[k] = s_ * xs[k] + c_ * ys[k] + y0_;
-    }
-    inner_->sample_many(mx, my, key, out);
-  }
-
- private:
-  std::shared_ptr<const mvnav::sim::Surface> inner_;
-  float c_, s_, x0_, y0_;
-};
-
 struct SurfaceSpec {
   std::string name;
   std::shared_ptr<const mvnav::sim::Surface> surface;
@@ -248,7 +217,7 @@ RunResult run_one(const Job& job, const SurfaceSpec& surf, const Options& opt) {
   std::mt19937_64 rng(job.seed);
   std::uniform_real_distribution<double> pos(0.0, 4.0), ang(-std::numbers::pi, std::numbers::pi);
   const double x0 = pos(rng), y0 = pos(rng), yaw0 = ang(rng);
-  auto surface = std::make_shared<MovedSurface>(surf.surface, x0, y0, yaw0);
+  auto surface = mvnav::sim::make_moved_surface(surf.surface, x0, y0, yaw0);
 
   sim::SimParams sp;
   sp.sensor = surf.sensor;

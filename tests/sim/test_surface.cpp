@@ -252,3 +252,28 @@ TEST_CASE("Surface kinds round-trip through their names", "[sim][surface]") {
     CHECK(surface_kind_from_string(to_string(k)) == k);
   CHECK_FALSE(surface_kind_from_string("marble").has_value());
 }
+
+TEST_CASE("make_moved_surface samples the inner surface at R(yaw) p + t", "[sim][surface]") {
+  const auto inner = mvnav::sim::make_procedural_surface(mvnav::sim::SurfaceKind::kCarpet, 5, 256);
+  const double x0 = 0.7, y0 = -1.3, yaw0 = 0.6;
+  const auto moved = mvnav::sim::make_moved_surface(inner, x0, y0, yaw0);
+  const float c = static_cast<float>(std::cos(yaw0)), s = static_cast<float>(std::sin(yaw0));
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-2.0f, 2.0f);
+  std::vector<float> xs, ys, keys, got(64);
+  for (int k = 0; k < 64; ++k) {
+    const float x = u(rng), y = u(rng);
+    const float fx = c * x - s * y + static_cast<float>(x0), fy = s * x + c * y + static_cast<float>(y0);
+    CHECK(moved->sample(x, y, 0.002f) == inner->sample(fx, fy, 0.002f));
+    xs.push_back(x);
+    ys.push_back(y);
+    keys.push_back(moved->filter_key(0.002f));
+  }
+  CHECK(moved->filter_key(0.002f) == inner->filter_key(0.002f));
+  moved->sample_many(xs, ys, keys, got);
+  // The batch path may vectorise its arithmetic: equal to float rounding.
+  for (std::size_t k = 0; k < got.size(); ++k)
+    CHECK(got[k] == Approx(moved->sample(xs[k], ys[k], 0.002f)).margin(1e-5));
+  CHECK_THROWS_AS(mvnav::sim::make_moved_surface(nullptr, 0, 0, 0), mvnav::ConfigError);
+  CHECK_THROWS_AS(mvnav::sim::make_moved_surface(inner, std::nan(""), 0, 0), mvnav::ConfigError);
+}

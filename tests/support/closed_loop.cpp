@@ -28,35 +28,6 @@ namespace {
 using std::chrono::milliseconds;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-class MovedSurface final : public sim::Surface {
- public:
-  MovedSurface(std::shared_ptr<const sim::Surface> inner, double x, double y, double yaw)
-      : inner_(std::move(inner)),
-        cos_(static_cast<float>(std::cos(yaw))),
-        sin_(static_cast<float>(std::sin(yaw))),
-        dx_(static_cast<float>(x)),
-        dy_(static_cast<float>(y)) {}
-  [[nodiscard]] float sample(float x, float y, float footprint_m) const override {
-    return inner_->sample(cos_ * x - sin_ * y + dx_, sin_ * x + cos_ * y + dy_, footprint_m);
-  }
-  [[nodiscard]] float filter_key(float footprint_m) const override { return inner_->filter_key(footprint_m); }
-  void sample_many(std::span<const float> xs, std::span<const float> ys, std::span<const float> key,
-                   std::span<float> out) const override {
-    thread_local std::vector<float> mx, my;
-    mx.resize(xs.size());
-    my.resize(xs.size());
-    for (std::size_t k = 0; k < xs.size(); ++k) {
-      mx[k] = cos_ * xs[k] - sin_ * ys[k] + dx_;
-      my[k] = sin_ * xs[k] + cos_ * ys[k] + dy_;
-    }
-    inner_->sample_many(mx, my, key, out);
-  }
-
- private:
-  std::shared_ptr<const sim::Surface> inner_;
-  float cos_, sin_, dx_, dy_;
-};
-
 std::optional<sim::FloorEdge> make_edge(const ClosedLoopConfig& c) {
   if (c.edge == EdgeScenario::kNone) return std::nullopt;
   sim::FloorEdge e;
@@ -145,7 +116,7 @@ std::shared_ptr<const sim::Surface> brick_floor() {
 
 std::shared_ptr<const sim::Surface> moved_surface(std::shared_ptr<const sim::Surface> inner, double x_m, double y_m,
                                                   double yaw_rad) {
-  return std::make_shared<MovedSurface>(std::move(inner), x_m, y_m, yaw_rad);
+  return sim::make_moved_surface(std::move(inner), x_m, y_m, yaw_rad);
 }
 
 ClosedLoopResult run_closed_loop(const ClosedLoopConfig& config) {

@@ -393,4 +393,45 @@ std::shared_ptr<const Surface> make_image_surface(const GrayImage& image, double
       MipTexture(tw, th, v, texel_m, -0.5 * w * texel_m, -0.5 * h * texel_m));
 }
 
+namespace {
+
+class MovedSurface final : public Surface {
+ public:
+  MovedSurface(std::shared_ptr<const Surface> inner, double x_m, double y_m, double yaw_rad)
+      : inner_(std::move(inner)),
+        c_(static_cast<float>(std::cos(yaw_rad))),
+        s_(static_cast<float>(std::sin(yaw_rad))),
+        x0_(static_cast<float>(x_m)),
+        y0_(static_cast<float>(y_m)) {}
+  [[nodiscard]] float sample(float x_m, float y_m, float footprint_m) const override {
+    return inner_->sample(c_ * x_m - s_ * y_m + x0_, s_ * x_m + c_ * y_m + y0_, footprint_m);
+  }
+  [[nodiscard]] float filter_key(float footprint_m) const override { return inner_->filter_key(footprint_m); }
+  void sample_many(std::span<const float> x_m, std::span<const float> y_m, std::span<const float> key,
+                   std::span<float> out) const override {
+    thread_local std::vector<float> fx, fy;  // scratch per thread: concurrent readers
+    fx.resize(x_m.size());
+    fy.resize(x_m.size());
+    for (std::size_t k = 0; k < x_m.size(); ++k) {
+      fx[k] = c_ * x_m[k] - s_ * y_m[k] + x0_;
+      fy[k] = s_ * x_m[k] + c_ * y_m[k] + y0_;
+    }
+    inner_->sample_many(fx, fy, key, out);
+  }
+
+ private:
+  std::shared_ptr<const Surface> inner_;
+  float c_, s_, x0_, y0_;
+};
+
+}  // namespace
+
+std::shared_ptr<const Surface> make_moved_surface(std::shared_ptr<const Surface> inner, double x_m, double y_m,
+                                                  double yaw_rad) {
+  if (!inner) throw ConfigError("moved surface: the inner surface is null");
+  if (!std::isfinite(x_m) || !std::isfinite(y_m) || !std::isfinite(yaw_rad))
+    throw ConfigError(fmt::format("moved surface: offset ({}, {}, {}) must be finite", x_m, y_m, yaw_rad));
+  return std::make_shared<MovedSurface>(std::move(inner), x_m, y_m, yaw_rad);
+}
+
 }  // namespace mvnav::sim

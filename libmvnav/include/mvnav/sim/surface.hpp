@@ -149,4 +149,12 @@ enum class Tiling : std::uint8_t {
 [[nodiscard]] std::shared_ptr<const Surface> make_image_surface(const GrayImage& image, double texel_m,
                                                                 Tiling tiling = Tiling::kMirror);
 
+/// `inner` moved and turned under the robot: start-frame point p samples `inner` at
+/// R(yaw_rad) p + (x_m, y_m). The simulator always starts at the origin, so a run from a
+/// random start pose moves the floor instead. Footprints are rotation invariant, so filter
+/// keys pass through. Safe for concurrent readers, like every Surface.
+/// Throws ConfigError for a null `inner` or a non-finite offset.
+[[nodiscard]] std::shared_ptr<const Surface> make_moved_surface(std::shared_ptr<const Surface> inner, double x_m,
+                                                                double y_m, double yaw_rad);
+
 }  // namespace mvnav::sim
