@@ -49,19 +49,7 @@ void add_cliff_picture_flags(CLI::App& app, CliffPictureFlags& f) {
                  "reason) to this file (.mp4/.mkv/.avi). Painted on a separate thread: never delays a decision; "
                  "frames it cannot keep up with are left out and counted (add --realtime to paint every frame of a file)")
       ->group(g);
-  app.add_option("--snapshot", f.snapshots, "write the overlay of frame N (from 0) as PNG; repeatable")
-      ->check(CLI::NonNegativeNumber)
-      ->group(g);
-  app.add_option("--snapshot-every", f.snapshot_every, "write the overlay of every K-th frame (0, K, 2K, ...) as PNG")
-      ->check(CLI::PositiveNumber)
-      ->group(g);
-  app.add_option("--snapshot-dir", f.snapshot_dir, "directory for the snapshots (must exist)")
-      ->capture_default_str()
-      ->group(g);
-  app.add_option("--snapshot-name", f.snapshot_name,
-                 "snapshot file name; {stem} = input file name without extension, {frame} = frame number (6 digits)")
-      ->capture_default_str()
-      ->group(g);
+  add_snapshot_flags(app, f, g);
   app.add_option("--overlay-scale", f.overlay_scale,
                  "upscale factor of overlay and snapshots (0 = auto: about 640 px wide)")
       ->check(CLI::Range(0, 8))
@@ -100,14 +88,7 @@ struct CliffPictures::Worker {
     return requested.count(n) > 0 || (flags.snapshot_every > 0 && n % flags.snapshot_every == 0);
   }
 
-  std::string snapshot_path(std::int64_t frame) const {
-    std::string name = flags.snapshot_name;
-    const std::string stem = std::filesystem::path(input_path).stem().string();
-    for (std::size_t p; (p = name.find("{stem}")) != std::string::npos;) name.replace(p, 6, stem);
-    for (std::size_t p; (p = name.find("{frame}")) != std::string::npos;)
-      name.replace(p, 7, fmt::format("{:06d}", frame));
-    return (std::filesystem::path(flags.snapshot_dir) / name).string();
-  }
+  std::string snapshot_path(std::int64_t frame) const { return tools::snapshot_path(flags, input_path, frame); }
 
   void push(CliffPictureFrame&& f) {
     {
@@ -231,15 +212,7 @@ struct CliffPictures::Worker {
 
 CliffPictures::CliffPictures(const CliffPictureFlags& flags, const std::string& input_path)
     : flags_(flags), input_path_(input_path) {
-  if (flags_.snapshot_name.find("{frame}") == std::string::npos &&
-      (flags_.snapshot_every > 0 || flags_.snapshots.size() > 1))
-    throw ConfigError(fmt::format("--snapshot-name '{}' has no {{frame}}: several snapshots would overwrite each other",
-                                  flags_.snapshot_name));
-  if (!flags_.snapshots.empty() || flags_.snapshot_every > 0) {
-    std::error_code ec;
-    if (!std::filesystem::is_directory(flags_.snapshot_dir, ec))
-      throw OutputError(fmt::format("--snapshot-dir '{}' is not an existing directory", flags_.snapshot_dir));
-  }
+  check_snapshot_flags(flags_);
 }
 
 CliffPictures::~CliffPictures() {

@@ -17,6 +17,8 @@
 #include "mvnav/viz/overlay.hpp"
 #include "mvnav/vodometry.hpp"
 
+#include "snapshot_options.hpp"
+
 #include <CLI/CLI.hpp>
 
 #include <cstdint>
@@ -27,15 +29,11 @@
 namespace mvnav::tools {
 
 /// The picture flags (same names as mvnav-odom's).
-struct CliffPictureFlags {
+struct CliffPictureFlags : SnapshotFlags {
   std::string overlay;                  ///< --overlay FILE.mp4
-  std::vector<std::int64_t> snapshots;  ///< --snapshot N (repeatable)
-  std::int64_t snapshot_every = 0;      ///< --snapshot-every K (0 = off)
-  std::string snapshot_dir = ".";       ///< --snapshot-dir DIR
-  std::string snapshot_name = "{stem}_frame{frame}.png";  ///< --snapshot-name PATTERN
   int overlay_scale = 0;                ///< --overlay-scale K (0 = auto)
 
-  [[nodiscard]] bool any() const noexcept { return !overlay.empty() || !snapshots.empty() || snapshot_every > 0; }
+  [[nodiscard]] bool any() const noexcept { return !overlay.empty() || wants_snapshots(); }
 };
 
 /// Adds the flags (group "Pictures").

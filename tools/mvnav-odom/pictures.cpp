@@ -63,19 +63,7 @@ void add_picture_flags(CLI::App& app, PictureFlags& f) {
                  "write the input video with the analysis drawn on it (macroblock grid, vectors coloured by vote, "
                  "virtual square, vanishing point, motion and distance) to this file (.mp4/.mkv/.avi); video input only")
       ->group(g);
-  app.add_option("--snapshot", f.snapshots, "write the overlay of frame N (display order, from 0) as PNG; repeatable")
-      ->check(CLI::NonNegativeNumber)
-      ->group(g);
-  app.add_option("--snapshot-every", f.snapshot_every, "write the overlay of every K-th frame (0, K, 2K, ...) as PNG")
-      ->check(CLI::PositiveNumber)
-      ->group(g);
-  app.add_option("--snapshot-dir", f.snapshot_dir, "directory for the snapshots (must exist)")
-      ->capture_default_str()
-      ->group(g);
-  app.add_option("--snapshot-name", f.snapshot_name,
-                 "snapshot file name; {stem} = input file name without extension, {frame} = frame number (6 digits)")
-      ->capture_default_str()
-      ->group(g);
+  add_snapshot_flags(app, f, g);
   app.add_option("--overlay-scale", f.overlay_scale,
                  "upscale factor of overlay and snapshots (0 = auto: x1 with --overlay, whose encoding cost grows with the "
                  "pixels; snapshots alone about 640 px wide)")
@@ -98,14 +86,7 @@ Pictures::Pictures(const PictureFlags& flags, const std::string& input_path, boo
                                   input_path));
   if (!flags_.truth.empty() && flags_.plot.empty())
     throw ConfigError("--truth is drawn on the --plot map: give --plot FILE.svg too");
-  if (flags_.snapshot_name.find("{frame}") == std::string::npos && (flags_.snapshot_every > 0 || flags_.snapshots.size() > 1))
-    throw ConfigError(fmt::format("--snapshot-name '{}' has no {{frame}}: several snapshots would overwrite each other",
-                                  flags_.snapshot_name));
-  if (!flags_.snapshots.empty() || flags_.snapshot_every > 0) {
-    std::error_code ec;
-    if (!std::filesystem::is_directory(flags_.snapshot_dir, ec))
-      throw OutputError(fmt::format("--snapshot-dir '{}' is not an existing directory", flags_.snapshot_dir));
-  }
+  check_snapshot_flags(flags_);
   if (!flags_.truth.empty())
     for (const TruthRow& r : read_truth_csv(flags_.truth)) truth_.push_back(r.pose);
 }
@@ -113,11 +94,7 @@ Pictures::Pictures(const PictureFlags& flags, const std::string& input_path, boo
 Pictures::~Pictures() = default;
 
 std::string Pictures::snapshot_path(std::int64_t frame) const {
-  std::string name = flags_.snapshot_name;
-  const std::string stem = std::filesystem::path(input_path_).stem().string();
-  for (std::size_t p; (p = name.find("{stem}")) != std::string::npos;) name.replace(p, 6, stem);
-  for (std::size_t p; (p = name.find("{frame}")) != std::string::npos;) name.replace(p, 7, fmt::format("{:06d}", frame));
-  return (std::filesystem::path(flags_.snapshot_dir) / name).string();
+  return tools::snapshot_path(flags_, input_path_, frame);
 }
 
 void Pictures::add(const PictureFrame& frame, const CameraSetup& setup, double eval_top_fraction, double frame_rate_hz) {

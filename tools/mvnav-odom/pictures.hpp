@@ -9,6 +9,8 @@
 #include "mvnav/viz/overlay.hpp"
 #include "mvnav/vodometry.hpp"
 
+#include "snapshot_options.hpp"
+
 #include <CLI/CLI.hpp>
 
 #include <cstdint>
@@ -25,18 +27,14 @@ class VideoWriter;
 namespace mvnav::tools {
 
 /// The picture flags.
-struct PictureFlags {
+struct PictureFlags : SnapshotFlags {
   std::string overlay;                  ///< --overlay FILE.mp4
-  std::vector<std::int64_t> snapshots;  ///< --snapshot N (repeatable)
-  std::int64_t snapshot_every = 0;      ///< --snapshot-every K (0 = off)
-  std::string snapshot_dir = ".";       ///< --snapshot-dir DIR
-  std::string snapshot_name = "{stem}_frame{frame}.png";  ///< --snapshot-name PATTERN
   std::string plot;                     ///< --plot FILE.svg
   std::string truth;                    ///< --truth FILE.csv
   int overlay_scale = 0;                ///< --overlay-scale K (0 = auto)
 
   [[nodiscard]] bool wants_frames() const noexcept {
-    return !overlay.empty() || !snapshots.empty() || snapshot_every > 0;
+    return !overlay.empty() || wants_snapshots();
   }
   [[nodiscard]] bool any() const noexcept { return wants_frames() || !plot.empty(); }
 };

@@ -1,0 +1,49 @@
+#include "snapshot_options.hpp"
+
+#include "cli_common.hpp"
+
+#include "mvnav/error.hpp"
+
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <system_error>
+
+namespace mvnav::tools {
+
+void add_snapshot_flags(CLI::App& app, SnapshotFlags& f, const std::string& group) {
+  app.add_option("--snapshot", f.snapshots, "write the overlay of frame N (display order, from 0) as PNG; repeatable")
+      ->check(CLI::NonNegativeNumber)
+      ->group(group);
+  app.add_option("--snapshot-every", f.snapshot_every, "write the overlay of every K-th frame (0, K, 2K, ...) as PNG")
+      ->check(CLI::PositiveNumber)
+      ->group(group);
+  app.add_option("--snapshot-dir", f.snapshot_dir, "directory for the snapshots (must exist)")
+      ->capture_default_str()
+      ->group(group);
+  app.add_option("--snapshot-name", f.snapshot_name,
+                 "snapshot file name; {stem} = input file name without extension, {frame} = frame number (6 digits)")
+      ->capture_default_str()
+      ->group(group);
+}
+
+void check_snapshot_flags(const SnapshotFlags& f) {
+  if (f.snapshot_name.find("{frame}") == std::string::npos && (f.snapshot_every > 0 || f.snapshots.size() > 1))
+    throw ConfigError(fmt::format("--snapshot-name '{}' has no {{frame}}: several snapshots would overwrite each other",
+                                  f.snapshot_name));
+  if (f.wants_snapshots()) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(f.snapshot_dir, ec))
+      throw OutputError(fmt::format("--snapshot-dir '{}' is not an existing directory", f.snapshot_dir));
+  }
+}
+
+std::string snapshot_path(const SnapshotFlags& f, const std::string& input_path, std::int64_t frame) {
+  std::string name = f.snapshot_name;
+  const std::string stem = std::filesystem::path(input_path).stem().string();
+  for (std::size_t p; (p = name.find("{stem}")) != std::string::npos;) name.replace(p, 6, stem);
+  for (std::size_t p; (p = name.find("{frame}")) != std::string::npos;) name.replace(p, 7, fmt::format("{:06d}", frame));
+  return (std::filesystem::path(f.snapshot_dir) / name).string();
+}
+
+}  // namespace mvnav::tools
