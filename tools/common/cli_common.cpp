@@ -77,6 +77,23 @@ double parse_double(std::string_view text, std::string_view what) {
 
 bool stderr_is_terminal() noexcept { return ::isatty(STDERR_FILENO) == 1; }
 
+std::pair<int, int> parse_frame_size(const std::string& text, int max_px) {
+  const auto bad = [&] { return ConfigError(fmt::format("--size '{}': expected WxH in pixels, e.g. 320x240", text)); };
+  const auto x = text.find_first_of("xX");
+  if (x == std::string::npos) throw bad();
+  double w = 0, h = 0;
+  try {
+    w = parse_double(text.substr(0, x), "--size width");
+    h = parse_double(text.substr(x + 1), "--size height");
+  } catch (const ConfigError&) {
+    throw bad();
+  }
+  if (w != std::floor(w) || h != std::floor(h) || w < 16 || h < 16 || w > max_px || h > max_px)
+    throw ConfigError(
+        fmt::format("--size '{}': width and height must be whole numbers of pixels in 16..{}", text, max_px));
+  return {static_cast<int>(w), static_cast<int>(h)};
+}
+
 void ProgressLine::update(long long done, long long total) {
   if (!enabled_ || done == last_done_) return;
   last_done_ = done;

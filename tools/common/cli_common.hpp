@@ -8,6 +8,7 @@
 #include <functional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace mvnav::tools {
@@ -36,6 +37,10 @@ int run_tool(CLI::App& app, int argc, char** argv, const std::function<int()>& b
 
 /// Parses a whole string as a finite double; throws mvnav::ConfigError naming `what`.
 [[nodiscard]] double parse_double(std::string_view text, std::string_view what);
+
+/// Parses a --size "WxH" (or "WXH") value: whole pixels in 16..max_px each. Throws
+/// mvnav::ConfigError naming --size and the text.
+[[nodiscard]] std::pair<int, int> parse_frame_size(const std::string& text, int max_px = 4096);
 
 /// True when stderr is a terminal (progress bars only then).
 [[nodiscard]] bool stderr_is_terminal() noexcept;

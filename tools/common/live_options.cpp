@@ -2,6 +2,8 @@
 
 #include "cli_common.hpp"
 
+#include <tuple>
+
 #include "mvnav/error.hpp"
 
 #include <fmt/format.h>
@@ -14,20 +16,7 @@ namespace mvnav::tools {
 mvnav::av::LiveOptions LiveFlags::to_options() const {
   mvnav::av::LiveOptions o;
   if (!size.empty()) {
-    const auto x = size.find_first_of("xX");
-    const auto bad = [&] { return ConfigError(fmt::format("--size '{}': expected WxH in pixels, e.g. 640x480", size)); };
-    if (x == std::string::npos) throw bad();
-    double w = 0, h = 0;
-    try {
-      w = parse_double(size.substr(0, x), "--size width");
-      h = parse_double(size.substr(x + 1), "--size height");
-    } catch (const ConfigError&) {
-      throw bad();
-    }
-    if (w != std::floor(w) || h != std::floor(h) || w < 16 || h < 16 || w > 8192 || h > 8192)
-      throw ConfigError(fmt::format("--size '{}': width and height must be whole numbers of pixels in 16..8192", size));
-    o.width_px = static_cast<int>(w);
-    o.height_px = static_cast<int>(h);
+    std::tie(o.width_px, o.height_px) = parse_frame_size(size, 8192);
   }
   const auto named = [](const char* flag, const auto& value, auto&& fn) {
     try {

@@ -28,22 +28,6 @@ namespace fs = std::filesystem;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
-std::pair<int, int> parse_size(const std::string& text) {
-  const auto bad = [&] { return ConfigError(fmt::format("--size '{}': expected WxH in pixels, e.g. 320x240", text)); };
-  const auto x = text.find_first_of("xX");
-  if (x == std::string::npos) throw bad();
-  double w = 0, h = 0;
-  try {
-    w = parse_double(text.substr(0, x), "--size width");
-    h = parse_double(text.substr(x + 1), "--size height");
-  } catch (const ConfigError&) {
-    throw bad();
-  }
-  if (w != std::floor(w) || h != std::floor(h) || w < 16 || h < 16 || w > 4096 || h > 4096)
-    throw ConfigError(fmt::format("--size '{}': width and height must be whole numbers of pixels in 16..4096", text));
-  return {static_cast<int>(w), static_cast<int>(h)};
-}
-
 std::shared_ptr<const sim::Surface> make_floor(const RenderFlags& f) {
   if (!f.texture.empty()) {
     if (!(f.texel_cm > 0.0 && f.texel_cm <= 100.0))
@@ -188,7 +172,7 @@ RobotCamera::RobotCamera(const RenderFlags& flags, const Pose2& start_pose) : im
   m.start_inverse = start_pose.inverse();
   if (!flags.truth.empty() && flags.render_to.empty()) throw ConfigError("--truth needs --render-to");
   if (flags.truth == "-") throw ConfigError("--truth -: stdout carries the pty path; give a file name");
-  std::tie(m.width, m.height) = parse_size(flags.size);
+  std::tie(m.width, m.height) = parse_frame_size(flags.size);
   if (!(flags.fps > 0.0 && flags.fps <= 100.0)) throw ConfigError(fmt::format("--fps {}: expected (0, 100] Hz", flags.fps));
   sim::SceneParams scene;
   scene.camera = flags.camera.to_setup(m.width, m.height);

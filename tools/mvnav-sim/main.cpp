@@ -31,6 +31,7 @@ namespace {
 namespace fs = std::filesystem;
 using mvnav::ConfigError;
 using mvnav::tools::parse_double;
+using mvnav::tools::parse_frame_size;
 using mvnav::tools::split_commas;
 
 struct Options {
@@ -122,22 +123,6 @@ mvnav::sim::GlareSpot parse_glare(const std::string& text) {
   return {v[0], v[1], v[2], v[3]};
 }
 
-std::pair<int, int> parse_size(const std::string& text) {
-  const auto x = text.find_first_of("xX");
-  auto bad = [&] { return ConfigError(fmt::format("--size '{}': expected WxH in pixels, e.g. 320x240", text)); };
-  if (x == std::string::npos) throw bad();
-  double w = 0, h = 0;
-  try {
-    w = parse_double(text.substr(0, x), "--size width");
-    h = parse_double(text.substr(x + 1), "--size height");
-  } catch (const ConfigError&) {
-    throw bad();
-  }
-  if (w != std::floor(w) || h != std::floor(h) || w < 16 || h < 16 || w > 4096 || h > 4096)
-    throw ConfigError(fmt::format("--size '{}': width and height must be whole numbers of pixels in 16..4096", text));
-  return {static_cast<int>(w), static_cast<int>(h)};
-}
-
 /// The floor surface from --texture or --surface. Texture problems name the flag and file.
 std::shared_ptr<const mvnav::sim::Surface> make_surface(const Options& opt) {
   if (!opt.texture.empty()) {
@@ -212,7 +197,7 @@ int run(const Options& opt) {
   for (const std::string& s : opt.segments) segments.push_back(parse_segment(s));
   for (const auto& [flag, v] : {std::pair{"--still-before-s", opt.still_before_s}, {"--still-after-s", opt.still_after_s}})
     if (!(v >= 0.0 && v <= 1e5)) throw ConfigError(fmt::format("{} {}: expected a time >= 0 s", flag, v));
-  const auto [width, height] = parse_size(opt.size);
+  const auto [width, height] = parse_frame_size(opt.size);
   if (!(opt.fps > 0.0 && opt.fps <= 1000.0)) throw ConfigError(fmt::format("--fps {}: expected (0, 1000] Hz", opt.fps));
   mvnav::sim::SimParams params;
   params.frame_rate_hz = opt.fps;
