@@ -45,3 +45,12 @@ if(TARGET mvnav::sim AND TARGET mvnav::av)
   target_link_libraries(mvnav_bench_square PRIVATE mvnav::sim mvnav::av fmt::fmt)
   mvnav_enable_warnings(mvnav_bench_square)
 endif()
+
+# The numbers behind the planar estimator's choices: record short runs once, replay them
+# through PlanarOdometry with parameter variants; see bench_planar_tuning.cpp.
+if(TARGET mvnav::sim AND TARGET mvnav::av)
+  add_executable(mvnav_bench_planar_tuning bench_planar_tuning.cpp)
+  target_link_libraries(mvnav_bench_planar_tuning PRIVATE mvnav::sim mvnav::av fmt::fmt)
+  target_compile_definitions(mvnav_bench_planar_tuning PRIVATE MVNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  mvnav_enable_warnings(mvnav_bench_planar_tuning)
+endif()

@@ -27,14 +27,17 @@ using mvnav::PlanarStatus;
 
 namespace {
 
-// Tolerances, from the worst cases measured (printed by the tests) with some headroom:
-// quarter-pel rounding alone: 0.343 mm and 0.018 deg over 100 steps;
-// 30 % random outliers (+-16 px), 50 fields: 0.19 mm and 0.011 deg;
-// 40 % coherent outliers (a 12 px offset), 50 fields: 0.25 mm and 0.013 deg.
-constexpr double TOL_T_QPEL = 0.0005;                  // m
-constexpr double TOL_YAW_QPEL = 0.03 * 3.14159265358979 / 180.0;  // rad
-constexpr double TOL_T_OUTLIER = 0.0004;               // m
-constexpr double TOL_YAW_OUTLIER = 0.025 * 3.14159265358979 / 180.0;  // rad
+// Tolerances, from the worst cases measured (printed by the tests) with some headroom, for
+// the default model (the nonholonomic prior; the steps are constant (v, w) arcs):
+// quarter-pel rounding alone: 0.236 mm and 0.0040 deg over 100 steps;
+// 30 % random outliers (+-16 px), 50 fields: 0.149 mm and 0.0026 deg;
+// 40 % coherent outliers (a 12 px offset), 50 fields: 0.173 mm and 0.0031 deg.
+// (The free 3-DOF model, before the prior: 0.343 mm / 0.018 deg, 0.19 mm / 0.011 deg and
+// 0.25 mm / 0.013 deg: a yaw and a lateral shift look alike from 1 m.)
+constexpr double TOL_T_QPEL = 0.0003;                  // m
+constexpr double TOL_YAW_QPEL = 0.006 * 3.14159265358979 / 180.0;  // rad
+constexpr double TOL_T_OUTLIER = 0.00025;              // m
+constexpr double TOL_YAW_OUTLIER = 0.005 * 3.14159265358979 / 180.0;  // rad
 
 /// The field of a robot motion T_prev_cur = Pose2{dx, dy, dpsi} at motion_scale `scale`
 /// (tests/support/synthetic_field.hpp; 65535 makes the rounding negligible).
@@ -91,20 +94,47 @@ struct Motion {
   double dx, dy, dpsi;
 };
 
+/// The step of a robot that drives the constant (v, w) arc for one frame: it turns by
+/// dpsi = w dt and its rotation centre moves along the chord, at half the turn, by
+/// 2 (v/w) sin(dpsi/2) (v dt when w = 0). `travel_m` = v dt.
+Motion arc(double travel_m, double dpsi_rad) {
+  const double chord = std::abs(dpsi_rad) < 1e-12 ? travel_m : 2.0 * travel_m / dpsi_rad * std::sin(dpsi_rad / 2.0);
+  return {chord * std::cos(dpsi_rad / 2.0), chord * std::sin(dpsi_rad / 2.0), dpsi_rad};
+}
+
+/// Constant (v, w) steps: what the default (nonholonomic) model describes exactly.
 const std::vector<Motion>& motions() {
   static const std::vector<Motion> m = {
-      {0.02, 0.0, 0.0},
-      {-0.02, 0.0, 0.0},
-      {0.05, 0.0, 0.0},
-      {0.0, 0.0, deg_to_rad(2.0)},
-      {0.0, 0.0, deg_to_rad(-2.0)},
-      {0.03, 0.0, deg_to_rad(1.5)},    // arc left
-      {0.03, 0.0, deg_to_rad(-1.5)},   // arc right
-      {-0.02, 0.0, deg_to_rad(1.0)},   // reversing arc
-      {0.02, 0.005, deg_to_rad(0.5)},  // with a lateral slip
-      {0.001, -0.003, deg_to_rad(-0.3)},
+      arc(0.02, 0.0),
+      arc(-0.02, 0.0),
+      arc(0.05, 0.0),
+      arc(0.0, deg_to_rad(2.0)),
+      arc(0.0, deg_to_rad(-2.0)),
+      arc(0.03, deg_to_rad(1.5)),    // arc left
+      arc(0.03, deg_to_rad(-1.5)),   // arc right
+      arc(-0.02, deg_to_rad(1.0)),   // reversing arc
+      arc(0.02, deg_to_rad(0.5)),
+      arc(0.001, deg_to_rad(-0.3)),
   };
   return m;
+}
+
+/// Any rigid steps, lateral slips included: for the free 3-DOF model (nonholonomic_sigma_m = 0).
+const std::vector<Motion>& rigid_motions() {
+  static const std::vector<Motion> m = {
+      {0.03, 0.0, deg_to_rad(1.5)},    // turns, then drives straight (not an arc)
+      {0.02, 0.005, deg_to_rad(0.5)},  // with a lateral slip
+      {0.001, -0.003, deg_to_rad(-0.3)},
+      {0.0, 0.01, 0.0},                // pure sideways
+  };
+  return m;
+}
+
+/// The free 3-DOF model.
+mvnav::PlanarParams free_params() {
+  mvnav::PlanarParams p;
+  p.nonholonomic_sigma_m = 0.0;
+  return p;
 }
 
 }  // namespace
@@ -134,13 +164,36 @@ TEST_CASE("planar: signs follow the robot frame", "[core][planar]") {
   CHECK(stop.yaw_rad == 0.0);
 }
 
-TEST_CASE("planar: an exact field is recovered to 1e-6, arcs included", "[core][planar]") {
+TEST_CASE("planar: an exact field of a known (v, w) is recovered to 1e-6, arcs included", "[core][planar]") {
   const mvnav::CameraSetup s{};
   const mvnav::CameraModel cam(s);
   const mvnav::LookupTable lut(s);
   for (const auto& m : motions()) {
     CAPTURE(m.dx, m.dy, m.dpsi);
     const auto step = mvnav::estimate_planar(make_field(cam, m.dx, m.dy, m.dpsi, 65535), lut);
+    REQUIRE(step.status == PlanarStatus::kOk);
+    CHECK(step.used >= 100);
+    CHECK(step.inliers == step.used);
+    CHECK(step.forward_m == Approx(m.dx).margin(1e-6));
+    CHECK(step.lateral_m == Approx(m.dy).margin(1e-6));
+    CHECK(step.yaw_rad == Approx(m.dpsi).margin(1e-6));
+  }
+}
+
+TEST_CASE("planar: the free 3-DOF model recovers any rigid step to 1e-6; the default holds slips to its prior",
+          "[core][planar]") {
+  const mvnav::CameraSetup s{};
+  const mvnav::CameraModel cam(s);
+  const mvnav::LookupTable lut(s);
+  for (const auto& m : rigid_motions()) {
+    CAPTURE(m.dx, m.dy, m.dpsi);
+    const auto f = make_field(cam, m.dx, m.dy, m.dpsi, 65535);
+    const auto held = mvnav::estimate_planar(f, lut);
+    REQUIRE(held.status == PlanarStatus::kOk);
+    // The nonholonomic prior pulls the lateral step towards the arc's chord.
+    const double chord_lateral = m.dx * std::tan(m.dpsi / 2.0);
+    CHECK(std::abs(held.lateral_m - chord_lateral) < std::abs(m.dy - chord_lateral));
+    const auto step = mvnav::estimate_planar(f, lut, free_params());
     REQUIRE(step.status == PlanarStatus::kOk);
     CHECK(step.used >= 100);
     CHECK(step.inliers == step.used);
@@ -158,7 +211,7 @@ TEST_CASE("planar: quarter-pel fields are recovered within the rounding", "[core
   double worst_yaw = 0.0;
   std::vector<Motion> all = motions();
   for (int k = 1; k <= 30; ++k)  // 2 mm .. 6 cm forward, with and without a turn
-    for (const double turn : {0.0, 0.5, -1.0}) all.push_back({k * 0.002, 0.0, deg_to_rad(turn * k * 0.1)});
+    for (const double turn : {0.0, 0.5, -1.0}) all.push_back(arc(k * 0.002, deg_to_rad(turn * k * 0.1)));
   for (const auto& m : all) {
     CAPTURE(m.dx, m.dy, m.dpsi);
     const auto step = mvnav::estimate_planar(make_field(cam, m.dx, m.dy, m.dpsi, 4), lut);

@@ -62,6 +62,9 @@ struct PlanarParams {
   /// Drop vectors whose reference block (w x h around the reference) leaves the frame:
   /// encoders clip them (ALGORITHMS.md §6).
   bool drop_leaving_blocks = true;
+  /// ... except those overhanging the frame by at most this much, px (>= 0). As in
+  /// VOdometryParams::leaving_tolerance_px: a backward run's bottom row overhangs by <= 2 px.
+  double leaving_tolerance_px = 2.0;
   /// Weight each vector by 1/scale^2, scale = its floor metres per pixel at the reference
   /// (false: every vector weighs as if scale were 4 mm/px; for comparison only).
   bool scale_weighting = true;
@@ -72,7 +75,7 @@ struct PlanarParams {
   /// MSAC inlier threshold, pixel-equivalent residual (|r| / floor scale), px (> 0).
   double ransac_threshold_px = 1.0;
   int irls_iterations = 20;          ///< maximum IRLS steps (>= 1)
-  double cauchy_c = 2.3849;          ///< Cauchy constant in robust sigmas (95 % efficiency) (> 0)
+  double cauchy_c = 1.5;             ///< Cauchy constant in robust sigmas (> 0; 2.3849 = 95 % Gaussian efficiency)
   /// Floor of the robust residual sigma, pixel-equivalent px (> 0). Quarter-pel rounding alone
   /// gives 0.25/sqrt(12) = 0.072 px per component; the floor keeps an exact field from giving
   /// a zero covariance. 0.05 px is about 1 mm of floor at the bottom rows.
@@ -81,6 +84,10 @@ struct PlanarParams {
   /// Rank test of the 3x3 normal matrix (parameters tx, ty in m and yaw in rad): smallest
   /// over largest eigenvalue below this -> kDegenerate, (0, 1).
   double degenerate_ratio = 1e-9;
+  /// Nonholonomic prior: the rotation centre moves along the chord of a constant (v, w) arc,
+  /// lateral = forward * tan(yaw / 2), within this sigma per frame, m (>= 0; 0 = off: a free
+  /// 3-DOF rigid motion, e.g. for a robot that slips sideways).
+  double nonholonomic_sigma_m = 0.0001;
   /// Lever arm that converts yaw into a floor displacement for the dominant-motion class, m (> 0).
   double lever_arm_m = 0.5;
   /// Steps with hypot(forward, lateral) and |yaw| * lever_arm_m both below this are kStop, m (>= 0).
@@ -105,6 +112,9 @@ struct PlanarStep {
   int used = 0;             ///< usable vectors (past reference, in the area, on the floor)
   double sigma_px = 0.0;    ///< robust residual sigma, pixel-equivalent px
   int iterations = 0;       ///< IRLS steps taken
+  /// Median |motion| of the used vectors, px (the step's size on the image, for
+  /// ReferenceIntervalController); 0 when no vector was used.
+  double median_motion_px = 0.0;
   MotionClass dominant = MotionClass::kStop;  ///< which of forward and yaw*lever dominates
 };
 
@@ -123,13 +133,25 @@ class PlanarEstimator {
     Eigen::Vector2d cur;   ///< q_cur, m
     Eigen::Vector2d prev;  ///< q_prev, m
     double prior_w = 1.0;  ///< 1 / scale^2, scale = floor m per px at the reference
-    double sqrt_prior_w = 1.0;
     double w = 1.0;        ///< current IRLS weight (prior * robust)
-    double e = 0.0;        ///< current pixel-equivalent residual norm
+    double e2 = 0.0;       ///< current squared pixel-equivalent residual, px^2
   };
+  /// Per quarter-pel table row of the LUT: floor x (m, robot frame), lateral m/px, and the
+  /// squared steps to the row 1 px below (for the floor scale).
+  struct RowEntry {
+    double x_m = 0.0;
+    double g_m = 0.0;
+    double dy2_m2 = 0.0;
+    double dg2_m2 = 0.0;
+    bool valid = false;
+  };
+  const std::vector<RowEntry>& rows_for(const LookupTable& lut);
   PlanarParams params_;
+  std::vector<RowEntry> rows_;
+  CameraSetup rows_setup_{};
   std::vector<Point> points_;
   std::vector<double> scratch_;
+  std::vector<double> motion_len_;
 };
 
 /// Accumulates planar steps into distance, turn and the pose of the rotation centre (the

@@ -95,7 +95,10 @@ struct MvEncoder::Impl {
     e->thread_type = FF_THREAD_SLICE;
     const bool unlimited_gop = options.gop_frames == 0;
     e->gop_size = unlimited_gop ? (1 << 30) : options.gop_frames;
-    if (options.me_range_px > 0) e->me_range = options.me_range_px;
+    // AVCodecContext::me_range is in the codec's motion-vector units for FFmpeg's own encoders
+    // (motion_est.c get_limits(): full-pel range = me_range >> (1 + qpel)), in pixels for libx264.
+    if (options.me_range_px > 0)
+      e->me_range = options.me_range_px * (!is_mpegvideo_family(encoder_name) ? 1 : encoder_name == "mpeg4" ? 4 : 2);
     AVDictionary* opts = nullptr;
     if (is_mpegvideo_family(encoder_name)) {
       // Experimental compliance lifts mpegvideo's 600-frame GOP cap and allows the
@@ -118,6 +121,18 @@ struct MvEncoder::Impl {
       if (options.threads == 1) av_dict_set(&opts, "threads", "1", 0);
     }
 
+    if (!options.codec_options.empty()) {
+      AVDictionary* extra = nullptr;
+      if (av_dict_parse_string(&extra, options.codec_options.c_str(), "=", ":", 0) < 0) {
+        av_dict_free(&extra);
+        av_dict_free(&opts);
+        throw ConfigError(fmt::format("codec options '{}': expected key=value pairs separated by ':'",
+                                      options.codec_options));
+      }
+      av_dict_copy(&opts, extra, 0);
+      av_dict_free(&extra);
+    }
+
     if (!options.output_path.empty()) {
       const AVOutputFormat* of = av_guess_format(nullptr, options.output_path.c_str(), nullptr);
       if (of == nullptr)
@@ -133,6 +148,13 @@ struct MvEncoder::Impl {
     }
 
     int rc = avcodec_open2(e, enc, &opts);
+    if (rc >= 0 && av_dict_count(opts) > 0) {
+      const AVDictionaryEntry* unknown = av_dict_get(opts, "", nullptr, AV_DICT_IGNORE_SUFFIX);
+      const std::string key = unknown != nullptr ? unknown->key : "?";
+      av_dict_free(&opts);
+      throw ConfigError(fmt::format("the {} encoder has no option '{}' (codec options '{}')", encoder_name, key,
+                                    options.codec_options));
+    }
     av_dict_free(&opts);
     if (rc < 0)
       throw DecodeError(fmt::format("cannot open the {} encoder at {}x{}, {} Hz: {}", encoder_name, options.width_px,

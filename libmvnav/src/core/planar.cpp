@@ -17,13 +17,6 @@ namespace {
 /// Median of |e| of a 2-D isotropic Gaussian residual is sigma * sqrt(2 ln 2).
 constexpr double kMedianToSigma2d = 1.0 / 1.1774100225154747;
 
-[[nodiscard]] bool reference_leaves(const BlockVector& bv, int width_px, int height_px) noexcept {
-  const Eigen::Vector2d ref = bv.reference_px();
-  const double hw = bv.w / 2.0;
-  const double hh = bv.h / 2.0;
-  return ref.x() - hw < 0.0 || ref.x() + hw > width_px || ref.y() - hh < 0.0 || ref.y() + hh > height_px;
-}
-
 struct Rigid {
   double c = 1.0;  // cos yaw
   double s = 0.0;  // sin yaw
@@ -81,11 +74,42 @@ void PlanarParams::validate() const {
   if (!(degenerate_ratio > 0.0 && degenerate_ratio < 1.0))
     throw ConfigError(fmt::format("planar: degenerate_ratio must be in (0, 1), got {}", degenerate_ratio));
   check_positive("lever_arm_m", lever_arm_m);
+  if (!(leaving_tolerance_px >= 0.0) || !std::isfinite(leaving_tolerance_px))
+    throw ConfigError(fmt::format("planar: leaving_tolerance_px must be >= 0, got {}", leaving_tolerance_px));
+  if (!(nonholonomic_sigma_m >= 0.0) || !std::isfinite(nonholonomic_sigma_m))
+    throw ConfigError(fmt::format("planar: nonholonomic_sigma_m must be >= 0 (0 = off), got {}", nonholonomic_sigma_m));
   if (!(stop_threshold_m >= 0.0) || !std::isfinite(stop_threshold_m))
     throw ConfigError(fmt::format("planar: stop_threshold_m must be >= 0, got {}", stop_threshold_m));
 }
 
 PlanarEstimator::PlanarEstimator(const PlanarParams& params) : params_(params) { params_.validate(); }
+
+const std::vector<PlanarEstimator::RowEntry>& PlanarEstimator::rows_for(const LookupTable& lut) {
+  const auto ys = lut.distance_table_m();
+  const auto gs = lut.lateral_table_m();
+  if (!rows_.empty() && rows_setup_ == lut.setup() && rows_.size() == ys.size()) return rows_;
+  rows_.assign(ys.size(), RowEntry{});
+  const double offset_m = lut.geometry().offset_m;
+  constexpr std::size_t kOnePx = LookupTable::kSubPel;
+  for (std::size_t k = 0; k < ys.size() && k < gs.size(); ++k) {
+    RowEntry& r = rows_[k];
+    r.valid = !std::isnan(ys[k]) && !std::isnan(gs[k]);
+    if (!r.valid) continue;
+    r.x_m = offset_m + ys[k];
+    r.g_m = gs[k];
+    if (k + kOnePx < ys.size() && !std::isnan(ys[k + kOnePx]) && !std::isnan(gs[k + kOnePx])) {
+      const double dy = ys[k + kOnePx] - ys[k];
+      const double dg = gs[k + kOnePx] - gs[k];
+      r.dy2_m2 = dy * dy;
+      r.dg2_m2 = dg * dg;
+    } else {  // no row below in the table: the lateral term alone (scale = g)
+      r.dy2_m2 = gs[k] * gs[k];
+      r.dg2_m2 = 0.0;
+    }
+  }
+  rows_setup_ = lut.setup();
+  return rows_;
+}
 
 PlanarStep estimate_planar(const MotionField& field, const LookupTable& lut, const PlanarParams& params) {
   PlanarEstimator est(params);
@@ -107,49 +131,77 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
     throw ConfigError(fmt::format("planar: the field's frame size {}x{} differs from the lookup table's {}x{}",
                                   field.width_px(), field.height_px(), lut.width_px(), lut.height_px()));
 
-  // 1. Usable vectors -> floor point pairs.
+  // 1. Usable vectors -> floor point pairs, from the per-row cache (rows_for()).
   points_.clear();
+  motion_len_.clear();
+  const std::vector<RowEntry>& rows = rows_for(lut);
+  const double v_min = lut.v_min_px();
+  const double cu = lut.geometry().center_u_px;
+  const double offset_m = lut.geometry().offset_m;
+  // Floor point and floor scale (m per px at that pixel) of a pixel; false off the floor.
+  // Scale: the floor displacement of one pixel down the column and one pixel along the row,
+  // RMS, at the reference (where the sub-pel error sits). Measured with the thesis rig
+  // (320x240, centre column): the row term is 8.7 mm/px at v = 104 (1.47 m) and 2.4 mm/px at
+  // the bottom row v = 232 (0.88 m), the column term 2.3 and 1.2 mm/px; the RMS scale goes
+  // 6.4 -> 1.9 mm/px, so the same quarter-pel error is 3.4x larger on the floor at the top
+  // of the area, and 1/scale^2 weighs the bottom rows 11.5x more. (Roughly 1/distance^3
+  // here; 1/distance^2 would under-weight the near rows.)
+  auto floor_of = [&](double u, double v, Eigen::Vector2d& q, double* scale2) {
+    const double kd = (v - v_min) * LookupTable::kSubPel;
+    const auto k = static_cast<std::ptrdiff_t>(kd);
+    if (kd >= 0.0 && static_cast<double>(k) == kd && k < static_cast<std::ptrdiff_t>(rows.size())) {
+      const RowEntry& r = rows[static_cast<std::size_t>(k)];
+      if (!r.valid) return false;
+      const double du = u - cu;
+      q = Eigen::Vector2d(r.x_m, -du * r.g_m);
+      if (scale2 != nullptr) *scale2 = 0.5 * (r.dy2_m2 + du * du * r.dg2_m2 + r.g_m * r.g_m);
+      return true;
+    }
+    // Off the quarter-pel grid or past the table margin: the exact formulas.
+    const auto y = lut.distance_m(v);
+    const auto g = lut.lateral_m_per_px(v);
+    if (!y || !g) return false;
+    const double du = u - cu;
+    q = Eigen::Vector2d(offset_m + *y, -du * *g);
+    if (scale2 != nullptr) {
+      const auto y1 = lut.distance_m(v + 1.0);
+      const auto g1 = lut.lateral_m_per_px(v + 1.0);
+      *scale2 = (y1 && g1) ? 0.5 * ((*y1 - *y) * (*y1 - *y) + du * du * (*g1 - *g) * (*g1 - *g) + *g * *g) : *g * *g;
+    }
+    return true;
+  };
   const double v_top = p.eval_top_fraction * field.height_px();
   int at_limit = 0;
+  const double width = field.width_px(), height = field.height_px();
+  const double tol = p.leaving_tolerance_px;
   for (const BlockVector& bv : field.vectors()) {
     if (bv.direction() != RefDirection::kPast) continue;
     if (bv.dst_y < v_top) continue;
-    if (p.drop_leaving_blocks && reference_leaves(bv, field.width_px(), field.height_px())) continue;
-    const Eigen::Vector2d ref = bv.reference_px();
-    const auto q_cur = lut.floor_point_robot(bv.center_px());
-    const auto q_prev = lut.floor_point_robot(ref);
-    if (!q_cur || !q_prev) continue;
-    // Floor scale at the reference (where the sub-pel error sits): the floor displacement
-    // of one pixel down the column and one pixel along the row, RMS. Measured with the
-    // thesis rig (320x240, centre column): the row term is 8.7 mm/px at v = 104 (1.47 m)
-    // and 2.4 mm/px at the bottom row v = 232 (0.88 m), the column term 2.3 and 1.2 mm/px;
-    // the RMS scale goes 6.4 -> 1.9 mm/px, so the same quarter-pel error is 3.4x larger on
-    // the floor at the top of the area, and 1/scale^2 weighs the bottom rows 11.5x more.
-    // (Roughly 1/distance^3 here; 1/distance^2 would under-weight the near rows.)
-    const auto q_down = lut.floor_point_robot(ref + Eigen::Vector2d(0.0, 1.0));
-    const auto g = lut.lateral_m_per_px(ref.y());
-    double scale = 0.0;
-    if (q_down && g) {
-      const double dv = (*q_down - *q_prev).norm();
-      scale = std::sqrt(0.5 * (dv * dv + *g * *g));
-    } else if (g) {
-      scale = *g;
+    // One division per vector (exact for the power-of-two sub-pel scales).
+    const double inv_scale = 1.0 / (bv.motion_scale == 0 ? 1.0 : static_cast<double>(bv.motion_scale));
+    const double mx = bv.motion_x * inv_scale, my = bv.motion_y * inv_scale;
+    const double ref_x = bv.dst_x + mx, ref_y = bv.dst_y + my;
+    if (p.drop_leaving_blocks) {  // the reference block (w x h around ref) overhangs the frame by > tol
+      const double hw = bv.w * 0.5, hh = bv.h * 0.5;
+      if (ref_x - hw < -tol || ref_x + hw > width + tol || ref_y - hh < -tol || ref_y + hh > height + tol) continue;
     }
-    if (!(scale > 0.0) || !std::isfinite(scale)) continue;
     Point pt;
-    pt.cur = *q_cur;
-    pt.prev = *q_prev;
-    pt.prior_w = p.scale_weighting ? 1.0 / (scale * scale) : 1.0 / (0.004 * 0.004);
+    double scale2 = 0.0;
+    if (!floor_of(bv.dst_x, bv.dst_y, pt.cur, nullptr) || !floor_of(ref_x, ref_y, pt.prev, &scale2)) continue;
+    if (!(scale2 > 0.0) || !std::isfinite(scale2)) continue;
+    pt.prior_w = p.scale_weighting ? 1.0 / scale2 : 1.0 / (0.004 * 0.004);
     pt.w = pt.prior_w;
-    pt.sqrt_prior_w = std::sqrt(pt.prior_w);
     points_.push_back(pt);
-    if (p.search_range_px > 0.0) {
-      const Eigen::Vector2d m = bv.motion_px();
-      if (std::max(std::abs(m.x()), std::abs(m.y())) >= p.search_range_px - 1.0) ++at_limit;
-    }
+    motion_len_.push_back(mx * mx + my * my);
+    if (p.search_range_px > 0.0 && std::max(std::abs(mx), std::abs(my)) >= p.search_range_px - 1.0) ++at_limit;
   }
   const std::size_t n = points_.size();
   step.used = static_cast<int>(n);
+  if (n > 0) {
+    const auto mid = motion_len_.begin() + static_cast<std::ptrdiff_t>(n / 2);
+    std::nth_element(motion_len_.begin(), mid, motion_len_.end());
+    step.median_motion_px = std::sqrt(*mid);
+  }
   if (step.used < p.min_vectors) {
     step.status = PlanarStatus::kTooFewVectors;
     return step;
@@ -183,15 +235,17 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
     out = r;
     return true;
   };
-  auto residual_px = [](const Point& pt, const Rigid& r) {
-    return (pt.prev - r.apply(pt.cur)).norm() * pt.sqrt_prior_w;
+  // Squared pixel-equivalent residual (no square roots in the loops: the median of e^2 is
+  // the square of the median of |e|).
+  auto residual2_px = [](const Point& pt, const Rigid& r) {
+    return (pt.prev - r.apply(pt.cur)).squaredNorm() * pt.prior_w;
   };
   auto median_e = [this]() {
     scratch_.clear();
-    for (const Point& pt : points_) scratch_.push_back(pt.e);
+    for (const Point& pt : points_) scratch_.push_back(pt.e2);
     const auto mid = scratch_.begin() + static_cast<std::ptrdiff_t>(scratch_.size() / 2);
     std::nth_element(scratch_.begin(), mid, scratch_.end());
-    return *mid;
+    return std::sqrt(*mid);
   };
 
   // Degeneracy of the point set: spread of the current floor points.
@@ -215,10 +269,15 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
   }
   if (p.ransac_iterations > 0) {
     const double thr2 = p.ransac_threshold_px * p.ransac_threshold_px;
-    // Truncated quadratic (MSAC) cost; stops early once it exceeds `bound`.
+    // Truncated quadratic (MSAC) cost over an evenly spread subset of at most 64 points
+    // (the hypotheses only have to pick a start inside the inliers' basin; the IRLS then
+    // uses every point); stops early once it exceeds `bound`.
+    const std::size_t stride = std::max<std::size_t>(1, n / 64);
+    const std::size_t scored = (n + stride - 1) / stride;
     auto cost = [&](const Rigid& r, double bound) {
       double c = 0.0;
-      for (const Point& pt : points_) {
+      for (std::size_t k = 0; k < n; k += stride) {
+        const Point& pt = points_[k];
         c += std::min((pt.prev - r.apply(pt.cur)).squaredNorm() * pt.prior_w, thr2);
         if (c >= bound) break;
       }
@@ -230,7 +289,19 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
       state = state * 1664525u + 1013904223u;
       return static_cast<std::size_t>((state >> 8) % static_cast<std::uint32_t>(m));
     };
-    for (int it = 0; it < p.ransac_iterations; ++it) {
+    // Adaptive stop: the truncated cost bounds the outliers (each adds thr^2), so the inlier
+    // share is at least eps = 1 - cost / (n thr^2); log(1e-3) / log(1 - eps^2) samples then
+    // find an all-inlier pair with probability 0.999 (eps 0.9: 6 samples, 0.6: 16). Clean
+    // fields stop after a few samples; the budget (ransac_iterations) stays the cap.
+    auto needed = [&](double c) {
+      const double eps = std::clamp(1.0 - c / (static_cast<double>(scored) * thr2), 0.0, 1.0);
+      if (eps >= 1.0) return 1;
+      const double k = std::log(1e-3) / std::log1p(-eps * eps);
+      return std::isfinite(k) ? static_cast<int>(std::min(std::ceil(k), static_cast<double>(p.ransac_iterations)))
+                              : p.ransac_iterations;
+    };
+    int budget = needed(best);
+    for (int it = 0; it < budget; ++it) {
       const std::size_t i = next(n);
       const std::size_t j = next(n);
       if (i == j) continue;
@@ -244,49 +315,103 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
       if (c < best) {
         best = c;
         model = r;
+        budget = std::min(budget, needed(best));
       }
     }
   }
 
-  // 3. IRLS, Cauchy loss on the pixel-equivalent residual, sigma from the median |e|.
-  double sigma = p.min_sigma_px;
-  for (int it = 0; it < p.irls_iterations; ++it) {
-    for (Point& pt : points_) pt.e = residual_px(pt, model);
-    sigma = std::max(p.min_sigma_px, median_e() * kMedianToSigma2d);
-    const double cs = p.cauchy_c * sigma;
-    for (Point& pt : points_) {
-      const double u = pt.e / cs;
-      pt.w = pt.prior_w / (1.0 + u * u);
+  // 3. IRLS, Cauchy loss on the pixel-equivalent residual, sigma from the median |e|; each
+  // iteration re-weights and takes one Gauss-Newton step on (tx, ty, yaw). With the
+  // nonholonomic prior (nonholonomic_sigma_m > 0) the objective also holds
+  // (sigma_px / nonholonomic_sigma_m)^2 * c^2, c = ty - tx * tan(yaw / 2): a robot that drives
+  // a constant (v, w) arc over the frame moves its rotation centre along the chord at half the
+  // turn. Without it, a yaw and a lateral shift move the floor ~1 m ahead almost alike (the
+  // depth range of the view is 0.9-1.5 m), and noisy fields trade one for the other.
+  const bool prior = p.nonholonomic_sigma_m > 0.0;
+  auto constraint = [](const Rigid& r, Eigen::Vector3d* jac) {
+    const double h = 0.5 * r.yaw;
+    const double tn = std::tan(h);
+    if (jac != nullptr) {
+      const double ch = std::cos(h);
+      *jac = Eigen::Vector3d(-tn, 1.0, -0.5 * r.t.x() / (ch * ch));
     }
-    Rigid next_model;
-    if (!procrustes(next_model)) {
+    return r.t.y() - r.t.x() * tn;
+  };
+  double sigma = p.min_sigma_px;
+  Eigen::Matrix3d H;
+  Eigen::Vector3d g;
+  // The scale follows the fit for the first kScaleIterations steps, then stays fixed so
+  // that the weighted problem has a fixed point and the iteration stops (measured on the
+  // tuning bench: with the scale re-estimated every step, 39 of 77 brick frames ran all
+  // 20 steps; frozen after 3, the end results moved by < 0.01 % and most frames stop in 4-6).
+  constexpr int kScaleIterations = 2;
+  // One pass: Cauchy weights at `r` and the normal equations of the weighted problem there.
+  auto weighted_normal_equations = [&](const Rigid& r, double cs, double lambda) {
+    double sw = 0.0, hxz = 0.0, hyz = 0.0, hzz = 0.0, gx = 0.0, gy = 0.0, gz = 0.0;
+    const double inv_cs2 = 1.0 / (cs * cs);
+    for (Point& pt : points_) {
+      const double rqx = r.c * pt.cur.x() - r.s * pt.cur.y();
+      const double rqy = r.s * pt.cur.x() + r.c * pt.cur.y();
+      const double ex = pt.prev.x() - rqx - r.t.x();
+      const double ey = pt.prev.y() - rqy - r.t.y();
+      const double w = pt.prior_w / (1.0 + (ex * ex + ey * ey) * pt.prior_w * inv_cs2);
+      pt.w = w;
+      // J = -[1 0 -rqy; 0 1 rqx]; accumulate J^T W J and J^T W e.
+      sw += w;
+      hxz -= w * rqy;
+      hyz += w * rqx;
+      hzz += w * (rqx * rqx + rqy * rqy);
+      gx -= w * ex;
+      gy -= w * ey;
+      gz += w * (rqy * ex - rqx * ey);
+    }
+    H << sw, 0.0, hxz, 0.0, sw, hyz, hxz, hyz, hzz;
+    g << gx, gy, gz;
+    if (lambda > 0.0) {
+      Eigen::Vector3d jc;
+      const double c = constraint(r, &jc);
+      H.noalias() += lambda * jc * jc.transpose();
+      g.noalias() += lambda * c * jc;
+    }
+  };
+  for (int it = 0; it < p.irls_iterations; ++it) {
+    if (it < kScaleIterations) {
+      for (Point& pt : points_) pt.e2 = residual2_px(pt, model);
+      sigma = std::max(p.min_sigma_px, median_e() * kMedianToSigma2d);
+    }
+    const double lambda = prior ? (sigma * sigma) / (p.nonholonomic_sigma_m * p.nonholonomic_sigma_m) : 0.0;
+    weighted_normal_equations(model, p.cauchy_c * sigma, lambda);
+    const Eigen::Vector3d delta = H.ldlt().solve(-g);
+    if (!delta.allFinite()) {
       step.status = PlanarStatus::kDegenerate;
       return step;
     }
-    const double dyaw = std::abs(next_model.yaw - model.yaw);
-    const double dt = (next_model.t - model.t).norm();
-    model = next_model;
+    model = make_rigid(model.yaw + delta.z(), model.t + delta.head<2>());
     step.iterations = it + 1;
-    if (dyaw < 1e-10 && dt < 1e-10) break;  // 1e-10 m / rad: far below any tolerance
+    if (it >= kScaleIterations && std::abs(delta.z()) < 1e-6 && delta.head<2>().norm() < 1e-6) break;  // 1 um, 1 urad
   }
-  for (Point& pt : points_) pt.e = residual_px(pt, model);
+  for (Point& pt : points_) pt.e2 = residual2_px(pt, model);
   sigma = std::max(p.min_sigma_px, median_e() * kMedianToSigma2d);
 
   // 4. Covariance: sigma^2 (J^T W J)^-1, residual r = q_prev - (R q_cur + t) in m, weights in
   // 1/m^2 (prior) times the Cauchy weight, so sigma is in pixel-equivalent units.
-  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+  H.setZero();
   const double cs = p.cauchy_c * sigma;
   int inliers = 0;
   for (const Point& pt : points_) {
-    const double u = pt.e / cs;
-    const double w = pt.prior_w / (1.0 + u * u);
+    const double w = pt.prior_w / (1.0 + pt.e2 / (cs * cs));
     // dr/d(tx, ty, yaw) = -[I | perp(R q)], perp(x, y) = (-y, x).
     const double rx = model.c * pt.cur.x() - model.s * pt.cur.y();
     const double ry = model.s * pt.cur.x() + model.c * pt.cur.y();
     const Eigen::Vector3d jx(1.0, 0.0, -ry);
     const Eigen::Vector3d jy(0.0, 1.0, rx);
     H.noalias() += w * (jx * jx.transpose() + jy * jy.transpose());
-    if (pt.e < p.inlier_sigma * sigma) ++inliers;
+    if (pt.e2 < p.inlier_sigma * p.inlier_sigma * sigma * sigma) ++inliers;
+  }
+  if (prior) {
+    Eigen::Vector3d jc;
+    (void)constraint(model, &jc);
+    H.noalias() += (sigma * sigma) / (p.nonholonomic_sigma_m * p.nonholonomic_sigma_m) * jc * jc.transpose();
   }
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
   eig.computeDirect(H);

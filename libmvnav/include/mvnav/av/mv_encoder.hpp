@@ -31,6 +31,9 @@ struct EncoderOptions {
   std::string output_path{};
   /// Encoder threads (slice threads for libx264; 1 = single-threaded).
   int threads = 1;
+  /// Extra encoder AVOptions, "key=value:key=value" (e.g. "dia_size=2:cmp=sad"); applied
+  /// after, and so overriding, the settings above. Unknown keys are an error when opening.
+  std::string codec_options{};
 
   /// Throws ConfigError naming the field when a value is out of range.
   void validate() const;

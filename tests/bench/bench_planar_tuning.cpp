@@ -1,0 +1,390 @@
+// bench_planar_tuning: the numbers behind the planar estimator's choices (planar.hpp).
+//
+//   build/tests/bench/mvnav_bench_planar_tuning record DIR [RUNS]   (render + encode, ~2-3 min)
+//   build/tests/bench/mvnav_bench_planar_tuning eval DIR [VARIANT ...]
+//
+// `record` renders the odometry bench's four floors (bench_odometry.cpp: brick, carpet, tile
+// with glare, corridor; noise 1.5 grey levels; 320x240, 10 fps, mpeg4 quarter-pel) for a set
+// of short runs (forward/backward 100 cm at 5, 15, 50 cm/s; left/right 90 deg at 7 deg/s; an
+// arc of 100 cm at 20 cm/s on a 1 m radius) and stores each run's motion fields as an mv log
+// plus its true end pose. `eval` replays every stored run through PlanarOdometry once per
+// variant (a named PlanarParams change, see variants()) and prints the mean absolute error
+// per case: % of the distance, % of the angle, or end-point error in % of the path (arcs).
+// Replaying logs takes seconds, so estimator choices can be compared on identical fields.
+#include "mvnav/av/ffmpeg_log.hpp"
+#include "mvnav/av/image_io.hpp"
+#include "mvnav/av/mv_encoder.hpp"
+#include "mvnav/av/mv_source.hpp"
+#include "mvnav/camera.hpp"
+#include "mvnav/geometry.hpp"
+#include "mvnav/mv_log.hpp"
+#include "mvnav/planar.hpp"
+#include "mvnav/pose2.hpp"
+#include "mvnav/sim/procedural.hpp"
+#include "mvnav/sim/simulator.hpp"
+#include "mvnav/sim/surface.hpp"
+#include "mvnav/sim/trajectory.hpp"
+#include "mvnav/vodometry.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <numbers>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#ifndef MVNAV_SOURCE_DIR
+#define MVNAV_SOURCE_DIR "."
+#endif
+
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+struct Case {
+  std::string surface;
+  std::string kind;  // fw, bw, left, right, arc
+  int level = 0;     // cm/s or deg
+  int run = 0;
+  [[nodiscard]] std::string name() const { return fmt::format("{}_{}_{}_{}", surface, kind, level, run); }
+  [[nodiscard]] std::string group() const { return fmt::format("{:<8} {:<5} {:>3}", surface, kind, level); }
+};
+
+std::vector<Case> all_cases(int runs) {
+  std::vector<Case> out;
+  for (const char* s : {"brick", "carpet", "tile", "corridor"}) {
+    for (int r = 0; r < runs; ++r) {
+      for (int v : {5, 15, 50}) {
+        out.push_back({s, "fw", v, r});
+        out.push_back({s, "bw", v, r});
+      }
+      out.push_back({s, "left", 90, r});
+      out.push_back({s, "right", 90, r});
+      out.push_back({s, "arc", 20, r});
+    }
+  }
+  return out;
+}
+
+std::shared_ptr<const mvnav::sim::Surface> surface_of(const std::string& name, mvnav::sim::SensorParams& sensor) {
+  using namespace mvnav::sim;
+  sensor.noise_sigma_levels = 1.5;
+  if (name == "brick")
+    return make_image_surface(mvnav::av::read_image_gray(std::string(MVNAV_SOURCE_DIR) + "/examples/data/brick.png"),
+                              0.002);
+  if (name == "carpet") return make_procedural_surface(SurfaceKind::kCarpet, 101);
+  if (name == "tile") {
+    GlareSpot g;
+    g.u_px = 230.0;
+    g.v_px = 140.0;
+    g.radius_px = 22.0;
+    g.strength_levels = 40.0;
+    sensor.glare = g;
+    return make_procedural_surface(SurfaceKind::kTiles, 102);
+  }
+  return make_procedural_surface(SurfaceKind::kGlossy, 103);
+}
+
+struct RecordOptions {
+  std::string surfaces = "brick,carpet,tile,corridor";
+  int quality = 0;
+  std::string codec_options;
+  int interval = 1;  ///< encode every k-th camera frame
+  std::string only;  ///< only cases whose kind_level is listed ("fw_5,bw_5"), empty = all
+};
+
+void record_one(const Case& c, const std::string& dir, const RecordOptions& ro) {
+  using namespace mvnav;
+  sim::SimParams sp;
+  auto base = surface_of(c.surface, sp.sensor);
+  std::mt19937_64 rng(std::hash<std::string>{}(c.name()));
+  std::uniform_real_distribution<double> pos(0.0, 4.0), ang(-std::numbers::pi, std::numbers::pi);
+  auto surface = sim::make_moved_surface(base, pos(rng), pos(rng), ang(rng));
+  sim::Segment seg;
+  const double v = c.level / 100.0;
+  if (c.kind == "fw") seg = {v, 0.0, 1.0 / v};
+  if (c.kind == "bw") seg = {-v, 0.0, 1.0 / v};
+  if (c.kind == "left") seg = {0.0, 7.0 * kDeg, c.level / 7.0};
+  if (c.kind == "right") seg = {0.0, -7.0 * kDeg, c.level / 7.0};
+  if (c.kind == "arc") seg = {v, v / 1.0, 1.0 / v};
+  sp.frame_rate_hz = 10.0;
+  sp.seed = std::hash<std::string>{}(c.name()) & 0xffffff;
+  sim::Simulator simulator(sp, sim::Trajectory({seg}, 0.5, 0.5), surface);
+  av::EncoderOptions eo;
+  eo.width_px = sp.scene.camera.width_px;
+  eo.height_px = sp.scene.camera.height_px;
+  eo.frame_rate_hz = sp.frame_rate_hz;
+  eo.quality = ro.quality;
+  eo.codec_options = ro.codec_options;
+  av::MvEncoder enc(eo);
+  std::ofstream log(dir + "/" + c.name() + ".mvlog");
+  MvLogWriter writer(log);
+  GrayImage img;
+  for (std::int64_t f = 0; f < simulator.frame_count(); f += ro.interval) {
+    simulator.render(f, img);
+    writer.write(enc.encode(img.view()));
+  }
+  enc.finish();
+  const Pose2 start = simulator.truth(0).pose;
+  const std::int64_t last = (simulator.frame_count() - 1) / ro.interval * ro.interval;
+  const Pose2 end = compose(start.inverse(), simulator.truth(last).pose);
+  std::ofstream truth(dir + "/" + c.name() + ".truth");
+  truth << fmt::format("{:.9f} {:.9f} {:.9f}\n", end.x_m, end.y_m, end.yaw_rad);
+}
+
+struct Variant {
+  std::string name;
+  std::function<void(mvnav::PlanarParams&)> apply;
+};
+
+std::vector<Variant> variants() {
+  using P = mvnav::PlanarParams;
+  return {
+      {"default", [](P&) {}},
+      {"free3dof", [](P& p) { p.nonholonomic_sigma_m = 0.0; }},
+      {"nomsac", [](P& p) { p.ransac_iterations = 0; }},
+      {"irls1", [](P& p) { p.irls_iterations = 1; }},
+      {"msac16", [](P& p) { p.ransac_iterations = 16; }},
+      {"tol0", [](P& p) { p.leaving_tolerance_px = 0.0; }},
+      {"tol0nh.1c1.5", [](P& p) { p.leaving_tolerance_px = 0.0; p.cauchy_c = 1.5; p.nonholonomic_sigma_m = 0.0001; }},
+      {"nh0.1mm", [](P& p) { p.nonholonomic_sigma_m = 0.0001; }},
+      {"nh2mm", [](P& p) { p.nonholonomic_sigma_m = 0.002; }},
+      {"noscalew", [](P& p) { p.scale_weighting = false; }},
+      {"cauchy1", [](P& p) { p.cauchy_c = 1.0; }},
+      {"c1.5", [](P& p) { p.cauchy_c = 1.5; }},
+      {"c0.7", [](P& p) { p.cauchy_c = 0.7; }},
+      {"nh.1c1", [](P& p) { p.cauchy_c = 1.0; p.nonholonomic_sigma_m = 0.0001; }},
+      {"nh.1c1.5", [](P& p) { p.cauchy_c = 1.5; p.nonholonomic_sigma_m = 0.0001; }},
+      {"nh.2c1", [](P& p) { p.cauchy_c = 1.0; p.nonholonomic_sigma_m = 0.0002; }},
+      {"c1top.3", [](P& p) { p.cauchy_c = 1.0; p.eval_top_fraction = 0.3; }},
+      {"c1top.5", [](P& p) { p.cauchy_c = 1.0; p.eval_top_fraction = 0.5; }},
+      {"c1noscw", [](P& p) { p.cauchy_c = 1.0; p.scale_weighting = false; }},
+      {"top0.5", [](P& p) { p.eval_top_fraction = 0.5; }},
+      {"top0.3", [](P& p) { p.eval_top_fraction = 0.3; }},
+      {"keepleave", [](P& p) { p.drop_leaving_blocks = false; }},
+  };
+}
+
+double error_pct(const Case& c, const mvnav::PlanarOdometry& po, const double truth[3]) {
+  if (c.kind == "fw" || c.kind == "bw") return (po.distance_m() - truth[0]) / truth[0] * 100.0;
+  if (c.kind == "left" || c.kind == "right") return (po.turn_rad() - truth[2]) / truth[2] * 100.0;
+  return std::hypot(po.pose().x_m - truth[0], po.pose().y_m - truth[1]) / 1.0 * 100.0;  // path 1 m
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace mvnav;
+  if (argc < 3) {
+    fmt::print(stderr, "usage: {} record DIR [RUNS [SURFACES [QUALITY [CODEC_OPTIONS]]]] | eval DIR [VARIANT ...]\n", argv[0]);
+    return 2;
+  }
+  const std::string mode = argv[1], dir = argv[2];
+  av::set_ffmpeg_log_quiet(true);
+  if (mode == "record") {
+    const int runs = argc > 3 ? std::atoi(argv[3]) : 2;
+    RecordOptions ro;
+    if (argc > 4) ro.surfaces = argv[4];
+    if (argc > 5) ro.quality = std::atoi(argv[5]);
+    if (argc > 6) ro.codec_options = argv[6];
+    if (argc > 7) ro.interval = std::atoi(argv[7]);
+    if (argc > 8) ro.only = argv[8];
+    std::filesystem::create_directories(dir);
+    std::vector<Case> cases;
+    for (const Case& c : all_cases(runs))
+      if (("," + ro.surfaces + ",").find("," + c.surface + ",") != std::string::npos &&
+          (ro.only.empty() || ("," + ro.only + ",").find(fmt::format(",{}_{},", c.kind, c.level)) != std::string::npos))
+        cases.push_back(c);
+    std::atomic<std::size_t> next{0};
+    auto work = [&] {
+      for (std::size_t k; (k = next++) < cases.size();) record_one(cases[k], dir, ro);
+    };
+    std::thread t1(work), t2(work);
+    t1.join();
+    t2.join();
+    fmt::print("recorded {} runs in {}\n", cases.size(), dir);
+    return 0;
+  }
+  std::vector<Variant> vs = variants();
+  if (mode == "cost") {  // cost FILE [REPEATS]: decode vs estimator, us/frame, medians of REPEATS paired rounds
+    const std::string file = dir;
+    const int repeats = argc > 3 ? std::atoi(argv[3]) : 7;
+    std::vector<double> dec_us, planar_us, thesis_us;
+    std::vector<MotionField> fields;
+    std::size_t vectors = 0;
+    for (int r = 0; r < repeats; ++r) {
+      fields.clear();
+      auto src = av::MvSource::open(file);
+      MotionField f;
+      const auto t0 = std::chrono::steady_clock::now();
+      while (src.next(f)) fields.push_back(f);
+      const auto t1 = std::chrono::steady_clock::now();
+      const double n = static_cast<double>(fields.size());
+      dec_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count() / n);
+      const LookupTable lut(CameraSetup{.width_px = src.width_px(), .height_px = src.height_px()});
+      PlanarParams pp;
+      for (const auto& v : variants())
+        if (argc > 4 && v.name == argv[4]) v.apply(pp);
+      PlanarEstimator est(pp);
+      double sink = 0.0;
+      const auto t2 = std::chrono::steady_clock::now();
+      for (const auto& fl : fields) sink += est.estimate(fl, lut).forward_m;
+      const auto t3 = std::chrono::steady_clock::now();
+      planar_us.push_back(std::chrono::duration<double, std::micro>(t3 - t2).count() / n);
+      VOdometryEstimator vo(lut.setup());
+      const auto t4 = std::chrono::steady_clock::now();
+      for (const auto& fl : fields) sink += vo.estimate(fl).forward_m;
+      const auto t5 = std::chrono::steady_clock::now();
+      thesis_us.push_back(std::chrono::duration<double, std::micro>(t5 - t4).count() / n);
+      vectors = 0;
+      for (const auto& fl : fields) vectors += fl.size();
+      if (sink == 12345.678) fmt::print("-");
+    }
+    auto median = [](std::vector<double> v) {
+      std::sort(v.begin(), v.end());
+      return v[v.size() / 2];
+    };
+    const double d = median(dec_us), pl = median(planar_us), th = median(thesis_us);
+    fmt::print("{}: {} frames, {:.0f} vectors/frame; medians of {} rounds, us/frame:\n", file, fields.size(),
+               static_cast<double>(vectors) / static_cast<double>(fields.size()), repeats);
+    fmt::print("  decode + export (MvSource, 1 thread) {:8.1f}\n  planar estimate                     {:8.1f}  ({:.1f} % of decode)\n"
+               "  thesis estimate                     {:8.1f}  ({:.1f} % of decode)\n",
+               d, pl, 100.0 * pl / d, th, 100.0 * th / d);
+    return 0;
+  }
+  if (mode == "diag") {  // diag DIR CASE FWD_MM YAW_DEG: vector errors against the true per-frame motion
+    const std::string name = argv[3];
+    const double fwd = std::atof(argv[4]) / 1000.0, yaw = std::atof(argv[5]) * kDeg;
+    const CameraSetup setup{};
+    const CameraModel cam(setup);
+    // Constant arc over a frame: the chord at half the turn.
+    const Eigen::Vector2d t(fwd * std::cos(yaw / 2), fwd * std::sin(yaw / 2));
+    const double c = std::cos(yaw), sn = std::sin(yaw);
+    std::ifstream in(dir + "/" + name + ".mvlog");
+    MvLogReader reader(in, name);
+    MotionField field;
+    std::vector<double> errs;
+    int zero = 0, total = 0, within = 0;
+    std::map<int, std::pair<int, double>> by_row;  // row -> (count, sum signed error along truth)
+    while (reader.next(field)) {
+      if (field.frame_index() < 7 || field.frame_index() > 11) continue;
+      for (const BlockVector& bv : field.vectors()) {
+        if (bv.direction() != RefDirection::kPast || bv.dst_y < 96) continue;
+        const auto qc = cam.floor_point_robot(bv.center_px());
+        if (!qc) continue;
+        const Eigen::Vector2d qp(c * qc->x() - sn * qc->y() + t.x(), sn * qc->x() + c * qc->y() + t.y());
+        const auto ref = cam.project_robot(Eigen::Vector3d(qp.x(), qp.y(), 0.0));
+        if (!ref) continue;
+        const Eigen::Vector2d pred = *ref - bv.center_px();
+        const Eigen::Vector2d m = bv.motion_px();
+        const double e = (m - pred).norm();
+        ++total;
+        if (m.norm() == 0.0) ++zero;
+        if (e < 0.3) ++within;
+        errs.push_back(e);
+        auto& r = by_row[bv.dst_y];
+        r.first++;
+        r.second += (m - pred).dot(pred.normalized());
+        if (field.frame_index() == 8)
+          fmt::print("  u {:3} v {:3} pred ({:6.2f},{:6.2f}) got ({:6.2f},{:6.2f}) err {:5.2f}\n", bv.dst_x, bv.dst_y,
+                     pred.x(), pred.y(), m.x(), m.y(), e);
+      }
+    }
+    std::sort(errs.begin(), errs.end());
+    fmt::print("vectors {} zero {} within 0.3 px {} | err p25 {:.2f} p50 {:.2f} p75 {:.2f} p90 {:.2f}\n", total, zero,
+               within, errs[errs.size() / 4], errs[errs.size() / 2], errs[errs.size() * 3 / 4],
+               errs[errs.size() * 9 / 10]);
+    for (const auto& [row, v] : by_row) fmt::print("  row v {:3}: n {:3} mean error along the motion {:+.3f} px\n", row, v.first, v.second / v.first);
+    return 0;
+  }
+  if (mode == "trace") {  // trace DIR CASE [VARIANT]: per-frame steps of one run
+    const std::string name = argc > 3 ? argv[3] : "";
+    PlanarParams p;
+    for (const auto& v : vs)
+      if (argc > 4 && v.name == argv[4]) v.apply(p);
+    PlanarOdometry po(CameraSetup{}, p);
+    std::ifstream in(dir + "/" + name + ".mvlog");
+    MvLogReader reader(in, name);
+    MotionField field;
+    fmt::print("frame status used inl sigma_px fwd_mm lat_mm yaw_deg med_px iter\n");
+    while (reader.next(field)) {
+      const PlanarStep& s = po.update(field);
+      fmt::print("{:4} {:<14} {:4} {:4} {:6.3f} {:8.3f} {:8.3f} {:8.4f} {:6.2f} {:3}\n", field.frame_index(),
+                 to_string(s.status), s.used, s.inliers, s.sigma_px, s.forward_m * 1000, s.lateral_m * 1000,
+                 s.yaw_rad / kDeg, s.median_motion_px, s.iterations);
+    }
+    return 0;
+  }
+  if (argc > 3) {
+    std::vector<Variant> pick;
+    for (int i = 3; i < argc; ++i)
+      for (const auto& v : vs)
+        if (v.name == argv[i]) pick.push_back(v);
+    vs = pick;
+  }
+  std::vector<Case> cases;
+  for (int r = 0; r < 100; ++r) {
+    bool any = false;
+    for (const Case& c : all_cases(r + 1))
+      if (c.run == r && std::filesystem::exists(dir + "/" + c.name() + ".mvlog")) {
+        cases.push_back(c);
+        any = true;
+      }
+    if (!any) break;
+  }
+  // group -> variant -> errors
+  std::map<std::string, std::vector<std::vector<double>>> table;
+  std::vector<std::string> order;
+  for (const Case& c : cases) {
+    double truth[3];
+    std::ifstream tf(dir + "/" + c.name() + ".truth");
+    tf >> truth[0] >> truth[1] >> truth[2];
+    auto& row = table[c.group()];
+    if (row.empty()) {
+      row.resize(vs.size());
+      order.push_back(c.group());
+    }
+    for (std::size_t vi = 0; vi < vs.size(); ++vi) {
+      PlanarParams p;
+      vs[vi].apply(p);
+      PlanarOdometry po(CameraSetup{}, p);
+      std::ifstream in(dir + "/" + c.name() + ".mvlog");
+      MvLogReader reader(in, c.name());
+      MotionField field;
+      while (reader.next(field)) (void)po.update(field);
+      row[vi].push_back(error_pct(c, po, truth));
+    }
+  }
+  fmt::print("{:<18}", "case (MAE %)");
+  for (const auto& v : vs) fmt::print(" {:>9}", v.name);
+  fmt::print("\n");
+  std::vector<double> worst(vs.size(), 0.0), sum(vs.size(), 0.0);
+  for (const auto& g : order) {
+    fmt::print("{:<18}", g);
+    for (std::size_t vi = 0; vi < vs.size(); ++vi) {
+      double mae = 0.0;
+      for (double e : table[g][vi]) mae += std::abs(e);
+      mae /= static_cast<double>(table[g][vi].size());
+      worst[vi] = std::max(worst[vi], mae);
+      sum[vi] += mae;
+      fmt::print(" {:>9.3f}", mae);
+    }
+    fmt::print("\n");
+  }
+  fmt::print("{:<18}", "worst");
+  for (double w : worst) fmt::print(" {:>9.3f}", w);
+  fmt::print("\n{:<18}", "mean");
+  for (double s : sum) fmt::print(" {:>9.3f}", s / static_cast<double>(order.size()));
+  fmt::print("\n");
+  return 0;
+}
