@@ -60,6 +60,8 @@ mvnav::av::Progress FieldInput::progress() const {
   return {frames_, std::nullopt};
 }
 
+std::string FieldInput::codec_name() const { return video_ ? video_->codec_name() : std::string{}; }
+
 std::string FieldInput::description() const {
   if (video_) return fmt::format("{} video", video_->codec_name());
   return "motion-vector log";

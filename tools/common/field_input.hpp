@@ -26,6 +26,8 @@ class FieldInput {
   /// True when the input is a video (it has pictures), false for a motion-vector log.
   [[nodiscard]] bool is_video() const noexcept { return video_.has_value(); }
   [[nodiscard]] mvnav::av::Progress progress() const;
+  /// FFmpeg's codec name of a video ("mpeg4", "h264", ...); empty for a motion-vector log.
+  [[nodiscard]] std::string codec_name() const;
   /// "mpeg4 video" or "motion-vector log".
   [[nodiscard]] std::string description() const;
   [[nodiscard]] int width_px() const noexcept { return width_px_; }

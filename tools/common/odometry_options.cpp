@@ -1,5 +1,11 @@
 #include "odometry_options.hpp"
 
+#include "mvnav/error.hpp"
+
+#include <fmt/format.h>
+
+#include <charconv>
+
 namespace mvnav::tools {
 
 VOdometryParams OdometryFlags::to_params() const {
@@ -9,6 +15,41 @@ VOdometryParams OdometryFlags::to_params() const {
   p.row_weighting = row_weighting == "displacement" ? RowWeighting::kDisplacement : RowWeighting::kEqual;
   p.validate();
   return p;
+}
+
+int ReferenceIntervalFlags::fixed_interval() const {
+  if (reference_interval == "auto") return 1;
+  int n = 0;
+  const char* b = reference_interval.data();
+  const char* e = b + reference_interval.size();
+  const auto [ptr, ec] = std::from_chars(b, e, n);
+  if (ec != std::errc{} || ptr != e || n < 1 || n > 100000)
+    throw ConfigError(fmt::format("--reference-interval {}: expected 'auto' or a whole number of frames 1..100000",
+                                  reference_interval));
+  return n;
+}
+
+void add_reference_interval_flags(CLI::App& app, ReferenceIntervalFlags& f) {
+  const char* group = "Reference interval and search range";
+  app.add_option("--reference-interval", f.reference_interval,
+                 "camera frames between the pictures the encoder compares: 1 = every frame (the input's own "
+                 "vectors), N = every N-th frame, auto = chosen per step from the measured motion (a slow robot "
+                 "gets longer steps: quarter-pel rounding shrinks relative to them). Other than 1, the input's "
+                 "pictures are decoded and re-encoded with mpeg4 (quarter-pel); the CSV then has one row per "
+                 "encoded frame")
+      ->group(group)->capture_default_str();
+  app.add_option("--max-interval", f.max_interval, "longest interval of --reference-interval auto, frames")
+      ->check(CLI::Range(1, 100000))->group(group)->capture_default_str();
+  app.add_option("--me-range-px", f.me_range_px,
+                 "motion search range of the re-encoder, px (0 = codec default; > 0 re-encodes even at interval 1). "
+                 "With --reference-interval auto the range is doubled (up to 64) when steps at interval 1 exceed "
+                 "half of it")
+      ->check(CLI::Range(0, 64))->group(group)->capture_default_str();
+  app.add_option("--search-range-px", f.search_range_px,
+                 "the input's encoder search range (an absolute limit on a vector), px, for the warning when more "
+                 "than 20 % of the steps approach it (0 = by codec: h263 16; FFmpeg's mpeg4/mpeg1/2 search is "
+                 "limited only by the frame and f_code, libx264's merange is around the predictor: no limit)")
+      ->check(CLI::Range(0.0, 1024.0))->group(group)->capture_default_str();
 }
 
 void add_odometry_flags(CLI::App& app, OdometryFlags& f) {

@@ -4,12 +4,14 @@
 #include "field_input.hpp"
 #include "odometry_options.hpp"
 #include "pictures.hpp"
+#include "reencode.hpp"
 #include "trajectory_writer.hpp"
 
 #include "mvnav/av/ffmpeg_log.hpp"
 #include "mvnav/error.hpp"
 #include "mvnav/mv_log.hpp"
 #include "mvnav/planar.hpp"
+#include "mvnav/reference_interval.hpp"
 #include "mvnav/version.hpp"
 #include "mvnav/vodometry.hpp"
 
@@ -18,7 +20,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <optional>
+#include <string>
+#include <utility>
 
 namespace {
 
@@ -32,6 +37,7 @@ struct Options {
   std::optional<double> calibrate_angle_deg;
   mvnav::tools::CameraFlags camera;
   mvnav::tools::OdometryFlags odometry;
+  mvnav::tools::ReferenceIntervalFlags interval;
   mvnav::tools::PictureFlags pictures;
 };
 
@@ -66,7 +72,18 @@ void print_calibration(const Options& opt, const mvnav::VOdometry& vo) {
 int run(const Options& opt) {
   const mvnav::VOdometryParams params = opt.odometry.to_params();
   (void)opt.camera.to_setup(320, 240);  // flag errors before any output is written
+  const bool reencode = opt.interval.reencodes();
+  const int fixed_interval = opt.interval.fixed_interval();  // flag errors before any output
+  mvnav::ReferenceIntervalParams interval_params{.max_interval = opt.interval.max_interval};
+  if (opt.interval.automatic()) interval_params.validate();
   mvnav::tools::FieldInput input(opt.input, opt.threads);
+  if (reencode && !input.is_video())
+    throw mvnav::ConfigError(fmt::format("{} needs a video input: '{}' is a motion-vector log (it has no pictures "
+                                         "to re-encode)",
+                                         opt.interval.reference_interval != "1"
+                                             ? "--reference-interval " + opt.interval.reference_interval
+                                             : std::string("--me-range-px"),
+                                         opt.input));
   mvnav::tools::Pictures pictures(opt.pictures, opt.input, input.is_video());
   mvnav::GrayImage luma;
   mvnav::StepDebug debug;
@@ -83,13 +100,38 @@ int run(const Options& opt) {
   if (params.eval_top_fraction != mvnav::VOdometryParams{}.eval_top_fraction)
     planar_params.eval_top_fraction = params.eval_top_fraction;
   planar_params.drop_leaving_blocks = params.drop_leaving_blocks;
+  // The search range of the vectors analysed: the input's (flag, else by codec) for a file;
+  // the re-encoder's when it is fixed; unknown (no at-limit check) when auto may raise it.
+  double file_range_px = 0.0;
+  if (!reencode)
+    file_range_px = opt.interval.search_range_px > 0 ? opt.interval.search_range_px
+                                                     : mvnav::tools::known_search_range_px(input.codec_name());
+  else if (!opt.interval.automatic())
+    file_range_px = opt.interval.me_range_px;
+  planar_params.search_range_px = file_range_px;
   planar_params.validate();
+  mvnav::tools::SearchLimitMonitor limit_monitor(file_range_px);
   std::optional<mvnav::PlanarOdometry> po;
+  std::optional<mvnav::tools::Reencoder> reencoder;
+  if (reencode) {
+    mvnav::tools::ReencoderOptions ro;
+    ro.automatic = opt.interval.automatic();
+    ro.fixed_interval = fixed_interval;
+    ro.controller = interval_params;
+    ro.me_range_px = opt.interval.me_range_px;
+    ro.eval_top_fraction = planar ? planar_params.eval_top_fraction : params.eval_top_fraction;
+    ro.width_px = input.width_px() & ~1;
+    ro.height_px = input.height_px() & ~1;
+    ro.frame_rate_hz = input.frame_rate_hz();
+    reencoder.emplace(ro);
+  }
   mvnav::tools::ProgressLine progress(mvnav::tools::stderr_is_terminal());
-  mvnav::MotionField field;
   const auto t0 = std::chrono::steady_clock::now();
   std::int64_t frames = 0;
-  while (input.next(field, pictures.wants_frames() ? &luma : nullptr)) {
+
+  // Analyses one field (the input's, or a re-encoded one with `picture` its luma); returns the
+  // median |motion| of the step for the reference-interval controller (NaN = unknown).
+  auto analyse = [&](const mvnav::MotionField& field, const mvnav::GrayImage& picture) -> double {
     ++frames;
     if (!vo) {
       vo.emplace(opt.camera.to_setup(field.width_px(), field.height_px()), params);
@@ -101,28 +143,83 @@ int run(const Options& opt) {
                                            vo->estimator().lut().setup().height_px));
     }
     if (mv_writer) mv_writer->write(field);
+    const bool intra = field.type() == mvnav::PictureType::kI;
+    double median = std::numeric_limits<double>::quiet_NaN();
     if (planar) {
       if (!po) po.emplace(vo->estimator().lut().setup(), planar_params);
       const mvnav::PlanarStep& st = po->update(field);
       writer.write(field, {mvnav::to_string(st.dominant), st.inliers, st.forward_m, st.yaw_rad, po->distance_m(),
                            po->turn_rad(), po->pose()});
       if (opt.pictures.any())
-        pictures.add({&field, &luma, nullptr,
+        pictures.add({&field, &picture, nullptr,
                       mvnav::tools::overlay_text(field, mvnav::StepStatus::kOk, st.dominant, st.inliers, st.forward_m,
                                                  st.yaw_rad, po->distance_m(), po->turn_rad(), po->pose())},
                      vo->estimator().lut().setup(), planar_params.eval_top_fraction, input.frame_rate_hz());
+      double raw_median = median;
+      if (st.status == mvnav::PlanarStatus::kNoVectors) raw_median = median = 0.0;  // all blocks skipped: still
+      else if (st.status != mvnav::PlanarStatus::kIntraFrame && st.used > 0) raw_median = st.median_motion_px;
+      // The interval follows the fitted step's image motion (~0 for a still robot even where
+      // noise makes random quarter-pel vectors); the search-range check the raw vectors.
+      if (std::isfinite(st.model_motion_px)) median = st.model_motion_px;
+      if (!intra && st.status != mvnav::PlanarStatus::kIntraFrame)
+        limit_monitor.add(raw_median, st.status == mvnav::PlanarStatus::kAtSearchLimit ||
+                                      mvnav::search_limit_share(field, file_range_px, planar_params.eval_top_fraction) >
+                                          planar_params.at_limit_share);
     } else {
       const mvnav::OdometryStep& step = vo->update(field, pictures.wants_frames() ? &debug : nullptr);
       writer.write(field, {mvnav::to_string(step.motion), step.valid_blocks, step.forward_m, step.yaw_rad,
                            vo->distance_m(), vo->turn_rad(), vo->pose()});
       if (opt.pictures.any())
-        pictures.add({&field, &luma, &debug.classification,
+        pictures.add({&field, &picture, &debug.classification,
                       mvnav::tools::overlay_text(field, step.status, step.motion, step.valid_blocks, step.forward_m,
                                                  step.yaw_rad, vo->distance_m(), vo->turn_rad(), vo->pose())},
                      vo->estimator().lut().setup(), params.eval_top_fraction, input.frame_rate_hz());
+      if (!intra) {
+        median = mvnav::median_motion_px(field);
+        if (std::isnan(median) && field.type() == mvnav::PictureType::kP) median = 0.0;  // all skipped: still
+        limit_monitor.add(median, mvnav::search_limit_share(field, file_range_px, params.eval_top_fraction) >
+                                      planar_params.at_limit_share);
+      }
     }
-    const auto p = input.progress();
-    progress.update(p.frames_done, p.frames_total ? *p.frames_total : -1);
+    return median;
+  };
+
+  if (!reencode) {
+    mvnav::MotionField field;
+    while (input.next(field, pictures.wants_frames() ? &luma : nullptr)) {
+      (void)analyse(field, luma);
+      const auto p = input.progress();
+      progress.update(p.frames_done, p.frames_total ? *p.frames_total : -1);
+    }
+  } else {
+    // One camera frame of look-ahead, so that the last one is always encoded (no motion at
+    // the end is lost to a long interval).
+    mvnav::MotionField field;
+    mvnav::MotionField next_field;
+    mvnav::MotionField encoded;
+    mvnav::GrayImage next_luma;
+    bool have = input.next(field, &luma);
+    std::int64_t index = 0;
+    while (have) {
+      const double time_s = field.time_s();
+      have = input.next(next_field, &next_luma);
+      if (reencoder->due(index, !have)) {
+        if (luma.width_px != (input.width_px() & ~1) || luma.height_px != (input.height_px() & ~1)) {
+          // Odd sizes: crop to the even size the encoder takes.
+          mvnav::GrayImage cropped(input.width_px() & ~1, input.height_px() & ~1);
+          for (int y = 0; y < cropped.height_px; ++y)
+            for (int x = 0; x < cropped.width_px; ++x) cropped.at(x, y) = luma.at(x, y);
+          luma = std::move(cropped);
+        }
+        reencoder->encode(index, time_s, luma, encoded);
+        reencoder->feedback(analyse(encoded, luma), encoded);
+      }
+      std::swap(field, next_field);
+      std::swap(luma, next_luma);
+      ++index;
+      const auto p = input.progress();
+      progress.update(p.frames_done, p.frames_total ? *p.frames_total : -1);
+    }
   }
   progress.finish();
   if (!vo) throw mvnav::FormatError(fmt::format("'{}' holds no frames", opt.input));
@@ -133,12 +230,24 @@ int run(const Options& opt) {
   const mvnav::Pose2 pose = po ? po->pose() : vo->pose();
   const double distance_m = po ? po->distance_m() : vo->distance_m();
   const double turn_rad = po ? po->turn_rad() : vo->turn_rad();
+  std::string interval_text;
+  if (reencoder) {
+    interval_text = fmt::format(", re-encoded with mpeg4 ({} of {} camera frames), mean reference interval {:.2f} "
+                                "frames ({})",
+                                reencoder->frames_encoded(), input.progress().frames_done, reencoder->mean_interval(),
+                                opt.interval.automatic() ? "auto" : "fixed");
+    if (reencoder->me_range_px() > 0)
+      interval_text += fmt::format(", search range {} px (raised {} times)", reencoder->me_range_px(),
+                                   reencoder->range_raises());
+  }
   fmt::print(stderr,
              "{}: {} frames ({} {}x{}), distance {:.2f} cm, angle {:.2f} deg, end pose x {:.2f} cm y {:.2f} cm "
-             "yaw {:.2f} deg, {:.0f} frames/s\n",
+             "yaw {:.2f} deg, {:.0f} frames/s{}\n",
              opt.input, frames, input.description(), input.width_px(), input.height_px(), distance_m * 100,
              mvnav::rad_to_deg(turn_rad), pose.x_m * 100, pose.y_m * 100, mvnav::rad_to_deg(pose.yaw_rad),
-             secs > 0 ? static_cast<double>(frames) / secs : 0.0);
+             secs > 0 ? static_cast<double>(frames) / secs : 0.0, interval_text);
+  const std::string warning = limit_monitor.warning(opt.input);
+  if (!warning.empty()) fmt::print(stderr, "mvnav-odom: {}\n", warning);
   if (planar && (opt.calibrate_distance_cm || opt.calibrate_angle_deg))
     throw mvnav::ConfigError("--calibrate-* applies to --method thesis (the planar method takes no biases)");
   print_calibration(opt, *vo);
@@ -176,6 +285,7 @@ int main(int argc, char** argv) {
                  "true turn of this run, degrees (counter-clockwise +): print the turn bias that makes it exact");
   mvnav::tools::add_camera_flags(app, opt.camera);
   mvnav::tools::add_odometry_flags(app, opt.odometry);
+  mvnav::tools::add_reference_interval_flags(app, opt.interval);
   mvnav::tools::add_picture_flags(app, opt.pictures);
   return mvnav::tools::run_tool(app, argc, argv, [&] {
     if (opt.output == "-" && opt.dump_mvs == "-")

@@ -3,6 +3,7 @@
 #include "handles.hpp"
 #include "mvnav/av/mv_source.hpp"
 #include "mvnav/av/v4l2_controls.hpp"
+#include "mvnav/reference_interval.hpp"
 
 extern "C" {
 #include <libavutil/motion_vector.h>
@@ -114,6 +115,10 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
   std::optional<std::int64_t> frames_total;
   std::string stream_desc;
   std::optional<MvEncoder> encoder;
+  std::string encoder_name;                // kept: the encoder may be re-opened on the reader thread
+  std::atomic<int> me_range{0};            // the encoder's current search range, px
+  std::atomic<std::int64_t> range_raises{0};
+  bool reopen_pending = false;             // reader thread: re-open before the next frame
   SwsPtr sws;
   FramePtr frame = make_frame();
   FramePtr yuv = make_frame();
@@ -288,6 +293,8 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
       eo.height_px = height & ~1;
       eo.frame_rate_hz = frame_rate_hz;
       encoder.emplace(eo);
+      encoder_name = encoder->encoder_name();
+      me_range.store(eo.me_range_px);
       yuv->format = AV_PIX_FMT_YUV420P;
       yuv->width = eo.width_px;
       yuv->height = eo.height_px;
@@ -448,9 +455,17 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
                                    f->height, width, height));
     if (reencode) {
       const ImageView view = to_yuv420(f);
+      if (reopen_pending) {
+        EncoderOptions eo = encoder->options();
+        eo.me_range_px = me_range.load();
+        encoder.reset();
+        encoder.emplace(eo);
+        reopen_pending = false;
+      }
       encoder->encode(view, out.field);
       out.field.set_frame_index(index);
       out.field.set_time_s(t);
+      check_search_range(out.field);
       if (options.copy_luma) copy_plane(view.data[0], view.stride[0], view.width_px, view.height_px, out.luma);
     } else {
       out.field.reset(index, t, picture_type(f->pict_type), f->width, f->height);
@@ -465,6 +480,22 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
     out.ready = LiveClock::now();
     captured.store(index + 1);
     queue.push(out);
+  }
+
+  /// Doubles the raw-frame encoder's search range (re-opened before the next frame) when
+  /// `field` is near it (LiveOptions::raise_search_range).
+  void check_search_range(const MotionField& field) {
+    constexpr int kMaxRangePx = 64;
+    const int range = me_range.load();
+    if (!options.raise_search_range || range <= 0 || range >= kMaxRangePx || !options.encoder.output_path.empty() ||
+        field.type() != PictureType::kP)
+      return;
+    const double median = median_motion_px(field);
+    if ((std::isfinite(median) && median > 0.5 * range) || search_limit_share(field, range, 0.4) > 0.2) {
+      me_range.store(std::min(2 * range, kMaxRangePx));
+      range_raises.fetch_add(1);
+      reopen_pending = true;
+    }
   }
 
   ImageView to_yuv420(const AVFrame* f) {
@@ -555,7 +586,7 @@ const std::string& LiveSource::input() const noexcept { return impl_->input; }
 std::string LiveSource::description() const {
   const Impl& s = *impl_;
   return fmt::format("{}{}: {}, {}", s.camera ? "v4l2 " : "", s.label, s.stream_desc,
-                     s.reencode ? fmt::format("re-encoded with {}", s.encoder->encoder_name())
+                     s.reencode ? fmt::format("re-encoded with {}", s.encoder_name)
                                 : std::string("vectors decoded directly"));
 }
 const std::vector<std::string>& LiveSource::control_report() const noexcept { return impl_->controls; }
@@ -565,7 +596,8 @@ int LiveSource::width_px() const noexcept { return impl_->reencode ? impl_->widt
 int LiveSource::height_px() const noexcept { return impl_->reencode ? impl_->height & ~1 : impl_->height; }
 double LiveSource::frame_rate_hz() const noexcept { return impl_->frame_rate_hz; }
 LiveStats LiveSource::stats() const {
-  return {impl_->captured.load(), impl_->delivered, impl_->queue.dropped()};
+  return {impl_->captured.load(), impl_->delivered, impl_->queue.dropped(), impl_->reencode ? impl_->me_range.load() : 0,
+          impl_->range_raises.load()};
 }
 
 }  // namespace mvnav::av

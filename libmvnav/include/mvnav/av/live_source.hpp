@@ -137,6 +137,13 @@ struct LiveOptions {
   /// Encoder for raw frames: codec, quality, GOP, search range, output file, threads.
   /// Its size and frame rate are taken from the input (sizes cropped to even).
   EncoderOptions encoder{};
+  /// Raw-frame path with a set search range (encoder.me_range_px > 0) and no output file:
+  /// when a field's median |motion| exceeds half the range, or more than 20 % of its
+  /// evaluated area (rows below 0.4 H) is near it (mvnav::search_limit_share), the encoder is
+  /// re-opened with double the range (at most 64 px) before the next frame, which is then
+  /// an I-frame (odometry repeats the previous step over it). Counted in LiveStats. With an
+  /// output file the range stays (the file must stay one stream).
+  bool raise_search_range = true;
   /// Decoder threads (slice threads only).
   int decoder_threads = 1;
   /// End normally after this many frames (0 = no limit).
@@ -181,6 +188,10 @@ struct LiveStats {
   std::int64_t frames_captured = 0;   ///< frames turned into fields by the reader
   std::int64_t frames_delivered = 0;  ///< fields handed to the consumer
   std::int64_t frames_dropped = 0;    ///< fields dropped because the consumer was behind
+  /// The raw-frame encoder's current search range, px (0 = codec default or no re-encode).
+  int me_range_px = 0;
+  /// Times the encoder was re-opened with a doubled range (LiveOptions::raise_search_range).
+  std::int64_t search_range_raises = 0;
 };
 
 /// Camera / URL / file -> motion fields, newest first. Not copyable or movable (owns a
