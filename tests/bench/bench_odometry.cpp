@@ -277,6 +277,7 @@ struct RunResult {
   std::int64_t moving_frames = 0;  ///< encoded frames over which the truth moved
   int max_interval = 1;            ///< longest reference interval used, camera frames
   std::vector<mvnav::Pose2> ref;   ///< arcs: truth relative to the start, per encoded frame
+  std::vector<mvnav::Pose2> planar_ref;  ///< arcs: the same at the planar method's frames
   std::array<FilterResult, 2> filters;
   PlanarResult planar;
   /// Mean reference interval, camera frames per encoded step.
@@ -319,7 +320,13 @@ double measured_of(Kind kind, const mvnav::VOdometry& odo) {
   return is_translation(kind) ? odo.distance_m() : odo.turn_rad();
 }
 
-/// The run's path: still kStillS, one segment, still kStillS.
+/// --accel-mm-s2: translation acceleration and braking of the runs, m/s^2 (0 = instant).
+double g_accel_m_s2 = 0.3;
+/// --planar-interval: "auto" (the planar method picks its reference interval with
+/// ReferenceIntervalController, on its own encoder) or fixed 1 (the thesis' fields).
+bool g_planar_adaptive = true;
+
+/// The run's path at constant speed (before the ramps of segments_of()).
 mvnav::sim::Segment segment_of(const Job& job) {
   switch (job.kind) {
     case Kind::kForward:
@@ -345,6 +352,29 @@ mvnav::sim::Segment segment_of(const Job& job) {
   return {};
 }
 
+/// The run's segments: segment_of() with the speed ramped up from rest and down to rest at
+/// g_accel_m_s2 (a Pioneer 2AT's default TransAccel is 300 mm/s^2) in 50 ms steps, the radius
+/// of an arc and the total distance kept. Rotations in place start at once (7 deg/s).
+std::vector<mvnav::sim::Segment> segments_of(const Job& job) {
+  const mvnav::sim::Segment c = segment_of(job);
+  const double v = std::abs(c.v_m_s);
+  if (g_accel_m_s2 <= 0.0 || v == 0.0) return {c};
+  const double dist = v * c.duration_s;
+  constexpr double kStepS = 0.05;
+  std::vector<mvnav::sim::Segment> up;
+  double d_up = 0.0;
+  for (int k = 0;; ++k) {
+    const double vk = g_accel_m_s2 * (k + 0.5) * kStepS;
+    if (vk >= v || 2.0 * (d_up + vk * kStepS) > dist) break;
+    up.push_back({std::copysign(vk, c.v_m_s), c.w_rad_s * vk / v, kStepS});
+    d_up += vk * kStepS;
+  }
+  std::vector<mvnav::sim::Segment> out = up;
+  out.push_back({c.v_m_s, c.w_rad_s, (dist - 2.0 * d_up) / v});
+  out.insert(out.end(), up.rbegin(), up.rend());
+  return out;
+}
+
 RunResult run_one(const Job& job, const SurfaceSpec& surf, const Biases& cal, const Methods& methods) {
   using namespace mvnav;
   RunResult result;
@@ -359,7 +389,7 @@ RunResult run_one(const Job& job, const SurfaceSpec& surf, const Biases& cal, co
   sp.sensor = surf.sensor;
   sp.frame_rate_hz = fps;
   sp.seed = job.seed;
-  sim::Simulator simulator(sp, sim::Trajectory({segment_of(job)}, kStillS, kStillS), surface);
+  sim::Simulator simulator(sp, sim::Trajectory(segments_of(job), kStillS, kStillS), surface);
 
   av::EncoderOptions eo;
   eo.codec = "mpeg4";
@@ -375,27 +405,59 @@ RunResult run_one(const Job& job, const SurfaceSpec& surf, const Biases& cal, co
     if (job.live_calibrated)
       for (const auto f : kFilters) live.emplace_back(setup, make_params(f, cal));
   }
-  // The planar estimator also drives the reference interval of the slow runs.
+  // The planar estimator drives the reference interval of the slow runs (both methods then
+  // see those fields); elsewhere, with --planar-interval auto, it picks its own interval on a
+  // second encoder while the thesis method gets every frame.
   const bool adaptive = is_slow(job.kind) && !job.interval1;
+  const bool own_planar = methods.planar && g_planar_adaptive && !is_slow(job.kind);
   std::optional<PlanarOdometry> planar;
   if (methods.planar || adaptive) planar.emplace(setup);
+  std::optional<av::MvEncoder> planar_encoder;
+  if (own_planar) planar_encoder.emplace(eo);
   ReferenceIntervalController controller;
   const bool arc = is_arc(job.kind);
 
   const std::int64_t n = simulator.frame_count();
   GrayImage image;
   const Pose2 start = simulator.truth(0).pose;
-  Pose2 prev = start;
-  std::int64_t last_encoded = 0;
+  Pose2 prev = start, prev_planar = start;
+  std::int64_t last_encoded = 0, last_planar = 0;
   for (std::int64_t frame = 0; frame < n; ++frame) {
-    const int interval = adaptive ? controller.interval() : 1;
-    if (frame != 0 && frame != n - 1 && frame - last_encoded < interval) continue;
-    if (frame != 0) result.max_interval = std::max(result.max_interval, static_cast<int>(frame - last_encoded));
-    last_encoded = frame;
-    ++result.encoded;
+    const bool edge = frame == 0 || frame == n - 1;
+    // With its own encoder, planar sees frame 0, the last frame and every interval()-th.
+    const bool planar_due = own_planar && (edge || frame - last_planar >= controller.interval());
+    const bool main_due = adaptive ? (edge || frame - last_encoded >= controller.interval()) : !own_planar || methods.thesis;
+    if (!main_due && !planar_due) continue;
     simulator.render(frame, image);
-    const MotionField& field = encoder.encode(image.view());
     const Pose2 now = simulator.truth(frame).pose;
+    if (planar_due) {
+      const MotionField& pf = planar_encoder->encode(image.view());
+      if (frame != 0) result.max_interval = std::max(result.max_interval, static_cast<int>(frame - last_planar));
+      last_planar = frame;
+      ++result.encoded;
+      const MotionClass truth_motion = frame == 0 ? MotionClass::kStop : true_motion(prev_planar, now);
+      const PlanarStep& ps = planar->update(pf);
+      if (arc) {
+        result.planar.poses.push_back(planar->pose());
+        result.planar_ref.push_back(compose(start.inverse(), now));
+      }
+      if (frame != 0 && ps.status != PlanarStatus::kOk) ++result.planar.not_ok_frames;
+      if (truth_motion != MotionClass::kStop) {
+        if (ps.dominant == MotionClass::kStop)
+          ++result.planar.stop_moving_frames;
+        else if (ps.dominant != truth_motion)
+          ++result.planar.wrong_class_frames;
+      }
+      (void)controller.update(ps.status == PlanarStatus::kIntraFrame ? std::numeric_limits<double>::quiet_NaN()
+                                                                      : ps.model_motion_px);
+      prev_planar = now;
+    }
+    if (!main_due) continue;
+    if (adaptive && frame != 0)
+      result.max_interval = std::max(result.max_interval, static_cast<int>(frame - last_encoded));
+    last_encoded = frame;
+    if (!own_planar) ++result.encoded;
+    const MotionField& field = encoder.encode(image.view());
     const MotionClass truth_motion = frame == 0 ? MotionClass::kStop : true_motion(prev, now);
     prev = now;
     if (truth_motion != MotionClass::kStop) ++result.moving_frames;
@@ -413,9 +475,12 @@ RunResult run_one(const Job& job, const SurfaceSpec& surf, const Biases& cal, co
       }
       if (!live.empty()) (void)live[i].update(field);
     }
-    if (planar) {
+    if (planar && !own_planar) {
       const PlanarStep& ps = planar->update(field);
-      if (arc) result.planar.poses.push_back(planar->pose());
+      if (arc) {
+        result.planar.poses.push_back(planar->pose());
+        result.planar_ref.push_back(compose(start.inverse(), now));
+      }
       if (frame != 0 && ps.status != PlanarStatus::kOk) ++result.planar.not_ok_frames;
       if (truth_motion != MotionClass::kStop) {
         if (ps.dominant == MotionClass::kStop)
@@ -427,12 +492,13 @@ RunResult run_one(const Job& job, const SurfaceSpec& surf, const Biases& cal, co
       // without usable vectors (median 0) means "too small to see" and lengthens it.
       if (adaptive)
         (void)controller.update(ps.status == PlanarStatus::kIntraFrame ? std::numeric_limits<double>::quiet_NaN()
-                                                                        : ps.median_motion_px);
+                                                                        : ps.model_motion_px);
     }
   }
   encoder.finish();
   const Pose2 end = simulator.truth(n - 1).pose;
-  result.truth = arc ? path_length_m(result.ref) : is_translation(job.kind) ? end.x_m : end.yaw_rad;
+  result.truth = arc ? path_length_m(result.ref.empty() ? result.planar_ref : result.ref)
+                     : is_translation(job.kind) ? end.x_m : end.yaw_rad;
   result.frames = n;
   for (std::size_t i = 0; i < uncal.size(); ++i) {
     result.filters[i].measured_uncal = measured_of(job.kind, uncal[i]);
@@ -504,7 +570,7 @@ void print_usage(const char* argv0) {
       "          [--methods thesis,planar] [--speeds LIST] [--kinds LIST] [--calibrate-on SURFACE] [--seed S]\n"
       "          [--out-csv FILE] [--svg-dir DIR] [--layout surface|thesis|both]\n"
       "          [--brick-texel-mm X] [--noise X] [--glare X] [--row-weighting equal|displacement]\n"
-      "          [--leaving-tolerance-px X]\n"
+      "          [--leaving-tolerance-px X] [--accel-mm-s2 A] [--planar-interval auto|1]\n"
       "The thesis' odometry experiment (Tables 7.1-7.4) in simulation, the planar method side by side,\n"
       "plus arcs and slow (1 cm/s at 30 fps) runs; see the source header.\n"
       "  --runs N          runs per cell (speed/angle and direction; default 10; --quick: 2)\n"
@@ -513,6 +579,10 @@ void print_usage(const char* argv0) {
       "  --threads T       worker threads (default 2)\n"
       "  --methods LIST    thesis, planar or both (default thesis,planar); planar is uncalibrated\n"
       "  --speeds LIST     translation and arc speeds, cm/s (default 5,10,...,50)\n"
+      "  --accel-mm-s2 A   translations and arcs ramp up from rest and down to rest at A mm/s^2\n"
+      "                    (default 300, a Pioneer 2AT's TransAccel; 0 = start and stop at once)\n"
+      "  --planar-interval auto|1  planar picks its reference interval (default auto, on its own\n"
+      "                    encoder; the thesis method gets every frame) or uses every frame\n"
       "  --kinds LIST      cells to run: translation, rotation, arcs, slow (default all four; the\n"
       "                    thesis biases come from the calibration surface's translation and rotation runs)\n"
       "  --calibrate-on S  surface the thesis biases are calibrated on (default brick)\n"
@@ -596,6 +666,13 @@ std::optional<Options> parse_args(int argc, char** argv) {
       }
       if (o.speeds.empty()) throw std::invalid_argument("--speeds: empty list (expected cm/s values, e.g. 5,10,50)");
       std::sort(o.speeds.begin(), o.speeds.end());
+    } else if (a == "--accel-mm-s2") {
+      g_accel_m_s2 = to_double(value(i, a), a, 0.0, 100000.0) / 1000.0;
+    } else if (a == "--planar-interval") {
+      const std::string v = value(i, a);
+      if (v == "auto") g_planar_adaptive = true;
+      else if (v == "1") g_planar_adaptive = false;
+      else throw std::invalid_argument("--planar-interval: expected auto or 1");
     } else if (a == "--kinds") {
       const auto list = split_commas(value(i, a));
       if (list.empty()) throw std::invalid_argument("--kinds: empty list (expected translation, rotation, arcs, slow)");
@@ -861,9 +938,10 @@ int main(int argc, char** argv) {
       continue;
     }
     const Kind kind = jobs[i].kind;
-    auto set = [&](std::size_t col, double value, const std::vector<mvnav::Pose2>& poses) {
+    auto set = [&](std::size_t col, double value, const std::vector<mvnav::Pose2>& poses,
+                   const std::vector<mvnav::Pose2>& ref) {
       if (is_arc(kind)) {
-        const auto e = mvnav::end_point_error(poses, r.ref);
+        const auto e = mvnav::end_point_error(poses, ref);
         measured[i][col] = e.translation_m;
         error[i][col] = e.translation_pct;
       } else {
@@ -874,17 +952,17 @@ int main(int argc, char** argv) {
     if (methods.thesis) {
       for (std::size_t f = 0; f < 2; ++f) {
         const FilterResult& fr = r.filters[f];
-        set(col_of(f, 0), fr.measured_uncal, fr.poses);
+        set(col_of(f, 0), fr.measured_uncal, fr.poses, r.ref);
         const Replayed rep = replay(kind, fr.steps, kFilters[f], cal);
         double cal_value = rep.measured;
         if (std::isfinite(fr.measured_cal_live)) {
           max_replay_diff = std::max(max_replay_diff, std::abs(rep.measured - fr.measured_cal_live));
           cal_value = fr.measured_cal_live;
         }
-        set(col_of(f, 1), cal_value, rep.poses);
+        set(col_of(f, 1), cal_value, rep.poses, r.ref);
       }
     }
-    if (methods.planar) set(kPlanarCol, r.planar.measured, r.planar.poses);
+    if (methods.planar) set(kPlanarCol, r.planar.measured, r.planar.poses, r.planar_ref);
   }
 
   // CSV.

@@ -171,6 +171,8 @@ std::vector<Variant> variants() {
       {"c1noscw", [](P& p) { p.cauchy_c = 1.0; p.scale_weighting = false; }},
       {"top0.5", [](P& p) { p.eval_top_fraction = 0.5; }},
       {"top0.3", [](P& p) { p.eval_top_fraction = 0.3; }},
+      {"top0.6", [](P& p) { p.eval_top_fraction = 0.6; }},
+      {"top0.7", [](P& p) { p.eval_top_fraction = 0.7; }},
       {"keepleave", [](P& p) { p.drop_leaving_blocks = false; }},
   };
 }

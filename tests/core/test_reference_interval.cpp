@@ -44,7 +44,9 @@ bool reachable(const ReferenceIntervalParams& p, double s_px) {
 
 TEST_CASE("reference interval: a robot at any speed converges into the band and stays", "[core][refint]") {
   for (const int max_interval : {256, 60}) {
-    const ReferenceIntervalParams p{.min_motion_px = 2.0, .max_motion_px = 8.0, .max_interval = max_interval};
+    // The geometry of the policy alone: no "still" rule (still_motion_px 0).
+    const ReferenceIntervalParams p{
+        .min_motion_px = 2.0, .max_motion_px = 8.0, .max_interval = max_interval, .still_motion_px = 0.0};
     const double target = std::sqrt(p.min_motion_px * p.max_motion_px);
     int worst_updates = 0;
     for (const double s : speeds()) {
@@ -86,20 +88,28 @@ TEST_CASE("reference interval: a robot at any speed converges into the band and 
   }
 }
 
-TEST_CASE("reference interval: a still robot grows the interval geometrically to the cap", "[core][refint]") {
+TEST_CASE("reference interval: a still robot grows the interval only to still_max_interval", "[core][refint]") {
   const ReferenceIntervalParams p{.max_interval = 100};
+  REQUIRE(p.still_max_interval == 4);
   ReferenceIntervalController c(p);
-  int prev = c.interval();
-  REQUIRE(prev == 1);
-  for (int i = 0; i < 20; ++i) {
-    const int k = c.update(0.0);
-    CHECK(k == std::min(4 * prev, p.max_interval));
-    prev = k;
-  }
-  CHECK(c.interval() == p.max_interval);
+  REQUIRE(c.interval() == 1);
+  CHECK(c.update(0.0) == 4);
+  for (int i = 0; i < 20; ++i) CHECK(c.update(0.0) == p.still_max_interval);
   // Subnormal and tiny medians behave like zero.
-  c.update(std::numeric_limits<double>::denorm_min());
-  CHECK(c.interval() == p.max_interval);
+  CHECK(c.update(std::numeric_limits<double>::denorm_min()) == p.still_max_interval);
+  CHECK(c.update(0.1) == p.still_max_interval);
+  // Visible but small motion grows on (x4 per step) to the cap ...
+  CHECK(c.update(0.25) == 16);
+  CHECK(c.update(1.0) == 64);
+  CHECK(c.update(1.5) == 100);
+  // ... and a robot that stops at a long interval comes back to still_max_interval at once.
+  CHECK(c.update(0.0) == p.still_max_interval);
+  // A slow robot (0.08 px per camera frame: zero vectors at k = 1) still reaches the band.
+  ReferenceIntervalController slow(p);
+  for (int i = 0; i < 8; ++i) (void)slow.update(std::round(0.08 * slow.interval() * 4.0) / 4.0);  // quarter-pel
+  const double m = 0.08 * slow.interval();
+  CHECK(m >= p.min_motion_px);
+  CHECK(m <= p.max_motion_px);
 }
 
 TEST_CASE("reference interval: a sudden speed-up returns to every frame within 3 updates", "[core][refint]") {
@@ -111,7 +121,10 @@ TEST_CASE("reference interval: a sudden speed-up returns to every frame within 3
   for (const Case& cs : {Case{60, 0, 0}, Case{256, 0, 0}, Case{60, 16, 0}, Case{256, 16, 0}, Case{256, 16, 16},
                          Case{256, 12, 12}}) {
     CAPTURE(cs.max_interval, cs.encoder_range_px, cs.controller_range_px);
-    ReferenceIntervalController c({.max_interval = cs.max_interval, .search_range_px = cs.controller_range_px});
+    // The dynamics with the band of the first releases, [2, 8] px (a search range of 12 px
+    // fits below it: 0.75 x 12 > 8).
+    ReferenceIntervalController c(
+        {.min_motion_px = 2.0, .max_motion_px = 8.0, .max_interval = cs.max_interval, .search_range_px = cs.controller_range_px});
     for (int i = 0; i < 20; ++i) c.update(simulated_median(0.05, c.interval(), cs.encoder_range_px));
     const int slow = c.interval();
     const double slow_m = simulated_median(0.05, slow);
@@ -132,7 +145,9 @@ TEST_CASE("reference interval: noisy medians keep the step inside the band", "[c
   std::mt19937 rng(7);
   std::normal_distribution<double> noise(0.0, 0.1);
   const ReferenceIntervalParams p{.max_interval = 256};
-  for (const double s : {0.03, 0.1, 0.4, 1.5}) {
+  // (Below still_motion_px / still_max_interval = 1/32 px per frame a robot looks still: the
+  // interval then stays at still_max_interval, by design.)
+  for (const double s : {0.04, 0.1, 0.4, 1.5}) {
     ReferenceIntervalController c(p);
     for (int i = 0; i < 10; ++i) c.update(s * c.interval());
     for (int i = 0; i < 200; ++i) {
@@ -167,9 +182,9 @@ TEST_CASE("reference interval: invalid parameters name the field", "[core][refin
                     Contains("max_motion_px"));
   CHECK_THROWS_WITH(ReferenceIntervalController({.max_interval = 0}), Contains("max_interval"));
   CHECK_THROWS_WITH(ReferenceIntervalController({.search_range_px = -1.0}), Contains("search_range_px"));
-  CHECK_THROWS_WITH(ReferenceIntervalController({.search_range_px = 8.0}), Contains("search_range_px"));
+  CHECK_THROWS_WITH(ReferenceIntervalController({.search_range_px = 16.0}), Contains("search_range_px"));  // 0.75 x 16 = max 12
   CHECK_THROWS_AS(ReferenceIntervalParams{.max_interval = -3}.validate(), mvnav::ConfigError);
-  CHECK_NOTHROW(ReferenceIntervalController({.search_range_px = 16.0}));
+  CHECK_NOTHROW(ReferenceIntervalController({.search_range_px = 24.0}));
 }
 
 namespace {

@@ -28,6 +28,7 @@
 #include <Eigen/Core>
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace mvnav {
@@ -112,9 +113,14 @@ struct PlanarStep {
   int used = 0;             ///< usable vectors (past reference, in the area, on the floor)
   double sigma_px = 0.0;    ///< robust residual sigma, pixel-equivalent px
   int iterations = 0;       ///< IRLS steps taken
-  /// Median |motion| of the used vectors, px (the step's size on the image, for
-  /// ReferenceIntervalController); 0 when no vector was used.
+  /// Median |motion| of the used vectors, px; 0 when no vector was used.
   double median_motion_px = 0.0;
+  /// The step's size on the image as the fit sees it: RMS over the used vectors of the image
+  /// displacement the estimated motion predicts there (pixel-equivalent), px; NaN unless the
+  /// status carries an estimate. What ReferenceIntervalController is fed: unlike the raw
+  /// median it stays ~0 for a still robot on a noisy, low-contrast floor (where random
+  /// quarter-pel vectors give medians of 0.25 px).
+  double model_motion_px = std::numeric_limits<double>::quiet_NaN();
   MotionClass dominant = MotionClass::kStop;  ///< which of forward and yaw*lever dominates
 };
 

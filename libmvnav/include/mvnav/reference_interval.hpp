@@ -16,9 +16,18 @@
 ///  - search_range_px > 0 and m >= 0.75 * search_range_px: the vectors are near the encoder's
 ///    search range, so the real motion may be far larger than measured: k = 1 at once;
 ///  - m < min_motion_px: k' = round(k * target / max(m, 1e-9)), at least k + 1, at most 4 k,
-///    at most max_interval. A still robot (m = 0) grows k geometrically (x4 per step) to
-///    max_interval and stays there; no division by zero;
-///  - m > max_motion_px: k' = round(k * target / m), at least 1, at most k - 1 (when k > 1);
+///    at most max_interval; no division by zero. But a step without visible motion
+///    (m < still_motion_px: every vector rounded to zero) lengthens k only up to
+///    still_max_interval: a robot at rest gains nothing from a long interval, and the first
+///    step after it drives off must stay small enough to match (measured in the odometry
+///    bench: with a still robot allowed to reach 60 frames, runs that start from rest lost
+///    30-100 % of their distance at 30-50 cm/s; a 1 cm/s robot at 30 fps shows 0.25 px
+///    medians from k = 4 on and then grows on);
+///  - the decisions use the motion the next step is heading for: r = m / k px per camera
+///    frame, extrapolated one step when it grew (r' = 2 r - r_last, else r' = r; measured in
+///    the odometry bench: a robot accelerating at 300 mm/s^2 from rest at interval 4 moved
+///    2.4 cm, then 7.2 cm in the next 4 frames, beyond what the brick floor matches);
+///  - r' k > max_motion_px: k' = round(target / r'), at least 1, at most k - 1 (when k > 1);
 ///  - otherwise k is kept.
 /// For a robot moving s px per camera frame (m = s k) the step lands inside the band within a
 /// few updates (x4 per step while lengthening: 6 from 0.02 px/frame to 256 frames) and then
@@ -26,6 +35,8 @@
 /// s / 2 of target; a x4-capped one may land anywhere in the band. The band must be wide
 /// enough for an integer k to exist: max / min >= 2 suffices for s below min_motion_px.
 #include "mvnav/motion_field.hpp"
+
+#include <limits>
 
 namespace mvnav {
 
@@ -46,11 +57,16 @@ namespace mvnav {
 /// Parameters of ReferenceIntervalController. Use designated initialisers.
 struct ReferenceIntervalParams {
   /// Steps whose median |motion| is below this lengthen the interval, px (> 0).
-  double min_motion_px = 2.0;
+  double min_motion_px = 6.0;
   /// Steps whose median |motion| is above this shorten the interval, px (> min_motion_px).
-  double max_motion_px = 8.0;
+  double max_motion_px = 12.0;
   /// Longest interval, camera frames (>= 1; 1 = the controller never skips frames).
   int max_interval = 60;
+  /// Steps whose median |motion| is below this show no motion at all, px (>= 0, < min_motion_px).
+  double still_motion_px = 0.125;
+  /// Longest interval a step without visible motion can lead to, camera frames (>= 1; never
+  /// more than max_interval).
+  int still_max_interval = 4;
   /// The encoder's search range, px; 0 = unknown (>= 0; when > 0 it must exceed
   /// max_motion_px / 0.75). A median at or above 0.75 x this drops the interval to 1 at once:
   /// the vectors may be truncated, so the median underestimates the motion and a
@@ -73,11 +89,15 @@ class ReferenceIntervalController {
   /// negative = unknown, e.g. no vectors: the interval is kept). Returns the new interval.
   int update(double median_motion_px);
   /// Back to interval 1 (e.g. after an I-frame or a lost frame).
-  void reset() noexcept { interval_ = 1; }
+  void reset() noexcept {
+    interval_ = 1;
+    last_rate_ = std::numeric_limits<double>::quiet_NaN();
+  }
 
  private:
   ReferenceIntervalParams params_;
   int interval_ = 1;
+  double last_rate_ = std::numeric_limits<double>::quiet_NaN();  ///< last step's px per camera frame
 };
 
 }  // namespace mvnav

@@ -59,6 +59,15 @@ void EncoderOptions::validate() const {
   if (threads < 1 || threads > 64) throw ConfigError(fmt::format("encoder threads must be 1..64, got {}", threads));
 }
 
+/// Default qscale of the mpegvideo family. The motion search minimises SAD + lambda * (vector
+/// bits), lambda proportional to qscale, so a coarse quantiser pulls vectors towards their
+/// predictor on low-texture floors. Measured with tests/bench/bench_planar_tuning.cpp (planar
+/// odometry, 72 short runs on the four bench floors, MAE of the end result): qscale 4: tile
+/// 10-45 % (rotations 20 %), brick 0.6-6.9 %; qscale 2: tile 0.03-4.2 %, brick 0.1-3.8 %;
+/// qscale 2 with dia_size 2 and last_pred 2: tile 0.1-4.5 %, brick 0.4-1.9 %, mean 1.25 %
+/// (0.64 % with the planar defaults). The price is a bigger stream (mvnav-capture files).
+constexpr int kMotionQscale = 2;
+
 struct MvEncoder::Impl {
   EncoderOptions options;
   std::string encoder_name;
@@ -107,12 +116,17 @@ struct MvEncoder::Impl {
       if (encoder_name == "mpeg4") e->flags |= AV_CODEC_FLAG_QPEL;
       if (encoder_name == "mpeg2video") e->flags |= AV_CODEC_FLAG_LOW_DELAY;  // no reorder delay
       e->flags |= AV_CODEC_FLAG_QSCALE;
-      e->global_quality = FF_QP2LAMBDA * (options.quality == 0 ? 4 : options.quality);
+      e->global_quality = FF_QP2LAMBDA * (options.quality == 0 ? kMotionQscale : options.quality);
       e->mb_decision = FF_MB_DECISION_SIMPLE;
       av_dict_set(&opts, "sc_threshold", "1000000000", 0);
       av_dict_set(&opts, "mpv_flags", "+strict_gop", 0);
       // Sub-pel comparison on the full SAD: cleaner fields than the default.
       av_dict_set(&opts, "subq", "8", 0);
+      // A wider diamond and the last frame's vectors as extra predictors: fewer blocks stuck in
+      // a local minimum of low-texture floors (see kMotionQscale for the numbers).
+      av_dict_set(&opts, "dia_size", "2", 0);
+      av_dict_set(&opts, "last_pred", "2", 0);
+      av_dict_set(&opts, "mepre", "2", 0);
     } else {
       av_dict_set(&opts, "preset", "medium", 0);
       av_dict_set(&opts, "tune", "zerolatency", 0);

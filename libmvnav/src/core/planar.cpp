@@ -421,6 +421,11 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
     return step;
   }
   step.covariance = sigma * sigma * H.inverse();
+  {
+    double sum = 0.0;
+    for (const Point& pt : points_) sum += (model.apply(pt.cur) - pt.cur).squaredNorm() * pt.prior_w;
+    step.model_motion_px = std::sqrt(sum / static_cast<double>(n));
+  }
   step.forward_m = model.t.x();
   step.lateral_m = model.t.y();
   step.yaw_rad = model.yaw;

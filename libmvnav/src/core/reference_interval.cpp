@@ -63,6 +63,12 @@ void ReferenceIntervalParams::validate() const {
         min_motion_px, max_motion_px));
   if (max_interval < 1)
     throw ConfigError(fmt::format("reference interval: max_interval must be at least 1, got {}", max_interval));
+  if (!(still_motion_px >= 0.0) || !(still_motion_px < min_motion_px))
+    throw ConfigError(fmt::format("reference interval: still_motion_px must be in [0, min_motion_px = {}), got {}",
+                                  min_motion_px, still_motion_px));
+  if (still_max_interval < 1)
+    throw ConfigError(fmt::format("reference interval: still_max_interval must be at least 1, got {}",
+                                  still_max_interval));
   if (!(search_range_px >= 0.0) || !std::isfinite(search_range_px) ||
       (search_range_px > 0.0 && kNearLimitShare * search_range_px <= max_motion_px))
     throw ConfigError(fmt::format(
@@ -81,17 +87,28 @@ int ReferenceIntervalController::update(double median_motion_px) {
   const int k = interval_;
   if (params_.search_range_px > 0.0 && m >= kNearLimitShare * params_.search_range_px) {
     interval_ = 1;
+    last_rate_ = std::numeric_limits<double>::quiet_NaN();  // the median underestimates the motion
     return interval_;
   }
   const double target = std::sqrt(params_.min_motion_px * params_.max_motion_px);
   const double kd = static_cast<double>(k);
-  if (m < params_.min_motion_px) {
-    const double want = std::min(kd * target / std::max(m, kTinyMotionPx), kMaxGrowth * kd);
-    const double capped = std::min(std::round(want), static_cast<double>(params_.max_interval));
-    interval_ = std::clamp(static_cast<int>(capped), std::min(k + 1, params_.max_interval), params_.max_interval);
-  } else if (m > params_.max_motion_px) {
-    const double want = std::round(kd * target / m);
+  // Motion per camera frame, and where it is heading: a robot that speeds up moves more in
+  // the next interval than in this one. Linear extrapolation of the per-frame rate over one
+  // more step (never below the rate itself).
+  const double rate = m / kd;
+  const double predicted_rate = std::isfinite(last_rate_) && rate > last_rate_ ? 2.0 * rate - last_rate_ : rate;
+  last_rate_ = rate;
+  const double m_next = predicted_rate * kd;  // the next step at the same interval
+  if (m_next > params_.max_motion_px) {
+    const double want = std::round(target / predicted_rate);
     interval_ = std::clamp(static_cast<int>(std::max(want, 1.0)), 1, std::max(k - 1, 1));
+  } else if (m < params_.min_motion_px) {
+    const double want = std::min(kd * target / std::max(m_next, kTinyMotionPx), kMaxGrowth * kd);
+    const double capped = std::min(std::round(want), static_cast<double>(params_.max_interval));
+    if (m < params_.still_motion_px)  // no visible motion: at most still_max_interval (shrinks a longer one)
+      interval_ = std::min({static_cast<int>(kMaxGrowth) * k, params_.still_max_interval, params_.max_interval});
+    else
+      interval_ = std::clamp(static_cast<int>(capped), std::min(k + 1, params_.max_interval), params_.max_interval);
   }
   return interval_;
 }
