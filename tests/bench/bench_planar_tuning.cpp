@@ -153,6 +153,8 @@ std::vector<Variant> variants() {
       {"default", [](P&) {}},
       {"free3dof", [](P& p) { p.nonholonomic_sigma_m = 0.0; }},
       {"nomsac", [](P& p) { p.ransac_iterations = 0; }},
+      {"setuponly", [](P& p) { p.min_vectors = 100000; }},
+      {"irls1nomsac", [](P& p) { p.irls_iterations = 1; p.ransac_iterations = 0; }},
       {"irls1", [](P& p) { p.irls_iterations = 1; }},
       {"msac16", [](P& p) { p.ransac_iterations = 16; }},
       {"tol0", [](P& p) { p.leaving_tolerance_px = 0.0; }},

@@ -250,11 +250,11 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
 
   // Degeneracy of the point set: spread of the current floor points.
   {
-    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-    for (const Point& pt : points_) mean += pt.cur;
-    mean /= static_cast<double>(n);
+    // One pass: the largest squared distance from the first point (all within 1 micron of it
+    // means all within 2 microns of each other).
+    const Eigen::Vector2d first = points_.front().cur;
     double spread = 0.0;
-    for (const Point& pt : points_) spread = std::max(spread, (pt.cur - mean).squaredNorm());
+    for (const Point& pt : points_) spread = std::max(spread, (pt.cur - first).squaredNorm());
     if (spread < 1e-12) {  // all within 1 micron: no rotation information
       step.status = PlanarStatus::kDegenerate;
       return step;
@@ -308,12 +308,13 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
       const Eigen::Vector2d a = points_[j].cur - points_[i].cur;
       const Eigen::Vector2d b = points_[j].prev - points_[i].prev;
       if (a.squaredNorm() < 1e-4) continue;  // closer than 1 cm: a poor angle
-      const double yaw = std::atan2(a.x() * b.y() - a.y() * b.x(), a.x() * b.x() + a.y() * b.y());
-      Rigid r = make_rigid(yaw, Eigen::Vector2d::Zero());
+      const double cr = a.x() * b.y() - a.y() * b.x(), dt = a.x() * b.x() + a.y() * b.y();
+      Rigid r = make_rigid(std::atan2(cr, dt), Eigen::Vector2d::Zero());
       r.t = 0.5 * (points_[i].prev + points_[j].prev) - r.apply(0.5 * (points_[i].cur + points_[j].cur));
       const double c = cost(r, best);
       if (c < best) {
         best = c;
+        r.yaw = std::atan2(r.s, r.c);
         model = r;
         budget = std::min(budget, needed(best));
       }
@@ -340,16 +341,18 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
   double sigma = p.min_sigma_px;
   Eigen::Matrix3d H;
   Eigen::Vector3d g;
-  // The scale follows the fit for the first kScaleIterations steps, then stays fixed so
-  // that the weighted problem has a fixed point and the iteration stops (measured on the
-  // tuning bench: with the scale re-estimated every step, 39 of 77 brick frames ran all
-  // 20 steps; frozen after 3, the end results moved by < 0.01 % and most frames stop in 4-6).
-  constexpr int kScaleIterations = 2;
+  // The scale is taken once, at the MSAC start, then stays fixed so that the weighted
+  // problem has a fixed point and the iteration stops (measured on the tuning bench: with the
+  // scale re-estimated every step, 39 of 77 brick frames ran all 20 steps; fixed after the
+  // first 1, 2 or 3 steps the mean of the case errors is 0.554, 0.548 and 0.547 %, and each
+  // re-estimate costs a median, ~1.5 us). The final sigma (covariance, inliers) is re-measured.
+  constexpr int kScaleIterations = 1;
   // One pass: Cauchy weights at `r` and the normal equations of the weighted problem there.
-  auto weighted_normal_equations = [&](const Rigid& r, double cs, double lambda) {
+  auto weighted_normal_equations = [&](const Rigid& r, double cs, double lambda, std::size_t stride) {
     double sw = 0.0, hxz = 0.0, hyz = 0.0, hzz = 0.0, gx = 0.0, gy = 0.0, gz = 0.0;
     const double inv_cs2 = 1.0 / (cs * cs);
-    for (Point& pt : points_) {
+    for (std::size_t k = 0; k < n; k += stride) {
+      Point& pt = points_[k];
       const double rqx = r.c * pt.cur.x() - r.s * pt.cur.y();
       const double rqy = r.s * pt.cur.x() + r.c * pt.cur.y();
       const double ex = pt.prev.x() - rqx - r.t.x();
@@ -374,13 +377,20 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
       g.noalias() += lambda * c * jc;
     }
   };
+  // Coarse to fine: the steps towards the optimum use every third point (the prior term
+  // scaled alike) until they are below 10 um / 10 urad; the last steps use every point, down
+  // to 1 um / 1 urad. Measured on the README sample (291 vectors): 22 -> 17 us per frame, end
+  // results within 0.01 % on the tuning bench.
+  std::size_t stride = n >= 96 ? 3 : 1;
   for (int it = 0; it < p.irls_iterations; ++it) {
     if (it < kScaleIterations) {
       for (Point& pt : points_) pt.e2 = residual2_px(pt, model);
       sigma = std::max(p.min_sigma_px, median_e() * kMedianToSigma2d);
     }
-    const double lambda = prior ? (sigma * sigma) / (p.nonholonomic_sigma_m * p.nonholonomic_sigma_m) : 0.0;
-    weighted_normal_equations(model, p.cauchy_c * sigma, lambda);
+    const double lambda =
+        prior ? (sigma * sigma) / (p.nonholonomic_sigma_m * p.nonholonomic_sigma_m) / static_cast<double>(stride)
+              : 0.0;
+    weighted_normal_equations(model, p.cauchy_c * sigma, lambda, stride);
     const Eigen::Vector3d delta = H.ldlt().solve(-g);
     if (!delta.allFinite()) {
       step.status = PlanarStatus::kDegenerate;
@@ -388,7 +398,11 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
     }
     model = make_rigid(model.yaw + delta.z(), model.t + delta.head<2>());
     step.iterations = it + 1;
-    if (it >= kScaleIterations && std::abs(delta.z()) < 1e-6 && delta.head<2>().norm() < 1e-6) break;  // 1 um, 1 urad
+    const double step_tol = stride > 1 ? 1e-5 : 1e-6;
+    if (it >= kScaleIterations && std::abs(delta.z()) < step_tol && delta.head<2>().norm() < step_tol) {
+      if (stride == 1) break;
+      stride = 1;
+    }
   }
   for (Point& pt : points_) pt.e2 = residual2_px(pt, model);
   sigma = std::max(p.min_sigma_px, median_e() * kMedianToSigma2d);
