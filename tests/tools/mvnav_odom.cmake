@@ -68,25 +68,26 @@ odom_refuses("a frame too small for the evaluated area" "evaluated area .* fewer
 
 # The README sample: the simulated 100 cm are reported within 1 %, and --calibrate prints
 # the bias that would have made the run exact.
-add_test(NAME "tools: mvnav-odom measures the README sample within 1 %"
-         COMMAND ${CMAKE_COMMAND} -DODOM=${ODOM} -DSAMPLE=${PROJECT_SOURCE_DIR}/examples/data/forward_100cm_brick.mp4
-                 -DTRUTH=${PROJECT_SOURCE_DIR}/examples/data/forward_100cm_brick_truth.csv
-                 -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_sample.cmake)
+foreach(method "" thesis)
+  add_test(NAME "tools: mvnav-odom measures the README sample within 1 % (method: ${method})"
+           COMMAND ${CMAKE_COMMAND} -DODOM=${ODOM} -DSAMPLE=${PROJECT_SOURCE_DIR}/examples/data/forward_100cm_brick.mp4
+                   -DTRUTH=${PROJECT_SOURCE_DIR}/examples/data/forward_100cm_brick_truth.csv -DMETHOD=${method}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_sample.cmake)
+endforeach()
 add_test(NAME "tools: mvnav-odom --calibrate-distance-cm"
          COMMAND ${ODOM} ${PROJECT_SOURCE_DIR}/examples/data/forward_100cm_brick.mp4 -o ${MVNAV_TOOL_TMP}/cal.csv
-                 --calibrate-distance-cm 100)
+                 --method thesis --calibrate-distance-cm 100)
 set_tests_properties("tools: mvnav-odom --calibrate-distance-cm" PROPERTIES
   PASS_REGULAR_EXPRESSION "true 100.00 cm -> --fw-bias = 1\\.00[0-9]+")
 odom_refuses("a calibration of the wrong sign" "--calibrate-distance-cm -100"
              ${PROJECT_SOURCE_DIR}/examples/data/forward_100cm_brick.mp4 -o ${MVNAV_TOOL_TMP}/cal2.csv
-             --calibrate-distance-cm -100)
+             --method thesis --calibrate-distance-cm -100)
 
-# --method planar (experimental): runs on the sample and reports the 100 cm within 3 %
-# (its current accuracy on encoder fields; the thesis method is within 1 %).
+# The planar method (the default) on the sample: the summary line, 77 frames, within 1 %.
 add_test(NAME "tools: mvnav-odom --method planar on the sample"
          COMMAND ${ODOM} ${PROJECT_SOURCE_DIR}/examples/data/forward_100cm_brick.mp4 --method planar -o ${MVNAV_TOOL_TMP}/planar.csv)
 set_tests_properties("tools: mvnav-odom --method planar on the sample" PROPERTIES
-  PASS_REGULAR_EXPRESSION "77 frames .*distance (9[7-9]|10[0-2])\\.[0-9]+ cm")
+  PASS_REGULAR_EXPRESSION "77 frames .*distance (99|100)\\.[0-9]+ cm")
 odom_refuses("--calibrate with the planar method" "applies to --method thesis"
              ${PROJECT_SOURCE_DIR}/examples/data/forward_100cm_brick.mp4 --method planar -o ${MVNAV_TOOL_TMP}/planar2.csv
              --calibrate-distance-cm 100)

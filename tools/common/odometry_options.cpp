@@ -55,9 +55,9 @@ void add_reference_interval_flags(CLI::App& app, ReferenceIntervalFlags& f) {
 void add_odometry_flags(CLI::App& app, OdometryFlags& f) {
   const char* group = "Odometry method";
   app.add_option("--method", f.method,
-                 "estimation method: thesis (virtual-square vote, LUT translation, one motion per frame) or "
-                 "planar (EXPERIMENTAL: robust rigid floor-motion fit, forward, lateral and turn together, no biases; "
-                 "not yet tuned on encoder fields, see the README)")
+                 "estimation method: planar (robust rigid floor-motion fit per frame: forward and turn together, "
+                 "so arcs; no calibration biases; a covariance per step) or thesis (virtual-square vote, LUT "
+                 "translation, one motion per frame, biases)")
       ->check(CLI::IsMember({"thesis", "planar"}))
       ->group(group)->capture_default_str();
   app.add_option("--fw-bias", f.params.fw_bias, "FORWARD distance calibration factor (thesis rig: 0.97)")

@@ -10,7 +10,7 @@
 namespace mvnav::tools {
 
 struct OdometryFlags {
-  std::string method = "thesis";
+  std::string method = "planar";
   VOdometryParams params{};
   std::string filter = "mean";
   std::string row_weighting = "equal";

@@ -11,7 +11,9 @@ odom="${MVNAV_ODOM:-$here/build/tools/mvnav-odom}"
 data="$here/examples/data"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-"$odom" "$data/forward_100cm_brick.mp4" -o "$tmp/odom.csv" \
+# The thesis method: its overlay colours every vector by its vote (the planar method's
+# overlay does not mark its inliers yet).
+"$odom" "$data/forward_100cm_brick.mp4" -o "$tmp/odom.csv" --method thesis \
         --snapshot 40 --snapshot-dir "$tmp" --snapshot-name sample_overlay.png \
         --plot "$tmp/sample_map.svg" --truth "$data/forward_100cm_brick_truth.csv"
 mv "$tmp/sample_overlay.png" "$data/sample_overlay.png"

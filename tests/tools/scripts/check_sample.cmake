@@ -1,6 +1,10 @@
 # mvnav-odom on the shipped sample: the last CSV row's distance_cm and x_cm agree with the
 # truth file's last x_cm within 1 %.
-execute_process(COMMAND ${ODOM} ${SAMPLE} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+# METHOD (optional): --method value; empty = the tool's default.
+if(METHOD)
+  set(method_args --method ${METHOD})
+endif()
+execute_process(COMMAND ${ODOM} ${SAMPLE} ${method_args} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "mvnav-odom failed: ${err}")
 endif()
@@ -27,4 +31,4 @@ foreach(v distance_cm x_cm)
     message(FATAL_ERROR "${v} = ${${v}} cm, truth ${truth_x_cm} cm: off by more than 1 %")
   endif()
 endforeach()
-message(STATUS "sample: distance ${distance_cm} cm, x ${x_cm} cm, truth ${truth_x_cm} cm")
+message(STATUS "sample (${METHOD}): distance ${distance_cm} cm, x ${x_cm} cm, truth ${truth_x_cm} cm")
