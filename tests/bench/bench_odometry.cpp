@@ -421,6 +421,25 @@ RunResult run_one(const Job& job, const SurfaceSpec& surf, const Biases& cal, co
   GrayImage image;
   const Pose2 start = simulator.truth(0).pose;
   Pose2 prev = start, prev_planar = start;
+  // One planar step: update, arc poses, diagnostics, and (drive_interval) the controller, fed
+  // the fitted step's image motion; a step without an estimate (I-frame, too few vectors)
+  // gives NaN: unknown, the interval is kept.
+  auto feed_planar = [&](const MotionField& f, std::int64_t frame, const Pose2& now, MotionClass truth_motion,
+                         bool drive_interval) {
+    const PlanarStep& ps = planar->update(f);
+    if (arc) {
+      result.planar.poses.push_back(planar->pose());
+      result.planar_ref.push_back(compose(start.inverse(), now));
+    }
+    if (frame != 0 && ps.status != PlanarStatus::kOk) ++result.planar.not_ok_frames;
+    if (truth_motion != MotionClass::kStop) {
+      if (ps.dominant == MotionClass::kStop)
+        ++result.planar.stop_moving_frames;
+      else if (ps.dominant != truth_motion)
+        ++result.planar.wrong_class_frames;
+    }
+    if (drive_interval) (void)controller.update(ps.model_motion_px);
+  };
   std::int64_t last_encoded = 0, last_planar = 0;
   for (std::int64_t frame = 0; frame < n; ++frame) {
     const bool edge = frame == 0 || frame == n - 1;
@@ -436,20 +455,7 @@ RunResult run_one(const Job& job, const SurfaceSpec& surf, const Biases& cal, co
       last_planar = frame;
       ++result.encoded;
       const MotionClass truth_motion = frame == 0 ? MotionClass::kStop : true_motion(prev_planar, now);
-      const PlanarStep& ps = planar->update(pf);
-      if (arc) {
-        result.planar.poses.push_back(planar->pose());
-        result.planar_ref.push_back(compose(start.inverse(), now));
-      }
-      if (frame != 0 && ps.status != PlanarStatus::kOk) ++result.planar.not_ok_frames;
-      if (truth_motion != MotionClass::kStop) {
-        if (ps.dominant == MotionClass::kStop)
-          ++result.planar.stop_moving_frames;
-        else if (ps.dominant != truth_motion)
-          ++result.planar.wrong_class_frames;
-      }
-      (void)controller.update(ps.status == PlanarStatus::kIntraFrame ? std::numeric_limits<double>::quiet_NaN()
-                                                                      : ps.model_motion_px);
+      feed_planar(pf, frame, now, truth_motion, true);
       prev_planar = now;
     }
     if (!main_due) continue;
@@ -476,23 +482,7 @@ RunResult run_one(const Job& job, const SurfaceSpec& surf, const Biases& cal, co
       if (!live.empty()) (void)live[i].update(field);
     }
     if (planar && !own_planar) {
-      const PlanarStep& ps = planar->update(field);
-      if (arc) {
-        result.planar.poses.push_back(planar->pose());
-        result.planar_ref.push_back(compose(start.inverse(), now));
-      }
-      if (frame != 0 && ps.status != PlanarStatus::kOk) ++result.planar.not_ok_frames;
-      if (truth_motion != MotionClass::kStop) {
-        if (ps.dominant == MotionClass::kStop)
-          ++result.planar.stop_moving_frames;
-        else if (ps.dominant != truth_motion)
-          ++result.planar.wrong_class_frames;
-      }
-      // An I-frame tells nothing about the step size (unknown: the interval is kept); a field
-      // without usable vectors (median 0) means "too small to see" and lengthens it.
-      if (adaptive)
-        (void)controller.update(ps.status == PlanarStatus::kIntraFrame ? std::numeric_limits<double>::quiet_NaN()
-                                                                        : ps.model_motion_px);
+      feed_planar(field, frame, now, truth_motion, adaptive);
     }
   }
   encoder.finish();

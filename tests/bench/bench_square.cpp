@@ -4,7 +4,7 @@
 // the odometry bench, 320x240 at 10 fps, mpeg4 quarter-pel, sensor noise 1.5 grey levels.
 // Both estimators, uncalibrated (biases 1.0), side by side on the same fields:
 //   thesis  VOdometry (one motion per frame, mean filter, library defaults)
-//   planar  PlanarOdometry (rigid floor motion per frame, library defaults; experimental)
+//   planar  PlanarOdometry (rigid floor motion per frame, library defaults)
 // Reported per run and method: the return (end-point) error in cm and % of the path, the
 // heading error, APE translation rmse (no alignment: both start at the origin) and RPE over
 // 1 m of path (translation % and deg/m), with the definitions of trajectory_metrics.hpp.

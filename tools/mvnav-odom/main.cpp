@@ -156,7 +156,9 @@ int run(const Options& opt) {
                                                  st.yaw_rad, po->distance_m(), po->turn_rad(), po->pose())},
                      vo->estimator().lut().setup(), planar_params.eval_top_fraction, input.frame_rate_hz());
       double raw_median = median;
-      if (st.status == mvnav::PlanarStatus::kNoVectors) raw_median = median = 0.0;  // all blocks skipped: still
+      // A P field without vectors: every block intra-coded (FFmpeg exports skipped blocks as
+      // zero vectors), typically a motion too large to match: unknown, never "still".
+      if (st.status == mvnav::PlanarStatus::kNoVectors) raw_median = median = std::numeric_limits<double>::quiet_NaN();
       else if (st.status != mvnav::PlanarStatus::kIntraFrame && st.used > 0) raw_median = st.median_motion_px;
       // The interval follows the fitted step's image motion (~0 for a still robot even where
       // noise makes random quarter-pel vectors); the search-range check the raw vectors.
@@ -176,7 +178,7 @@ int run(const Options& opt) {
                      vo->estimator().lut().setup(), params.eval_top_fraction, input.frame_rate_hz());
       if (!intra) {
         median = mvnav::median_motion_px(field);
-        if (std::isnan(median) && field.type() == mvnav::PictureType::kP) median = 0.0;  // all skipped: still
+        // NaN for a P field without vectors: all intra (see above), unknown.
         limit_monitor.add(median, mvnav::search_limit_share(field, file_range_px, params.eval_top_fraction) >
                                       planar_params.at_limit_share);
       }

@@ -91,8 +91,10 @@ void Reencoder::feedback(double median_px, const MotionField& field) {
                            search_limit_share(field, me_range_px_, options_.eval_top_fraction) > kAtLimitShare);
   // Near the range the vectors under-read the motion (truncated or intra-coded blocks), so
   // their median must not lengthen the interval: back to every frame instead.
+  // A P field without any vector is all intra: usually a motion too large to match.
+  const bool all_intra = field.type() == PictureType::kP && field.empty();
   if (controller_) {
-    if (near_limit)
+    if (near_limit || all_intra)
       controller_->reset();
     else
       controller_->update(median_px);

@@ -12,11 +12,13 @@
 /// previous robot frame) and yaw_rad = yaw (counter-clockwise positive). This is the same
 /// transform as mvnav::Pose2{forward_m, lateral_m, yaw_rad}.
 ///
-/// Estimator: MSAC over 2-point samples (fixed seed and iteration count: deterministic)
-/// for the start, then IRLS with a Cauchy loss, each step a closed-form weighted 2-D
-/// Procrustes fit. Residuals are normalised by each point's floor scale (m per px at the
-/// reference pixel), so the fit works in "pixel-equivalent" units where the quarter-pel
-/// rounding error is the same everywhere in the frame.
+/// Estimator: MSAC over 2-point samples (fixed seed, adaptive stop capped at
+/// ransac_iterations: deterministic) for the start, then IRLS with a Cauchy loss, each step
+/// one Gauss-Newton step on (tx, ty, yaw) with the nonholonomic prior (nonholonomic_sigma_m).
+/// Residuals are normalised by each point's floor scale (m per px at the reference pixel),
+/// so the fit works in "pixel-equivalent" units where the quarter-pel rounding error is the
+/// same everywhere in the frame. The choices and the numbers behind them: planar.cpp and
+/// tests/bench/bench_planar_tuning.cpp.
 ///
 /// Pure: no printing, no clocks. PlanarEstimator keeps scratch buffers so that repeated
 /// calls do not allocate once the buffers have grown; estimate_planar() gives the same result.
@@ -69,8 +71,9 @@ struct PlanarParams {
   /// Weight each vector by 1/scale^2, scale = its floor metres per pixel at the reference
   /// (false: every vector weighs as if scale were 4 mm/px; for comparison only).
   bool scale_weighting = true;
-  /// 2-point MSAC samples for the start (>= 0; 0: start from the prior-weighted fit). 32 samples
-  /// miss an all-inlier pair with 40 % outliers with probability 0.64^32 = 6e-7.
+  /// Most 2-point MSAC samples for the start (>= 0; 0: start from the prior-weighted fit); the
+  /// sampling stops earlier once the inlier share seen makes a miss unlikely (0.1 %). 32
+  /// samples miss an all-inlier pair with 40 % outliers with probability 0.64^32 = 6e-7.
   int ransac_iterations = 32;
   std::uint32_t ransac_seed = 12345; ///< fixed seed: results are deterministic
   /// MSAC inlier threshold, pixel-equivalent residual (|r| / floor scale), px (> 0).

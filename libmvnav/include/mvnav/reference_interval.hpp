@@ -6,8 +6,9 @@
 /// measured step k times longer, so the same rounding error is k times smaller relative to
 /// it. A fast robot shortens the interval again, down to every frame.
 ///
-/// Pure policy, no I/O: the caller measures each encoded step (the median |motion| of its
-/// vectors, px) and feeds it to update(); interval() tells how many camera frames to skip
+/// Pure policy, no I/O: the caller measures each encoded step's size on the image, px (the
+/// planar fit's PlanarStep::model_motion_px, or the median |motion| of the vectors) and
+/// feeds it to update(); interval() tells how many camera frames to skip
 /// before the next frame given to the encoder (1 = every frame).
 ///
 /// Policy (k = interval(), m = the median |motion| of the step just measured over k frames,
@@ -30,10 +31,12 @@
 ///  - r' k > max_motion_px: k' = round(target / r'), at least 1, at most k - 1 (when k > 1);
 ///  - otherwise k is kept.
 /// For a robot moving s px per camera frame (m = s k) the step lands inside the band within a
-/// few updates (x4 per step while lengthening: 6 from 0.02 px/frame to 256 frames) and then
+/// few updates (x4 per step while lengthening: 1 -> 4 -> 16 -> 60 with the defaults) and then
 /// stays (the band is the hysteresis). An uncapped jump lands at k = round(target / s), within
 /// s / 2 of target; a x4-capped one may land anywhere in the band. The band must be wide
 /// enough for an integer k to exist: max / min >= 2 suffices for s below min_motion_px.
+/// Limit: a robot slower than still_motion_px / still_max_interval (1/32 px per camera frame,
+/// 2-5 mm/s at 30 fps with the thesis camera) looks still and stays at still_max_interval.
 #include "mvnav/motion_field.hpp"
 
 #include <limits>

@@ -65,7 +65,9 @@ void EncoderOptions::validate() const {
 /// odometry, 72 short runs on the four bench floors, MAE of the end result): qscale 4: tile
 /// 10-45 % (rotations 20 %), brick 0.6-6.9 %; qscale 2: tile 0.03-4.2 %, brick 0.1-3.8 %;
 /// qscale 2 with dia_size 2 and last_pred 2: tile 0.1-4.5 %, brick 0.4-1.9 %, mean 1.25 %
-/// (0.64 % with the planar defaults). The price is a bigger stream (mvnav-capture files).
+/// (0.64 % with the planar defaults). mepre 2 (a pre-pass over the whole frame) was added
+/// for runs that start fast: without it, 50 cm/s arcs from rest lost their first frames to
+/// intra blocks. The price is a bigger stream (the README sample: 310 -> 635 kB).
 constexpr int kMotionQscale = 2;
 
 struct MvEncoder::Impl {

@@ -272,7 +272,7 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
     // Truncated quadratic (MSAC) cost over an evenly spread subset of at most 64 points
     // (the hypotheses only have to pick a start inside the inliers' basin; the IRLS then
     // uses every point); stops early once it exceeds `bound`.
-    const std::size_t stride = std::max<std::size_t>(1, n / 64);
+    const std::size_t stride = (n + 63) / 64;
     const std::size_t scored = (n + stride - 1) / stride;
     auto cost = [&](const Rigid& r, double bound) {
       double c = 0.0;
@@ -291,7 +291,7 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
     };
     // Adaptive stop: the truncated cost bounds the outliers (each adds thr^2), so the inlier
     // share is at least eps = 1 - cost / (n thr^2); log(1e-3) / log(1 - eps^2) samples then
-    // find an all-inlier pair with probability 0.999 (eps 0.9: 6 samples, 0.6: 16). Clean
+    // find an all-inlier pair with probability 0.999 (eps 0.9: 5 samples, 0.6: 16). Clean
     // fields stop after a few samples; the budget (ransac_iterations) stays the cap.
     auto needed = [&](double c) {
       const double eps = std::clamp(1.0 - c / (static_cast<double>(scored) * thr2), 0.0, 1.0);

@@ -20,7 +20,7 @@ struct EncoderOptions {
   int width_px = 320;
   int height_px = 240;
   double frame_rate_hz = 10.0;
-  /// Quantiser: 0 = codec default (mpeg family qscale 4, libx264 crf 23). mpeg family
+  /// Quantiser: 0 = codec default (mpeg family qscale 2, libx264 crf 23). mpeg family
   /// 1..31 (qscale), libx264 0..51 (crf).
   int quality = 0;
   /// Frames between I-frames; 0 = one I-frame at the start only.
