@@ -143,7 +143,9 @@ TEST_CASE("LiveSource doubles a too small search range on the raw-frame path", "
       CHECK(dx_stats(f.field).median == Approx(-10.0).margin(0.25));
     }
     CHECK(delivered == frames);
-    CHECK(measured == frames - 7);  // frames 0, 2, 4, 6 are I-frames (open, re-opens)
+    // Frame 0 is the only I-frame: a re-opened encoder is primed with the previous picture, so
+    // frames 2, 4 and 6 (the re-opens) are P-frames that measure their step; 6..29 are counted.
+    CHECK(measured == frames - 6);
     const auto st = live.stats();
     CHECK(st.search_range_raises == 3);
     CHECK(st.me_range_px == 32);

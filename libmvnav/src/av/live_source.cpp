@@ -119,6 +119,9 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
   std::atomic<int> me_range{0};            // the encoder's current search range, px
   std::atomic<std::int64_t> range_raises{0};
   bool reopen_pending = false;             // reader thread: re-open before the next frame
+  GrayImage previous_luma;                 // the last encoded picture's luma (to prime a re-opened encoder)
+  bool have_previous = false;
+  MotionField priming_field;
   SwsPtr sws;
   FramePtr frame = make_frame();
   FramePtr yuv = make_frame();
@@ -460,9 +463,16 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
         eo.me_range_px = me_range.load();
         encoder.reset();
         encoder.emplace(eo);
+        // A new encoder starts with an I-frame: give it the previous picture first, so the
+        // step to this frame is still measured (and not repeated from the truncated one).
+        if (have_previous) encoder->encode(previous_luma.view(), priming_field);
         reopen_pending = false;
       }
       encoder->encode(view, out.field);
+      if (options.raise_search_range && me_range.load() > 0 && options.encoder.output_path.empty()) {
+        copy_plane(view.data[0], view.stride[0], view.width_px, view.height_px, previous_luma);
+        have_previous = true;
+      }
       out.field.set_frame_index(index);
       out.field.set_time_s(t);
       check_search_range(out.field);
