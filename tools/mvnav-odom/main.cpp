@@ -131,6 +131,7 @@ int run(const Options& opt) {
 
   // Analyses one field (the input's, or a re-encoded one with `picture` its luma); returns the
   // median |motion| of the step for the reference-interval controller (NaN = unknown).
+  std::optional<mvnav::PlanarEstimator> step_meter;  // --method thesis with a re-encoder: the step size
   auto analyse = [&](const mvnav::MotionField& field, const mvnav::GrayImage& picture) -> double {
     ++frames;
     if (!vo) {
@@ -177,10 +178,16 @@ int run(const Options& opt) {
                                                  step.yaw_rad, vo->distance_m(), vo->turn_rad(), vo->pose())},
                      vo->estimator().lut().setup(), params.eval_top_fraction, input.frame_rate_hz());
       if (!intra) {
-        median = mvnav::median_motion_px(field);
-        // NaN for a P field without vectors: all intra (see above), unknown.
-        limit_monitor.add(median, mvnav::search_limit_share(field, file_range_px, params.eval_top_fraction) >
-                                      planar_params.at_limit_share);
+        const double raw_median = mvnav::median_motion_px(field);  // NaN without vectors: all intra, unknown
+        limit_monitor.add(raw_median, mvnav::search_limit_share(field, file_range_px, params.eval_top_fraction) >
+                                          planar_params.at_limit_share);
+        // The interval follows the planar fit's image motion of the step, whatever the method:
+        // the raw median of a slow robot's vectors is 0 (most round to zero) and would hold
+        // the interval as if the robot were still.
+        if (reencode) {
+          if (!step_meter) step_meter.emplace(planar_params);
+          median = step_meter->estimate(field, vo->estimator().lut()).model_motion_px;
+        }
       }
     }
     return median;
