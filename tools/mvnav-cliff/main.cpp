@@ -35,7 +35,9 @@ struct Options {
   std::string output = "-";
   bool stop_on_panic = false;
   mvnav::tools::CameraFlags camera;
-  mvnav::tools::OdometryFlags odometry;
+  /// The precipice detector judges the thesis classifier's FORWARD frames: thesis by default
+  /// here (mvnav-odom's default is planar).
+  mvnav::tools::OdometryFlags odometry{.method = "thesis"};
   mvnav::tools::PrecipiceFlags precipice;
   mvnav::tools::LiveFlags live;
   mvnav::tools::RobotFlags robot;
