@@ -156,6 +156,8 @@ std::vector<Variant> variants() {
       {"setuponly", [](P& p) { p.min_vectors = 100000; }},
       {"irls1nomsac", [](P& p) { p.irls_iterations = 1; p.ransac_iterations = 0; }},
       {"irls1", [](P& p) { p.irls_iterations = 1; }},
+      {"irls8", [](P& p) { p.irls_iterations = 8; }},
+      {"irls6", [](P& p) { p.irls_iterations = 6; }},
       {"msac16", [](P& p) { p.ransac_iterations = 16; }},
       {"tol0", [](P& p) { p.leaving_tolerance_px = 0.0; }},
       {"tol0nh.1c1.5", [](P& p) { p.leaving_tolerance_px = 0.0; p.cauchy_c = 1.5; p.nonholonomic_sigma_m = 0.0001; }},

@@ -78,7 +78,7 @@ struct PlanarParams {
   std::uint32_t ransac_seed = 12345; ///< fixed seed: results are deterministic
   /// MSAC inlier threshold, pixel-equivalent residual (|r| / floor scale), px (> 0).
   double ransac_threshold_px = 1.0;
-  int irls_iterations = 20;          ///< maximum IRLS steps (>= 1)
+  int irls_iterations = 6;           ///< maximum IRLS steps (>= 1); see planar.cpp for the choice
   double cauchy_c = 1.5;             ///< Cauchy constant in robust sigmas (> 0; 2.3849 = 95 % Gaussian efficiency)
   /// Floor of the robust residual sigma, pixel-equivalent px (> 0). Quarter-pel rounding alone
   /// gives 0.25/sqrt(12) = 0.072 px per component; the floor keeps an exact field from giving

@@ -381,6 +381,10 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
   // scaled alike) until they are below 10 um / 10 urad; the last steps use every point, down
   // to 1 um / 1 urad. Measured on the README sample (291 vectors): 22 -> 17 us per frame, end
   // results within 0.01 % on the tuning bench.
+  // At most irls_iterations (6) steps: on the tuning bench's 72 runs the mean of the case
+  // errors is 0.555 % with 20 steps, 0.552 % with 8 and 0.551 % with 6, and the cost per
+  // frame 20.7, 20.1 and 18.1 us (the README sample, decode 210 us in the same run); exact
+  // fields converge quadratically and meet the 1e-6 tests within the 6.
   std::size_t stride = n >= 96 ? 3 : 1;
   for (int it = 0; it < p.irls_iterations; ++it) {
     if (it < kScaleIterations) {
