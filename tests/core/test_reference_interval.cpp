@@ -90,22 +90,20 @@ TEST_CASE("reference interval: a robot at any speed converges into the band and 
 
 TEST_CASE("reference interval: a still robot grows the interval only to still_max_interval", "[core][refint]") {
   const ReferenceIntervalParams p{.max_interval = 100};
-  const int still = p.still_max_interval;
-  REQUIRE(still >= 2);
+  REQUIRE(p.still_max_interval == 4);
   ReferenceIntervalController c(p);
   REQUIRE(c.interval() == 1);
-  CHECK(c.update(0.0) == std::min(4, still));
-  for (int i = 0; i < 20; ++i) CHECK(c.update(0.0) == still);
+  CHECK(c.update(0.0) == 4);
+  for (int i = 0; i < 20; ++i) CHECK(c.update(0.0) == p.still_max_interval);
   // Subnormal and tiny medians behave like zero.
-  CHECK(c.update(std::numeric_limits<double>::denorm_min()) == still);
-  CHECK(c.update(0.1) == still);
+  CHECK(c.update(std::numeric_limits<double>::denorm_min()) == p.still_max_interval);
+  CHECK(c.update(0.1) == p.still_max_interval);
   // Visible but small motion grows on (x4 per step) to the cap ...
-  CHECK(c.update(0.25) == 4 * still);
-  CHECK(c.update(1.0) == 16 * still);
-  CHECK(c.update(1.5) == std::min(64 * still, p.max_interval));
-  CHECK(c.update(1.5) == p.max_interval);
+  CHECK(c.update(0.25) == 16);
+  CHECK(c.update(1.0) == 64);
+  CHECK(c.update(1.5) == 100);
   // ... and a robot that stops at a long interval comes back to still_max_interval at once.
-  CHECK(c.update(0.0) == still);
+  CHECK(c.update(0.0) == p.still_max_interval);
   // A slow robot (0.08 px per camera frame: zero vectors at k = 1) still reaches the band.
   ReferenceIntervalController slow(p);
   for (int i = 0; i < 8; ++i) (void)slow.update(std::round(0.08 * slow.interval() * 4.0) / 4.0);  // quarter-pel
@@ -127,9 +125,9 @@ TEST_CASE("reference interval: a sudden speed-up returns to every frame within 3
     // fits below it: 0.75 x 12 > 8).
     ReferenceIntervalController c(
         {.min_motion_px = 2.0, .max_motion_px = 8.0, .max_interval = cs.max_interval, .search_range_px = cs.controller_range_px});
-    for (int i = 0; i < 20; ++i) c.update(simulated_median(0.08, c.interval(), cs.encoder_range_px));
+    for (int i = 0; i < 20; ++i) c.update(simulated_median(0.05, c.interval(), cs.encoder_range_px));
     const int slow = c.interval();
-    const double slow_m = simulated_median(0.08, slow);
+    const double slow_m = simulated_median(0.05, slow);
     CHECK((slow == cs.max_interval || (slow_m >= 2.0 && slow_m <= 8.0)));
     int updates = 0;
     while (c.interval() > 1 && updates < 10) {
@@ -147,9 +145,9 @@ TEST_CASE("reference interval: noisy medians keep the step inside the band", "[c
   std::mt19937 rng(7);
   std::normal_distribution<double> noise(0.0, 0.1);
   const ReferenceIntervalParams p{.max_interval = 256};
-  // (Below still_motion_px / still_max_interval = 1/16 px per frame a robot looks still: the
+  // (Below still_motion_px / still_max_interval = 1/32 px per frame a robot looks still: the
   // interval then stays at still_max_interval, by design.)
-  for (const double s : {0.07, 0.1, 0.4, 1.5}) {
+  for (const double s : {0.04, 0.1, 0.4, 1.5}) {
     ReferenceIntervalController c(p);
     for (int i = 0; i < 10; ++i) c.update(s * c.interval());
     for (int i = 0; i < 200; ++i) {

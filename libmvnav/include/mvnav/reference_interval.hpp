@@ -22,9 +22,8 @@
 ///    still_max_interval: a robot at rest gains nothing from a long interval, and the first
 ///    step after it drives off must stay small enough to match (measured in the odometry
 ///    bench: with a still robot allowed to reach 60 frames, runs that start from rest lost
-///    30-100 % of their distance at 30-50 cm/s; with 4 frames, turns that start at once at
-///    7 deg/s lost up to 16 % on carpet (MAE 0.4-4 %), with 2 frames 0.08-0.16 %; a 1 cm/s
-///    robot at 30 fps is seen at k = 2 and grows on);
+///    30-100 % of their distance at 30-50 cm/s; a 1 cm/s robot at 30 fps shows 0.25 px
+///    medians from k = 4 on and then grows on);
 ///  - the decisions use the motion the next step is heading for: r = m / k px per camera
 ///    frame, extrapolated one step when it grew (r' = 2 r - r_last, else r' = r; measured in
 ///    the odometry bench: a robot accelerating at 300 mm/s^2 from rest at interval 4 moved
@@ -36,9 +35,8 @@
 /// stays (the band is the hysteresis). An uncapped jump lands at k = round(target / s), within
 /// s / 2 of target; a x4-capped one may land anywhere in the band. The band must be wide
 /// enough for an integer k to exist: max / min >= 2 suffices for s below min_motion_px.
-/// Limit: a robot slower than still_motion_px / still_max_interval (1/16 px per camera frame:
-/// about 0.6 cm/s at 30 fps, 0.2 cm/s at 10 fps with the thesis camera) looks still and stays
-/// at still_max_interval.
+/// Limit: a robot slower than still_motion_px / still_max_interval (1/32 px per camera frame,
+/// 2-5 mm/s at 30 fps with the thesis camera) looks still and stays at still_max_interval.
 #include "mvnav/motion_field.hpp"
 
 #include <limits>
@@ -71,7 +69,7 @@ struct ReferenceIntervalParams {
   double still_motion_px = 0.125;
   /// Longest interval a step without visible motion can lead to, camera frames (>= 1; never
   /// more than max_interval).
-  int still_max_interval = 2;
+  int still_max_interval = 4;
   /// The encoder's search range, px; 0 = unknown (>= 0; when > 0 it must exceed
   /// max_motion_px / 0.75). A median at or above 0.75 x this drops the interval to 1 at once:
   /// the vectors may be truncated, so the median underestimates the motion and a
