@@ -79,6 +79,7 @@
 #include "mvnav/camera.hpp"
 #include "mvnav/planar.hpp"
 #include "mvnav/pose2.hpp"
+#include "mvnav/av/interval_encoder.hpp"
 #include "mvnav/reference_interval.hpp"
 #include "mvnav/sim/procedural.hpp"
 #include "mvnav/sim/simulator.hpp"
@@ -276,6 +277,7 @@ struct RunResult {
   std::int64_t encoded = 0;        ///< frames rendered and encoded
   std::int64_t moving_frames = 0;  ///< encoded frames over which the truth moved
   int max_interval = 1;            ///< longest reference interval used, camera frames
+  int remeasured = 0;              ///< adaptive steps without an estimate re-measured frame by frame
   std::vector<mvnav::Pose2> ref;   ///< arcs: truth relative to the start, per encoded frame
   std::vector<mvnav::Pose2> planar_ref;  ///< arcs: the same at the planar method's frames
   std::array<FilterResult, 2> filters;
@@ -407,30 +409,37 @@ RunResult run_one(const Job& job, const SurfaceSpec& surf, const Biases& cal, co
   }
   // The planar estimator drives the reference interval of the slow runs (both methods then
   // see those fields); elsewhere, with --planar-interval auto, it picks its own interval on a
-  // second encoder while the thesis method gets every frame.
+  // second encoder while the thesis method gets every frame. Both adaptive encoders are
+  // mvnav::av::IntervalEncoder, as in mvnav-odom --reference-interval auto: they re-measure a
+  // long step without an estimate frame by frame.
   const bool adaptive = is_slow(job.kind) && !job.interval1;
   const bool own_planar = methods.planar && g_planar_adaptive && !is_slow(job.kind);
   std::optional<PlanarOdometry> planar;
   if (methods.planar || adaptive) planar.emplace(setup);
-  std::optional<av::MvEncoder> planar_encoder;
-  if (own_planar) planar_encoder.emplace(eo);
-  ReferenceIntervalController controller;
+  av::IntervalEncoderOptions io;
+  io.automatic = true;
+  io.width_px = eo.width_px;
+  io.height_px = eo.height_px;
+  io.frame_rate_hz = fps;
+  std::optional<av::IntervalEncoder> planar_encoder, adaptive_encoder;
+  if (own_planar) planar_encoder.emplace(io);
+  if (adaptive) adaptive_encoder.emplace(io);
   const bool arc = is_arc(job.kind);
 
   const std::int64_t n = simulator.frame_count();
   GrayImage image;
   const Pose2 start = simulator.truth(0).pose;
   Pose2 prev = start, prev_planar = start;
-  // One planar step: update, arc poses, diagnostics, and (drive_interval) the controller, fed
-  // the fitted step's image motion; a step without an estimate (I-frame, too few vectors)
-  // gives NaN: unknown, the interval is kept.
-  auto feed_planar = [&](const MotionField& f, std::int64_t frame, const Pose2& now, MotionClass truth_motion,
-                         bool drive_interval) {
-    const PlanarStep& ps = planar->update(f);
+  std::int64_t last_encoded = 0, last_planar = 0;
+  // One planar step (measured by planar->measure()): applied, arc poses, diagnostics.
+  auto apply_planar = [&](const PlanarStep& measured, std::int64_t frame, const Pose2& now) {
+    const PlanarStep& ps = planar->apply(measured);
     if (arc) {
       result.planar.poses.push_back(planar->pose());
       result.planar_ref.push_back(compose(start.inverse(), now));
     }
+    const MotionClass truth_motion = frame == 0 ? MotionClass::kStop : true_motion(prev_planar, now);
+    prev_planar = now;
     if (frame != 0 && ps.status != PlanarStatus::kOk) ++result.planar.not_ok_frames;
     if (truth_motion != MotionClass::kStop) {
       if (ps.dominant == MotionClass::kStop)
@@ -438,32 +447,13 @@ RunResult run_one(const Job& job, const SurfaceSpec& surf, const Biases& cal, co
       else if (ps.dominant != truth_motion)
         ++result.planar.wrong_class_frames;
     }
-    if (drive_interval) (void)controller.update(ps.model_motion_px);
   };
-  std::int64_t last_encoded = 0, last_planar = 0;
-  for (std::int64_t frame = 0; frame < n; ++frame) {
-    const bool edge = frame == 0 || frame == n - 1;
-    // With its own encoder, planar sees frame 0, the last frame and every interval()-th.
-    const bool planar_due = own_planar && (edge || frame - last_planar >= controller.interval());
-    const bool main_due = adaptive ? (edge || frame - last_encoded >= controller.interval()) : !own_planar || methods.thesis;
-    if (!main_due && !planar_due) continue;
-    simulator.render(frame, image);
-    const Pose2 now = simulator.truth(frame).pose;
-    if (planar_due) {
-      const MotionField& pf = planar_encoder->encode(image.view());
-      if (frame != 0) result.max_interval = std::max(result.max_interval, static_cast<int>(frame - last_planar));
-      last_planar = frame;
-      ++result.encoded;
-      const MotionClass truth_motion = frame == 0 ? MotionClass::kStop : true_motion(prev_planar, now);
-      feed_planar(pf, frame, now, truth_motion, true);
-      prev_planar = now;
-    }
-    if (!main_due) continue;
-    if (adaptive && frame != 0)
-      result.max_interval = std::max(result.max_interval, static_cast<int>(frame - last_encoded));
+  // One field of the main stream: the thesis method and (unless planar has its own encoder)
+  // the planar step `measured` from it.
+  auto main_step = [&](const MotionField& field, std::int64_t frame, const Pose2& now, const PlanarStep* measured) {
+    if (frame != 0) result.max_interval = std::max(result.max_interval, static_cast<int>(frame - last_encoded));
     last_encoded = frame;
     if (!own_planar) ++result.encoded;
-    const MotionField& field = encoder.encode(image.view());
     const MotionClass truth_motion = frame == 0 ? MotionClass::kStop : true_motion(prev, now);
     prev = now;
     if (truth_motion != MotionClass::kStop) ++result.moving_frames;
@@ -481,8 +471,72 @@ RunResult run_one(const Job& job, const SurfaceSpec& surf, const Biases& cal, co
       }
       if (!live.empty()) (void)live[i].update(field);
     }
+    if (measured) apply_planar(*measured, frame, now);
+  };
+  // A step of an adaptive encoder: measured, re-measured frame by frame when it has no
+  // estimate, then used (`use(field, frame, now, measured step)`) and fed back.
+  auto adaptive_step = [&](av::IntervalEncoder& enc, const MotionField& field, std::int64_t frame, const Pose2& now,
+                           auto&& use) {
+    PlanarStep ps = planar->measure(field);
+    if (enc.should_remeasure(ps.model_motion_px, field)) {
+      const auto& steps = enc.remeasure();
+      for (const auto& st : steps) {
+        ps = planar->measure(st.field);
+        const std::int64_t f = st.field.frame_index();
+        use(st.field, f, simulator.truth(f).pose, ps);
+      }
+      if (!steps.empty()) enc.feedback(ps.model_motion_px, steps.back().field);
+      ++result.remeasured;
+      return;
+    }
+    use(field, frame, now, ps);
+    enc.feedback(ps.model_motion_px, field);
+  };
+  MotionField planar_field, adaptive_field;
+  for (std::int64_t frame = 0; frame < n; ++frame) {
+    const bool edge = frame == 0 || frame == n - 1;
+    const double time_s = static_cast<double>(frame) / fps;
+    const bool planar_due = own_planar && planar_encoder->due(frame, frame == n - 1);
+    const bool main_due = adaptive ? adaptive_encoder->due(frame, frame == n - 1) : !own_planar || methods.thesis;
+    // An adaptive encoder keeps its skipped pictures (for a re-measurement), so every frame is
+    // rendered when one runs.
+    if (!main_due && !planar_due && !own_planar && !adaptive) continue;
+    simulator.render(frame, image);
+    const Pose2 now = simulator.truth(frame).pose;
+    (void)edge;
+    if (own_planar) {
+      if (!planar_due) {
+        planar_encoder->hold(frame, time_s, image);
+      } else {
+        planar_encoder->encode(frame, time_s, image, planar_field);
+        adaptive_step(*planar_encoder, planar_field, frame, now,
+                      [&](const MotionField&, std::int64_t f, const Pose2& pose, const PlanarStep& ps) {
+                        if (f != 0) result.max_interval = std::max(result.max_interval, static_cast<int>(f - last_planar));
+                        last_planar = f;
+                        ++result.encoded;
+                        apply_planar(ps, f, pose);
+                      });
+      }
+    }
+    if (adaptive) {
+      if (!main_due) {
+        adaptive_encoder->hold(frame, time_s, image);
+      } else {
+        adaptive_encoder->encode(frame, time_s, image, adaptive_field);
+        adaptive_step(*adaptive_encoder, adaptive_field, frame, now,
+                      [&](const MotionField& f, std::int64_t i, const Pose2& pose, const PlanarStep& ps) {
+                        main_step(f, i, pose, &ps);
+                      });
+      }
+      continue;
+    }
+    if (!main_due) continue;
+    const MotionField& field = encoder.encode(image.view());
     if (planar && !own_planar) {
-      feed_planar(field, frame, now, truth_motion, adaptive);
+      const PlanarStep ps = planar->measure(field);
+      main_step(field, frame, now, &ps);
+    } else {
+      main_step(field, frame, now, nullptr);
     }
   }
   encoder.finish();

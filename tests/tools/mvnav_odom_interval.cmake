@@ -152,3 +152,17 @@ add_test(NAME "tools: mvnav-odom --reference-interval 5 writes every 5th frame"
 set_tests_properties("tools: mvnav-odom --reference-interval 5 writes every 5th frame" PROPERTIES
   FIXTURES_REQUIRED interval_fast
   PASS_REGULAR_EXPRESSION "\n0,0\\.000000,I,[^\n]*\n5,0\\.500000,P,[^\n]*\n10,1\\.000000,P,[^\n]*\n15,1\\.500000,P,[^\n]*\n20,2\\.000000,P,.*mean reference interval 5\\.00 frames \\(fixed\\)")
+
+# A 90 deg turn at 7 deg/s that starts at once after 0.5 s at rest (10 fps, carpet): the
+# still robot's interval is 4 frames, and that first 2.8 deg step of the turn is mostly
+# intra-coded (no estimate); auto re-measures it frame by frame and ends within 0.5 % of 90 deg.
+add_test(NAME "tools: mvnav-odom interval: make the turn clip"
+         COMMAND $<TARGET_FILE:mvnav-sim> --segment 0,7,12.857142857 --fps 10 --surface carpet -q
+                 -o ${INTERVAL_TMP}/turn.mp4 --truth ${INTERVAL_TMP}/turn_truth.csv)
+set_tests_properties("tools: mvnav-odom interval: make the turn clip" PROPERTIES FIXTURES_SETUP interval_turn)
+add_test(NAME "tools: mvnav-odom --reference-interval auto re-measures a turn that starts from rest"
+         COMMAND $<TARGET_FILE:mvnav-odom> ${INTERVAL_TMP}/turn.mp4 --reference-interval auto -o ${INTERVAL_TMP}/turn.csv)
+set_tests_properties("tools: mvnav-odom --reference-interval auto re-measures a turn that starts from rest" PROPERTIES
+  FIXTURES_REQUIRED interval_turn
+  PASS_REGULAR_EXPRESSION "angle (89\\.[5-9][0-9]|90\\.[0-3][0-9]|90\\.4[0-5]) deg.*[1-9][0-9]* steps? re-measured frame by frame"
+  FAIL_REGULAR_EXPRESSION "internal error|Segmentation|Aborted")

@@ -8,6 +8,7 @@
 #include "trajectory_writer.hpp"
 
 #include "mvnav/av/ffmpeg_log.hpp"
+#include "mvnav/av/interval_encoder.hpp"
 #include "mvnav/error.hpp"
 #include "mvnav/mv_log.hpp"
 #include "mvnav/planar.hpp"
@@ -112,9 +113,9 @@ int run(const Options& opt) {
   planar_params.validate();
   mvnav::tools::SearchLimitMonitor limit_monitor(file_range_px);
   std::optional<mvnav::PlanarOdometry> po;
-  std::optional<mvnav::tools::Reencoder> reencoder;
+  std::optional<mvnav::av::IntervalEncoder> reencoder;
   if (reencode) {
-    mvnav::tools::ReencoderOptions ro;
+    mvnav::av::IntervalEncoderOptions ro;
     ro.automatic = opt.interval.automatic();
     ro.fixed_interval = fixed_interval;
     ro.controller = interval_params;
@@ -132,8 +133,10 @@ int run(const Options& opt) {
   // Analyses one field (the input's, or a re-encoded one with `picture` its luma); returns the
   // median |motion| of the step for the reference-interval controller (NaN = unknown).
   std::optional<mvnav::PlanarEstimator> step_meter;  // --method thesis with a re-encoder: the step size
-  auto analyse = [&](const mvnav::MotionField& field, const mvnav::GrayImage& picture) -> double {
-    ++frames;
+  // A step measured by probe() and not yet applied (planar: the step; thesis: its size).
+  std::optional<mvnav::PlanarStep> pending_step;
+  std::optional<double> pending_motion;
+  auto check_size = [&](const mvnav::MotionField& field) {
     if (!vo) {
       vo.emplace(opt.camera.to_setup(field.width_px(), field.height_px()), params);
     } else if (field.width_px() != vo->estimator().lut().setup().width_px ||
@@ -143,12 +146,29 @@ int run(const Options& opt) {
                                            vo->estimator().lut().setup().width_px,
                                            vo->estimator().lut().setup().height_px));
     }
+    if (planar && !po) po.emplace(vo->estimator().lut().setup(), planar_params);
+  };
+  // The planar fit's image motion of a re-encoded step before it is used, px (NaN: no
+  // estimate), so that a failed long step can be re-measured frame by frame instead.
+  auto probe = [&](const mvnav::MotionField& field) -> double {
+    check_size(field);
+    if (planar) {
+      pending_step = po->measure(field);
+      return pending_step->model_motion_px;
+    }
+    if (!step_meter) step_meter.emplace(planar_params);
+    pending_motion = step_meter->estimate(field, vo->estimator().lut()).model_motion_px;
+    return *pending_motion;
+  };
+  auto analyse = [&](const mvnav::MotionField& field, const mvnav::GrayImage& picture) -> double {
+    ++frames;
+    check_size(field);
     if (mv_writer) mv_writer->write(field);
     const bool intra = field.type() == mvnav::PictureType::kI;
     double median = std::numeric_limits<double>::quiet_NaN();
     if (planar) {
-      if (!po) po.emplace(vo->estimator().lut().setup(), planar_params);
-      const mvnav::PlanarStep& st = po->update(field);
+      const mvnav::PlanarStep& st = po->apply(pending_step ? *pending_step : po->measure(field));
+      pending_step.reset();
       writer.write(field, {mvnav::to_string(st.dominant), st.inliers, st.forward_m, st.yaw_rad, po->distance_m(),
                            po->turn_rad(), po->pose()});
       if (opt.pictures.any())
@@ -186,10 +206,11 @@ int run(const Options& opt) {
         // the interval as if the robot were still.
         if (reencode) {
           if (!step_meter) step_meter.emplace(planar_params);
-          median = step_meter->estimate(field, vo->estimator().lut()).model_motion_px;
+          median = pending_motion ? *pending_motion : step_meter->estimate(field, vo->estimator().lut()).model_motion_px;
         }
       }
     }
+    pending_motion.reset();
     return median;
   };
 
@@ -212,16 +233,29 @@ int run(const Options& opt) {
     while (have) {
       const double time_s = field.time_s();
       have = input.next(next_field, &next_luma);
-      if (reencoder->due(index, !have)) {
-        if (luma.width_px != (input.width_px() & ~1) || luma.height_px != (input.height_px() & ~1)) {
-          // Odd sizes: crop to the even size the encoder takes.
-          mvnav::GrayImage cropped(input.width_px() & ~1, input.height_px() & ~1);
-          for (int y = 0; y < cropped.height_px; ++y)
-            for (int x = 0; x < cropped.width_px; ++x) cropped.at(x, y) = luma.at(x, y);
-          luma = std::move(cropped);
-        }
+      if (luma.width_px != (input.width_px() & ~1) || luma.height_px != (input.height_px() & ~1)) {
+        // Odd sizes: crop to the even size the encoder takes.
+        mvnav::GrayImage cropped(input.width_px() & ~1, input.height_px() & ~1);
+        for (int y = 0; y < cropped.height_px; ++y)
+          for (int x = 0; x < cropped.width_px; ++x) cropped.at(x, y) = luma.at(x, y);
+        luma = std::move(cropped);
+      }
+      if (!reencoder->due(index, !have)) {
+        reencoder->hold(index, time_s, luma);
+      } else {
         reencoder->encode(index, time_s, luma, encoded);
-        reencoder->feedback(analyse(encoded, luma), encoded);
+        const double motion_px = probe(encoded);
+        if (reencoder->should_remeasure(motion_px, encoded)) {
+          // A long step without an estimate (mostly intra blocks): its frames one by one.
+          pending_step.reset();
+          pending_motion.reset();
+          const auto& steps = reencoder->remeasure();
+          double last_px = std::numeric_limits<double>::quiet_NaN();
+          for (const auto& s : steps) last_px = analyse(s.field, s.picture);
+          if (!steps.empty()) reencoder->feedback(last_px, steps.back().field);
+        } else {
+          reencoder->feedback(analyse(encoded, luma), encoded);
+        }
       }
       std::swap(field, next_field);
       std::swap(luma, next_luma);
@@ -245,6 +279,9 @@ int run(const Options& opt) {
                                 "frames ({})",
                                 reencoder->frames_encoded(), input.progress().frames_done, reencoder->mean_interval(),
                                 opt.interval.automatic() ? "auto" : "fixed");
+    if (reencoder->remeasured_steps() > 0)
+      interval_text += fmt::format(", {} step{} re-measured frame by frame", reencoder->remeasured_steps(),
+                                   reencoder->remeasured_steps() == 1 ? "" : "s");
     if (reencoder->me_range_px() > 0)
       interval_text += fmt::format(", search range {} px (raised {} times)", reencoder->me_range_px(),
                                    reencoder->range_raises());

@@ -10,13 +10,6 @@
 #include <vector>
 
 namespace mvnav::tools {
-namespace {
-
-/// search_limit_share() above which a P field is "at the limit" (as PlanarParams::at_limit_share's
-/// default for the share of vectors).
-constexpr double kAtLimitShare = 0.2;
-
-}  // namespace
 
 // Search ranges of the common encoders (FFmpeg 5.1 and x264 sources), as absolute limits on
 // a vector (what can truncate a step):
@@ -35,86 +28,6 @@ constexpr double kAtLimitShare = 0.2;
 double known_search_range_px(std::string_view codec_name) {
   if (codec_name == "h263") return 16.0;
   return 0.0;
-}
-
-Reencoder::Reencoder(const ReencoderOptions& options) : options_(options), me_range_px_(options.me_range_px) {
-  if (options_.fixed_interval < 1)
-    throw ConfigError(fmt::format("--reference-interval {}: must be at least 1", options_.fixed_interval));
-  if (options_.automatic) {
-    ReferenceIntervalParams p = options_.controller;
-    // The controller resets to 1 at once when a median is near a known range (only when the
-    // range leaves room above the band).
-    if (me_range_px_ > 0 && 0.75 * me_range_px_ > p.max_motion_px) p.search_range_px = me_range_px_;
-    controller_.emplace(p);
-  }
-  open_encoder();
-}
-
-void Reencoder::open_encoder() {
-  av::EncoderOptions eo;
-  eo.codec = "mpeg4";
-  eo.width_px = options_.width_px;
-  eo.height_px = options_.height_px;
-  eo.frame_rate_hz = options_.frame_rate_hz > 0 ? options_.frame_rate_hz : 30.0;
-  eo.me_range_px = me_range_px_;
-  encoder_.reset();
-  encoder_.emplace(eo);
-}
-
-int Reencoder::interval() const noexcept { return controller_ ? controller_->interval() : options_.fixed_interval; }
-
-bool Reencoder::due(std::int64_t index, bool last) const {
-  if (last_index_ < 0 || last) return true;
-  return index - last_index_ >= interval();
-}
-
-void Reencoder::encode(std::int64_t index, double time_s, const GrayImage& picture, MotionField& out) {
-  if (reopen_pending_) {
-    // A new encoder starts with an I-frame: give it the previous picture first so that the
-    // step to `picture` is still measured.
-    open_encoder();
-    encoder_->encode(reference_.view(), scratch_);
-    reopen_pending_ = false;
-  }
-  encoder_->encode(picture.view(), out);
-  out.set_frame_index(index);
-  out.set_time_s(time_s);
-  reference_ = picture;
-  if (encoded_ == 0) first_index_ = index;
-  last_index_ = index;
-  ++encoded_;
-}
-
-void Reencoder::feedback(double median_px, const MotionField& field) {
-  const bool near_limit = me_range_px_ > 0 && field.type() == PictureType::kP &&
-                          ((std::isfinite(median_px) && median_px > 0.5 * me_range_px_) ||
-                           search_limit_share(field, me_range_px_, options_.eval_top_fraction) > kAtLimitShare);
-  // Near the range the vectors under-read the motion (truncated or intra-coded blocks), so
-  // their median must not lengthen the interval: back to every frame instead.
-  // A P field without any vector is all intra: usually a motion too large to match.
-  const bool all_intra = field.type() == PictureType::kP && field.empty();
-  if (controller_) {
-    if (near_limit || all_intra)
-      controller_->reset();
-    else
-      controller_->update(median_px);
-  }
-  // Auto, near the search range at every frame already: re-open with a doubled range.
-  if (controller_ && me_range_px_ > 0 && me_range_px_ < options_.max_me_range_px && interval() == 1 && near_limit) {
-    me_range_px_ = std::min(2 * me_range_px_, options_.max_me_range_px);
-    ++range_raises_;
-    reopen_pending_ = true;
-    if (controller_) {
-      ReferenceIntervalParams p = options_.controller;
-      if (0.75 * me_range_px_ > p.max_motion_px) p.search_range_px = me_range_px_;
-      controller_.emplace(p);  // at interval 1, like the one it replaces
-    }
-  }
-}
-
-double Reencoder::mean_interval() const noexcept {
-  if (encoded_ < 2) return 1.0;
-  return static_cast<double>(last_index_ - first_index_) / static_cast<double>(encoded_ - 1);
 }
 
 void SearchLimitMonitor::add(double median_px, bool at_limit_status) {

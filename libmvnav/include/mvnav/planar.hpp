@@ -171,8 +171,15 @@ class PlanarOdometry {
  public:
   /// Builds the LUT of `setup`; throws ConfigError for invalid setup or params.
   explicit PlanarOdometry(const CameraSetup& setup, const PlanarParams& params = {});
-  /// Feeds the next frame (display order); returns the step applied.
+  /// Feeds the next frame (display order); returns the step applied. Same as
+  /// apply(measure(field)).
   const PlanarStep& update(const MotionField& field);
+  /// The frame's step as estimated, nothing accumulated (for a caller that may discard it,
+  /// e.g. to re-measure the span over shorter steps). Throws as estimate_planar().
+  [[nodiscard]] PlanarStep measure(const MotionField& field);
+  /// Accumulates a step from measure() (in display order): an intra frame repeats the
+  /// previous step, a step without an estimate is a zero step. Returns the step applied.
+  const PlanarStep& apply(PlanarStep step);
 
   [[nodiscard]] const PlanarStep& last_step() const noexcept { return last_; }
   /// Accumulated signed forward travel, m.

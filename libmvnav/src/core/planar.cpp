@@ -470,8 +470,11 @@ PlanarOdometry::PlanarOdometry(const CameraSetup& setup, const PlanarParams& par
   last_.dominant = MotionClass::kStop;
 }
 
-const PlanarStep& PlanarOdometry::update(const MotionField& field) {
-  PlanarStep s = estimator_.estimate(field, lut_);
+const PlanarStep& PlanarOdometry::update(const MotionField& field) { return apply(measure(field)); }
+
+PlanarStep PlanarOdometry::measure(const MotionField& field) { return estimator_.estimate(field, lut_); }
+
+const PlanarStep& PlanarOdometry::apply(PlanarStep s) {
   if (s.status == PlanarStatus::kIntraFrame) {
     s.forward_m = last_.forward_m;
     s.lateral_m = last_.lateral_m;

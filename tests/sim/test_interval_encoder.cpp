@@ -1,0 +1,149 @@
+// mvnav::av::IntervalEncoder: frame selection, held pictures, and the re-measurement of a long
+// step that failed, against the simulator's ground truth (a turn that starts at once from rest,
+// the odometry bench's failing case: carpet, 7 deg/s at 10 fps).
+#include "catch.hpp"
+
+#include "mvnav/av/ffmpeg_log.hpp"
+#include "mvnav/av/interval_encoder.hpp"
+#include "mvnav/error.hpp"
+#include "mvnav/planar.hpp"
+#include "mvnav/sim/procedural.hpp"
+#include "mvnav/sim/simulator.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+using namespace mvnav;
+
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+struct TurnResult {
+  double turn_rad = 0.0;
+  double truth_rad = 0.0;
+  std::int64_t remeasured = 0;
+  std::vector<std::int64_t> indices;  ///< camera frame of every field used, in order
+  int lost_steps = 0;                 ///< P fields used without an estimate while turning
+};
+
+/// A 90 deg left turn at 7 deg/s starting at once after 0.5 s at rest, on the bench's carpet
+/// (start pose of the bench run that lost 15.6 %), measured with PlanarOdometry on an
+/// automatic IntervalEncoder.
+TurnResult run_turn(bool remeasure) {
+  av::set_ffmpeg_log_quiet(true);
+  sim::SimParams sp;
+  sp.frame_rate_hz = 10.0;
+  sp.seed = 8624587268849426002ULL;  // the bench run's seed (sensor noise)
+  sp.sensor.noise_sigma_levels = 1.5;
+  auto surface = sim::make_moved_surface(sim::make_procedural_surface(sim::SurfaceKind::kCarpet, 101), 1.84142,
+                                         2.96904, 16.994 * kDeg);
+  const double rate = 7.0 * kDeg;
+  sim::Simulator simulator(sp, sim::Trajectory({{0.0, rate, 90.0 / 7.0}}, 0.5, 0.5), surface);
+  av::IntervalEncoderOptions io;
+  io.automatic = true;
+  io.remeasure_failed_steps = remeasure;
+  io.width_px = sp.scene.camera.width_px;
+  io.height_px = sp.scene.camera.height_px;
+  io.frame_rate_hz = sp.frame_rate_hz;
+  av::IntervalEncoder enc(io);
+  PlanarOdometry odo(sp.scene.camera);
+  TurnResult out;
+  GrayImage image;
+  MotionField field;
+  const std::int64_t n = simulator.frame_count();
+  auto use = [&](const MotionField& f) {
+    const PlanarStep st = odo.measure(f);
+    const std::int64_t i = f.frame_index();
+    if (i > 0 && f.type() == PictureType::kP && !std::isfinite(st.model_motion_px) &&
+        std::abs(simulator.truth(i).pose.yaw_rad - simulator.truth(i - 1).pose.yaw_rad) > 0.0)
+      ++out.lost_steps;
+    (void)odo.apply(st);
+    out.indices.push_back(i);
+    return st.model_motion_px;
+  };
+  for (std::int64_t i = 0; i < n; ++i) {
+    simulator.render(i, image);
+    const double t = static_cast<double>(i) / sp.frame_rate_hz;
+    if (!enc.due(i, i == n - 1)) {
+      enc.hold(i, t, image);
+      continue;
+    }
+    enc.encode(i, t, image, field);
+    REQUIRE(field.frame_index() == i);
+    const double m = odo.measure(field).model_motion_px;
+    if (enc.should_remeasure(m, field)) {
+      const auto& steps = enc.remeasure();
+      REQUIRE_FALSE(steps.empty());
+      REQUIRE(steps.back().field.frame_index() == i);
+      double last = 0.0;
+      for (const auto& s : steps) {
+        REQUIRE(s.picture.width_px == io.width_px);
+        last = use(s.field);
+      }
+      enc.feedback(last, steps.back().field);
+    } else {
+      enc.feedback(use(field), field);
+    }
+  }
+  out.turn_rad = odo.turn_rad();
+  out.truth_rad = simulator.truth(n - 1).pose.yaw_rad;
+  out.remeasured = enc.remeasured_steps();
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("IntervalEncoder re-measures a long step that failed frame by frame", "[av][interval][sim]") {
+  const TurnResult with = run_turn(true);
+  const TurnResult without = run_turn(false);
+  CAPTURE(with.turn_rad / kDeg, without.turn_rad / kDeg, with.truth_rad / kDeg, with.remeasured);
+  REQUIRE(with.truth_rad == Approx(90.0 * kDeg));
+  // The case exercises the feature: without it a step of the turn start has no estimate.
+  CHECK(without.remeasured == 0);
+  CHECK(without.lost_steps >= 1);
+  CHECK(std::abs(without.turn_rad - without.truth_rad) > 0.02 * without.truth_rad);
+  // With it: re-measured, no step of the turn lost, the turn within 0.5 %.
+  CHECK(with.remeasured >= 1);
+  CHECK(with.lost_steps == 0);
+  CHECK(std::abs(with.turn_rad - with.truth_rad) < 0.005 * with.truth_rad);
+  // Every field used is a later camera frame than the one before (re-measured steps included).
+  for (std::size_t k = 1; k < with.indices.size(); ++k) REQUIRE(with.indices[k] > with.indices[k - 1]);
+  CHECK(with.indices.front() == 0);
+}
+
+TEST_CASE("IntervalEncoder with a fixed interval encodes every k-th frame and the last", "[av][interval]") {
+  av::set_ffmpeg_log_quiet(true);
+  av::IntervalEncoderOptions io;
+  io.fixed_interval = 3;
+  io.width_px = 64;
+  io.height_px = 48;
+  io.frame_rate_hz = 10.0;
+  av::IntervalEncoder enc(io);
+  GrayImage img(64, 48, 128);
+  MotionField f;
+  std::vector<std::int64_t> encoded;
+  for (std::int64_t i = 0; i < 8; ++i) {
+    for (int x = 0; x < 64; ++x) img.at(x, static_cast<int>(i) % 48) = static_cast<std::uint8_t>(x * 4);
+    if (!enc.due(i, i == 7)) {
+      enc.hold(i, 0.1 * static_cast<double>(i), img);
+      continue;
+    }
+    enc.encode(i, 0.1 * static_cast<double>(i), img, f);
+    CHECK(f.frame_index() == i);
+    CHECK(f.time_s() == Approx(0.1 * static_cast<double>(i)));
+    // Not automatic: nothing is held, nothing re-measured, even for a step without estimate.
+    CHECK_FALSE(enc.should_remeasure(std::nan(""), f));
+    enc.feedback(std::nan(""), f);
+    CHECK(enc.interval() == 3);
+    encoded.push_back(i);
+  }
+  CHECK(encoded == std::vector<std::int64_t>{0, 3, 6, 7});
+  CHECK(enc.frames_encoded() == 4);
+  CHECK(enc.mean_interval() == Approx(7.0 / 3.0));
+  CHECK(enc.remeasured_steps() == 0);
+  av::IntervalEncoderOptions bad;
+  bad.fixed_interval = 0;
+  CHECK_THROWS_AS(av::IntervalEncoder(bad), ConfigError);
+}
