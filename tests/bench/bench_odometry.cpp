@@ -266,6 +266,7 @@ struct PlanarResult {
   int stop_moving_frames = 0;        ///< STOP (dominant motion) while the robot moved
   int wrong_class_frames = 0;        ///< dominant motion other than the true one (arcs: always)
   int not_ok_frames = 0;             ///< status other than kOk (after frame 0)
+  int moving_frames = 0;             ///< steps over which the truth moved
 };
 
 struct RunResult {
@@ -327,6 +328,8 @@ double g_accel_m_s2 = 0.3;
 /// --planar-interval: "auto" (the planar method picks its reference interval with
 /// ReferenceIntervalController, on its own encoder) or fixed 1 (the thesis' fields).
 bool g_planar_adaptive = true;
+/// --trace-planar: every planar step on stderr (frame, status, fit, yaw and its truth).
+bool g_trace_planar = false;
 
 /// The run's path at constant speed (before the ramps of segments_of()).
 mvnav::sim::Segment segment_of(const Job& job) {
@@ -434,6 +437,10 @@ RunResult run_one(const Job& job, const SurfaceSpec& surf, const Biases& cal, co
   // One planar step (measured by planar->measure()): applied, arc poses, diagnostics.
   auto apply_planar = [&](const PlanarStep& measured, std::int64_t frame, const Pose2& now) {
     const PlanarStep& ps = planar->apply(measured);
+    if (g_trace_planar)
+      fmt::print(stderr, "planar f {} st {} used {} inl {} sig {:.3f} mm {:.2f} med {:.2f} yaw {:.3f} true {:.3f} fwd {:.2f}\n", frame,
+                 to_string(ps.status), ps.used, ps.inliers, ps.sigma_px, ps.model_motion_px, ps.median_motion_px,
+                 ps.yaw_rad * 57.29578, (now.yaw_rad - prev_planar.yaw_rad) * 57.29578, ps.forward_m * 1000);
     if (arc) {
       result.planar.poses.push_back(planar->pose());
       result.planar_ref.push_back(compose(start.inverse(), now));
@@ -442,6 +449,7 @@ RunResult run_one(const Job& job, const SurfaceSpec& surf, const Biases& cal, co
     prev_planar = now;
     if (frame != 0 && ps.status != PlanarStatus::kOk) ++result.planar.not_ok_frames;
     if (truth_motion != MotionClass::kStop) {
+      ++result.planar.moving_frames;
       if (ps.dominant == MotionClass::kStop)
         ++result.planar.stop_moving_frames;
       else if (ps.dominant != truth_motion)
@@ -473,24 +481,24 @@ RunResult run_one(const Job& job, const SurfaceSpec& surf, const Biases& cal, co
     }
     if (measured) apply_planar(*measured, frame, now);
   };
-  // A step of an adaptive encoder: measured, re-measured frame by frame when it has no
-  // estimate, then used (`use(field, frame, now, measured step)`) and fed back.
+  // A step of an adaptive encoder: measured, re-measured frame by frame when it failed (no
+  // estimate or a poor fit), then used (`use(field, frame, now, measured step)`) and fed back.
   auto adaptive_step = [&](av::IntervalEncoder& enc, const MotionField& field, std::int64_t frame, const Pose2& now,
                            auto&& use) {
     PlanarStep ps = planar->measure(field);
-    if (enc.should_remeasure(ps.model_motion_px, field)) {
+    if (enc.should_remeasure(ps, field)) {
       const auto& steps = enc.remeasure();
       for (const auto& st : steps) {
         ps = planar->measure(st.field);
         const std::int64_t f = st.field.frame_index();
         use(st.field, f, simulator.truth(f).pose, ps);
       }
-      if (!steps.empty()) enc.feedback(ps.model_motion_px, steps.back().field);
+      if (!steps.empty()) enc.feedback(ps, steps.back().field);
       ++result.remeasured;
       return;
     }
     use(field, frame, now, ps);
-    enc.feedback(ps.model_motion_px, field);
+    enc.feedback(ps, field);
   };
   MotionField planar_field, adaptive_field;
   for (std::int64_t frame = 0; frame < n; ++frame) {
@@ -614,7 +622,7 @@ void print_usage(const char* argv0) {
       "          [--methods thesis,planar] [--speeds LIST] [--kinds LIST] [--calibrate-on SURFACE] [--seed S]\n"
       "          [--out-csv FILE] [--svg-dir DIR] [--layout surface|thesis|both]\n"
       "          [--brick-texel-mm X] [--noise X] [--glare X] [--row-weighting equal|displacement]\n"
-      "          [--leaving-tolerance-px X] [--accel-mm-s2 A] [--planar-interval auto|1]\n"
+      "          [--leaving-tolerance-px X] [--accel-mm-s2 A] [--planar-interval auto|1] [--trace-planar]\n"
       "The thesis' odometry experiment (Tables 7.1-7.4) in simulation, the planar method side by side,\n"
       "plus arcs and slow (1 cm/s at 30 fps) runs; see the source header.\n"
       "  --runs N          runs per cell (speed/angle and direction; default 10; --quick: 2)\n"
@@ -627,12 +635,14 @@ void print_usage(const char* argv0) {
       "                    (default 300, a Pioneer 2AT's TransAccel; 0 = start and stop at once)\n"
       "  --planar-interval auto|1  planar picks its reference interval (default auto, on its own\n"
       "                    encoder; the thesis method gets every frame) or uses every frame\n"
+      "  --trace-planar    print every planar step to stderr (frame, status, vectors used, inliers,\n"
+      "                    robust sigma px, model motion px, median px, yaw and true yaw deg, forward mm)\n"
       "  --kinds LIST      cells to run: translation, rotation, arcs, slow (default all four; the\n"
       "                    thesis biases come from the calibration surface's translation and rotation runs)\n"
       "  --calibrate-on S  surface the thesis biases are calibrated on (default brick)\n"
       "  --seed S          base seed (default 1)\n"
       "  --out-csv FILE    every run: surface,filter,calibrated,kind,level,run,measured,true,error_pct,unit,\n"
-      "                    seed,frames,...,method,mean_interval (planar rows: filter none, calibrated 0;\n"
+      "                    seed,frames,...,method,mean_interval,remeasured (planar rows: filter none, calibrated 0;\n"
       "                    arcs: measured = end-point error cm, true = path length cm, unit cm-end-point)\n"
       "  --svg-dir DIR     also write SVG figures (thesis Figs 7.2-7.13: error per run, std and MAE per\n"
       "                    speed/angle; thesis method, mean filter, calibrated; planar as odometry_planar_*)\n"
@@ -717,6 +727,8 @@ std::optional<Options> parse_args(int argc, char** argv) {
       if (v == "auto") g_planar_adaptive = true;
       else if (v == "1") g_planar_adaptive = false;
       else throw std::invalid_argument("--planar-interval: expected auto or 1");
+    } else if (a == "--trace-planar") {
+      g_trace_planar = true;
     } else if (a == "--kinds") {
       const auto list = split_commas(value(i, a));
       if (list.empty()) throw std::invalid_argument("--kinds: empty list (expected translation, rotation, arcs, slow)");
@@ -1018,7 +1030,7 @@ int main(int argc, char** argv) {
     }
     fmt::print(csv,
                "surface,filter,calibrated,kind,level,run,measured,true,error_pct,unit,seed,frames,"
-               "stop_moving_frames,wrong_class_frames,start_x_cm,start_y_cm,start_yaw_deg,method,mean_interval\n");
+               "stop_moving_frames,wrong_class_frames,start_x_cm,start_y_cm,start_yaw_deg,method,mean_interval,remeasured\n");
     for (std::size_t i = 0; i < jobs.size(); ++i) {
       const Job& j = jobs[i];
       const RunResult& r = results[i];
@@ -1027,10 +1039,11 @@ int main(int argc, char** argv) {
       const double scale = deg ? 180.0 / std::numbers::pi : 100.0;
       const char* unit = is_arc(j.kind) ? "cm-end-point" : deg ? "deg" : "cm";
       auto row = [&](const char* method, const char* filter, std::size_t c, std::size_t col, int stop, int wrong) {
-        fmt::print(csv, "{},{},{},{},{},{},{:.6f},{:.6f},{:.6f},{},{},{},{},{},{:.3f},{:.3f},{:.3f},{},{:.3f}\n",
+        fmt::print(csv, "{},{},{},{},{},{},{:.6f},{:.6f},{:.6f},{},{},{},{},{},{:.3f},{:.3f},{:.3f},{},{:.3f},{}\n",
                    surfaces[j.surface].name, filter, c, job_kind_name(j), j.level, j.run, measured[i][col] * scale,
                    r.truth * scale, error[i][col], unit, j.seed, r.frames, stop, wrong, r.start.x_m * 100.0,
-                   r.start.y_m * 100.0, r.start.yaw_rad * 180.0 / std::numbers::pi, method, r.mean_interval());
+                   r.start.y_m * 100.0, r.start.yaw_rad * 180.0 / std::numbers::pi, method, r.mean_interval(),
+                   r.remeasured);
       };
       if (methods.thesis)
         for (std::size_t f = 0; f < 2; ++f)
@@ -1049,7 +1062,7 @@ int main(int argc, char** argv) {
   std::map<CellKey, std::vector<double>> intervals;  // mean interval per run
   std::map<CellKey, int> max_intervals;
   std::map<std::tuple<std::size_t, std::size_t>, std::array<long long, 3>> frame_diag;  // moving, stop, wrong
-  std::map<std::size_t, std::array<long long, 4>> planar_diag;  // steps, not ok, moving, stop while moving
+  std::map<std::size_t, std::array<long long, 5>> planar_diag;  // steps, not ok, moving, stop while moving, re-measured
   for (std::size_t i = 0; i < jobs.size(); ++i) {
     const RunResult& r = results[i];
     if (!r.done) continue;
@@ -1064,8 +1077,9 @@ int main(int argc, char** argv) {
       auto& p = planar_diag[j.surface];
       p[0] += r.encoded - 1;
       p[1] += r.planar.not_ok_frames;
-      p[2] += r.moving_frames;
+      p[2] += r.planar.moving_frames;
       p[3] += r.planar.stop_moving_frames;
+      p[4] += r.remeasured;
     }
     if (!is_thesis_kind(j.kind) || !methods.thesis) continue;
     for (std::size_t f = 0; f < 2; ++f) {
@@ -1292,10 +1306,10 @@ int main(int argc, char** argv) {
     method_lines({s});
     if (methods.planar) {
       const auto& p = planar_diag[s];
-      fmt::print("  planar steps with status other than ok: {:.2f} %; dominant STOP while moving: {:.2f} % "
-                 "(all runs but i=1)\n",
+      fmt::print("  planar steps with status other than ok: {:.2f} %; dominant STOP while moving: {:.2f} %; "
+                 "long steps re-measured frame by frame: {} (all runs but i=1)\n",
                  100.0 * static_cast<double>(p[1]) / static_cast<double>(std::max(1LL, p[0])),
-                 100.0 * static_cast<double>(p[3]) / static_cast<double>(std::max(1LL, p[2])));
+                 100.0 * static_cast<double>(p[3]) / static_cast<double>(std::max(1LL, p[2])), p[4]);
     }
     fmt::print("  (arcs: end-point error % of the 100 cm path, always >= 0, so no signed mean; slow i=1: the\n"
                "   same runs with the reference interval fixed at 1, not counted in worst/mean of cells)\n\n");

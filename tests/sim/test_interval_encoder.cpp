@@ -4,6 +4,7 @@
 #include "catch.hpp"
 
 #include "mvnav/av/ffmpeg_log.hpp"
+#include "mvnav/av/image_io.hpp"
 #include "mvnav/av/interval_encoder.hpp"
 #include "mvnav/error.hpp"
 #include "mvnav/planar.hpp"
@@ -11,6 +12,8 @@
 #include "mvnav/sim/simulator.hpp"
 
 #include <cmath>
+#include <memory>
+#include <string>
 #include <numbers>
 #include <vector>
 
@@ -28,19 +31,36 @@ struct TurnResult {
   int lost_steps = 0;                 ///< P fields used without an estimate while turning
 };
 
-/// A 90 deg left turn at 7 deg/s starting at once after 0.5 s at rest, on the bench's carpet
-/// (start pose of the bench run that lost 15.6 %), measured with PlanarOdometry on an
+/// One odometry-bench run (its floor, seed and start pose): a left turn of `angle_deg` at
+/// 7 deg/s starting at once after 0.5 s at rest, measured with PlanarOdometry on an
 /// automatic IntervalEncoder.
-TurnResult run_turn(bool remeasure) {
+struct BenchRun {
+  std::shared_ptr<const sim::Surface> floor;
+  std::uint64_t seed;
+  double x_m, y_m, yaw_deg, angle_deg;
+};
+
+/// Carpet L 90 deg run 0 (lost 15.6 %: the first steps of the turn were mostly intra blocks).
+BenchRun carpet_run() {
+  return {sim::make_procedural_surface(sim::SurfaceKind::kCarpet, 101), 8624587268849426002ULL, 1.84142, 2.96904,
+          16.994, 90.0};
+}
+/// Brick L 180 deg run 0 (read -8 deg: the first step of the turn matched wrong bricks, and the
+/// interval then grew on that wrong motion).
+BenchRun brick_run() {
+  const auto image = av::read_image_gray(std::string(MVNAV_SOURCE_DIR) + "/examples/data/brick.png");
+  return {sim::make_image_surface(image, 0.002), 431562013641575080ULL, 2.65188, 2.98823, -104.136, 180.0};
+}
+
+TurnResult run_turn(const BenchRun& run, bool remeasure) {
   av::set_ffmpeg_log_quiet(true);
   sim::SimParams sp;
   sp.frame_rate_hz = 10.0;
-  sp.seed = 8624587268849426002ULL;  // the bench run's seed (sensor noise)
+  sp.seed = run.seed;  // the bench run's seed (sensor noise)
   sp.sensor.noise_sigma_levels = 1.5;
-  auto surface = sim::make_moved_surface(sim::make_procedural_surface(sim::SurfaceKind::kCarpet, 101), 1.84142,
-                                         2.96904, 16.994 * kDeg);
+  auto surface = sim::make_moved_surface(run.floor, run.x_m, run.y_m, run.yaw_deg * kDeg);
   const double rate = 7.0 * kDeg;
-  sim::Simulator simulator(sp, sim::Trajectory({{0.0, rate, 90.0 / 7.0}}, 0.5, 0.5), surface);
+  sim::Simulator simulator(sp, sim::Trajectory({{0.0, rate, run.angle_deg / 7.0}}, 0.5, 0.5), surface);
   av::IntervalEncoderOptions io;
   io.automatic = true;
   io.remeasure_failed_steps = remeasure;
@@ -56,12 +76,12 @@ TurnResult run_turn(bool remeasure) {
   auto use = [&](const MotionField& f) {
     const PlanarStep st = odo.measure(f);
     const std::int64_t i = f.frame_index();
-    if (i > 0 && f.type() == PictureType::kP && !std::isfinite(st.model_motion_px) &&
+    if (i > 0 && f.type() == PictureType::kP && enc.failed(st) &&
         std::abs(simulator.truth(i).pose.yaw_rad - simulator.truth(i - 1).pose.yaw_rad) > 0.0)
       ++out.lost_steps;
     (void)odo.apply(st);
     out.indices.push_back(i);
-    return st.model_motion_px;
+    return st;
   };
   for (std::int64_t i = 0; i < n; ++i) {
     simulator.render(i, image);
@@ -72,12 +92,12 @@ TurnResult run_turn(bool remeasure) {
     }
     enc.encode(i, t, image, field);
     REQUIRE(field.frame_index() == i);
-    const double m = odo.measure(field).model_motion_px;
+    const PlanarStep m = odo.measure(field);
     if (enc.should_remeasure(m, field)) {
       const auto& steps = enc.remeasure();
       REQUIRE_FALSE(steps.empty());
       REQUIRE(steps.back().field.frame_index() == i);
-      double last = 0.0;
+      PlanarStep last;
       for (const auto& s : steps) {
         REQUIRE(s.picture.width_px == io.width_px);
         last = use(s.field);
@@ -96,10 +116,12 @@ TurnResult run_turn(bool remeasure) {
 }  // namespace
 
 TEST_CASE("IntervalEncoder re-measures a long step that failed frame by frame", "[av][interval][sim]") {
-  const TurnResult with = run_turn(true);
-  const TurnResult without = run_turn(false);
-  CAPTURE(with.turn_rad / kDeg, without.turn_rad / kDeg, with.truth_rad / kDeg, with.remeasured);
-  REQUIRE(with.truth_rad == Approx(90.0 * kDeg));
+  const bool brick = GENERATE(false, true);
+  const BenchRun run = brick ? brick_run() : carpet_run();
+  const TurnResult with = run_turn(run, true);
+  const TurnResult without = run_turn(run, false);
+  CAPTURE(brick, with.turn_rad / kDeg, without.turn_rad / kDeg, with.truth_rad / kDeg, with.remeasured);
+  REQUIRE(with.truth_rad == Approx(run.angle_deg * kDeg));
   // The case exercises the feature: without it a step of the turn start has no estimate.
   CHECK(without.remeasured == 0);
   CHECK(without.lost_steps >= 1);
@@ -134,8 +156,17 @@ TEST_CASE("IntervalEncoder with a fixed interval encodes every k-th frame and th
     CHECK(f.frame_index() == i);
     CHECK(f.time_s() == Approx(0.1 * static_cast<double>(i)));
     // Not automatic: nothing is held, nothing re-measured, even for a step without estimate.
-    CHECK_FALSE(enc.should_remeasure(std::nan(""), f));
-    enc.feedback(std::nan(""), f);
+    const PlanarStep none;  // model_motion_px NaN
+    CHECK(enc.failed(none));
+    CHECK_FALSE(enc.should_remeasure(none, f));
+    enc.feedback(none, f);
+    PlanarStep good;  // an estimate whose vectors fit one rigid motion
+    good.model_motion_px = 5.0;
+    good.sigma_px = 0.3;
+    CHECK_FALSE(enc.failed(good));
+    PlanarStep poor = good;  // vectors that do not (sigma above max_sigma_px 2)
+    poor.sigma_px = 3.0;
+    CHECK(enc.failed(poor));
     CHECK(enc.interval() == 3);
     encoded.push_back(i);
   }

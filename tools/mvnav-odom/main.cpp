@@ -130,12 +130,11 @@ int run(const Options& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   std::int64_t frames = 0;
 
-  // Analyses one field (the input's, or a re-encoded one with `picture` its luma); returns the
-  // median |motion| of the step for the reference-interval controller (NaN = unknown).
   std::optional<mvnav::PlanarEstimator> step_meter;  // --method thesis with a re-encoder: the step size
-  // A step measured by probe() and not yet applied (planar: the step; thesis: its size).
+  // A step measured by probe() and not yet applied (planar: the step; thesis: the planar fit
+  // that sizes it).
   std::optional<mvnav::PlanarStep> pending_step;
-  std::optional<double> pending_motion;
+  std::optional<mvnav::PlanarStep> pending_meter;
   auto check_size = [&](const mvnav::MotionField& field) {
     if (!vo) {
       vo.emplace(opt.camera.to_setup(field.width_px(), field.height_px()), params);
@@ -148,24 +147,23 @@ int run(const Options& opt) {
     }
     if (planar && !po) po.emplace(vo->estimator().lut().setup(), planar_params);
   };
-  // The planar fit's image motion of a re-encoded step before it is used, px (NaN: no
-  // estimate), so that a failed long step can be re-measured frame by frame instead.
-  auto probe = [&](const mvnav::MotionField& field) -> double {
+  // The planar fit of a re-encoded step before it is used, so that a failed long step can be
+  // re-measured frame by frame instead.
+  auto probe = [&](const mvnav::MotionField& field) -> const mvnav::PlanarStep& {
     check_size(field);
-    if (planar) {
-      pending_step = po->measure(field);
-      return pending_step->model_motion_px;
-    }
+    if (planar) return *(pending_step = po->measure(field));
     if (!step_meter) step_meter.emplace(planar_params);
-    pending_motion = step_meter->estimate(field, vo->estimator().lut()).model_motion_px;
-    return *pending_motion;
+    return *(pending_meter = step_meter->estimate(field, vo->estimator().lut()));
   };
-  auto analyse = [&](const mvnav::MotionField& field, const mvnav::GrayImage& picture) -> double {
+  // Analyses one field (the input's, or a re-encoded one with `picture` its luma); returns the
+  // planar fit of the step for the reference-interval controller (model_motion_px NaN:
+  // unknown).
+  auto analyse = [&](const mvnav::MotionField& field, const mvnav::GrayImage& picture) -> mvnav::PlanarStep {
     ++frames;
     check_size(field);
     if (mv_writer) mv_writer->write(field);
     const bool intra = field.type() == mvnav::PictureType::kI;
-    double median = std::numeric_limits<double>::quiet_NaN();
+    mvnav::PlanarStep fit;  // model_motion_px NaN: unknown
     if (planar) {
       const mvnav::PlanarStep& st = po->apply(pending_step ? *pending_step : po->measure(field));
       pending_step.reset();
@@ -176,14 +174,13 @@ int run(const Options& opt) {
                       mvnav::tools::overlay_text(field, mvnav::StepStatus::kOk, st.dominant, st.inliers, st.forward_m,
                                                  st.yaw_rad, po->distance_m(), po->turn_rad(), po->pose())},
                      vo->estimator().lut().setup(), planar_params.eval_top_fraction, input.frame_rate_hz());
-      double raw_median = median;
       // A P field without vectors: every block intra-coded (FFmpeg exports skipped blocks as
       // zero vectors), typically a motion too large to match: unknown, never "still".
-      if (st.status == mvnav::PlanarStatus::kNoVectors) raw_median = median = std::numeric_limits<double>::quiet_NaN();
-      else if (st.status != mvnav::PlanarStatus::kIntraFrame && st.used > 0) raw_median = st.median_motion_px;
+      double raw_median = std::numeric_limits<double>::quiet_NaN();
+      if (st.status != mvnav::PlanarStatus::kIntraFrame && st.used > 0) raw_median = st.median_motion_px;
       // The interval follows the fitted step's image motion (~0 for a still robot even where
       // noise makes random quarter-pel vectors); the search-range check the raw vectors.
-      if (std::isfinite(st.model_motion_px)) median = st.model_motion_px;
+      fit = st;
       if (!intra && st.status != mvnav::PlanarStatus::kIntraFrame)
         limit_monitor.add(raw_median, st.status == mvnav::PlanarStatus::kAtSearchLimit ||
                                       mvnav::search_limit_share(field, file_range_px, planar_params.eval_top_fraction) >
@@ -206,12 +203,12 @@ int run(const Options& opt) {
         // the interval as if the robot were still.
         if (reencode) {
           if (!step_meter) step_meter.emplace(planar_params);
-          median = pending_motion ? *pending_motion : step_meter->estimate(field, vo->estimator().lut()).model_motion_px;
+          fit = pending_meter ? *pending_meter : step_meter->estimate(field, vo->estimator().lut());
         }
       }
     }
-    pending_motion.reset();
-    return median;
+    pending_meter.reset();
+    return fit;
   };
 
   if (!reencode) {
@@ -244,15 +241,14 @@ int run(const Options& opt) {
         reencoder->hold(index, time_s, luma);
       } else {
         reencoder->encode(index, time_s, luma, encoded);
-        const double motion_px = probe(encoded);
-        if (reencoder->should_remeasure(motion_px, encoded)) {
-          // A long step without an estimate (mostly intra blocks): its frames one by one.
+        if (reencoder->should_remeasure(probe(encoded), encoded)) {
+          // A long step that failed (mostly intra blocks, or a wrong match): its frames one by one.
           pending_step.reset();
-          pending_motion.reset();
+          pending_meter.reset();
           const auto& steps = reencoder->remeasure();
-          double last_px = std::numeric_limits<double>::quiet_NaN();
-          for (const auto& s : steps) last_px = analyse(s.field, s.picture);
-          if (!steps.empty()) reencoder->feedback(last_px, steps.back().field);
+          mvnav::PlanarStep last;
+          for (const auto& s : steps) last = analyse(s.field, s.picture);
+          if (!steps.empty()) reencoder->feedback(last, steps.back().field);
         } else {
           reencoder->feedback(analyse(encoded, luma), encoded);
         }

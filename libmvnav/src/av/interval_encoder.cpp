@@ -28,6 +28,8 @@ IntervalEncoder::IntervalEncoder(const IntervalEncoderOptions& options)
     : options_(options), me_range_px_(options.me_range_px) {
   if (options_.fixed_interval < 1)
     throw ConfigError(fmt::format("reference interval {}: must be at least 1", options_.fixed_interval));
+  if (!(options_.max_sigma_px > 0.0))
+    throw ConfigError(fmt::format("interval encoder: max_sigma_px must be > 0, got {}", options_.max_sigma_px));
   if (options_.automatic) controller_.emplace(with_range(options_.controller, me_range_px_));
   encoder_.emplace(open_encoder());
 }
@@ -86,9 +88,13 @@ void IntervalEncoder::encode(std::int64_t index, double time_s, const GrayImage&
   ++encoded_;
 }
 
-bool IntervalEncoder::should_remeasure(double model_motion_px, const MotionField& field) const {
+bool IntervalEncoder::failed(const PlanarStep& step) const noexcept {
+  return !std::isfinite(step.model_motion_px) || step.sigma_px > options_.max_sigma_px;
+}
+
+bool IntervalEncoder::should_remeasure(const PlanarStep& step, const MotionField& field) const {
   return holding() && step_closed_ && !held_.empty() && field.type() == PictureType::kP &&
-         field.frame_index() == step_index_ && !std::isfinite(model_motion_px) && !step_reference_.pixels.empty();
+         field.frame_index() == step_index_ && failed(step) && !step_reference_.pixels.empty();
 }
 
 const std::vector<IntervalEncoder::Step>& IntervalEncoder::remeasure() {
@@ -115,16 +121,17 @@ const std::vector<IntervalEncoder::Step>& IntervalEncoder::remeasure() {
   return steps_;
 }
 
-void IntervalEncoder::feedback(double motion_px, const MotionField& field) {
+void IntervalEncoder::feedback(const PlanarStep& step, const MotionField& field) {
+  const double motion_px = step.model_motion_px;
   const bool p_field = field.type() == PictureType::kP;
   const bool near_limit = me_range_px_ > 0 && p_field &&
                           ((std::isfinite(motion_px) && motion_px > 0.5 * me_range_px_) ||
                            search_limit_share(field, me_range_px_, options_.eval_top_fraction) > kAtLimitShare);
   if (controller_) {
     // Near the range the vectors under-read the motion (truncated or intra-coded blocks), so
-    // they must not lengthen the interval; a long P step without an estimate (mostly intra
-    // blocks: usually a motion too large to match) likewise: back to every frame.
-    if (near_limit || (p_field && !std::isfinite(motion_px) && controller_->interval() > 1) ||
+    // they must not lengthen the interval; a long P step that failed (mostly intra blocks or
+    // a wrong match: usually a motion too large to match) likewise: back to every frame.
+    if (near_limit || (p_field && failed(step) && controller_->interval() > 1) ||
         (p_field && field.empty()))
       controller_->reset();
     else

@@ -309,7 +309,12 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
       const Eigen::Vector2d b = points_[j].prev - points_[i].prev;
       if (a.squaredNorm() < 1e-4) continue;  // closer than 1 cm: a poor angle
       const double cr = a.x() * b.y() - a.y() * b.x(), dt = a.x() * b.x() + a.y() * b.y();
-      Rigid r = make_rigid(std::atan2(cr, dt), Eigen::Vector2d::Zero());
+      const double len = std::hypot(cr, dt);
+      if (!(len > 0.0)) continue;
+      // cos and sin of atan2(cr, dt) without the trigonometry (the yaw only when kept).
+      Rigid r;
+      r.c = dt / len;
+      r.s = cr / len;
       r.t = 0.5 * (points_[i].prev + points_[j].prev) - r.apply(0.5 * (points_[i].cur + points_[j].cur));
       const double c = cost(r, best);
       if (c < best) {
@@ -408,23 +413,37 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
       stride = 1;
     }
   }
-  for (Point& pt : points_) pt.e2 = residual2_px(pt, model);
+  // Final residuals and the step's image motion (R q_cur + t - q_cur), one pass.
+  double motion_sum = 0.0;
+  for (Point& pt : points_) {
+    const double mx = model.c * pt.cur.x() - model.s * pt.cur.y() + model.t.x() - pt.cur.x();
+    const double my = model.s * pt.cur.x() + model.c * pt.cur.y() + model.t.y() - pt.cur.y();
+    const double ex = pt.prev.x() - pt.cur.x() - mx, ey = pt.prev.y() - pt.cur.y() - my;
+    pt.e2 = (ex * ex + ey * ey) * pt.prior_w;
+    motion_sum += (mx * mx + my * my) * pt.prior_w;
+  }
   sigma = std::max(p.min_sigma_px, median_e() * kMedianToSigma2d);
 
   // 4. Covariance: sigma^2 (J^T W J)^-1, residual r = q_prev - (R q_cur + t) in m, weights in
   // 1/m^2 (prior) times the Cauchy weight, so sigma is in pixel-equivalent units.
-  H.setZero();
   const double cs = p.cauchy_c * sigma;
+  const double inv_cs2 = 1.0 / (cs * cs);
+  const double inlier_e2 = p.inlier_sigma * p.inlier_sigma * sigma * sigma;
   int inliers = 0;
-  for (const Point& pt : points_) {
-    const double w = pt.prior_w / (1.0 + pt.e2 / (cs * cs));
-    // dr/d(tx, ty, yaw) = -[I | perp(R q)], perp(x, y) = (-y, x).
-    const double rx = model.c * pt.cur.x() - model.s * pt.cur.y();
-    const double ry = model.s * pt.cur.x() + model.c * pt.cur.y();
-    const Eigen::Vector3d jx(1.0, 0.0, -ry);
-    const Eigen::Vector3d jy(0.0, 1.0, rx);
-    H.noalias() += w * (jx * jx.transpose() + jy * jy.transpose());
-    if (pt.e2 < p.inlier_sigma * p.inlier_sigma * sigma * sigma) ++inliers;
+  {
+    // dr/d(tx, ty, yaw) = -[I | perp(R q)], perp(x, y) = (-y, x): J^T W J summed as scalars.
+    double sw = 0.0, hxz = 0.0, hyz = 0.0, hzz = 0.0;
+    for (const Point& pt : points_) {
+      const double w = pt.prior_w / (1.0 + pt.e2 * inv_cs2);
+      const double rx = model.c * pt.cur.x() - model.s * pt.cur.y();
+      const double ry = model.s * pt.cur.x() + model.c * pt.cur.y();
+      sw += w;
+      hxz -= w * ry;
+      hyz += w * rx;
+      hzz += w * (rx * rx + ry * ry);
+      inliers += pt.e2 < inlier_e2 ? 1 : 0;
+    }
+    H << sw, 0.0, hxz, 0.0, sw, hyz, hxz, hyz, hzz;
   }
   if (prior) {
     Eigen::Vector3d jc;
@@ -439,11 +458,7 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
     return step;
   }
   step.covariance = sigma * sigma * H.inverse();
-  {
-    double sum = 0.0;
-    for (const Point& pt : points_) sum += (model.apply(pt.cur) - pt.cur).squaredNorm() * pt.prior_w;
-    step.model_motion_px = std::sqrt(sum / static_cast<double>(n));
-  }
+  step.model_motion_px = std::sqrt(motion_sum / static_cast<double>(n));
   step.forward_m = model.t.x();
   step.lateral_m = model.t.y();
   step.yaw_rad = model.yaw;

@@ -7,22 +7,27 @@
 /// Use, per camera frame in order (index 0, 1, 2, ...):
 ///   if (!enc.due(index, last)) { enc.hold(index, time_s, picture); continue; }
 ///   enc.encode(index, time_s, picture, field);
-///   double m = <the step's image motion from the estimator, NaN = no estimate>;
-///   if (enc.should_remeasure(m, field)) {
-///     for (const auto& s : enc.remeasure()) { m = <estimate s.field>; <use it>; }
-///     enc.feedback(m, <the last s.field>);   // the controller restarts from the re-measured steps
-///   } else { <use the step>; enc.feedback(m, field); }
+///   PlanarStep st = <the planar estimate of field>;
+///   if (enc.should_remeasure(st, field)) {
+///     for (const auto& s : enc.remeasure()) { st = <estimate s.field>; <use it>; }
+///     enc.feedback(st, <the last s.field>);   // the controller restarts from the re-measured steps
+///   } else { <use the step>; enc.feedback(st, field); }
 ///
 /// Why the re-measurement (odometry bench, carpet, turns at 7 deg/s starting at once from
 /// rest): a still robot's interval is 4 frames, so the first step of the turn is 2.8 deg
 /// (~17 px) from an encoder whose predictors are all zero; the encoder then codes 90-98 % of
 /// the blocks intra, the step has no estimate and was lost (3 % of a 90 deg turn per lost
-/// step, up to 16 % when the interval stayed at 4 for several such steps). The same span
-/// re-encoded frame by frame (steps of ~4 px) matches. Encoding the held frames again costs
-/// only on those rare steps; holding costs a copy of each skipped picture.
+/// step, up to 16 % when the interval stayed at 4 for several such steps). On brick the
+/// encoder instead matched wrong bricks: an estimate whose vectors do not fit one rigid
+/// motion (robust sigma 3.7-17 px, against <= 1.4 px for every good step of the bench's
+/// floors), a turn read as -0.2 deg instead of 2.8, and once the interval then grew on that
+/// wrong motion (a 180 deg turn read as -8 deg). The same span re-encoded frame by frame
+/// (steps of ~4 px) matches. Encoding the held frames again costs only on those rare steps;
+/// holding costs a copy of each skipped picture.
 #include "mvnav/av/mv_encoder.hpp"
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
+#include "mvnav/planar.hpp"
 #include "mvnav/reference_interval.hpp"
 
 #include <cstdint>
@@ -43,6 +48,9 @@ struct IntervalEncoderOptions {
   /// Automatic only: keep the skipped pictures and re-measure a long step without an
   /// estimate frame by frame (see the file comment).
   bool remeasure_failed_steps = true;
+  /// A step whose planar fit has a robust residual sigma (PlanarStep::sigma_px) above this,
+  /// px, has failed like one without an estimate (> 0; see the file comment for the numbers).
+  double max_sigma_px = 2.0;
   int width_px = 320;
   int height_px = 240;
   double frame_rate_hz = 30.0;
@@ -70,23 +78,25 @@ class IntervalEncoder {
   /// Encodes camera frame `index` taken at `time_s`; `out` gets its field with the camera
   /// frame's index and time.
   void encode(std::int64_t index, double time_s, const GrayImage& picture, MotionField& out);
+  /// Whether `step` (the planar estimate of `field`) failed: no estimate (too few vectors,
+  /// all intra, degenerate: model_motion_px NaN) or a fit worse than max_sigma_px.
+  [[nodiscard]] bool failed(const PlanarStep& step) const noexcept;
   /// Whether the step just encoded should be re-measured: automatic with re-measurement on,
-  /// a P field spanning more than one camera frame whose frames were held, and
-  /// `model_motion_px` NaN (the estimator found no motion estimate in it: too few vectors,
-  /// all intra, degenerate).
-  [[nodiscard]] bool should_remeasure(double model_motion_px, const MotionField& field) const;
+  /// a P field spanning more than one camera frame whose frames were held, and `step` (its
+  /// planar estimate) failed().
+  [[nodiscard]] bool should_remeasure(const PlanarStep& step, const MotionField& field) const;
   /// Re-encodes the span of the step just encoded frame by frame with a fresh encoder primed
   /// with the step's reference picture, which then replaces the current encoder. The steps
   /// (in order, the last one ends at the encoded frame) replace the failed step; the
   /// interval restarts at 1. Valid until the next call of a non-const member.
   const std::vector<Step>& remeasure();
-  /// The step just encoded (or the last re-measured one) measured `motion_px` (NaN =
-  /// unknown: intra frame, no estimate) and its field is `field`. Automatic: updates the
-  /// interval; a P step without an estimate at interval > 1 drops it to 1 (the motion may be
-  /// too large to match); at interval 1 with the motion above half the search range or more
-  /// than 20 % of the area near it, re-opens the encoder with double the range (up to
-  /// max_me_range_px) before the next frame.
-  void feedback(double motion_px, const MotionField& field);
+  /// The step just encoded (or the last re-measured one) has the planar estimate `step` and
+  /// the field `field`. Automatic: updates the interval from step.model_motion_px; a P step
+  /// that failed() at interval > 1 drops it to 1 (the motion may be too large to match); at
+  /// interval 1 with the motion above half the search range or more than 20 % of the area
+  /// near it, re-opens the encoder with double the range (up to max_me_range_px) before the
+  /// next frame.
+  void feedback(const PlanarStep& step, const MotionField& field);
 
   [[nodiscard]] int interval() const noexcept;
   /// Mean camera frames per encoded step (1 before the second encoded frame).
