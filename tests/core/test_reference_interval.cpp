@@ -244,3 +244,15 @@ TEST_CASE("reference interval: share of the area near the search range", "[core]
     if (v.dst_y >= 96 && v.dst_x < 160) v.motion_x = 4 * 15;
   CHECK(mvnav::search_limit_share(f, 16.0, 0.4) == Approx(0.5));
 }
+
+TEST_CASE("near_search_range: motion above half the range, or a fifth of the area near it", "[refint]") {
+  CHECK_FALSE(mvnav::near_search_range(grid_field(3, 0), 3.0, 16.0, 0.4));
+  CHECK(mvnav::near_search_range(grid_field(3, 0), 8.5, 16.0, 0.4));    // the motion given decides
+  CHECK_FALSE(mvnav::near_search_range(grid_field(3, 0), 8.0, 16.0, 0.4));  // exactly half: not above
+  CHECK(mvnav::near_search_range(grid_field(15, 0), std::nan(""), 16.0, 0.4));  // area at the limit
+  CHECK(mvnav::near_search_range(grid_field(3, 0, 10), 3.0, 16.0, 0.4));       // 4 of 9 rows intra
+  CHECK_FALSE(mvnav::near_search_range(grid_field(15, 0), 15.0, 0.0, 0.4));   // range unknown
+  mvnav::MotionField intra = grid_field(15, 0);
+  intra.set_type(mvnav::PictureType::kI);
+  CHECK_FALSE(mvnav::near_search_range(intra, 15.0, 16.0, 0.4));  // only P fields
+}

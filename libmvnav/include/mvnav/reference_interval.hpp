@@ -57,6 +57,14 @@ namespace mvnav {
 /// range is far too small. In [0, 1]; 0 when range_px <= 0 or the field has no size.
 [[nodiscard]] double search_limit_share(const MotionField& field, double range_px, double top_fraction);
 
+/// Whether a P field's step is near the encoder's search range `range_px` (> 0): its motion
+/// (`motion_px`, e.g. median_motion_px() or the planar fit's; NaN = unknown) above half the
+/// range, or more than 20 % of the evaluated area near it (search_limit_share()). Then the
+/// vectors may under-read the motion, and an encoder that may re-open doubles its range
+/// (IntervalEncoder, LiveSource). False for other picture types or range_px <= 0.
+[[nodiscard]] bool near_search_range(const MotionField& field, double motion_px, double range_px,
+                                     double top_fraction);
+
 /// Parameters of ReferenceIntervalController. Use designated initialisers.
 struct ReferenceIntervalParams {
   /// Steps whose median |motion| is below this lengthen the interval, px (> 0).

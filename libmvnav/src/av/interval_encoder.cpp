@@ -11,10 +11,6 @@
 namespace mvnav::av {
 namespace {
 
-/// search_limit_share() above which a P field is "at the limit" (as PlanarParams::at_limit_share's
-/// default for the share of vectors).
-constexpr double kAtLimitShare = 0.2;
-
 /// The controller's params with the encoder's search range when it leaves room above the band
 /// (then a motion near it drops the interval to 1 at once).
 ReferenceIntervalParams with_range(ReferenceIntervalParams p, int me_range_px) {
@@ -124,9 +120,7 @@ const std::vector<IntervalEncoder::Step>& IntervalEncoder::remeasure() {
 void IntervalEncoder::feedback(const PlanarStep& step, const MotionField& field) {
   const double motion_px = step.model_motion_px;
   const bool p_field = field.type() == PictureType::kP;
-  const bool near_limit = me_range_px_ > 0 && p_field &&
-                          ((std::isfinite(motion_px) && motion_px > 0.5 * me_range_px_) ||
-                           search_limit_share(field, me_range_px_, options_.eval_top_fraction) > kAtLimitShare);
+  const bool near_limit = near_search_range(field, motion_px, me_range_px_, options_.eval_top_fraction);
   if (controller_) {
     // Near the range the vectors under-read the motion (truncated or intra-coded blocks), so
     // they must not lengthen the interval; a long P step that failed (mostly intra blocks or

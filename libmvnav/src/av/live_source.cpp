@@ -500,8 +500,7 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
     if (!options.raise_search_range || range <= 0 || range >= kMaxRangePx || !options.encoder.output_path.empty() ||
         field.type() != PictureType::kP)
       return;
-    const double median = median_motion_px(field);
-    if ((std::isfinite(median) && median > 0.5 * range) || search_limit_share(field, range, 0.4) > 0.2) {
+    if (near_search_range(field, median_motion_px(field), range, 0.4)) {
       me_range.store(std::min(2 * range, kMaxRangePx));
       range_raises.fetch_add(1);
       reopen_pending = true;

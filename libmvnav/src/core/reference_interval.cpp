@@ -53,6 +53,12 @@ double search_limit_share(const MotionField& field, double range_px, double top_
   return std::clamp((at_limit + std::max(0.0, area - covered)) / area, 0.0, 1.0);
 }
 
+bool near_search_range(const MotionField& field, double motion_px, double range_px, double top_fraction) {
+  if (!(range_px > 0.0) || field.type() != PictureType::kP) return false;
+  return (std::isfinite(motion_px) && motion_px > 0.5 * range_px) ||
+         search_limit_share(field, range_px, top_fraction) > 0.2;
+}
+
 void ReferenceIntervalParams::validate() const {
   if (!(min_motion_px > 0.0) || !std::isfinite(min_motion_px))
     throw ConfigError(fmt::format("reference interval: min_motion_px must be a positive finite number, got {}",
