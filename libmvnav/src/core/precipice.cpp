@@ -1,5 +1,6 @@
 #include "mvnav/precipice.hpp"
 
+#include "filters.hpp"
 #include "mvnav/error.hpp"
 
 #include <fmt/format.h>
@@ -18,21 +19,6 @@ constexpr std::size_t kWatch = static_cast<std::size_t>(Band::kWatching);
 constexpr std::size_t kWarn = static_cast<std::size_t>(Band::kWarning);
 constexpr std::size_t kPanicBand = static_cast<std::size_t>(Band::kPanic);
 
-/// Mean or median of a non-empty range (reorders it for the median).
-[[nodiscard]] double filter_values(std::vector<double>& xs, RobustFilter filter) noexcept {
-  if (filter == RobustFilter::kMedian) {
-    const std::size_t n = xs.size();
-    const auto mid = xs.begin() + static_cast<std::ptrdiff_t>(n / 2);
-    std::nth_element(xs.begin(), mid, xs.end());
-    const double upper = *mid;
-    if (n % 2 == 1) return upper;
-    const double lower = *std::max_element(xs.begin(), mid);
-    return 0.5 * (lower + upper);
-  }
-  double sum = 0.0;
-  for (const double x : xs) sum += x;
-  return sum / static_cast<double>(xs.size());
-}
 
 /// Least-squares line through (0, y0), (1, y1), ... (Eq 6.1-6.2).
 [[nodiscard]] TrendLine fit_line(const double* ys, int n) noexcept {
@@ -254,7 +240,7 @@ std::array<BandEvidence, kPrecipiceBands> evaluate_bands(const MotionField& fiel
     for (std::size_t p = 0; p < kPatches; ++p) {
       auto& v = values[b * kPatches + p];
       out[b].patch_vectors[p] = static_cast<int>(v.size());
-      out[b].patch_step_m[p] = v.empty() ? 0.0 : filter_values(v, params.filter);
+      out[b].patch_step_m[p] = v.empty() ? 0.0 : detail::filter_in_place(v, params.filter);
       sum += out[b].patch_step_m[p];
     }
     out[b].mean_step_m = sum / static_cast<double>(kPatches);

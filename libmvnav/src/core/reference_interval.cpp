@@ -1,5 +1,6 @@
 #include "mvnav/reference_interval.hpp"
 
+#include "filters.hpp"
 #include "mvnav/error.hpp"
 
 #include <fmt/format.h>
@@ -28,10 +29,7 @@ double median_motion_px(const MotionField& field) {
   for (const BlockVector& v : field.vectors())
     if (v.direction() == RefDirection::kPast) len.push_back(v.motion_px().norm());
   if (len.empty()) return std::numeric_limits<double>::quiet_NaN();
-  const auto mid = len.begin() + static_cast<std::ptrdiff_t>(len.size() / 2);
-  std::nth_element(len.begin(), mid, len.end());
-  if (len.size() % 2 == 1) return *mid;
-  return 0.5 * (*mid + *std::max_element(len.begin(), mid));
+  return detail::median_in_place(len);
 }
 
 double search_limit_share(const MotionField& field, double range_px, double top_fraction) {

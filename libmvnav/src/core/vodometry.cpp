@@ -1,5 +1,6 @@
 #include "mvnav/vodometry.hpp"
 
+#include "filters.hpp"
 #include "mvnav/error.hpp"
 
 #include <fmt/format.h>
@@ -48,21 +49,6 @@ constexpr int kMbSize = 16;
   return ref.x() - hw < -t || ref.x() + hw > width_px + t || ref.y() - hh < -t || ref.y() + hh > height_px + t;
 }
 
-/// Mean or median of a non-empty range (reorders it for the median).
-[[nodiscard]] double apply_filter(std::span<double> xs, RobustFilter filter) noexcept {
-  if (filter == RobustFilter::kMedian) {
-    const std::size_t n = xs.size();
-    const auto mid = xs.begin() + static_cast<std::ptrdiff_t>(n / 2);
-    std::nth_element(xs.begin(), mid, xs.end());
-    const double upper = *mid;
-    if (n % 2 == 1) return upper;
-    const double lower = *std::max_element(xs.begin(), mid);
-    return 0.5 * (lower + upper);
-  }
-  double sum = 0.0;
-  for (const double x : xs) sum += x;
-  return sum / static_cast<double>(xs.size());
-}
 
 /// The filter per MB row, then over the row results (weighted by each row's mean vector
 /// length with RowWeighting::kDisplacement and the mean filter). nullopt when there are no values.
@@ -85,7 +71,7 @@ constexpr int kMbSize = 16;
       px_sum += items[i].px;
     }
     scratch.row_px.push_back(px_sum / static_cast<double>(scratch.group.size()));
-    scratch.rows.push_back(apply_filter(scratch.group, filter));
+    scratch.rows.push_back(detail::filter_in_place(scratch.group, filter));
   }
   if (filter == RobustFilter::kMean && weighting == RowWeighting::kDisplacement) {
     double num = 0.0;
@@ -96,7 +82,7 @@ constexpr int kMbSize = 16;
     }
     if (den > 0.0) return num / den;
   }
-  return apply_filter(scratch.rows, filter);
+  return detail::filter_in_place(scratch.rows, filter);
 }
 
 [[nodiscard]] int mb_row_of(const BlockVector& bv) noexcept { return std::max(0, bv.dst_y / kMbSize); }
@@ -121,9 +107,9 @@ std::optional<double> estimate_kept(const MotionField& field, Classification& c,
     auto& tmp = scratch.group;
     tmp.clear();
     for (const auto& rv : scratch.row_values) tmp.push_back(rv.value);
-    const double med = apply_filter(tmp, RobustFilter::kMedian);
+    const double med = detail::filter_in_place(tmp, RobustFilter::kMedian);
     for (double& x : tmp) x = std::abs(x - med);
-    const double mad = apply_filter(tmp, RobustFilter::kMedian);
+    const double mad = detail::filter_in_place(tmp, RobustFilter::kMedian);
     const double sigma = std::max({1.4826 * mad, 0.05 * std::abs(med), sigma_floor});
     const double limit = value_gate_sigma * sigma;
     for (std::size_t i = 0; i < n; ++i) {
