@@ -191,3 +191,19 @@ TEST_CASE("encoder options are validated with messages naming the field", "[av][
   mvnav::GrayImage wrong(160, 120);
   CHECK_THROWS_WITH(enc.encode(wrong.view()), Catch::Contains("160x120"));
 }
+
+TEST_CASE("codec options: unknown keys and out-of-range subq are refused, valid ones open", "[av][encoder]") {
+  mvnav::av::EncoderOptions o;
+  o.width_px = 64;
+  o.height_px = 48;
+  o.codec_options = "cmp=satd:subcmp=satd";
+  CHECK_NOTHROW(mvnav::av::MvEncoder(o));
+  o.codec_options = "preme=2";  // the mpeg4 private option is mepre
+  CHECK_THROWS_WITH(mvnav::av::MvEncoder(o), Catch::Contains("no option 'preme'"));
+  o.codec_options = "subq=9";  // FFmpeg 5.1 would read past its table of 8 candidates
+  CHECK_THROWS_WITH(mvnav::av::MvEncoder(o), Catch::Contains("subq must be 0..8, got '9'"));
+  o.codec_options = "subq=x";
+  CHECK_THROWS_AS(mvnav::av::MvEncoder(o), mvnav::ConfigError);
+  o.codec_options = "dia_size";
+  CHECK_THROWS_WITH(mvnav::av::MvEncoder(o), Catch::Contains("key=value"));
+}

@@ -328,6 +328,8 @@ double g_accel_m_s2 = 0.3;
 /// --planar-interval: "auto" (the planar method picks its reference interval with
 /// ReferenceIntervalController, on its own encoder) or fixed 1 (the thesis' fields).
 bool g_planar_adaptive = true;
+/// --codec-options: extra AVOptions of every mpeg4 encoder of the runs (EncoderOptions::codec_options).
+std::string g_codec_options;
 /// --trace-planar: every planar step on stderr (frame, status, fit, yaw and its truth).
 bool g_trace_planar = false;
 
@@ -401,6 +403,7 @@ RunResult run_one(const Job& job, const SurfaceSpec& surf, const Biases& cal, co
   eo.width_px = sp.scene.camera.width_px;
   eo.height_px = sp.scene.camera.height_px;
   eo.frame_rate_hz = fps;
+  eo.codec_options = g_codec_options;
   av::MvEncoder encoder(eo);
 
   const CameraSetup& setup = sp.scene.camera;
@@ -424,6 +427,7 @@ RunResult run_one(const Job& job, const SurfaceSpec& surf, const Biases& cal, co
   io.width_px = eo.width_px;
   io.height_px = eo.height_px;
   io.frame_rate_hz = fps;
+  io.codec_options = g_codec_options;
   std::optional<av::IntervalEncoder> planar_encoder, adaptive_encoder;
   if (own_planar) planar_encoder.emplace(io);
   if (adaptive) adaptive_encoder.emplace(io);
@@ -623,6 +627,7 @@ void print_usage(const char* argv0) {
       "          [--out-csv FILE] [--svg-dir DIR] [--layout surface|thesis|both]\n"
       "          [--brick-texel-mm X] [--noise X] [--glare X] [--row-weighting equal|displacement]\n"
       "          [--leaving-tolerance-px X] [--accel-mm-s2 A] [--planar-interval auto|1] [--trace-planar]\n"
+      "          [--codec-options K=V:K=V]\n"
       "The thesis' odometry experiment (Tables 7.1-7.4) in simulation, the planar method side by side,\n"
       "plus arcs and slow (1 cm/s at 30 fps) runs; see the source header.\n"
       "  --runs N          runs per cell (speed/angle and direction; default 10; --quick: 2)\n"
@@ -635,6 +640,8 @@ void print_usage(const char* argv0) {
       "                    (default 300, a Pioneer 2AT's TransAccel; 0 = start and stop at once)\n"
       "  --planar-interval auto|1  planar picks its reference interval (default auto, on its own\n"
       "                    encoder; the thesis method gets every frame) or uses every frame\n"
+      "  --codec-options O extra options of every mpeg4 encoder, key=value:key=value (FFmpeg AVOptions,\n"
+      "                    e.g. cmp=satd:subcmp=satd); default none: the library's encoder settings\n"
       "  --trace-planar    print every planar step to stderr (frame, status, vectors used, inliers,\n"
       "                    robust sigma px, model motion px, median px, yaw and true yaw deg, forward mm)\n"
       "  --kinds LIST      cells to run: translation, rotation, arcs, slow (default all four; the\n"
@@ -727,6 +734,8 @@ std::optional<Options> parse_args(int argc, char** argv) {
       if (v == "auto") g_planar_adaptive = true;
       else if (v == "1") g_planar_adaptive = false;
       else throw std::invalid_argument("--planar-interval: expected auto or 1");
+    } else if (a == "--codec-options") {
+      g_codec_options = value(i, a);
     } else if (a == "--trace-planar") {
       g_trace_planar = true;
     } else if (a == "--kinds") {

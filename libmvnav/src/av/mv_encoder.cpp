@@ -12,6 +12,7 @@ extern "C" {
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
 namespace mvnav::av {
@@ -122,7 +123,8 @@ struct MvEncoder::Impl {
       e->mb_decision = FF_MB_DECISION_SIMPLE;
       av_dict_set(&opts, "sc_threshold", "1000000000", 0);
       av_dict_set(&opts, "mpv_flags", "+strict_gop", 0);
-      // Sub-pel comparison on the full SAD: cleaner fields than the default.
+      // subq: how many quarter-pel candidates around the full-pel minimum are compared (ranked
+      // by a quadratic fit of the full-pel costs); 8 is FFmpeg's default and its maximum.
       av_dict_set(&opts, "subq", "8", 0);
       // A wider diamond and the last frame's vectors as extra predictors: fewer blocks stuck in
       // a local minimum of low-texture floors (see kMotionQscale for the numbers).
@@ -144,6 +146,19 @@ struct MvEncoder::Impl {
         av_dict_free(&opts);
         throw ConfigError(fmt::format("codec options '{}': expected key=value pairs separated by ':'",
                                       options.codec_options));
+      }
+      // FFmpeg 5.1's mpegvideo encoders index a table of 8 quarter-pel candidates with subq
+      // unchecked (subq 9 crashes the process).
+      if (const AVDictionaryEntry* sq = av_dict_get(extra, "subq", nullptr, 0); sq != nullptr) {
+        char* end = nullptr;
+        const long v = std::strtol(sq->value, &end, 10);
+        if (end == sq->value || *end != '\0' || v < 0 || v > 8) {
+          const std::string value = sq->value;
+          av_dict_free(&extra);
+          av_dict_free(&opts);
+          throw ConfigError(fmt::format("codec options '{}': subq must be 0..8, got '{}'", options.codec_options,
+                                        value));
+        }
       }
       av_dict_copy(&opts, extra, 0);
       av_dict_free(&extra);
