@@ -309,12 +309,7 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
       const Eigen::Vector2d b = points_[j].prev - points_[i].prev;
       if (a.squaredNorm() < 1e-4) continue;  // closer than 1 cm: a poor angle
       const double cr = a.x() * b.y() - a.y() * b.x(), dt = a.x() * b.x() + a.y() * b.y();
-      const double len = std::hypot(cr, dt);
-      if (!(len > 0.0)) continue;
-      // cos and sin of atan2(cr, dt) without the trigonometry (the yaw only when kept).
-      Rigid r;
-      r.c = dt / len;
-      r.s = cr / len;
+      Rigid r = make_rigid(std::atan2(cr, dt), Eigen::Vector2d::Zero());
       r.t = 0.5 * (points_[i].prev + points_[j].prev) - r.apply(0.5 * (points_[i].cur + points_[j].cur));
       const double c = cost(r, best);
       if (c < best) {
