@@ -491,6 +491,10 @@ RunResult run_one(const Job& job, const SurfaceSpec& surf, const Biases& cal, co
                            auto&& use) {
     PlanarStep ps = planar->measure(field);
     if (enc.should_remeasure(ps, field)) {
+      if (g_trace_planar)
+        fmt::print(stderr, "planar f {} re-measured: st {} used {} sig {:.3f} mm {:.2f} med {:.2f} yaw {:.3f} fwd {:.2f}\n",
+                   frame, to_string(ps.status), ps.used, ps.sigma_px, ps.model_motion_px, ps.median_motion_px,
+                   ps.yaw_rad * 57.29578, ps.forward_m * 1000);
       const auto& steps = enc.remeasure();
       for (const auto& st : steps) {
         ps = planar->measure(st.field);

@@ -164,8 +164,8 @@ TEST_CASE("IntervalEncoder with a fixed interval encodes every k-th frame and th
     good.model_motion_px = 5.0;
     good.sigma_px = 0.3;
     CHECK_FALSE(enc.failed(good));
-    PlanarStep poor = good;  // vectors that do not (sigma above max_sigma_px 2)
-    poor.sigma_px = 3.0;
+    PlanarStep poor = good;  // vectors that do not (sigma above max_sigma_px 3)
+    poor.sigma_px = 3.5;
     CHECK(enc.failed(poor));
     CHECK(enc.interval() == 3);
     encoded.push_back(i);

@@ -19,8 +19,8 @@
 /// the blocks intra, the step has no estimate and was lost (3 % of a 90 deg turn per lost
 /// step, up to 16 % when the interval stayed at 4 for several such steps). On brick the
 /// encoder instead matched wrong bricks: an estimate whose vectors do not fit one rigid
-/// motion (robust sigma 3.7-17 px, against <= 1.4 px for every good step of the bench's
-/// floors), a turn read as -0.2 deg instead of 2.8, and once the interval then grew on that
+/// motion (robust sigma 3.7-17 px, against <= 1.4 px for the good steps of the bench's
+/// floors, see max_sigma_px), a turn read as -0.2 deg instead of 2.8, and once the interval then grew on that
 /// wrong motion (a 180 deg turn read as -8 deg). The same span re-encoded frame by frame
 /// (steps of ~4 px) matches. Encoding the held frames again costs only on those rare steps;
 /// holding costs a copy of each skipped picture.
@@ -49,8 +49,11 @@ struct IntervalEncoderOptions {
   /// estimate frame by frame (see the file comment).
   bool remeasure_failed_steps = true;
   /// A step whose planar fit has a robust residual sigma (PlanarStep::sigma_px) above this,
-  /// px, has failed like one without an estimate (> 0; see the file comment for the numbers).
-  double max_sigma_px = 2.0;
+  /// px, has failed like one without an estimate (> 0). Measured in the odometry bench: good
+  /// steps <= 1.4 px on every floor, but up to 2.07 px for 60-frame steps of a 1 cm/s robot on
+  /// brick (whose estimate was right: a 2 px limit re-measured it frame by frame and lost 4 %
+  /// of that run); wrong matches after a start from rest 3.7-17 px.
+  double max_sigma_px = 3.0;
   int width_px = 320;
   int height_px = 240;
   double frame_rate_hz = 30.0;
