@@ -510,7 +510,6 @@ RunResult run_one(const Job& job, const SurfaceSpec& surf, const Biases& cal, co
   };
   MotionField planar_field, adaptive_field;
   for (std::int64_t frame = 0; frame < n; ++frame) {
-    const bool edge = frame == 0 || frame == n - 1;
     const double time_s = static_cast<double>(frame) / fps;
     const bool planar_due = own_planar && planar_encoder->due(frame, frame == n - 1);
     const bool main_due = adaptive ? adaptive_encoder->due(frame, frame == n - 1) : !own_planar || methods.thesis;
@@ -519,31 +518,28 @@ RunResult run_one(const Job& job, const SurfaceSpec& surf, const Biases& cal, co
     if (!main_due && !planar_due && !own_planar && !adaptive) continue;
     simulator.render(frame, image);
     const Pose2 now = simulator.truth(frame).pose;
-    (void)edge;
-    if (own_planar) {
-      if (!planar_due) {
-        planar_encoder->hold(frame, time_s, image);
-      } else {
-        planar_encoder->encode(frame, time_s, image, planar_field);
-        adaptive_step(*planar_encoder, planar_field, frame, now,
-                      [&](const MotionField&, std::int64_t f, const Pose2& pose, const PlanarStep& ps) {
-                        if (f != 0) result.max_interval = std::max(result.max_interval, static_cast<int>(f - last_planar));
-                        last_planar = f;
-                        ++result.encoded;
-                        apply_planar(ps, f, pose);
-                      });
+    // This frame on an adaptive encoder: held when not due, else encoded and its step(s) used.
+    auto drive = [&](av::IntervalEncoder& enc, bool due, MotionField& f, auto&& use) {
+      if (!due) {
+        enc.hold(frame, time_s, image);
+        return;
       }
-    }
+      enc.encode(frame, time_s, image, f);
+      adaptive_step(enc, f, frame, now, use);
+    };
+    if (own_planar)
+      drive(*planar_encoder, planar_due, planar_field,
+            [&](const MotionField&, std::int64_t f, const Pose2& pose, const PlanarStep& ps) {
+              if (f != 0) result.max_interval = std::max(result.max_interval, static_cast<int>(f - last_planar));
+              last_planar = f;
+              ++result.encoded;
+              apply_planar(ps, f, pose);
+            });
     if (adaptive) {
-      if (!main_due) {
-        adaptive_encoder->hold(frame, time_s, image);
-      } else {
-        adaptive_encoder->encode(frame, time_s, image, adaptive_field);
-        adaptive_step(*adaptive_encoder, adaptive_field, frame, now,
-                      [&](const MotionField& f, std::int64_t i, const Pose2& pose, const PlanarStep& ps) {
-                        main_step(f, i, pose, &ps);
-                      });
-      }
+      drive(*adaptive_encoder, main_due, adaptive_field,
+            [&](const MotionField& f, std::int64_t i, const Pose2& pose, const PlanarStep& ps) {
+              main_step(f, i, pose, &ps);
+            });
       continue;
     }
     if (!main_due) continue;
