@@ -178,6 +178,9 @@ std::vector<Variant> variants() {
       {"top0.6", [](P& p) { p.eval_top_fraction = 0.6; }},
       {"top0.7", [](P& p) { p.eval_top_fraction = 0.7; }},
       {"keepleave", [](P& p) { p.drop_leaving_blocks = false; }},
+      {"nomodeledge", [](P& p) { p.drop_leaving_by_model = false; }},
+      {"tol1", [](P& p) { p.leaving_tolerance_px = 1.0; }},
+      {"tol4", [](P& p) { p.leaving_tolerance_px = 4.0; }},
   };
 }
 

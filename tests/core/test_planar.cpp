@@ -372,6 +372,49 @@ TEST_CASE("planar: vectors at the search range are flagged", "[core][planar]") {
   CHECK(lim.forward_m == Approx(0.05).margin(0.001));  // still estimated
 }
 
+TEST_CASE("planar: blocks the fit puts past the frame edge are dropped even when their vector reads short",
+          "[core][planar]") {
+  // A backward step moves the floor up the image: the bottom rows' reference blocks lie below
+  // the frame. An encoder matches them against its edge padding and the vector comes out
+  // short (brick, bench: the bottom row by 1.9 px on average), often so short that the
+  // measured reference overhangs by less than leaving_tolerance_px and passes the check on
+  // the measured vector. Here every block whose true reference overhangs by > 2.5 px reads as
+  // overhanging by 1 px; the rest of the field is exact. With the model check those blocks
+  // are not used and the step is exact again; without it the robust fit only down-weights
+  // them (on an exact field, to a bias of 2-5e-7 m; on real fields sigma is 0.3-0.5 px, not
+  // 0.05, and their weight is ~40x larger).
+  const mvnav::CameraSetup s{};
+  const mvnav::CameraModel cam(s);
+  const mvnav::LookupTable lut(s);
+  for (const auto& m : {arc(-0.02, 0.0), arc(-0.03, deg_to_rad(-1.0)), arc(-0.015, deg_to_rad(0.8))}) {
+    CAPTURE(m.dx, m.dy, m.dpsi);
+    auto f = make_field(cam, m.dx, m.dy, m.dpsi, 65535);
+    const int w = f.width_px(), h = f.height_px();
+    int shortened = 0;  // ... and inside the frame across (the corners also overhang sideways)
+    for (auto& v : f.mutable_vectors()) {
+      if (v.dst_y < 0.4 * h) continue;
+      const double over = v.dst_y + v.motion_px().y() + v.h * 0.5 - h;  // true overhang, px
+      if (over > 2.5) {
+        v.motion_y -= static_cast<std::int32_t>(std::lround((over - 1.0) * v.motion_scale));
+        const double ref_x = v.dst_x + v.motion_px().x();
+        if (ref_x - v.w * 0.5 >= -2.0 && ref_x + v.w * 0.5 <= w + 2.0) ++shortened;
+      }
+    }
+    REQUIRE(shortened >= 15);  // most of the bottom row, at least
+    const auto kept = mvnav::estimate_planar(f, lut, {.drop_leaving_by_model = false});
+    const auto dropped = mvnav::estimate_planar(f, lut);
+    REQUIRE(kept.status == PlanarStatus::kOk);
+    REQUIRE(dropped.status == PlanarStatus::kOk);
+    std::printf("planar edge blocks read short (%d): forward error %.2e m kept, %.2e m dropped\n", shortened,
+                kept.forward_m - m.dx, dropped.forward_m - m.dx);
+    CHECK(dropped.used == kept.used - shortened);
+    CHECK(std::abs(kept.forward_m - m.dx) > 1e-8);
+    CHECK(std::abs(dropped.forward_m - m.dx) < 1e-6);
+    CHECK(std::abs(dropped.lateral_m - m.dy) < 1e-6);
+    CHECK(std::abs(dropped.yaw_rad - m.dpsi) < 1e-6);
+  }
+}
+
 TEST_CASE("planar: the estimator object equals the pure function", "[core][planar]") {
   const mvnav::CameraSetup s{};
   const mvnav::CameraModel cam(s);

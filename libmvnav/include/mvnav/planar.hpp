@@ -68,6 +68,13 @@ struct PlanarParams {
   /// ... except those overhanging the frame by at most this much, px (>= 0). As in
   /// VOdometryParams::leaving_tolerance_px: a backward run's bottom row overhangs by <= 2 px.
   double leaving_tolerance_px = 2.0;
+  /// Also drop vectors whose reference block the *fitted* motion puts past the frame by more
+  /// than leaving_tolerance_px while the vector disagrees with that motion by more than
+  /// ransac_threshold_px (checked once, at the MSAC start, before the IRLS). Such a block is
+  /// matched against the encoder's edge padding and its vector comes out short, so it passes
+  /// the check above on its own (a backward run's bottom row reads 1.9 px short on brick);
+  /// see planar.cpp for the numbers that chose it.
+  bool drop_leaving_by_model = true;
   /// Weight each vector by 1/scale^2, scale = its floor metres per pixel at the reference
   /// (false: every vector weighs as if scale were 4 mm/px; for comparison only).
   bool scale_weighting = true;
@@ -154,6 +161,16 @@ class PlanarEstimator {
     double dg2_m2 = 0.0;
     bool valid = false;
   };
+  /// A used vector whose reference lies near the frame edge: what the model check of
+  /// drop_leaving_by_model needs to map a floor residual back to the image.
+  struct EdgePoint {
+    std::size_t index;    ///< into points_
+    double ref_x, ref_y;  ///< reference block centre, px
+    double half_w, half_h;
+    double inv_dy;        ///< 1 / (floor x step per px down), px/m
+    double inv_g;         ///< 1 / (lateral m per px), px/m
+    double du_dg;         ///< (u_ref - cu) * (step of lateral m/px per px down), m/px
+  };
   const std::vector<RowEntry>& rows_for(const LookupTable& lut);
   PlanarParams params_;
   std::vector<RowEntry> rows_;
@@ -161,6 +178,7 @@ class PlanarEstimator {
   std::vector<Point> points_;
   std::vector<double> scratch_;
   std::vector<double> motion_len_;
+  std::vector<EdgePoint> edge_;
 };
 
 /// Accumulates planar steps into distance, turn and the pose of the rotation centre (the

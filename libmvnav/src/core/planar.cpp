@@ -134,6 +134,7 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
   // 1. Usable vectors -> floor point pairs, from the per-row cache (rows_for()).
   points_.clear();
   motion_len_.clear();
+  edge_.clear();
   const std::vector<RowEntry>& rows = rows_for(lut);
   const double v_min = lut.v_min_px();
   const double cu = lut.geometry().center_u_px;
@@ -191,11 +192,39 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
     if (!(scale2 > 0.0) || !std::isfinite(scale2)) continue;
     pt.prior_w = p.scale_weighting ? 1.0 / scale2 : 1.0 / (0.004 * 0.004);
     pt.w = pt.prior_w;
+    if (p.drop_leaving_by_model) {
+      // Near an edge (the model's reference can only be far from the measured one for a gross
+      // outlier, which the IRLS handles): keep what the check after the MSAC start needs.
+      constexpr double kEdgeMarginPx = 8.0;
+      const double hw = bv.w * 0.5, hh = bv.h * 0.5;
+      if (ref_x - hw < kEdgeMarginPx || ref_x + hw > width - kEdgeMarginPx || ref_y - hh < kEdgeMarginPx ||
+          ref_y + hh > height - kEdgeMarginPx) {
+        // The local steps of x = offset + Y(v) and of g(v) one pixel down, at the reference
+        // (the row cache on the quarter-pel grid, else the LUT's formulas).
+        double y0 = 0.0, y1 = 0.0, g0 = 0.0, g1 = 0.0;
+        const double kd = (ref_y - v_min) * LookupTable::kSubPel;
+        const auto k = static_cast<std::ptrdiff_t>(kd);
+        constexpr std::ptrdiff_t kOnePx = LookupTable::kSubPel;
+        if (kd >= 0.0 && static_cast<double>(k) == kd && k + kOnePx < static_cast<std::ptrdiff_t>(rows.size()) &&
+            rows[static_cast<std::size_t>(k)].valid && rows[static_cast<std::size_t>(k + kOnePx)].valid) {
+          const RowEntry& r0 = rows[static_cast<std::size_t>(k)];
+          const RowEntry& r1 = rows[static_cast<std::size_t>(k + kOnePx)];
+          y0 = r0.x_m, y1 = r1.x_m, g0 = r0.g_m, g1 = r1.g_m;
+        } else if (const auto a0 = lut.distance_m(ref_y), a1 = lut.distance_m(ref_y + 1.0),
+                   b0 = lut.lateral_m_per_px(ref_y), b1 = lut.lateral_m_per_px(ref_y + 1.0);
+                   a0 && a1 && b0 && b1) {
+          y0 = *a0, y1 = *a1, g0 = *b0, g1 = *b1;
+        }
+        if (y1 != y0 && g0 > 0.0)
+          edge_.push_back(EdgePoint{points_.size(), ref_x, ref_y, hw, hh, 1.0 / (y1 - y0), 1.0 / g0,
+                                    (ref_x - cu) * (g1 - g0)});
+      }
+    }
     points_.push_back(pt);
     motion_len_.push_back(mx * mx + my * my);
     if (p.search_range_px > 0.0 && std::max(std::abs(mx), std::abs(my)) >= p.search_range_px - 1.0) ++at_limit;
   }
-  const std::size_t n = points_.size();
+  std::size_t n = points_.size();
   step.used = static_cast<int>(n);
   if (n > 0) {
     const auto mid = motion_len_.begin() + static_cast<std::ptrdiff_t>(n / 2);
@@ -317,6 +346,42 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
         r.yaw = std::atan2(r.s, r.c);
         model = r;
         budget = std::min(budget, needed(best));
+      }
+    }
+  }
+
+  // 2b. Blocks the start model puts past the frame edge and whose vector disagrees with it by
+  // more than the MSAC threshold (drop_leaving_by_model): the model's reference = the measured
+  // one + the floor residual mapped back through the local row and column steps
+  // (x = offset + Y(v), y = -(u - cu) g(v)). Measured on the odometry bench (ramped
+  // translations, 5-45 cm/s, 3 paired runs per cell, auto interval): backward MAE brick
+  // 0.66 -> 0.56 %, tile 0.30 -> 0.25 %, corridor 0.12 -> 0.11 %, carpet and every forward
+  // cell unchanged. Without the residual condition the bench is the same, but a carpet run at
+  // 5 cm/s and interval 1 (tuning bench, bottom row 2-3 px past the edge, yet matched right)
+  // lost its best-resolved row: 1.9 -> 4.3 %.
+  if (!edge_.empty()) {
+    const double thr_edge2 = p.ransac_threshold_px * p.ransac_threshold_px;
+    bool any = false;
+    for (const EdgePoint& e : edge_) {
+      Point& pt = points_[e.index];
+      const Eigen::Vector2d d = model.apply(pt.cur) - pt.prev;
+      const double dv = d.x() * e.inv_dy;
+      const double du = -(d.y() + e.du_dg * dv) * e.inv_g;
+      const double mx = e.ref_x + du, my = e.ref_y + dv;
+      if ((mx - e.half_w < -tol || mx + e.half_w > width + tol || my - e.half_h < -tol || my + e.half_h > height + tol) &&
+          d.squaredNorm() * pt.prior_w > thr_edge2) {
+        pt.prior_w = 0.0;  // marked; removed below
+        any = true;
+      }
+    }
+    if (any) {
+      points_.erase(std::remove_if(points_.begin(), points_.end(), [](const Point& pt) { return pt.prior_w == 0.0; }),
+                    points_.end());
+      n = points_.size();
+      step.used = static_cast<int>(n);
+      if (step.used < p.min_vectors) {
+        step.status = PlanarStatus::kTooFewVectors;
+        return step;
       }
     }
   }
