@@ -125,7 +125,9 @@ TEST_CASE("IntervalEncoder re-measures a long step that failed frame by frame", 
   // The case exercises the feature: without it a step of the turn start has no estimate.
   CHECK(without.remeasured == 0);
   CHECK(without.lost_steps >= 1);
-  CHECK(std::abs(without.turn_rad - without.truth_rad) > 0.02 * without.truth_rad);
+  // (Brick without: more than 2 % off with the SAD encoder of stop 4, 177.2 deg with the
+  // SATD + diamond 4 default: fewer wrong matches, but still three times the 0.5 % target.)
+  CHECK(std::abs(without.turn_rad - without.truth_rad) > 0.01 * without.truth_rad);
   // With it: re-measured, no step of the turn lost, the turn within 0.5 %.
   CHECK(with.remeasured >= 1);
   CHECK(with.lost_steps == 0);

@@ -127,8 +127,17 @@ struct MvEncoder::Impl {
       // by a quadratic fit of the full-pel costs); 8 is FFmpeg's default and its maximum.
       av_dict_set(&opts, "subq", "8", 0);
       // A wider diamond and the last frame's vectors as extra predictors: fewer blocks stuck in
-      // a local minimum of low-texture floors (see kMotionQscale for the numbers).
-      av_dict_set(&opts, "dia_size", "2", 0);
+      // a local minimum of low-texture floors (see kMotionQscale for the numbers). SATD (the
+      // Hadamard-transformed difference) for the full- and the quarter-pel search, with a
+      // diamond of 4: on the tuning bench the mean of the case errors goes 1.39 -> 0.50 %
+      // (mostly fewer wrong matches when a run starts at once at 50 cm/s: brick 29.5 -> 0.55 %),
+      // on the odometry bench's translations brick 0.68/0.80 -> 0.60/0.61 % fw/bw
+      // (tests/bench/results/encoder_satd_dia4_translation_2026-12-16.txt), for +13-17 %
+      // encoder CPU. cmp and subcmp must be equal: with qpel FFmpeg scores the quarter-pel
+      // candidates with cmp. (mbd=rd made carpet at 50 cm/s all intra; +mv4 gave noisier vectors.)
+      av_dict_set(&opts, "cmp", "satd", 0);
+      av_dict_set(&opts, "subcmp", "satd", 0);
+      av_dict_set(&opts, "dia_size", "4", 0);
       av_dict_set(&opts, "last_pred", "2", 0);
       av_dict_set(&opts, "mepre", "2", 0);
     } else {
