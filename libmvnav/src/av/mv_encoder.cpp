@@ -68,7 +68,8 @@ void EncoderOptions::validate() const {
 /// qscale 2 with dia_size 2 and last_pred 2: tile 0.1-4.5 %, brick 0.4-1.9 %, mean 1.25 %
 /// (0.64 % with the planar defaults). mepre 2 (a pre-pass over the whole frame) was added
 /// for runs that start fast: without it, 50 cm/s arcs from rest lost their first frames to
-/// intra blocks. The price is a bigger stream (the README sample: 310 -> 635 kB).
+/// intra blocks. The price is a bigger stream (the README sample: 310 -> 635 kB; 605 kB with
+/// the SATD search below).
 constexpr int kMotionQscale = 2;
 
 struct MvEncoder::Impl {
