@@ -415,6 +415,50 @@ TEST_CASE("planar: blocks the fit puts past the frame edge are dropped even when
   }
 }
 
+TEST_CASE("planar: per-vector uses mark the injected outliers, the inliers and the unused", "[core][planar]") {
+  const mvnav::CameraSetup s{};
+  const mvnav::CameraModel cam(s);
+  const mvnav::LookupTable lut(s);
+  mvnav::PlanarEstimator est;
+  std::vector<mvnav::PlanarVectorUse> uses;
+  unsigned seed = 3;
+  for (const auto& m : motions()) {
+    CAPTURE(m.dx, m.dy, m.dpsi);
+    const auto exact = make_field(cam, m.dx, m.dy, m.dpsi, 4);
+    const auto f = with_outliers(exact, 0.3, 16.0, ++seed);
+    const auto step = est.estimate(f, lut, uses);
+    REQUIRE(step.status == PlanarStatus::kOk);
+    REQUIRE(uses.size() == f.size());
+    // Same step as without the output.
+    CHECK(step.forward_m == est.estimate(f, lut).forward_m);
+    int inliers = 0, replaced = 0, replaced_outlier = 0, exact_used = 0, exact_inlier = 0;
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      const auto u = uses[i];
+      inliers += u == mvnav::PlanarVectorUse::kInlier ? 1 : 0;
+      if (f.vectors()[i].dst_y < 0.4 * f.height_px()) {
+        CHECK(u == mvnav::PlanarVectorUse::kUnused);  // above the evaluated area
+        continue;
+      }
+      if (f.vectors()[i] == exact.vectors()[i]) {
+        if (u != mvnav::PlanarVectorUse::kUnused) ++exact_used;
+        if (u == mvnav::PlanarVectorUse::kInlier) ++exact_inlier;
+      } else {
+        ++replaced;
+        if (u != mvnav::PlanarVectorUse::kInlier) ++replaced_outlier;
+      }
+    }
+    CHECK(inliers == step.inliers);
+    CHECK(exact_inlier == exact_used);                 // every exact vector used is an inlier
+    CHECK(replaced_outlier >= 0.9 * replaced);         // random ones rarely land on the truth
+  }
+  // No estimate: nothing is marked used.
+  auto empty = make_field(cam, 0.02, 0.0, 0.0, 4);
+  empty.mutable_vectors().resize(5);
+  CHECK(est.estimate(empty, lut, uses).status == PlanarStatus::kTooFewVectors);
+  CHECK(std::all_of(uses.begin(), uses.end(), [](auto u) { return u == mvnav::PlanarVectorUse::kUnused; }));
+  CHECK(uses.size() == 5);
+}
+
 TEST_CASE("planar: the estimator object equals the pure function", "[core][planar]") {
   const mvnav::CameraSetup s{};
   const mvnav::CameraModel cam(s);

@@ -6,6 +6,7 @@
 #include "mvnav/camera.hpp"
 #include "mvnav/error.hpp"
 #include "mvnav/geometry.hpp"
+#include "mvnav/planar.hpp"
 #include "mvnav/viz/overlay.hpp"
 #include "mvnav/vodometry.hpp"
 
@@ -137,6 +138,63 @@ TEST_CASE("overlay of a synthetic field: arrow pixels at the vectors and nowhere
   for (int y = 0; y < l.panel_y_px; ++y)
     for (int x = 0; x < l.width_px; ++x) stray += is_arrow_colour(none.at(x, y), colours);
   CHECK(stray == 0);
+}
+
+TEST_CASE("planar overlay: inliers in the dominant motion's colour, the injected outliers in the gated colour",
+          "[viz][overlay][planar]") {
+  const CameraSetup setup;
+  const CameraModel cam(setup);
+  const LookupTable lut(setup);
+  // A 2 cm forward step (arc left) with every 9th vector of the evaluated area thrown sideways.
+  MotionField field = testing::exact_field(cam, 0.02, 0.0002, 0.02);
+  auto& vs = field.mutable_vectors();
+  std::vector<bool> thrown(vs.size(), false);
+  for (std::size_t i = 0; i < vs.size(); i += 9) {
+    if (vs[i].dst_y < 120) continue;
+    vs[i].motion_x += (i % 2 ? 1 : -1) * 40;
+    thrown[i] = true;
+  }
+  PlanarEstimator est;
+  std::vector<PlanarVectorUse> uses;
+  const PlanarStep st = est.estimate(field, lut, uses);
+  REQUIRE(st.status == PlanarStatus::kOk);
+  REQUIRE(st.dominant == MotionClass::kForward);
+
+  OverlayStyle style;
+  style.grid = false;
+  style.virtual_square = false;
+  const OdometryOverlay overlay(lut.geometry(), style, PlanarParams{}.eval_top_fraction);
+  const OverlayLayout& l = overlay.layout();
+  RgbImage img;
+  overlay.render_planar(GrayImage{}, field, uses, st.dominant, {}, img);
+  // Each vector's base pixel: inliers (drawn last) FORWARD green; the thrown ones, where no
+  // inlier covers them, the gated colour; those above the area unused.
+  int inliers = 0, outliers = 0, unused = 0;
+  for (std::size_t i = 0; i < vs.size(); ++i) {
+    const int x = static_cast<int>(l.canvas_x(vs[i].dst_x)), y = static_cast<int>(l.canvas_y(vs[i].dst_y));
+    if (uses[i] == PlanarVectorUse::kInlier) {
+      CHECK(!thrown[i]);
+      CHECK(same(img.at(x, y), style.palette.forward));
+      ++inliers;
+    } else if (thrown[i]) {
+      CHECK(uses[i] != PlanarVectorUse::kInlier);
+      if (uses[i] == PlanarVectorUse::kOutlier && same(img.at(x, y), style.palette.gated)) ++outliers;
+    } else if (vs[i].dst_y < 90) {
+      CHECK(uses[i] == PlanarVectorUse::kUnused);
+      CHECK(same(img.at(x, y), style.palette.unused));
+      ++unused;
+    }
+  }
+  CHECK(inliers == st.inliers);
+  CHECK(inliers >= 100);
+  CHECK(outliers >= 5);
+  CHECK(unused > 0);
+  // Without uses (a size mismatch) every vector is drawn unused: no FORWARD pixel.
+  overlay.render_planar(GrayImage{}, field, {}, st.dominant, {}, img);
+  int green = 0;
+  for (int y = 0; y < l.panel_y_px; ++y)
+    for (int x = 0; x < l.width_px; ++x) green += same(img.at(x, y), style.palette.forward) ? 1 : 0;
+  CHECK(green == 0);
 }
 
 TEST_CASE("overlay: the frame shows through, scaled, away from the drawing", "[viz][overlay]") {

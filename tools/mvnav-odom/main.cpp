@@ -130,6 +130,8 @@ int run(const Options& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   std::int64_t frames = 0;
 
+  std::optional<mvnav::PlanarEstimator> uses_meter;  // --method planar with pictures: per-vector inliers
+  std::vector<mvnav::PlanarVectorUse> planar_uses;
   std::optional<mvnav::PlanarEstimator> step_meter;  // --method thesis with a re-encoder: the step size
   // A step measured by probe() and not yet applied (planar: the step; thesis: the planar fit
   // that sizes it).
@@ -169,11 +171,21 @@ int run(const Options& opt) {
       pending_step.reset();
       writer.write(field, {mvnav::to_string(st.dominant), st.inliers, st.forward_m, st.yaw_rad, po->distance_m(),
                            po->turn_rad(), po->pose()});
-      if (opt.pictures.any())
+      if (opt.pictures.any()) {
+        // The fit's per-vector inliers, for the overlay: the same estimate again (deterministic),
+        // only when a picture is drawn.
+        if (pictures.wants_frames()) {
+          if (!uses_meter) uses_meter.emplace(planar_params);
+          (void)uses_meter->estimate(field, po->lut(), planar_uses);
+        } else {
+          planar_uses.clear();
+        }
         pictures.add({&field, &picture, nullptr,
                       mvnav::tools::overlay_text(field, mvnav::StepStatus::kOk, st.dominant, st.inliers, st.forward_m,
-                                                 st.yaw_rad, po->distance_m(), po->turn_rad(), po->pose())},
+                                                 st.yaw_rad, po->distance_m(), po->turn_rad(), po->pose()),
+                      &planar_uses, st.dominant},
                      vo->estimator().lut().setup(), planar_params.eval_top_fraction, input.frame_rate_hz());
+      }
       // A P field without vectors: every block intra-coded (FFmpeg exports skipped blocks as
       // zero vectors), typically a motion too large to match: unknown, never "still".
       double raw_median = std::numeric_limits<double>::quiet_NaN();

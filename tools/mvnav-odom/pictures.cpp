@@ -117,7 +117,11 @@ void Pictures::add(const PictureFrame& frame, const CameraSetup& setup, double e
     overlay_.emplace(derive_geometry(setup), style, eval_top_fraction);
   }
   const GrayImage empty;
-  overlay_->render(frame.luma != nullptr ? *frame.luma : empty, *frame.field, frame.classification, frame.text, canvas_);
+  const GrayImage& luma = frame.luma != nullptr ? *frame.luma : empty;
+  if (frame.planar_uses != nullptr)
+    overlay_->render_planar(luma, *frame.field, *frame.planar_uses, frame.planar_dominant, frame.text, canvas_);
+  else
+    overlay_->render(luma, *frame.field, frame.classification, frame.text, canvas_);
   if (!flags_.overlay.empty()) {
     as_output([&] {
       if (!video_) {

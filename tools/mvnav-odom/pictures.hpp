@@ -48,6 +48,9 @@ struct PictureFrame {
   const GrayImage* luma = nullptr;               ///< nullptr without pictures (log input)
   const Classification* classification = nullptr;  ///< nullptr for methods without votes
   viz::OdometryOverlayText text{};
+  /// The planar method: what its fit made of each vector (drawn as inliers and outliers).
+  const std::vector<PlanarVectorUse>* planar_uses = nullptr;
+  MotionClass planar_dominant = MotionClass::kStop;
 };
 
 /// The overlay panel's text of one frame (distances m, angles rad; pose of the rotation centre).

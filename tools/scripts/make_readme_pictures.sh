@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates the README pictures of the bundled sample run with the built mvnav-odom:
-#   examples/data/sample_overlay.png  the overlay of frame 40 (grid, vectors coloured by vote,
-#                                     virtual square, vanishing point, motion and distance)
+#   examples/data/sample_overlay.png  the overlay of frame 40 (grid, the planar fit's inliers and
+#                                     outliers, virtual square, vanishing point, motion and distance)
 #   examples/data/sample_map.svg      the trajectory map with the simulator's truth
 # Usage: tools/scripts/make_readme_pictures.sh   (MVNAV_ODOM=path/to/mvnav-odom to pick a build)
 set -euo pipefail
@@ -11,9 +11,8 @@ odom="${MVNAV_ODOM:-$here/build/tools/mvnav-odom}"
 data="$here/examples/data"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-# The thesis method: its overlay colours every vector by its vote (the planar method's
-# overlay does not mark its inliers yet).
-"$odom" "$data/forward_100cm_brick.mp4" -o "$tmp/odom.csv" --method thesis \
+# The default (planar) method: inliers in the dominant motion's colour, outliers red.
+"$odom" "$data/forward_100cm_brick.mp4" -o "$tmp/odom.csv" \
         --snapshot 40 --snapshot-dir "$tmp" --snapshot-name sample_overlay.png \
         --plot "$tmp/sample_map.svg" --truth "$data/forward_100cm_brick_truth.csv"
 mv "$tmp/sample_overlay.png" "$data/sample_overlay.png"

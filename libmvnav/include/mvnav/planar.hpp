@@ -134,6 +134,15 @@ struct PlanarStep {
   MotionClass dominant = MotionClass::kStop;  ///< which of forward and yaw*lever dominates
 };
 
+/// What the planar fit made of one vector of the field (PlanarEstimator::estimate()'s
+/// optional output, index-aligned with MotionField::vectors(); for overlays and diagnostics).
+enum class PlanarVectorUse : std::uint8_t {
+  kUnused,   ///< not used: future reference, above the evaluated area, off the floor, past the
+             ///< frame edge, or the field had no estimate (then every vector is kUnused)
+  kInlier,   ///< used, |e| < inlier_sigma * sigma at the solution
+  kOutlier,  ///< used, with a larger residual (down-weighted by the robust loss)
+};
+
 /// Allocation-free (after warm-up) planar estimator. Not thread-safe; one per thread.
 class PlanarEstimator {
  public:
@@ -143,6 +152,9 @@ class PlanarEstimator {
   /// Same result as estimate_planar(field, lut, params()). Throws ConfigError when the
   /// field's frame size differs from the LUT's.
   [[nodiscard]] PlanarStep estimate(const MotionField& field, const LookupTable& lut);
+  /// The same, and what the fit made of each vector (`uses` resized to field.size()).
+  [[nodiscard]] PlanarStep estimate(const MotionField& field, const LookupTable& lut,
+                                    std::vector<PlanarVectorUse>& uses);
 
  private:
   struct Point {
@@ -151,7 +163,9 @@ class PlanarEstimator {
     double prior_w = 1.0;  ///< 1 / scale^2, scale = floor m per px at the reference
     double w = 1.0;        ///< current IRLS weight (prior * robust)
     double e2 = 0.0;       ///< current squared pixel-equivalent residual, px^2
+    std::uint32_t index = 0;  ///< into the field's vectors
   };
+  PlanarStep estimate_impl(const MotionField& field, const LookupTable& lut, std::vector<PlanarVectorUse>* uses);
   /// Per quarter-pel table row of the LUT: floor x (m, robot frame), lateral m/px, and the
   /// squared steps to the row 1 px below (for the floor scale).
   struct RowEntry {

@@ -117,6 +117,20 @@ PlanarStep estimate_planar(const MotionField& field, const LookupTable& lut, con
 }
 
 PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable& lut) {
+  return estimate_impl(field, lut, nullptr);
+}
+
+PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable& lut,
+                                     std::vector<PlanarVectorUse>& uses) {
+  uses.assign(field.size(), PlanarVectorUse::kUnused);
+  PlanarStep step = estimate_impl(field, lut, &uses);
+  if (step.status != PlanarStatus::kOk && step.status != PlanarStatus::kAtSearchLimit)
+    std::fill(uses.begin(), uses.end(), PlanarVectorUse::kUnused);
+  return step;
+}
+
+PlanarStep PlanarEstimator::estimate_impl(const MotionField& field, const LookupTable& lut,
+                                          std::vector<PlanarVectorUse>* uses) {
   const PlanarParams& p = params_;
   PlanarStep step;
   if (field.type() == PictureType::kI || (field.empty() && field.type() == PictureType::kUnknown)) {
@@ -175,7 +189,9 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
   int at_limit = 0;
   const double width = field.width_px(), height = field.height_px();
   const double tol = p.leaving_tolerance_px;
-  for (const BlockVector& bv : field.vectors()) {
+  const auto& vectors = field.vectors();
+  for (std::size_t vi = 0; vi < vectors.size(); ++vi) {
+    const BlockVector& bv = vectors[vi];
     if (bv.direction() != RefDirection::kPast) continue;
     if (bv.dst_y < v_top) continue;
     // One division per vector (exact for the power-of-two sub-pel scales).
@@ -192,6 +208,7 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
     if (!(scale2 > 0.0) || !std::isfinite(scale2)) continue;
     pt.prior_w = p.scale_weighting ? 1.0 / scale2 : 1.0 / (0.004 * 0.004);
     pt.w = pt.prior_w;
+    pt.index = static_cast<std::uint32_t>(vi);
     if (p.drop_leaving_by_model) {
       // Near an edge (the model's reference can only be far from the measured one for a gross
       // outlier, which the IRLS handles): keep what the check after the MSAC start needs.
@@ -503,6 +520,9 @@ PlanarStep PlanarEstimator::estimate(const MotionField& field, const LookupTable
       hzz += w * (rx * rx + ry * ry);
       inliers += pt.e2 < inlier_e2 ? 1 : 0;
     }
+    if (uses != nullptr)
+      for (const Point& pt : points_)
+        (*uses)[pt.index] = pt.e2 < inlier_e2 ? PlanarVectorUse::kInlier : PlanarVectorUse::kOutlier;
     H << sw, 0.0, hxz, 0.0, sw, hyz, hxz, hyz, hzz;
   }
   if (prior) {

@@ -126,6 +126,51 @@ RgbImage OdometryOverlay::render(const GrayImage& luma, const MotionField& field
 
 void OdometryOverlay::render(const GrayImage& luma, const MotionField& field, const Classification* classification,
                              const OdometryOverlayText& text, RgbImage& out) const {
+  const auto vectors = field.vectors();
+  const bool records = classification != nullptr && classification->vectors.size() == vectors.size();
+  const MotionClass winner = records ? classification->winner : MotionClass::kStop;
+  std::string votes;
+  if (records)
+    votes = fmt::format("  votes F{} B{} L{} R{}", classification->votes_for(MotionClass::kForward),
+                        classification->votes_for(MotionClass::kBackward), classification->votes_for(MotionClass::kLeft),
+                        classification->votes_for(MotionClass::kRight));
+  render_marks(
+      luma, field,
+      [&](std::size_t i) {
+        const VectorVote* rec = records ? &classification->vectors[i] : nullptr;
+        return Mark{arrow_kind(vectors[i], rec, winner), rec != nullptr ? rec->vote : MotionClass::kStop};
+      },
+      votes, false, text, out);
+}
+
+void OdometryOverlay::render_planar(const GrayImage& luma, const MotionField& field,
+                                    std::span<const PlanarVectorUse> uses, MotionClass dominant,
+                                    const OdometryOverlayText& text, RgbImage& out) const {
+  const auto vectors = field.vectors();
+  const bool marked = uses.size() == vectors.size();
+  int inliers = 0, outliers = 0;
+  if (marked)
+    for (const PlanarVectorUse u : uses) {
+      inliers += u == PlanarVectorUse::kInlier ? 1 : 0;
+      outliers += u == PlanarVectorUse::kOutlier ? 1 : 0;
+    }
+  const std::string counts = marked ? fmt::format("  inl {} out {}", inliers, outliers) : std::string();
+  render_marks(
+      luma, field,
+      [&](std::size_t i) {
+        const PlanarVectorUse u = marked ? uses[i] : PlanarVectorUse::kUnused;
+        const ArrowKind kind = vectors[i].is_zero()              ? ArrowKind::kZero
+                               : u == PlanarVectorUse::kInlier  ? ArrowKind::kKept
+                               : u == PlanarVectorUse::kOutlier ? ArrowKind::kGated
+                                                                : ArrowKind::kUnused;
+        return Mark{kind, dominant};
+      },
+      counts, true, text, out);
+}
+
+void OdometryOverlay::render_marks(const GrayImage& luma, const MotionField& field,
+                                   const std::function<Mark(std::size_t)>& mark_of, const std::string& votes,
+                                   bool planar_legend, const OdometryOverlayText& text, RgbImage& out) const {
   const OverlayLayout& l = layout_;
   const OverlayPalette& pal = style_.palette;
   const int s = l.scale;
@@ -182,18 +227,16 @@ void OdometryOverlay::render(const GrayImage& luma, const MotionField& field, co
 
   // Vectors: the unused and losing ones first, the gated ones over them, the kept on top.
   const auto vectors = field.vectors();
-  const bool records = classification != nullptr && classification->vectors.size() == vectors.size();
-  const MotionClass winner = records ? classification->winner : MotionClass::kStop;
   const int t = arrow_thickness(s);
   const double head = 3.0 * s;
   for (int pass = 0; pass < 3; ++pass) {
     for (std::size_t i = 0; i < vectors.size(); ++i) {
       const BlockVector& v = vectors[i];
-      const VectorVote* rec = records ? &classification->vectors[i] : nullptr;
-      const ArrowKind kind = arrow_kind(v, rec, winner);
+      const Mark mark = mark_of(i);
+      const ArrowKind kind = mark.kind;
       const int want = kind == ArrowKind::kKept ? 2 : kind == ArrowKind::kGated ? 1 : 0;
       if (want != pass) continue;
-      const Rgb c = arrow_colour(kind, rec != nullptr ? rec->vote : MotionClass::kStop, pal);
+      const Rgb c = arrow_colour(kind, mark.vote, pal);
       const double x0 = l.canvas_x(v.dst_x), y0 = l.canvas_y(v.dst_y);
       if (kind == ArrowKind::kZero) {
         fill_rect(out, static_cast<int>(x0) - t / 2, static_cast<int>(y0) - t / 2, t + 1, t + 1, c);
@@ -219,11 +262,6 @@ void OdometryOverlay::render(const GrayImage& luma, const MotionField& field, co
             fmt::format("frame {} {}  {:.2f} s  {}{}", text.frame_index, to_char(text.type), text.time_s, motion, kept),
             pal.text, ts);
   y += lh;
-  std::string votes;
-  if (records)
-    votes = fmt::format("  votes F{} B{} L{} R{}", classification->votes_for(MotionClass::kForward),
-                        classification->votes_for(MotionClass::kBackward), classification->votes_for(MotionClass::kLeft),
-                        classification->votes_for(MotionClass::kRight));
   draw_text(out, x, y, fmt::format("step  {:+7.2f} cm {:+7.2f} deg{}", text.step_m * 100.0, deg(text.step_rad), votes),
             pal.text, ts);
   y += lh;
@@ -241,10 +279,10 @@ void OdometryOverlay::render(const GrayImage& luma, const MotionField& field, co
     lx = legend_item(out, lx, y, ts, pal.backward, "BWD", false, pal);
     lx = legend_item(out, lx, y, ts, pal.left, "LEFT", false, pal);
     lx = legend_item(out, lx, y, ts, pal.right, "RIGHT", false, pal);
-    legend_item(out, lx, y, ts, mix(pal.forward, pal.panel, pal.loser_dim), "lost vote", false, pal);
+    if (!planar_legend) legend_item(out, lx, y, ts, mix(pal.forward, pal.panel, pal.loser_dim), "lost vote", false, pal);
     y += lh;
     lx = x;
-    lx = legend_item(out, lx, y, ts, pal.gated, "gated out", false, pal);
+    lx = legend_item(out, lx, y, ts, pal.gated, planar_legend ? "outlier" : "gated out", false, pal);
     lx = legend_item(out, lx, y, ts, pal.unused, "unused", false, pal);
     lx = legend_item(out, lx, y, ts, pal.zero, "zero", true, pal);
     legend_item(out, lx, y, ts, pal.square, "square", false, pal);

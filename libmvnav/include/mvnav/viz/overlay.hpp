@@ -17,11 +17,13 @@
 #include "mvnav/geometry.hpp"
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
+#include "mvnav/planar.hpp"
 #include "mvnav/viz/canvas.hpp"
 #include "mvnav/vodometry.hpp"
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <string>
 
@@ -141,8 +143,21 @@ class OdometryOverlay {
               const OdometryOverlayText& text, RgbImage& out) const;
   [[nodiscard]] RgbImage render(const GrayImage& luma, const MotionField& field,
                                 const Classification* classification, const OdometryOverlayText& text) const;
+  /// Paints one frame of the planar method: its inliers in the colour of the step's dominant
+  /// motion, its outliers in the gated colour ("outlier" in the legend), the rest unused.
+  /// @param uses  PlanarEstimator::estimate()'s per-vector output; another size (e.g. empty)
+  ///              draws every vector unused. The panel counts inliers and outliers.
+  void render_planar(const GrayImage& luma, const MotionField& field, std::span<const PlanarVectorUse> uses,
+                     MotionClass dominant, const OdometryOverlayText& text, RgbImage& out) const;
 
  private:
+  struct Mark {
+    ArrowKind kind;
+    MotionClass vote;
+  };
+  void render_marks(const GrayImage& luma, const MotionField& field, const std::function<Mark(std::size_t)>& mark_of,
+                    const std::string& votes, bool planar_legend, const OdometryOverlayText& text,
+                    RgbImage& out) const;
   CameraGeometry geometry_;
   OverlayStyle style_;
   OverlayLayout layout_;
