@@ -207,3 +207,35 @@ TEST_CASE("codec options: unknown keys and out-of-range subq are refused, valid 
   o.codec_options = "dia_size";
   CHECK_THROWS_WITH(mvnav::av::MvEncoder(o), Catch::Contains("key=value"));
 }
+
+TEST_CASE("motion search: SATD differs from SAD, and codec options can turn it back exactly", "[av][encoder]") {
+  mvnav::av::set_ffmpeg_log_quiet(true);
+  const Pattern pattern(5);
+  // Fields of a 6-frame clip of a shifting pattern (with pixel noise, so the cost choice matters).
+  auto fields = [&](mvnav::av::MotionSearch search, const std::string& codec_options) {
+    mvnav::av::EncoderOptions o;
+    o.motion_search = search;
+    o.codec_options = codec_options;
+    mvnav::av::MvEncoder enc(o);
+    std::mt19937 rng(9);
+    std::normal_distribution<double> noise(0.0, 3.0);
+    std::vector<mvnav::BlockVector> all;
+    for (int i = 0; i < 6; ++i) {
+      mvnav::GrayImage img = pattern.frame(o.width_px, o.height_px, 2.3 * i, -1.1 * i);
+      for (auto& p : img.pixels) p = static_cast<std::uint8_t>(std::clamp(std::lround(p + noise(rng)), 0L, 255L));
+      const auto& f = enc.encode(img.view());
+      all.insert(all.end(), f.vectors().begin(), f.vectors().end());
+    }
+    return all;
+  };
+  const auto sad = fields(mvnav::av::MotionSearch::kSad, "");
+  const auto satd = fields(mvnav::av::MotionSearch::kSatd, "");
+  REQUIRE(sad.size() > 1000);
+  REQUIRE(satd.size() > 1000);
+  CHECK(sad != satd);
+  // kSatd with its three keys set back to kSad's values encodes the same stream.
+  CHECK(fields(mvnav::av::MotionSearch::kSatd, "cmp=sad:subcmp=sad:dia_size=2") == sad);
+  mvnav::av::EncoderOptions bad;
+  bad.motion_search = static_cast<mvnav::av::MotionSearch>(7);
+  CHECK_THROWS_WITH(bad.validate(), Catch::Contains("motion_search"));
+}

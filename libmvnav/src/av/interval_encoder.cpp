@@ -38,6 +38,7 @@ MvEncoder IntervalEncoder::open_encoder() const {
   eo.frame_rate_hz = options_.frame_rate_hz > 0 ? options_.frame_rate_hz : 30.0;
   eo.me_range_px = me_range_px_;
   eo.codec_options = options_.codec_options;
+  eo.motion_search = options_.motion_search;
   return MvEncoder(eo);
 }
 

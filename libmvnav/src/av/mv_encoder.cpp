@@ -58,6 +58,8 @@ void EncoderOptions::validate() const {
   if (me_range_px < 0 || me_range_px > 1024)
     throw ConfigError(fmt::format("motion search range must be 0..1024 px, got {}", me_range_px));
   if (threads < 1 || threads > 64) throw ConfigError(fmt::format("encoder threads must be 1..64, got {}", threads));
+  if (motion_search != MotionSearch::kSad && motion_search != MotionSearch::kSatd)
+    throw ConfigError(fmt::format("encoder motion_search must be kSad or kSatd, got {}", static_cast<int>(motion_search)));
 }
 
 /// Default qscale of the mpegvideo family. The motion search minimises SAD + lambda * (vector
@@ -68,8 +70,7 @@ void EncoderOptions::validate() const {
 /// qscale 2 with dia_size 2 and last_pred 2: tile 0.1-4.5 %, brick 0.4-1.9 %, mean 1.25 %
 /// (0.64 % with the planar defaults). mepre 2 (a pre-pass over the whole frame) was added
 /// for runs that start fast: without it, 50 cm/s arcs from rest lost their first frames to
-/// intra blocks. The price is a bigger stream (the README sample: 310 -> 635 kB; 605 kB with
-/// the SATD search below).
+/// intra blocks. The price is a bigger stream (the README sample: 310 -> 635 kB).
 constexpr int kMotionQscale = 2;
 
 struct MvEncoder::Impl {
@@ -128,17 +129,24 @@ struct MvEncoder::Impl {
       // by a quadratic fit of the full-pel costs); 8 is FFmpeg's default and its maximum.
       av_dict_set(&opts, "subq", "8", 0);
       // A wider diamond and the last frame's vectors as extra predictors: fewer blocks stuck in
-      // a local minimum of low-texture floors (see kMotionQscale for the numbers). SATD (the
-      // Hadamard-transformed difference) for the full- and the quarter-pel search, with a
-      // diamond of 4: on the tuning bench the mean of the case errors goes 1.39 -> 0.50 %
-      // (mostly fewer wrong matches when a run starts at once at 50 cm/s: brick 29.5 -> 0.55 %),
-      // on the odometry bench's translations brick 0.68/0.80 -> 0.60/0.61 % fw/bw
-      // (tests/bench/results/encoder_satd_dia4_translation_2026-12-16.txt), for +13-17 %
+      // a local minimum of low-texture floors (see kMotionQscale for the numbers).
+      // MotionSearch::kSatd: SATD (the Hadamard-transformed difference) for the full- and the
+      // quarter-pel search, with a diamond of 4. On the tuning bench the mean of the case
+      // errors goes 1.39 -> 0.50 % (mostly fewer wrong matches when a run starts at once at
+      // 50 cm/s: brick 29.5 -> 0.55 %); on the full odometry bench (planar, its IntervalEncoder)
+      // the worst cell 1.10 -> 0.82 %, rotation MAE 0.16 -> 0.10 %, slow runs 0.54 -> 0.38 %
+      // (tests/bench/results/odometry_planar_vs_thesis_2026-12-16_satd.txt), for +13-17 %
       // encoder CPU. cmp and subcmp must be equal: with qpel FFmpeg scores the quarter-pel
-      // candidates with cmp. (mbd=rd made carpet at 50 cm/s all intra; +mv4 gave noisier vectors.)
-      av_dict_set(&opts, "cmp", "satd", 0);
-      av_dict_set(&opts, "subcmp", "satd", 0);
-      av_dict_set(&opts, "dia_size", "4", 0);
+      // candidates with cmp. (mbd=rd made carpet at 50 cm/s all intra; +mv4 gave noisier
+      // vectors.) Not the default: with it the precipice bench had a false PANIC (1 of 400
+      // edge-free runs, tile at 5 cm/s, 29 frames), none with kSad.
+      if (options.motion_search == MotionSearch::kSatd) {
+        av_dict_set(&opts, "cmp", "satd", 0);
+        av_dict_set(&opts, "subcmp", "satd", 0);
+        av_dict_set(&opts, "dia_size", "4", 0);
+      } else {
+        av_dict_set(&opts, "dia_size", "2", 0);
+      }
       av_dict_set(&opts, "last_pred", "2", 0);
       av_dict_set(&opts, "mepre", "2", 0);
     } else {

@@ -58,6 +58,8 @@ struct IntervalEncoderOptions {
   int height_px = 240;
   double frame_rate_hz = 30.0;
   std::string codec_options;    ///< EncoderOptions::codec_options
+  /// EncoderOptions::motion_search: SATD, the better odometry search (mv_encoder.cpp).
+  MotionSearch motion_search = MotionSearch::kSatd;
 };
 
 /// Chooses which camera frames to encode and encodes them. Not thread-safe.

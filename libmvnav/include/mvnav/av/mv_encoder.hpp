@@ -13,6 +13,16 @@ namespace mvnav::av {
 /// Encoder settings. Whatever the codec, the encoder is set up for clean motion fields:
 /// P-frames only (no B-frames), one reference frame, no lookahead, scene-cut I-frames
 /// off, quarter-pel where the codec has it (mpeg4 qpel, H.264).
+/// The mpeg family's motion search (ignored by libx264, whose preset decides).
+enum class MotionSearch : std::uint8_t {
+  /// SAD, diamond 2: what the precipice detector's thresholds and benches were measured with
+  /// (mvnav-cliff, LiveSource, mvnav-sim, mvnav-capture).
+  kSad,
+  /// SATD (Hadamard-transformed differences) for the full- and quarter-pel search, diamond 4:
+  /// better odometry (see mv_encoder.cpp), +13-17 % encoder CPU. IntervalEncoder's default.
+  kSatd,
+};
+
 struct EncoderOptions {
   /// "mpeg4" (quarter-pel), "libx264" (alias "h264"), "mpeg2video",
   /// "h263" (H.263+ is used when the size is not a standard H.263 size).
@@ -31,6 +41,8 @@ struct EncoderOptions {
   std::string output_path{};
   /// Encoder threads (slice threads for libx264; 1 = single-threaded).
   int threads = 1;
+  /// Motion search of the mpeg family (codec_options may still override its keys).
+  MotionSearch motion_search = MotionSearch::kSad;
   /// Extra encoder AVOptions, "key=value:key=value" (e.g. "dia_size=2:cmp=sad"); applied
   /// after, and so overriding, the settings above. Unknown keys are an error when opening.
   std::string codec_options{};
