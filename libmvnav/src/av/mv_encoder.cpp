@@ -135,7 +135,7 @@ struct MvEncoder::Impl {
       // errors goes 1.39 -> 0.50 % (mostly fewer wrong matches when a run starts at once at
       // 50 cm/s: brick 29.5 -> 0.55 %); on the full odometry bench (planar, its IntervalEncoder)
       // the worst cell 1.10 -> 0.82 %, rotation MAE 0.16 -> 0.10 %, slow runs 0.54 -> 0.38 %
-      // (tests/bench/results/odometry_planar_vs_thesis_2026-12-16_satd.txt), for +13-17 %
+      // (tests/bench/results/odometry_planar_vs_thesis_2026-12-16_satd_interval.txt), for +13-17 %
       // encoder CPU. cmp and subcmp must be equal: with qpel FFmpeg scores the quarter-pel
       // candidates with cmp. (mbd=rd made carpet at 50 cm/s all intra; +mv4 gave noisier
       // vectors.) Not the default: with it the precipice bench had a false PANIC (1 of 400

@@ -161,11 +161,17 @@ PlanarStep PlanarEstimator::estimate_impl(const MotionField& field, const Lookup
   // 6.4 -> 1.9 mm/px, so the same quarter-pel error is 3.4x larger on the floor at the top
   // of the area, and 1/scale^2 weighs the bottom rows 11.5x more. (Roughly 1/distance^3
   // here; 1/distance^2 would under-weight the near rows.)
-  auto floor_of = [&](double u, double v, Eigen::Vector2d& q, double* scale2) {
+  // The row cache's entry of row v when v lies on its quarter-pel grid, else nullptr.
+  auto grid_row = [&](double v) -> const RowEntry* {
     const double kd = (v - v_min) * LookupTable::kSubPel;
     const auto k = static_cast<std::ptrdiff_t>(kd);
-    if (kd >= 0.0 && static_cast<double>(k) == kd && k < static_cast<std::ptrdiff_t>(rows.size())) {
-      const RowEntry& r = rows[static_cast<std::size_t>(k)];
+    if (kd >= 0.0 && static_cast<double>(k) == kd && k < static_cast<std::ptrdiff_t>(rows.size()))
+      return &rows[static_cast<std::size_t>(k)];
+    return nullptr;
+  };
+  auto floor_of = [&](double u, double v, Eigen::Vector2d& q, double* scale2) {
+    if (const RowEntry* row = grid_row(v)) {
+      const RowEntry& r = *row;
       if (!r.valid) return false;
       const double du = u - cu;
       q = Eigen::Vector2d(r.x_m, -du * r.g_m);
@@ -219,14 +225,10 @@ PlanarStep PlanarEstimator::estimate_impl(const MotionField& field, const Lookup
         // The local steps of x = offset + Y(v) and of g(v) one pixel down, at the reference
         // (the row cache on the quarter-pel grid, else the LUT's formulas).
         double y0 = 0.0, y1 = 0.0, g0 = 0.0, g1 = 0.0;
-        const double kd = (ref_y - v_min) * LookupTable::kSubPel;
-        const auto k = static_cast<std::ptrdiff_t>(kd);
-        constexpr std::ptrdiff_t kOnePx = LookupTable::kSubPel;
-        if (kd >= 0.0 && static_cast<double>(k) == kd && k + kOnePx < static_cast<std::ptrdiff_t>(rows.size()) &&
-            rows[static_cast<std::size_t>(k)].valid && rows[static_cast<std::size_t>(k + kOnePx)].valid) {
-          const RowEntry& r0 = rows[static_cast<std::size_t>(k)];
-          const RowEntry& r1 = rows[static_cast<std::size_t>(k + kOnePx)];
-          y0 = r0.x_m, y1 = r1.x_m, g0 = r0.g_m, g1 = r1.g_m;
+        const RowEntry* r0 = grid_row(ref_y);
+        const RowEntry* r1 = grid_row(ref_y + 1.0);
+        if (r0 != nullptr && r1 != nullptr && r0->valid && r1->valid) {
+          y0 = r0->x_m, y1 = r1->x_m, g0 = r0->g_m, g1 = r1->g_m;
         } else if (const auto a0 = lut.distance_m(ref_y), a1 = lut.distance_m(ref_y + 1.0),
                    b0 = lut.lateral_m_per_px(ref_y), b1 = lut.lateral_m_per_px(ref_y + 1.0);
                    a0 && a1 && b0 && b1) {
