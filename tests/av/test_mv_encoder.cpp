@@ -5,6 +5,7 @@
 #include "mvnav/av/mv_encoder.hpp"
 #include "mvnav/av/mv_source.hpp"
 #include "mvnav/error.hpp"
+#include "mvnav/texture_centroid.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -238,4 +239,29 @@ TEST_CASE("motion search: SATD differs from SAD, and codec options can turn it b
   mvnav::av::EncoderOptions bad;
   bad.motion_search = static_cast<mvnav::av::MotionSearch>(7);
   CHECK_THROWS_WITH(bad.validate(), Catch::Contains("motion_search"));
+}
+
+TEST_CASE("texture centroids: the encoder computes them from the input picture only when asked", "[av][encoder]") {
+  mvnav::av::set_ffmpeg_log_quiet(true);
+  const Pattern pattern(8);
+  mvnav::av::EncoderOptions plain;
+  mvnav::av::EncoderOptions with = plain;
+  with.texture_centroids = true;
+  mvnav::av::MvEncoder a(plain), b(with);
+  for (int i = 0; i < 3; ++i) {
+    const mvnav::GrayImage img = pattern.frame(plain.width_px, plain.height_px, 1.5 * i, 0.75 * i);
+    const mvnav::MotionField fa = a.encode(img.view());
+    mvnav::MotionField fb = b.encode(img.view());
+    CAPTURE(i);
+    CHECK_FALSE(fa.has_centroids());
+    CHECK(fa.vectors().size() == fb.vectors().size());
+    if (fb.empty()) continue;  // the first frame is intra
+    REQUIRE(fb.has_centroids());
+    // Exactly what the core function gives for the picture that was encoded.
+    mvnav::MotionField again = fb;
+    mvnav::compute_texture_centroids(img.view(), again);
+    CHECK(std::equal(again.centroids().begin(), again.centroids().end(), fb.centroids().begin()));
+    // The pattern is textured everywhere, so the offsets are small but not all zero.
+    CHECK(std::any_of(fb.centroids().begin(), fb.centroids().end(), [](const auto& o) { return o.dy_px != 0.0f; }));
+  }
 }

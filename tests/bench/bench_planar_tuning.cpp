@@ -11,6 +11,16 @@
 // variant (a named PlanarParams change, see variants()) and prints the mean absolute error
 // per case: % of the distance, % of the angle, or end-point error in % of the path (arcs).
 // Replaying logs takes seconds, so estimator choices can be compared on identical fields.
+//
+//   build/tests/bench/mvnav_bench_planar_tuning bm SURFACE SPEED_CMS K sad|satd [fw|bw [refl]]
+//
+// `bm` checks the vectors themselves: steps of K frames of a straight run (4 runs, 3 steps
+// each; env BM_RUNS=N more runs, BM_JITTER=1 spreads their speeds over 0.7-1.3x) are encoded
+// (env BM_OPTS codec options, BM_Q qscale) and every vector of the evaluated area is compared
+// with the exact motion of its block centre, per block row and over all (% of the motion),
+// next to an exhaustive bicubic SSD match of the same block ("prec", env BM_HALF for a smaller
+// block; `refl` matches the noise-free pictures), by the fraction of the true motion, and at
+// the block's texture centroid (texture_centroid.hpp; env BM_ABS=1 weighs |gradient|).
 #include "mvnav/av/ffmpeg_log.hpp"
 #include "mvnav/av/image_io.hpp"
 #include "mvnav/av/mv_encoder.hpp"
@@ -29,6 +39,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -269,6 +280,163 @@ int main(int argc, char** argv) {
     fmt::print("  decode + export (MvSource, 1 thread) {:8.1f}\n  planar estimate                     {:8.1f}  ({:.1f} % of decode)\n"
                "  thesis estimate                     {:8.1f}  ({:.1f} % of decode)\n",
                d, pl, 100.0 * pl / d, th, 100.0 * th / d);
+    return 0;
+  }
+  if (mode == "bm") {  // bm SURFACE SPEED_CMS INTERVAL SEARCH(sad|satd) [BW]: encoder vs precise block match vs truth
+    const std::string surf = argv[2];
+    const double v = std::atof(argv[3]) / 100.0;
+    const int k = std::atoi(argv[4]);
+    const bool satd = std::string(argv[5]) == "satd";
+    const bool bw = argc > 6 && std::string(argv[6]) == "bw";
+    const bool refl = argc > 7 && std::string(argv[7]) == "refl";
+    sim::SimParams sp;
+    auto base = surface_of(surf, sp.sensor);
+    const CameraSetup setup{};
+    const CameraModel cam(setup);
+    std::map<int, std::array<double, 6>> rows;
+    std::array<std::array<double, 3>, 8> frac_bins{};
+    std::array<double, 8> eff_stats{};  // n, enc sum, precise sum, enc abs, prec abs
+    const int bm_half = std::getenv("BM_HALF") ? std::atoi(std::getenv("BM_HALF")) : 8;
+    const int bm_runs = std::getenv("BM_RUNS") ? std::atoi(std::getenv("BM_RUNS")) : 4;
+    for (int run = 0; run < bm_runs; ++run) {
+      std::mt19937_64 rng(static_cast<std::uint64_t>(1000 + run));
+      std::uniform_real_distribution<double> pos(0.0, 4.0), ang(-std::numbers::pi, std::numbers::pi);
+      auto surface = sim::make_moved_surface(base, pos(rng), pos(rng), ang(rng));
+      sp.seed = static_cast<std::uint64_t>(77 + run);
+      const double vr = v * (std::getenv("BM_JITTER") ? 0.7 + 0.6 * (run + 0.5) / bm_runs : 1.0);
+      sim::Simulator simulator(sp, sim::Trajectory({sim::Segment{bw ? -vr : vr, 0.0, 2.0}}, 0.0, 0.0), surface);
+      av::EncoderOptions eo;
+      eo.motion_search = satd ? av::MotionSearch::kSatd : av::MotionSearch::kSad;
+      if (const char* q = std::getenv("BM_Q")) eo.quality = std::atoi(q);
+      if (const char* o = std::getenv("BM_OPTS")) eo.codec_options = o;
+      av::MvEncoder enc(eo);
+      GrayImage a, b;
+      std::vector<float> ra, rb;
+      for (int pair = 0; pair < 3; ++pair) {
+        const std::int64_t f0 = 6 + pair * k, f1 = f0 + k;
+        simulator.render(f0, a);
+        simulator.render(f1, b);
+        if (refl) {
+          simulator.render_reflectance(f0, ra);
+          simulator.render_reflectance(f1, rb);
+        }
+        if (pair == 0) enc.encode(a.view());
+        MotionField field = enc.encode(b.view());
+        const Pose2 rel = compose(simulator.truth(f0).pose.inverse(), simulator.truth(f1).pose);
+        const int W = a.width_px, H = a.height_px;
+        auto refpx = [&](int x, int y) -> double {
+          x = std::clamp(x, 0, W - 1);
+          y = std::clamp(y, 0, H - 1);
+          return refl ? 255.0 * ra[static_cast<std::size_t>(y * W + x)] : a.at(x, y);
+        };
+        auto curpx = [&](int x, int y) -> double {
+          return refl ? 255.0 * rb[static_cast<std::size_t>(y * W + x)] : b.at(x, y);
+        };
+        auto cub = [](double t, double p0, double p1, double p2, double p3) {  // Keys a = -0.5
+          return p1 + 0.5 * t * (p2 - p0 + t * (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3 + t * (3.0 * (p1 - p2) + p3 - p0)));
+        };
+        auto sample = [&](double x, double y) {  // x, y in pixel-index units (centre of pixel i at i)
+          const int ix = static_cast<int>(std::floor(x)), iy = static_cast<int>(std::floor(y));
+          const double tx = x - ix, ty = y - iy;
+          double col[4];
+          for (int j = 0; j < 4; ++j)
+            col[j] = cub(tx, refpx(ix - 1, iy - 1 + j), refpx(ix, iy - 1 + j), refpx(ix + 1, iy - 1 + j), refpx(ix + 2, iy - 1 + j));
+          return cub(ty, col[0], col[1], col[2], col[3]);
+        };
+        for (const BlockVector& bvv : field.vectors()) {
+          if (bvv.direction() != RefDirection::kPast || bvv.dst_y < 96) continue;
+          const int x0 = bvv.dst_x - 8, y0 = bvv.dst_y - 8;
+          const auto qc = cam.floor_point_robot(bvv.center_px());
+          if (!qc) continue;
+          const double c = std::cos(rel.yaw_rad), sn = std::sin(rel.yaw_rad);
+          const Eigen::Vector2d qp(c * qc->x() - sn * qc->y() + rel.x_m, sn * qc->x() + c * qc->y() + rel.y_m);
+          const auto ref = cam.project_robot(Eigen::Vector3d(qp.x(), qp.y(), 0.0));
+          if (!ref) continue;
+          const Eigen::Vector2d pred = *ref - bvv.center_px();
+          const Eigen::Vector2d m = bvv.motion_px();
+          // reference block must be inside the frame with margin
+          if (x0 + pred.x() < 3 || y0 + pred.y() < 3 || x0 + 16 + pred.x() > W - 3 || y0 + 16 + pred.y() > H - 3) continue;
+          auto ssd = [&](double dx, double dy) {
+            double s2 = 0.0;
+            for (int y = 8 - bm_half; y < 8 + bm_half; ++y)
+              for (int x = 8 - bm_half; x < 8 + bm_half; ++x) {
+                const double e = curpx(x0 + x, y0 + y) - sample(x0 + x + dx, y0 + y + dy);
+                s2 += e * e;
+              }
+            return s2;
+          };
+          Eigen::Vector2d best = pred;
+          double bs = 1e300;
+          for (double step : {0.25, 0.0625, 0.015625}) {
+            const Eigen::Vector2d c0 = best;
+            const int n = step == 0.25 ? 6 : 4;
+            for (int iy = -n; iy <= n; ++iy)
+              for (int ix = -n; ix <= n; ++ix) {
+                const double s2 = ssd(c0.x() + ix * step, c0.y() + iy * step);
+                if (s2 < bs) { bs = s2; best = {c0.x() + ix * step, c0.y() + iy * step}; }
+              }
+          }
+          // gradient-energy centroid of the current block
+          double sxx = 0, sx = 0, syy = 0, sy = 0, ax = 0, asx = 0, ay = 0, asy = 0;
+          for (int y = 0; y < 16; ++y)
+            for (int x = 0; x < 16; ++x) {
+              const int X = x0 + x, Y = y0 + y;
+              const double gx = 0.5 * (curpx(std::min(X + 1, W - 1), Y) - curpx(std::max(X - 1, 0), Y));
+              const double gy = 0.5 * (curpx(X, std::min(Y + 1, H - 1)) - curpx(X, std::max(Y - 1, 0)));
+              const double ox = x - 7.5, oy = y - 7.5;
+              sxx += gx * gx; sx += gx * gx * ox; syy += gy * gy; sy += gy * gy * oy;
+              ax += std::abs(gx); asx += std::abs(gx) * ox; ay += std::abs(gy); asy += std::abs(gy) * oy;
+            }
+          const bool absw = std::getenv("BM_ABS") != nullptr;
+          const Eigen::Vector2d coff = absw ? Eigen::Vector2d(ax > 0 ? asx / ax : 0.0, ay > 0 ? asy / ay : 0.0)
+                                            : Eigen::Vector2d(sxx > 0 ? sx / sxx : 0.0, syy > 0 ? sy / syy : 0.0);
+          Eigen::Vector2d pe = pred;
+          {
+            const Eigen::Vector2d pc = bvv.center_px() + coff;
+            const auto qe = cam.floor_point_robot(pc);
+            if (qe) {
+              const Eigen::Vector2d qq(c * qe->x() - sn * qe->y() + rel.x_m, sn * qe->x() + c * qe->y() + rel.y_m);
+              if (const auto re = cam.project_robot(Eigen::Vector3d(qq.x(), qq.y(), 0.0))) pe = *re - pc;
+            }
+          }
+          {
+            auto& e = eff_stats;
+            const double d0 = (m - pred).dot(pred.normalized()), d1 = (m - pe).dot(pred.normalized());
+            if (std::abs(d0) < 1.5) {
+              e[0] += 1; e[1] += d0; e[2] += d1; e[3] += std::abs(d0); e[4] += std::abs(d1); e[5] += pred.norm();
+              e[6] += (m - pred).norm(); e[7] += (m - pe).norm();
+            }
+          }
+          const Eigen::Vector2d along = pred.normalized();
+          auto& r = rows[bvv.dst_y];
+          const double ee = (m - pred).dot(along), ep = (best - pred).dot(along);
+          if (std::abs(ee) > 1.5) continue;  // wrong matches
+          {
+            const double fy = pred.y() - std::floor(pred.y());
+            auto& fb = frac_bins[static_cast<std::size_t>(std::min(7, static_cast<int>(fy * 8)))];
+            fb[0] += 1; fb[1] += m.y() - pred.y(); fb[2] += best.y() - pred.y();
+          }
+          r[0] += 1; r[5] += pred.norm(); r[1] += ee; r[2] += ep; r[3] += std::abs(ee); r[4] += std::abs(ep);
+        }
+      }
+    }
+    fmt::print("{} {} cm/s k={} {} {}: mean signed error along the motion (px), encoder | precise; mean abs\n", surf,
+               argv[3], k, satd ? "satd" : "sad", bw ? "bw" : "fw");
+    for (const auto& [row, r] : rows)
+      fmt::print("  v {:3} n {:3} flow {:5.2f} px  enc {:+.3f} ({:+.2f} %)  prec {:+.3f} ({:+.2f} %)   |enc| {:.3f} |prec| {:.3f}\n", row, static_cast<int>(r[0]),
+                 r[5] / r[0], r[1] / r[0], 100 * r[1] / r[5], r[2] / r[0], 100 * r[2] / r[5], r[3] / r[0], r[4] / r[0]);
+    {
+      double n = 0, fl = 0, e = 0, p2 = 0;
+      for (const auto& [row, r] : rows) { n += r[0]; fl += r[5]; e += r[1]; p2 += r[2]; }
+      for (std::size_t b = 0; b < 8; ++b)
+        fmt::print("  frac y {:.3f}-{:.3f} n {:5.0f} enc dy {:+.3f} prec dy {:+.3f}\n", static_cast<double>(b) / 8.0,
+                   static_cast<double>(b + 1) / 8.0, frac_bins[b][0], frac_bins[b][1] / frac_bins[b][0],
+                   frac_bins[b][2] / frac_bins[b][0]);
+      fmt::print("  all n {:.0f} enc {:+.2f} %  prec {:+.2f} %\n", n, 100 * e / fl, 100 * p2 / fl);
+      const auto& q = eff_stats;
+      fmt::print("  centroid: n {:.0f} bias centre {:+.2f} % eff {:+.2f} % | along |e| centre {:.3f} eff {:.3f} | 2-D |e| centre {:.3f} eff {:.3f}\n",
+                 q[0], 100 * q[1] / q[5], 100 * q[2] / q[5], q[3] / q[0], q[4] / q[0], q[6] / q[0], q[7] / q[0]);
+    }
     return 0;
   }
   if (mode == "diag") {  // diag DIR CASE FWD_MM YAW_DEG: vector errors against the true per-frame motion

@@ -180,6 +180,56 @@ TEST_CASE("planar: an exact field of a known (v, w) is recovered to 1e-6, arcs i
   }
 }
 
+TEST_CASE("planar: vectors that measure the motion off their block centre are exact at their texture centroids",
+          "[core][planar]") {
+  // Each block's vector is the exact motion of the point centre + o (o: quarter-pel offsets up
+  // to 3.75 px, mostly towards the far side, as texture_centroid.hpp measures on brick), and
+  // the field carries o as the block's centroid.
+  const mvnav::CameraSetup s{};
+  const mvnav::CameraModel cam(s);
+  const mvnav::LookupTable lut(s);
+  const Motion m = arc(0.03, deg_to_rad(1.5));
+  const mvnav::Pose2 T{m.dx, m.dy, m.dpsi};
+  mvnav::MotionField f(s.width_px, s.height_px);
+  f.reset(1, 0.1, mvnav::PictureType::kP, s.width_px, s.height_px);
+  for (int r = 0; r < f.mb_rows(); ++r)
+    for (int c = 0; c < f.mb_cols(); ++c) {
+      const mvnav::BlockOffset o{static_cast<float>(((c * 7 + r) % 5 - 2) * 0.75), static_cast<float>(-((c + r * 3) % 6) * 0.75 + 0.5)};
+      const Eigen::Vector2d dst(c * 16 + 8, r * 16 + 8), at = dst + Eigen::Vector2d(o.dx_px, o.dy_px);
+      const auto p_cur = cam.floor_point_robot(at);
+      if (!p_cur) continue;
+      const Eigen::Vector2d p_prev = T.transform(*p_cur);
+      const auto ref = cam.project_robot({p_prev.x(), p_prev.y(), 0.0});
+      if (!ref) continue;
+      mvnav::BlockVector v;
+      v.source = -1;
+      v.dst_x = static_cast<std::int16_t>(dst.x());
+      v.dst_y = static_cast<std::int16_t>(dst.y());
+      v.motion_scale = 65535;
+      v.motion_x = static_cast<std::int32_t>(std::lround((ref->x() - at.x()) * 65535.0));
+      v.motion_y = static_cast<std::int32_t>(std::lround((ref->y() - at.y()) * 65535.0));
+      f.add(v);
+      f.mutable_centroids().push_back(o);
+    }
+  REQUIRE(f.has_centroids());
+  const auto with = mvnav::estimate_planar(f, lut);
+  REQUIRE(with.status == PlanarStatus::kOk);
+  CHECK(with.inliers == with.used);
+  CHECK(with.forward_m == Approx(T.x_m).margin(1e-6));
+  CHECK(with.lateral_m == Approx(T.y_m).margin(1e-6));
+  CHECK(with.yaw_rad == Approx(T.yaw_rad).margin(1e-6));
+  // The same vectors read at the block centres: the motion of points ~1.4 px further up, so
+  // the step reads short (by ~1.3 % here).
+  mvnav::PlanarParams off;
+  off.use_texture_centroids = false;
+  const auto centre = mvnav::estimate_planar(f, lut, off);
+  REQUIRE(centre.status == PlanarStatus::kOk);
+  CHECK(centre.forward_m < T.x_m * 0.995);
+  mvnav::MotionField none = f;
+  none.mutable_centroids().clear();
+  CHECK(mvnav::estimate_planar(none, lut).forward_m == centre.forward_m);
+}
+
 TEST_CASE("planar: the free 3-DOF model recovers any rigid step to 1e-6; the default holds slips to its prior",
           "[core][planar]") {
   const mvnav::CameraSetup s{};

@@ -63,6 +63,16 @@ struct BlockVector {
   friend bool operator==(const BlockVector&, const BlockVector&) = default;
 };
 
+/// Where a block's vector measures the motion, relative to the block centre, px (see
+/// texture_centroid.hpp). Block matching finds one displacement for the whole block; when the
+/// motion varies across the block (perspective), that displacement is the motion at the
+/// point the block's texture weighs most, not at its centre.
+struct BlockOffset {
+  float dx_px = 0.0f;
+  float dy_px = 0.0f;
+  friend bool operator==(const BlockOffset&, const BlockOffset&) = default;
+};
+
 /// One frame's motion vectors plus what is needed to interpret them.
 ///
 /// A value type. `reset()` keeps the vector storage, so a reader that fills one
@@ -83,6 +93,7 @@ class MotionField {
     width_px_ = width_px;
     height_px_ = height_px;
     vectors_.clear();
+    centroids_.clear();
   }
 
   /// Display-order index of the frame, from 0.
@@ -108,6 +119,13 @@ class MotionField {
   /// Direct access for bulk fills (readers); keep vectors consistent with the frame size.
   [[nodiscard]] std::vector<BlockVector>& mutable_vectors() noexcept { return vectors_; }
 
+  /// Optional texture centroids, one per vector in the same order (compute_texture_centroids()
+  /// fills them from the current picture); empty when the field has none (decoded files,
+  /// mv logs). Consumers use them only when there is exactly one per vector.
+  [[nodiscard]] std::span<const BlockOffset> centroids() const noexcept { return centroids_; }
+  [[nodiscard]] bool has_centroids() const noexcept { return !centroids_.empty() && centroids_.size() == vectors_.size(); }
+  [[nodiscard]] std::vector<BlockOffset>& mutable_centroids() noexcept { return centroids_; }
+
   friend bool operator==(const MotionField&, const MotionField&) = default;
 
  private:
@@ -117,6 +135,7 @@ class MotionField {
   int width_px_ = 0;
   int height_px_ = 0;
   std::vector<BlockVector> vectors_{};
+  std::vector<BlockOffset> centroids_{};
 };
 
 /// Macroblock-grid view of a MotionField: cols x rows cells of 16x16 px (20x15 at

@@ -78,6 +78,9 @@ struct PlanarParams {
   /// Weight each vector by 1/scale^2, scale = its floor metres per pixel at the reference
   /// (false: every vector weighs as if scale were 4 mm/px; for comparison only).
   bool scale_weighting = true;
+  /// Compare each vector with the motion at its block's texture centroid
+  /// (texture_centroid.hpp) when the field has centroids; else at the block centre.
+  bool use_texture_centroids = true;
   /// Most 2-point MSAC samples for the start (>= 0; 0: start from the prior-weighted fit); the
   /// sampling stops earlier once the inlier share seen makes a miss unlikely (0.1 %). 32
   /// samples miss an all-inlier pair with 40 % outliers with probability 0.64^32 = 6e-7.

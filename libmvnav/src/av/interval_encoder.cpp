@@ -39,6 +39,7 @@ MvEncoder IntervalEncoder::open_encoder() const {
   eo.me_range_px = me_range_px_;
   eo.codec_options = options_.codec_options;
   eo.motion_search = options_.motion_search;
+  eo.texture_centroids = options_.texture_centroids;
   return MvEncoder(eo);
 }
 

@@ -1,4 +1,5 @@
 #include "mvnav/av/mv_encoder.hpp"
+#include "mvnav/texture_centroid.hpp"
 
 #include "handles.hpp"
 #include "mvnav/error.hpp"
@@ -329,6 +330,8 @@ struct MvEncoder::Impl {
                                     frames));
     if (rc < 0) throw DecodeError(fmt::format("encoding frame {} failed: {}", frames, error_string(rc)), rc);
     decode_packet(out);
+    if (options.texture_centroids && out.width_px() == img.width_px && out.height_px() == img.height_px)
+      compute_texture_centroids(img, out);
     write_packet();
     av_packet_unref(packet.get());
     // An encoder with zero delay emits exactly one packet per frame.

@@ -196,6 +196,7 @@ PlanarStep PlanarEstimator::estimate_impl(const MotionField& field, const Lookup
   const double width = field.width_px(), height = field.height_px();
   const double tol = p.leaving_tolerance_px;
   const auto& vectors = field.vectors();
+  const bool centroids = p.use_texture_centroids && field.has_centroids();
   for (std::size_t vi = 0; vi < vectors.size(); ++vi) {
     const BlockVector& bv = vectors[vi];
     if (bv.direction() != RefDirection::kPast) continue;
@@ -210,7 +211,16 @@ PlanarStep PlanarEstimator::estimate_impl(const MotionField& field, const Lookup
     }
     Point pt;
     double scale2 = 0.0;
-    if (!floor_of(bv.dst_x, bv.dst_y, pt.cur, nullptr) || !floor_of(ref_x, ref_y, pt.prev, &scale2)) continue;
+    // The point the vector measures (texture_centroid.hpp), rounded to the quarter-pel grid
+    // of the row cache (<= 1/8 px: ~0.01 px of motion at 10 px steps).
+    double ox = 0.0, oy = 0.0;
+    if (centroids) {
+      const BlockOffset& o = field.centroids()[vi];
+      ox = std::round(o.dx_px * LookupTable::kSubPel) / LookupTable::kSubPel;
+      oy = std::round(o.dy_px * LookupTable::kSubPel) / LookupTable::kSubPel;
+    }
+    if (!floor_of(bv.dst_x + ox, bv.dst_y + oy, pt.cur, nullptr) || !floor_of(ref_x + ox, ref_y + oy, pt.prev, &scale2))
+      continue;
     if (!(scale2 > 0.0) || !std::isfinite(scale2)) continue;
     pt.prior_w = p.scale_weighting ? 1.0 / scale2 : 1.0 / (0.004 * 0.004);
     pt.w = pt.prior_w;

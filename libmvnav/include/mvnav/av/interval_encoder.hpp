@@ -60,6 +60,8 @@ struct IntervalEncoderOptions {
   std::string codec_options;    ///< EncoderOptions::codec_options
   /// EncoderOptions::motion_search: SATD, the better odometry search (mv_encoder.cpp).
   MotionSearch motion_search = MotionSearch::kSatd;
+  /// EncoderOptions::texture_centroids: fields carry their blocks' texture centroids.
+  bool texture_centroids = true;
 };
 
 /// Chooses which camera frames to encode and encodes them. Not thread-safe.

@@ -43,6 +43,10 @@ struct EncoderOptions {
   int threads = 1;
   /// Motion search of the mpeg family (codec_options may still override its keys).
   MotionSearch motion_search = MotionSearch::kSad;
+  /// Give each field the texture centroids of its blocks (texture_centroid.hpp), computed
+  /// from the input picture: the planar estimator then compares each vector with the motion
+  /// at that point. ~1 % of the encoder's time. IntervalEncoder's default.
+  bool texture_centroids = false;
   /// Extra encoder AVOptions, "key=value:key=value" (e.g. "dia_size=2:cmp=sad"); applied
   /// after, and so overriding, the settings above. Unknown keys are an error when opening.
   std::string codec_options{};

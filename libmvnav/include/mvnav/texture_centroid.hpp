@@ -1,0 +1,34 @@
+#pragma once
+/// @file texture_centroid.hpp  Where in its block a motion vector measures the motion.
+///
+/// A block matcher finds the one displacement that best aligns the whole block. On a floor
+/// seen in perspective the motion varies across the block (a forward step moves the bottom
+/// row of a 16 px block ~1.6 px further than its top row at 10 px of motion), and the match
+/// follows the block's texture: a brick block whose only strong edge is a mortar line 6 px
+/// below the centre reports the motion of that line. To first order (the Lucas-Kanade
+/// linearisation of the matching cost) the displacement along u is the motion at the
+/// centroid of the block's squared u-gradients, and along v at the centroid of its squared
+/// v-gradients. compute_texture_centroids() gives each vector that offset from its block's
+/// centre, from the current picture (the one whose blocks were matched), so that an estimator
+/// can compare the vector with the motion predicted at that point instead of at the centre.
+///
+/// Measured (bench_planar_tuning `bm`, 12 runs of a forward step of ~6-18 px on each bench
+/// floor, mpeg4 SATD vectors against the exact per-pixel motion): the mean error along the
+/// motion falls from 0.433 to 0.338 px on brick, 0.418 -> 0.380 on tile, 0.296 -> 0.283 on
+/// the corridor floor and 0.154 -> 0.145 on carpet; the bias of brick from -0.55 to -0.34 %
+/// of the motion (a block's texture is finer, so weighs more, on its far side, where the
+/// motion is smaller). Weighting |gradient| instead of its square helped less (0.353 px).
+#include "mvnav/image.hpp"
+#include "mvnav/motion_field.hpp"
+
+namespace mvnav {
+
+/// Fills field.mutable_centroids() with one offset per vector: the squared-gradient centroid
+/// of the vector's block (w x h around dst_x, dst_y, clipped to the picture) relative to the
+/// block centre, px, per axis; 0 on an axis whose block has (almost) no gradient along it.
+/// `luma`: the current picture (plane 0 is used; its size must equal the field's frame size).
+/// Gradients are central differences (one-sided at the picture border). Pure; throws
+/// ConfigError when the picture size differs from the field's or plane 0 is missing.
+void compute_texture_centroids(const ImageView& luma, MotionField& field);
+
+}  // namespace mvnav
