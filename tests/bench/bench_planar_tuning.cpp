@@ -34,6 +34,7 @@
 #include "mvnav/sim/simulator.hpp"
 #include "mvnav/sim/surface.hpp"
 #include "mvnav/sim/trajectory.hpp"
+#include "mvnav/texture_centroid.hpp"
 #include "mvnav/vodometry.hpp"
 
 #include <fmt/format.h>
@@ -239,7 +240,7 @@ int main(int argc, char** argv) {
   if (mode == "cost") {  // cost FILE [REPEATS]: decode vs estimator, us/frame, medians of REPEATS paired rounds
     const std::string file = dir;
     const int repeats = argc > 3 ? std::atoi(argv[3]) : 7;
-    std::vector<double> dec_us, planar_us, thesis_us;
+    std::vector<double> dec_us, planar_us, thesis_us, luma_us, centroid_us;
     std::vector<MotionField> fields;
     std::size_t vectors = 0;
     for (int r = 0; r < repeats; ++r) {
@@ -251,6 +252,26 @@ int main(int argc, char** argv) {
       const auto t1 = std::chrono::steady_clock::now();
       const double n = static_cast<double>(fields.size());
       dec_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count() / n);
+      {  // the same decode with each frame's luma, then the texture centroids of every field
+        std::vector<GrayImage> lumas;
+        auto src2 = av::MvSource::open(file);
+        MotionField f2;
+        GrayImage l2;
+        std::size_t k = 0;
+        const auto t6 = std::chrono::steady_clock::now();
+        while (src2.next(f2, &l2)) ++k;
+        const auto t7 = std::chrono::steady_clock::now();
+        auto src3 = av::MvSource::open(file);
+        while (src3.next(f2, &l2)) lumas.push_back(l2);
+        luma_us.push_back(std::chrono::duration<double, std::micro>(t7 - t6).count() / static_cast<double>(k));
+        const auto t8 = std::chrono::steady_clock::now();
+        for (std::size_t j = 0; j < fields.size() && j < lumas.size(); ++j)
+          if (lumas[j].width_px == fields[j].width_px())
+            compute_texture_centroids(lumas[j].view(), fields[j],
+                                      static_cast<int>(PlanarParams{}.eval_top_fraction * fields[j].height_px()));
+        const auto t9 = std::chrono::steady_clock::now();
+        centroid_us.push_back(std::chrono::duration<double, std::micro>(t9 - t8).count() / n);
+      }
       const LookupTable lut(CameraSetup{.width_px = src.width_px(), .height_px = src.height_px()});
       PlanarParams pp;
       for (const auto& v : variants())
@@ -274,12 +295,16 @@ int main(int argc, char** argv) {
       std::sort(v.begin(), v.end());
       return v[v.size() / 2];
     };
-    const double d = median(dec_us), pl = median(planar_us), th = median(thesis_us);
+    const double d = median(dec_us), pl = median(planar_us), th = median(thesis_us), dl = median(luma_us),
+                 ce = median(centroid_us);
     fmt::print("{}: {} frames, {:.0f} vectors/frame; medians of {} rounds, us/frame:\n", file, fields.size(),
                static_cast<double>(vectors) / static_cast<double>(fields.size()), repeats);
     fmt::print("  decode + export (MvSource, 1 thread) {:8.1f}\n  planar estimate                     {:8.1f}  ({:.1f} % of decode)\n"
                "  thesis estimate                     {:8.1f}  ({:.1f} % of decode)\n",
                d, pl, 100.0 * pl / d, th, 100.0 * th / d);
+    fmt::print("  decode + export + luma copy          {:8.1f}  (+{:.1f} % of decode)\n"
+               "  texture centroids                   {:8.1f}  ({:.1f} % of decode; the planar estimate above uses them)\n",
+               dl, 100.0 * (dl - d) / d, ce, 100.0 * ce / d);
     return 0;
   }
   if (mode == "bm") {  // bm SURFACE SPEED_CMS INTERVAL SEARCH(sad|satd) [BW]: encoder vs precise block match vs truth

@@ -3,6 +3,7 @@
 #include "mvnav/error.hpp"
 #include "mvnav/mv_log.hpp"
 
+#include <algorithm>
 #include <random>
 #include <sstream>
 
@@ -100,4 +101,42 @@ TEST_CASE("is_mv_log_header tells a log from anything else", "[core][mvlog]") {
   CHECK(mvnav::is_mv_log_header(mvnav::kMvLogHeader));
   CHECK(mvnav::is_mv_log_header(std::string(mvnav::kMvLogHeader) + "\r"));
   CHECK_FALSE(mvnav::is_mv_log_header("frame,time_s"));
+}
+
+TEST_CASE("version 2 logs carry texture centroids; version 1 drops them", "[core][mvlog]") {
+  auto fields = random_fields(7, 60);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> off(-8.0f, 8.0f);
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    if (i % 4 == 1) continue;  // some frames without centroids
+    for (std::size_t j = 0; j < fields[i].size(); ++j) fields[i].mutable_centroids().push_back({off(rng), off(rng) / 3.0f});
+  }
+  std::ostringstream v2, v1;
+  mvnav::MvLogWriter w2(v2, true), w1(v1);
+  for (const auto& f : fields) {
+    w2.write(f);
+    w1.write(f);
+  }
+  CHECK(v2.str().rfind(std::string(mvnav::kMvLogHeaderV2) + "\n", 0) == 0);
+  CHECK(mvnav::is_mv_log_header(mvnav::kMvLogHeaderV2));
+  const auto back2 = read_all(v2.str()), back1 = read_all(v1.str());
+  REQUIRE(back2.size() == fields.size());
+  REQUIRE(back1.size() == fields.size());
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    INFO("frame " << i);
+    CHECK(back2[i] == fields[i]);  // the float offsets round-trip exactly
+    CHECK(back2[i].has_centroids() == fields[i].has_centroids());
+    CHECK_FALSE(back1[i].has_centroids());
+    CHECK(std::equal(back1[i].vectors().begin(), back1[i].vectors().end(), fields[i].vectors().begin(),
+                     fields[i].vectors().end()));
+  }
+  const std::string head = std::string(mvnav::kMvLogHeaderV2) + "\n";
+  // A centroid on one vector line of a frame and not on the next, or on an empty-vector line.
+  CHECK_THROWS_WITH(read_all(head + "1,0.1,P,-1,16,16,8,8,4,0,4,9,8,32,32,0.5,-1\n1,0.1,P,-1,16,16,24,8,4,0,4,25,8,32,32,,\n"),
+                    Catch::Contains("log.csv:3") && Catch::Contains("centroid_dx"));
+  CHECK_THROWS_WITH(read_all(head + "1,0.1,I,,,,,,,,,,,32,32,0.5,\n"), Catch::Contains("centroid_dx"));
+  CHECK_THROWS_WITH(read_all(head + "1,0.1,P,-1,16,16,8,8,4,0,4,9,8,32,32,abc,1\n"),
+                    Catch::Contains("column 'centroid_dx'") && Catch::Contains("'abc'"));
+  // A version 1 line in a version 2 log has too few columns.
+  CHECK_THROWS_WITH(read_all(head + "1,0.1,P,-1,16,16,8,8,4,0,4,9,8,32,32\n"), Catch::Contains("expected 17"));
 }

@@ -13,6 +13,7 @@
 #include "mvnav/mv_log.hpp"
 #include "mvnav/planar.hpp"
 #include "mvnav/reference_interval.hpp"
+#include "mvnav/texture_centroid.hpp"
 #include "mvnav/version.hpp"
 #include "mvnav/vodometry.hpp"
 
@@ -91,7 +92,8 @@ int run(const Options& opt) {
   mvnav::tools::OutputFile out(opt.output);
   mvnav::tools::OutputFile dump(opt.dump_mvs);
   std::optional<mvnav::MvLogWriter> mv_writer;
-  if (dump.active()) mv_writer.emplace(dump.stream());
+  // The planar method writes a version 2 log: its fields carry texture centroids.
+  if (dump.active()) mv_writer.emplace(dump.stream(), opt.odometry.method == "planar");
   mvnav::tools::TrajectoryWriter writer(out.stream(), opt.format == "tum" ? mvnav::tools::TrajectoryFormat::kTum
                                                                           : mvnav::tools::TrajectoryFormat::kCsv);
   std::optional<mvnav::VOdometry> vo;
@@ -225,7 +227,13 @@ int run(const Options& opt) {
 
   if (!reencode) {
     mvnav::MotionField field;
-    while (input.next(field, pictures.wants_frames() ? &luma : nullptr)) {
+    // The planar fit reads each vector at its block's texture centroid (texture_centroid.hpp),
+    // from the decoded picture the vectors belong to.
+    const bool centroids = planar && planar_params.use_texture_centroids;
+    while (input.next(field, pictures.wants_frames() || centroids ? &luma : nullptr)) {
+      if (centroids && luma.width_px == field.width_px() && luma.height_px == field.height_px())
+        mvnav::compute_texture_centroids(luma.view(), field,
+                                         static_cast<int>(planar_params.eval_top_fraction * field.height_px()));
       (void)analyse(field, luma);
       const auto p = input.progress();
       progress.update(p.frames_done, p.frames_total ? *p.frames_total : -1);

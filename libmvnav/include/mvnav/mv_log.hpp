@@ -18,7 +18,16 @@
 ///   line with the ten vector fields empty: `12,1.2,I,,,,,,,,,,,320,240`.
 /// - Lines starting with '#' are comments and are skipped.
 ///
-/// Writing a sequence of MotionFields and reading it back gives identical MotionFields.
+/// Version 2 adds two columns at the end, `centroid_dx,centroid_dy`: each vector's texture
+/// centroid (texture_centroid.hpp), px, shortest round-trip decimals, both empty on an
+/// empty-vector line and on the vector lines of a frame without centroids:
+///
+///     frame,...,frame_w,frame_h,centroid_dx,centroid_dy
+///
+/// The reader takes either version from the header.
+///
+/// Writing a sequence of MotionFields and reading it back gives identical MotionFields
+/// (version 1: without their centroids).
 /// The reader streams: memory stays constant whatever the file size.
 #include "mvnav/motion_field.hpp"
 
@@ -32,12 +41,17 @@ namespace mvnav {
 /// The header line of the log (without the line end).
 inline constexpr std::string_view kMvLogHeader =
     "frame,time_s,type,source,w,h,dst_x,dst_y,motion_x,motion_y,motion_scale,src_x,src_y,frame_w,frame_h";
+/// The header line of a version 2 log (with texture centroids).
+inline constexpr std::string_view kMvLogHeaderV2 =
+    "frame,time_s,type,source,w,h,dst_x,dst_y,motion_x,motion_y,motion_scale,src_x,src_y,frame_w,frame_h,"
+    "centroid_dx,centroid_dy";
 
 /// Writes motion fields to a stream in the log format. Not thread-safe.
 class MvLogWriter {
  public:
   /// Writes the header line at once. The stream must outlive the writer.
-  explicit MvLogWriter(std::ostream& out);
+  /// `centroids`: version 2, with each field's texture centroids (empty where it has none).
+  explicit MvLogWriter(std::ostream& out, bool centroids = false);
   /// Appends one frame (one line per vector, or one empty-vector line).
   void write(const MotionField& field);
   [[nodiscard]] std::int64_t frames_written() const noexcept { return frames_; }
@@ -46,6 +60,7 @@ class MvLogWriter {
   std::ostream* out_;
   std::string buffer_{};
   std::int64_t frames_ = 0;
+  bool centroids_ = false;
 };
 
 /// Streams motion fields out of a log. Not thread-safe.
@@ -69,6 +84,8 @@ class MvLogReader {
   bool eof_ = false;
   std::int64_t line_no_ = 0;
   std::int64_t last_frame_ = -1;
+  bool v2_ = false;
+  bool centroid_frame_ = false;  ///< the current frame's first line had a centroid
 };
 
 /// True when `first_line` is the log's header (used to tell a log from a video).

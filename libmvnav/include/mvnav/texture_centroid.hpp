@@ -27,8 +27,10 @@ namespace mvnav {
 /// of the vector's block (w x h around dst_x, dst_y, clipped to the picture) relative to the
 /// block centre, px, per axis; 0 on an axis whose block has (almost) no gradient along it.
 /// `luma`: the current picture (plane 0 is used; its size must equal the field's frame size).
-/// Gradients are central differences (one-sided at the picture border). Pure; throws
-/// ConfigError when the picture size differs from the field's or plane 0 is missing.
-void compute_texture_centroids(const ImageView& luma, MotionField& field);
+/// Gradients are central differences (one-sided at the picture border). Vectors whose block
+/// centre lies above row `top_v_px` (outside an estimator's evaluated area) get 0 without
+/// being computed. Pure; throws ConfigError when the picture size differs from the field's
+/// or plane 0 is missing.
+void compute_texture_centroids(const ImageView& luma, MotionField& field, int top_v_px = 0);
 
 }  // namespace mvnav

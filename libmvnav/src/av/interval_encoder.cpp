@@ -40,6 +40,7 @@ MvEncoder IntervalEncoder::open_encoder() const {
   eo.codec_options = options_.codec_options;
   eo.motion_search = options_.motion_search;
   eo.texture_centroids = options_.texture_centroids;
+  eo.texture_centroids_top_fraction = options_.eval_top_fraction;
   return MvEncoder(eo);
 }
 

@@ -59,6 +59,9 @@ void EncoderOptions::validate() const {
   if (me_range_px < 0 || me_range_px > 1024)
     throw ConfigError(fmt::format("motion search range must be 0..1024 px, got {}", me_range_px));
   if (threads < 1 || threads > 64) throw ConfigError(fmt::format("encoder threads must be 1..64, got {}", threads));
+  if (!(texture_centroids_top_fraction >= 0.0 && texture_centroids_top_fraction < 1.0))
+    throw ConfigError(fmt::format("encoder texture_centroids_top_fraction must be in [0, 1), got {}",
+                                  texture_centroids_top_fraction));
   if (motion_search != MotionSearch::kSad && motion_search != MotionSearch::kSatd)
     throw ConfigError(fmt::format("encoder motion_search must be kSad or kSatd, got {}", static_cast<int>(motion_search)));
 }
@@ -331,7 +334,8 @@ struct MvEncoder::Impl {
     if (rc < 0) throw DecodeError(fmt::format("encoding frame {} failed: {}", frames, error_string(rc)), rc);
     decode_packet(out);
     if (options.texture_centroids && out.width_px() == img.width_px && out.height_px() == img.height_px)
-      compute_texture_centroids(img, out);
+      compute_texture_centroids(img, out,
+                                static_cast<int>(options.texture_centroids_top_fraction * out.height_px()));
     write_packet();
     av_packet_unref(packet.get());
     // An encoder with zero delay emits exactly one packet per frame.

@@ -15,30 +15,32 @@ namespace mvnav {
 
 namespace {
 
-constexpr std::size_t kColumns = 15;
-constexpr std::array<std::string_view, kColumns> kNames = {
+constexpr std::size_t kMaxColumns = 17;
+constexpr std::array<std::string_view, kMaxColumns> kNames = {
     "frame", "time_s", "type", "source", "w", "h", "dst_x", "dst_y", "motion_x",
-    "motion_y", "motion_scale", "src_x", "src_y", "frame_w", "frame_h"};
+    "motion_y", "motion_scale", "src_x", "src_y", "frame_w", "frame_h", "centroid_dx", "centroid_dy"};
 
 enum Col : std::size_t {
-  kFrame, kTime, kType, kSource, kW, kH, kDstX, kDstY, kMotionX, kMotionY, kScale, kSrcX, kSrcY, kFrameW, kFrameH
+  kFrame, kTime, kType, kSource, kW, kH, kDstX, kDstY, kMotionX, kMotionY, kScale, kSrcX, kSrcY, kFrameW, kFrameH,
+  kCentroidX, kCentroidY
 };
 
 class LineParser {
  public:
-  LineParser(const std::string& name, std::int64_t line_no) : name_(name), line_no_(line_no) {}
+  LineParser(const std::string& name, std::int64_t line_no, std::size_t columns)
+      : name_(name), line_no_(line_no), columns_(columns) {}
 
   void split(std::string_view line) {
     std::size_t n = 0;
     std::size_t start = 0;
     while (true) {
       const std::size_t comma = line.find(',', start);
-      if (n == kColumns) fail_count(n + 1);
+      if (n == columns_) fail_count(n + 1);
       fields_[n++] = line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
       if (comma == std::string_view::npos) break;
       start = comma + 1;
     }
-    if (n != kColumns) fail_count(n);
+    if (n != columns_) fail_count(n);
   }
 
   [[nodiscard]] std::string_view field(Col c) const { return fields_[c]; }
@@ -67,38 +69,47 @@ class LineParser {
                                   fields_[c]));
   }
   [[noreturn]] void fail_count(std::size_t n) const {
-    throw FormatError(fmt::format("{}:{}: expected {} comma-separated columns, got {}", name_, line_no_, kColumns, n));
+    throw FormatError(fmt::format("{}:{}: expected {} comma-separated columns, got {}", name_, line_no_, columns_, n));
   }
 
  private:
   const std::string& name_;
   std::int64_t line_no_;
-  std::array<std::string_view, kColumns> fields_{};
+  std::size_t columns_;
+  std::array<std::string_view, kMaxColumns> fields_{};
 };
 
 }  // namespace
 
 bool is_mv_log_header(std::string_view first_line) noexcept {
   if (!first_line.empty() && first_line.back() == '\r') first_line.remove_suffix(1);
-  return first_line == kMvLogHeader;
+  return first_line == kMvLogHeader || first_line == kMvLogHeaderV2;
 }
 
-MvLogWriter::MvLogWriter(std::ostream& out) : out_(&out) {
-  *out_ << kMvLogHeader << '\n';
+MvLogWriter::MvLogWriter(std::ostream& out, bool centroids) : out_(&out), centroids_(centroids) {
+  *out_ << (centroids_ ? kMvLogHeaderV2 : kMvLogHeader) << '\n';
 }
 
 void MvLogWriter::write(const MotionField& field) {
   buffer_.clear();
   auto it = std::back_inserter(buffer_);
   const char type = to_char(field.type());
+  const std::string_view end = centroids_ ? ",,\n" : "\n";
   if (field.empty()) {
-    fmt::format_to(it, "{},{},{},,,,,,,,,,,{},{}\n", field.frame_index(), field.time_s(), type, field.width_px(),
-                   field.height_px());
+    fmt::format_to(it, "{},{},{},,,,,,,,,,,{},{}{}", field.frame_index(), field.time_s(), type, field.width_px(),
+                   field.height_px(), end);
   } else {
-    for (const BlockVector& v : field.vectors()) {
-      fmt::format_to(it, "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", field.frame_index(), field.time_s(), type,
+    const bool with = centroids_ && field.has_centroids();
+    const auto vs = field.vectors();
+    for (std::size_t i = 0; i < vs.size(); ++i) {
+      const BlockVector& v = vs[i];
+      fmt::format_to(it, "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", field.frame_index(), field.time_s(), type,
                      v.source, v.w, v.h, v.dst_x, v.dst_y, v.motion_x, v.motion_y, v.motion_scale, v.src_x, v.src_y,
                      field.width_px(), field.height_px());
+      if (with)
+        fmt::format_to(it, ",{},{}\n", field.centroids()[i].dx_px, field.centroids()[i].dy_px);
+      else
+        fmt::format_to(it, "{}", end);
     }
   }
   out_->write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
@@ -112,6 +123,7 @@ MvLogReader::MvLogReader(std::istream& in, std::string name) : in_(&in), name_(s
   if (!is_mv_log_header(line_))
     throw FormatError(fmt::format("{}:{}: not a motion-vector log: expected the header '{}'", name_, line_no_,
                                   kMvLogHeader));
+  v2_ = line_ == kMvLogHeaderV2;  // read_line() dropped a '\r'
 }
 
 bool MvLogReader::read_line() {
@@ -135,7 +147,7 @@ bool MvLogReader::next(MotionField& out) {
       if (line_.empty() || line_.front() == '#') continue;
       have_pending_ = true;
     }
-    LineParser p(name_, line_no_);
+    LineParser p(name_, line_no_, v2_ ? kMaxColumns : kMaxColumns - 2);
     p.split(line_);
     const auto f = p.integer<std::int64_t>(kFrame, 0, std::numeric_limits<std::int64_t>::max());
     if (started && f != frame) return true;  // the pending line starts the next frame
@@ -163,6 +175,8 @@ bool MvLogReader::next(MotionField& out) {
       if (no_vector) p.fail(kSource, "a vector (an empty-vector line must be its frame's only line)");
     }
     if (no_vector) {
+      if (v2_ && (!p.field(kCentroidX).empty() || !p.field(kCentroidY).empty()))
+        p.fail(p.field(kCentroidX).empty() ? kCentroidY : kCentroidX, "an empty field, as 'source' is empty");
       for (std::size_t c = kSource; c <= kSrcY; ++c)
         if (!p.field(static_cast<Col>(c)).empty()) p.fail(static_cast<Col>(c), "an empty field, as 'source' is empty");
       // An empty-vector line is a whole frame.
@@ -181,6 +195,21 @@ bool MvLogReader::next(MotionField& out) {
       v.src_x = p.integer<std::int16_t>(kSrcX, -32768, 32767);
       v.src_y = p.integer<std::int16_t>(kSrcY, -32768, 32767);
       out.add(v);
+      if (v2_) {
+        const bool none = p.field(kCentroidX).empty() && p.field(kCentroidY).empty();
+        // A frame has centroids on every vector line or on none.
+        if (out.size() == 1) {
+          centroid_frame_ = !none;
+        } else if (none == centroid_frame_) {
+          p.fail(kCentroidX, centroid_frame_ ? "a centroid, as the frame's first line has one" : "an empty field, as the frame's first line has none");
+        }
+        if (!none) {
+          const double dx = p.real(kCentroidX), dy = p.real(kCentroidY);
+          if (std::abs(dx) > 4096.0) p.fail(kCentroidX, "an offset within the block");
+          if (std::abs(dy) > 4096.0) p.fail(kCentroidY, "an offset within the block");
+          out.mutable_centroids().push_back(BlockOffset{static_cast<float>(dx), static_cast<float>(dy)});
+        }
+      }
     }
   }
 }

@@ -47,6 +47,9 @@ struct EncoderOptions {
   /// from the input picture: the planar estimator then compares each vector with the motion
   /// at that point. ~1 % of the encoder's time. IntervalEncoder's default.
   bool texture_centroids = false;
+  /// Only for blocks whose centre is at or below this fraction of the height (the planar
+  /// estimator's eval_top_fraction), in [0, 1): the rest get none computed (offset 0).
+  double texture_centroids_top_fraction = 0.0;
   /// Extra encoder AVOptions, "key=value:key=value" (e.g. "dia_size=2:cmp=sad"); applied
   /// after, and so overriding, the settings above. Unknown keys are an error when opening.
   std::string codec_options{};
