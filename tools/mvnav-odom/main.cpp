@@ -337,7 +337,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"csv", "tum"}))
       ->capture_default_str();
   app.add_option("--dump-mvs", opt.dump_mvs,
-                 "also write every frame's motion vectors to this CSV log ('-' = stdout); format: mv_log.hpp");
+                 "also write every frame's motion vectors to this CSV log ('-' = stdout); format: mv_log.hpp "
+                 "(version 2, with texture centroids, for --method planar)");
   app.add_option("--threads", opt.threads, "decoder slice threads (1 = single-threaded)")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
