@@ -263,5 +263,7 @@ TEST_CASE("texture centroids: the encoder computes them from the input picture o
     CHECK(std::equal(again.centroids().begin(), again.centroids().end(), fb.centroids().begin()));
     // The pattern is textured everywhere, so the offsets are small but not all zero.
     CHECK(std::any_of(fb.centroids().begin(), fb.centroids().end(), [](const auto& o) { return o.dy_px != 0.0f; }));
-  }
+  }  mvnav::av::EncoderOptions bad;
+  bad.texture_centroids_top_fraction = 1.0;
+  CHECK_THROWS_WITH(bad.validate(), Catch::Contains("texture_centroids_top_fraction"));
 }

@@ -9,25 +9,6 @@
 
 namespace mvnav {
 
-namespace {
-
-/// Sums over one row of an interior block: squared central differences across (rx), the same
-/// times the column in the block (rxm) and squared differences down (ry). kW > 0: w == kW.
-template <int kW>
-inline void row_sums(const std::uint8_t* row, const std::uint8_t* up, const std::uint8_t* down, int w,
-                     std::int32_t& rx, std::int32_t& rxm, std::int32_t& ry) {
-  const int n = kW > 0 ? kW : w;
-  for (int j = 0; j < n; ++j) {
-    const std::int32_t gx = row[j + 1] - row[j - 1], gy = down[j] - up[j];
-    const std::int32_t wx = gx * gx;
-    rx += wx;
-    rxm += wx * j;
-    ry += gy * gy;
-  }
-}
-
-}  // namespace
-
 void compute_texture_centroids(const ImageView& luma, MotionField& field, int top_v_px) {
   auto& out = field.mutable_centroids();
   out.clear();
@@ -56,17 +37,14 @@ void compute_texture_centroids(const ImageView& luma, MotionField& field, int to
     const int x0 = bv.dst_x - w / 2, y0 = bv.dst_y - h / 2;
     const int xa = std::max(x0, 0), xb = std::min(x0 + w, W), ya = std::max(y0, 0), yb = std::min(y0 + h, H);
     if (xa >= xb || ya >= yb) continue;
-    // Columns with a central difference across: [ia, ib); the picture's first and last column
-    // (one-sided, doubled) are added separately.
-    const int ia = std::max(xa, 1), ib = std::min(xb, W - 1);
     std::int64_t ex = 0, mx = 0, ey = 0, my = 0;
-    if (ib - ia == 16 && xa == ia && xb == ib && ya >= 1 && yb <= H - 1) {
+    if (w == 16 && x0 >= 1 && x0 + 16 <= W - 1 && y0 >= 1 && y0 + h <= H - 1) {
       // The common case, an interior 16-px wide block: per-column sums of the squared
       // differences across (the column weights applied once per block) and per-row sums of
       // those down; fixed-count loops the compiler vectorises.
       std::uint32_t col[16] = {};
       for (int y = ya; y < yb; ++y) {
-        const std::uint8_t* row = img + y * stride + ia;
+        const std::uint8_t* row = img + y * stride + x0;
         const std::uint8_t* up = row - stride;
         const std::uint8_t* down = row + stride;
         std::uint32_t ry = 0;
@@ -80,47 +58,26 @@ void compute_texture_centroids(const ImageView& luma, MotionField& field, int to
       }
       for (int j = 0; j < 16; ++j) {
         ex += col[j];
-        mx += static_cast<std::int64_t>(col[j]) * (ia + j);
+        mx += static_cast<std::int64_t>(col[j]) * (x0 + j);
       }
     } else {
-    for (int y = ya; y < yb; ++y) {
-      const std::uint8_t* row = img + y * stride;
-      const std::uint8_t* up = y > 0 ? row - stride : row;
-      const std::uint8_t* down = y + 1 < H ? row + stride : row;
-      const std::int64_t ky2 = (y > 0 && y + 1 < H) ? 1 : 4;  // one-sided down: doubled, squared
-      std::int32_t rx = 0, rxm = 0, ry = 0;
-      if (ib > ia) {
-        if (ib - ia == 16)
-          row_sums<16>(row + ia, up + ia, down + ia, 16, rx, rxm, ry);  // fixed count: vectorised
-        else if (ib - ia <= 64)
-          row_sums<0>(row + ia, up + ia, down + ia, ib - ia, rx, rxm, ry);
-        else
-          for (int x = ia; x < ib; x += 64) {  // wide blocks: 32-bit sums per 64 columns
-            std::int32_t a = 0, am = 0, b = 0;
-            const int n = std::min(64, ib - x);
-            row_sums<0>(row + x, up + x, down + x, n, a, am, b);
-            ex += a;
-            mx += am + static_cast<std::int64_t>(a) * x;
-            ey += ky2 * b;
-            my += ky2 * b * y;
-          }
+      // Blocks on the picture border (or of another width): one-sided differences there,
+      // doubled to the scale of the central ones.
+      for (int y = ya; y < yb; ++y) {
+        const std::uint8_t* row = img + y * stride;
+        const std::uint8_t* up = y > 0 ? row - stride : row;
+        const std::uint8_t* down = y + 1 < H ? row + stride : row;
+        const std::int64_t ky = (y > 0 && y + 1 < H) ? 1 : 2;
+        for (int x = xa; x < xb; ++x) {
+          const int l = x > 0 ? x - 1 : x, r = x + 1 < W ? x + 1 : x;
+          const std::int64_t kx = (r - l) == 2 ? 1 : 2;
+          const std::int64_t gx = kx * (row[r] - row[l]), gy = ky * (down[x] - up[x]);
+          ex += gx * gx;
+          mx += gx * gx * x;
+          ey += gy * gy;
+          my += gy * gy * y;
+        }
       }
-      if (ib - ia <= 64) {
-        ex += rx;
-        mx += rxm + static_cast<std::int64_t>(rx) * ia;
-        ey += ky2 * ry;
-        my += ky2 * ry * y;
-      }
-      auto edge_column = [&](int x, int l, int r) {
-        const std::int64_t gx = 2 * (row[r] - row[l]), gy = down[x] - up[x];
-        ex += gx * gx;
-        mx += gx * gx * x;
-        ey += ky2 * gy * gy;
-        my += ky2 * gy * gy * y;
-      };
-      if (xa == 0 && W > 1) edge_column(0, 0, 1);
-      if (xb == W && W > 1 && W - 1 >= ia) edge_column(W - 1, W - 2, W - 1);
-    }
     }
     const double area = static_cast<double>(std::max(0, xb - xa) * std::max(0, yb - ya));
     const double min_sum = 4.0 * kMinEnergyPerPx * area;
