@@ -1,5 +1,6 @@
 #include "mvnav/planar.hpp"
 
+#include "filters.hpp"
 #include "mvnav/error.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -34,6 +35,16 @@ struct Rigid {
   r.s = std::sin(yaw);
   r.t = t;
   return r;
+}
+
+/// An offset, px, rounded (half away from zero, as std::round) to the row cache's sub-pel
+/// grid; without the library call (inlined: ~1 us a frame of 170 vectors). Offsets that are
+/// not finite or not within the picture's reach count as 0.
+[[nodiscard]] inline double round_to_grid(float offset_px) noexcept {
+  constexpr double kScale = LookupTable::kSubPel;
+  const double x = static_cast<double>(offset_px) * kScale;  // float * 4 + 0.5: exact in double
+  if (!(std::abs(x) < 1e6)) return 0.0;
+  return static_cast<double>(static_cast<long>(x + std::copysign(0.5, x))) / kScale;
 }
 
 void check_positive(const char* name, double v) {
@@ -216,8 +227,8 @@ PlanarStep PlanarEstimator::estimate_impl(const MotionField& field, const Lookup
     double ox = 0.0, oy = 0.0;
     if (centroids) {
       const BlockOffset& o = field.centroids()[vi];
-      ox = std::round(o.dx_px * LookupTable::kSubPel) / LookupTable::kSubPel;
-      oy = std::round(o.dy_px * LookupTable::kSubPel) / LookupTable::kSubPel;
+      ox = round_to_grid(o.dx_px);
+      oy = round_to_grid(o.dy_px);
     }
     if (!floor_of(bv.dst_x + ox, bv.dst_y + oy, pt.cur, nullptr) || !floor_of(ref_x + ox, ref_y + oy, pt.prev, &scale2))
       continue;
@@ -256,9 +267,7 @@ PlanarStep PlanarEstimator::estimate_impl(const MotionField& field, const Lookup
   std::size_t n = points_.size();
   step.used = static_cast<int>(n);
   if (n > 0) {
-    const auto mid = motion_len_.begin() + static_cast<std::ptrdiff_t>(n / 2);
-    std::nth_element(motion_len_.begin(), mid, motion_len_.end());
-    step.median_motion_px = std::sqrt(*mid);
+    step.median_motion_px = std::sqrt(detail::select_kth(motion_len_, n / 2));
   }
   if (step.used < p.min_vectors) {
     step.status = PlanarStatus::kTooFewVectors;
@@ -301,9 +310,7 @@ PlanarStep PlanarEstimator::estimate_impl(const MotionField& field, const Lookup
   auto median_e = [this]() {
     scratch_.clear();
     for (const Point& pt : points_) scratch_.push_back(pt.e2);
-    const auto mid = scratch_.begin() + static_cast<std::ptrdiff_t>(scratch_.size() / 2);
-    std::nth_element(scratch_.begin(), mid, scratch_.end());
-    return std::sqrt(*mid);
+    return std::sqrt(detail::select_kth(scratch_, scratch_.size() / 2));
   };
 
   // Degeneracy of the point set: spread of the current floor points.
