@@ -252,25 +252,28 @@ int main(int argc, char** argv) {
       const auto t1 = std::chrono::steady_clock::now();
       const double n = static_cast<double>(fields.size());
       dec_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count() / n);
-      {  // the same decode with each frame's luma, then the texture centroids of every field
-        std::vector<GrayImage> lumas;
+      {  // the same decode with each frame's luma, and the texture centroids of each field right
+         // after its decode (the picture still in cache, as in the pipeline), timed alone
         auto src2 = av::MvSource::open(file);
         MotionField f2;
         GrayImage l2;
         std::size_t k = 0;
+        double centroid_sum_us = 0.0;
         const auto t6 = std::chrono::steady_clock::now();
-        while (src2.next(f2, &l2)) ++k;
+        while (src2.next(f2, &l2)) {
+          const auto t8 = std::chrono::steady_clock::now();
+          if (k < fields.size() && l2.width_px == fields[k].width_px()) {
+            compute_texture_centroids(l2.view(), f2, static_cast<int>(PlanarParams{}.eval_top_fraction * f2.height_px()));
+            fields[k].mutable_centroids() = f2.mutable_centroids();
+          }
+          const auto t9 = std::chrono::steady_clock::now();
+          centroid_sum_us += std::chrono::duration<double, std::micro>(t9 - t8).count();
+          ++k;
+        }
         const auto t7 = std::chrono::steady_clock::now();
-        auto src3 = av::MvSource::open(file);
-        while (src3.next(f2, &l2)) lumas.push_back(l2);
-        luma_us.push_back(std::chrono::duration<double, std::micro>(t7 - t6).count() / static_cast<double>(k));
-        const auto t8 = std::chrono::steady_clock::now();
-        for (std::size_t j = 0; j < fields.size() && j < lumas.size(); ++j)
-          if (lumas[j].width_px == fields[j].width_px())
-            compute_texture_centroids(lumas[j].view(), fields[j],
-                                      static_cast<int>(PlanarParams{}.eval_top_fraction * fields[j].height_px()));
-        const auto t9 = std::chrono::steady_clock::now();
-        centroid_us.push_back(std::chrono::duration<double, std::micro>(t9 - t8).count() / n);
+        luma_us.push_back((std::chrono::duration<double, std::micro>(t7 - t6).count() - centroid_sum_us) /
+                          static_cast<double>(k));
+        centroid_us.push_back(centroid_sum_us / n);
       }
       const LookupTable lut(CameraSetup{.width_px = src.width_px(), .height_px = src.height_px()});
       PlanarParams pp;
