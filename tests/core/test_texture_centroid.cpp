@@ -6,8 +6,11 @@
 #include "mvnav/motion_field.hpp"
 #include "mvnav/texture_centroid.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
+#include <vector>
 
 namespace {
 
@@ -72,4 +75,86 @@ TEST_CASE("texture centroids: symmetric texture gives the centre; sizes are chec
   CHECK_FALSE(f.has_centroids());
   mvnav::compute_texture_centroids(img.view(), f);
   CHECK(f.centroids().empty());
+}
+
+namespace {
+
+// The definition, in doubles, pixel by pixel: central differences (one-sided and doubled on
+// the picture's border rows and columns), the centroid of their squares per axis, 0 below the
+// energy floor of 0.25 level^2 per pixel (of the doubled differences: 4 x 0.25 x area).
+mvnav::BlockOffset reference_centroid(const std::vector<std::uint8_t>& px, int stride, int W, int H,
+                                      const mvnav::BlockVector& bv) {
+  const int x0 = bv.dst_x - bv.w / 2, y0 = bv.dst_y - bv.h / 2;
+  const int xa = std::max(x0, 0), xb = std::min(x0 + bv.w, W), ya = std::max(y0, 0), yb = std::min(y0 + bv.h, H);
+  auto at = [&](int x, int y) { return static_cast<double>(px[static_cast<std::size_t>(y * stride + x)]); };
+  double ex = 0, mx = 0, ey = 0, my = 0;
+  for (int y = ya; y < yb; ++y)
+    for (int x = xa; x < xb; ++x) {
+      const double gx = x == 0 ? 2 * (at(1, y) - at(0, y)) : x == W - 1 ? 2 * (at(W - 1, y) - at(W - 2, y)) : at(x + 1, y) - at(x - 1, y);
+      const double gy = y == 0 ? 2 * (at(x, 1) - at(x, 0)) : y == H - 1 ? 2 * (at(x, H - 1) - at(x, H - 2)) : at(x, y + 1) - at(x, y - 1);
+      ex += gx * gx, mx += gx * gx * (x + 0.5);
+      ey += gy * gy, my += gy * gy * (y + 0.5);
+    }
+  const double floor_sum = 1.0 * (xb - xa) * (yb - ya);
+  mvnav::BlockOffset o;
+  o.dx_px = ex > floor_sum ? static_cast<float>(mx / ex - bv.dst_x) : 0.0f;
+  o.dy_px = ey > floor_sum ? static_cast<float>(my / ey - bv.dst_y) : 0.0f;
+  return o;
+}
+
+}  // namespace
+
+TEST_CASE("texture centroids: every block, interior and border, matches the per-pixel definition", "[core][centroid]") {
+  // A 100x70 picture with a padded stride (rows of 113 bytes), so the 16 px grid leaves
+  // partial blocks on the right and bottom; 16x16 blocks everywhere, plus 8x8 and 16x8 ones
+  // and blocks hanging over each border. Three textures: smooth-ish random, full-swing
+  // 0/255 noise (the largest squared differences the integer sums must hold), and flat.
+  constexpr int W = 100, H = 70, kStride = 113;
+  for (int texture = 0; texture < 3; ++texture) {
+    std::vector<std::uint8_t> px(static_cast<std::size_t>(kStride * H), 0);
+    std::uint32_t state = 12345u + static_cast<std::uint32_t>(texture);
+    auto rnd = [&state] { return (state = state * 1664525u + 1013904223u) >> 24; };
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < kStride; ++x)
+        px[static_cast<std::size_t>(y * kStride + x)] =
+            texture == 0 ? static_cast<std::uint8_t>((x * 7 + y * 3 + static_cast<int>(rnd() % 40)) % 256)
+            : texture == 1 ? static_cast<std::uint8_t>((rnd() & 1) != 0 ? 255 : 0)
+                           : std::uint8_t{90};
+    mvnav::ImageView view;
+    view.width_px = W;
+    view.height_px = H;
+    view.data[0] = px.data();
+    view.stride[0] = kStride;
+    mvnav::MotionField f(W, H);
+    f.reset(1, 0.1, mvnav::PictureType::kP, W, H);
+    for (int cy = 8; cy < H + 8; cy += 16)
+      for (int cx = 8; cx < W + 8; cx += 16) {
+        mvnav::BlockVector v;
+        v.dst_x = static_cast<std::int16_t>(cx);
+        v.dst_y = static_cast<std::int16_t>(cy);
+        f.add(v);
+      }
+    for (const auto [w, h, cx, cy] : {std::array{8, 8, 4, 4}, std::array{8, 8, 52, 36}, std::array{16, 8, 40, 20},
+                                      std::array{16, 8, 92, 66}, std::array{16, 16, 2, 30}, std::array{16, 16, 99, 69}}) {
+      mvnav::BlockVector v;
+      v.w = static_cast<std::uint8_t>(w);
+      v.h = static_cast<std::uint8_t>(h);
+      v.dst_x = static_cast<std::int16_t>(cx);
+      v.dst_y = static_cast<std::int16_t>(cy);
+      f.add(v);
+    }
+    mvnav::compute_texture_centroids(view, f);
+    REQUIRE(f.has_centroids());
+    int nonzero = 0;
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      const auto want = reference_centroid(px, kStride, W, H, f.vectors()[i]);
+      INFO("texture " << texture << ", block " << i << " at (" << f.vectors()[i].dst_x << ", " << f.vectors()[i].dst_y
+                      << ") " << int{f.vectors()[i].w} << "x" << int{f.vectors()[i].h});
+      CHECK(f.centroids()[i].dx_px == Approx(want.dx_px).margin(1e-4));
+      CHECK(f.centroids()[i].dy_px == Approx(want.dy_px).margin(1e-4));
+      nonzero += (want.dx_px != 0.0f || want.dy_px != 0.0f) ? 1 : 0;
+    }
+    if (texture < 2) CHECK(nonzero > static_cast<int>(f.size()) / 2);  // the textures do move the points
+    else CHECK(nonzero == 0);
+  }
 }
