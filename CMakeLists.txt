@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(mvnav VERSION 0.5.0 LANGUAGES CXX
+project(mvnav VERSION 0.5.1 LANGUAGES CXX
         DESCRIPTION "Visual odometry and precipice detection from video-encoder motion vectors")
 
 if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)

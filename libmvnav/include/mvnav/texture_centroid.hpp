@@ -18,6 +18,10 @@
 /// the corridor floor and 0.154 -> 0.145 on carpet; the bias of brick from -0.55 to -0.34 %
 /// of the motion (a block's texture is finer, so weighs more, on its far side, where the
 /// motion is smaller). Weighting |gradient| instead of its square helped less (0.353 px).
+///
+/// Cost (bench_planar_tuning `cost`, the README sample, 320x240, the 180 blocks of the
+/// evaluated area): ~14 us per frame, ~7 % of decoding it; integer sums, 16 columns at a time
+/// with SSE2 on x86-64 (scalar elsewhere, same sums).
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
 
