@@ -20,7 +20,11 @@
 // with the exact motion of its block centre, per block row and over all (% of the motion),
 // next to an exhaustive bicubic SSD match of the same block ("prec", env BM_HALF for a smaller
 // block; `refl` matches the noise-free pictures), by the fraction of the true motion, and at
-// the block's texture centroid (texture_centroid.hpp; env BM_ABS=1 weighs |gradient|).
+// the block's texture centroid (texture_centroid.hpp; env BM_ABS=1 weighs |gradient|), and
+// against the first-order (Lucas-Kanade) prediction of an ideal translation match from the
+// exact motion of every pixel of the block, G^-1 sum g g^T m(x) (what a block-texture model
+// richer than the centroid could at best explain). Env BM_OMEGA_DEG=W adds a turn of W deg/s
+// (an arc).
 #include "mvnav/av/ffmpeg_log.hpp"
 #include "mvnav/av/image_io.hpp"
 #include "mvnav/av/mv_encoder.hpp"
@@ -37,6 +41,7 @@
 #include "mvnav/texture_centroid.hpp"
 #include "mvnav/vodometry.hpp"
 
+#include <Eigen/LU>
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -324,6 +329,7 @@ int main(int argc, char** argv) {
     std::map<int, std::array<double, 6>> rows;
     std::array<std::array<double, 3>, 8> frac_bins{};
     std::array<double, 8> eff_stats{};  // n, enc sum, precise sum, enc abs, prec abs
+    std::array<double, 4> lk_stats{};   // n, signed along, |along|, 2-D |e| of the vectors against the LK prediction
     const int bm_half = std::getenv("BM_HALF") ? std::atoi(std::getenv("BM_HALF")) : 8;
     const int bm_runs = std::getenv("BM_RUNS") ? std::atoi(std::getenv("BM_RUNS")) : 4;
     for (int run = 0; run < bm_runs; ++run) {
@@ -332,7 +338,8 @@ int main(int argc, char** argv) {
       auto surface = sim::make_moved_surface(base, pos(rng), pos(rng), ang(rng));
       sp.seed = static_cast<std::uint64_t>(77 + run);
       const double vr = v * (std::getenv("BM_JITTER") ? 0.7 + 0.6 * (run + 0.5) / bm_runs : 1.0);
-      sim::Simulator simulator(sp, sim::Trajectory({sim::Segment{bw ? -vr : vr, 0.0, 2.0}}, 0.0, 0.0), surface);
+      const double wr = std::getenv("BM_OMEGA_DEG") ? std::atof(std::getenv("BM_OMEGA_DEG")) * std::numbers::pi / 180.0 : 0.0;
+      sim::Simulator simulator(sp, sim::Trajectory({sim::Segment{bw ? -vr : vr, wr, 2.0}}, 0.0, 0.0), surface);
       av::EncoderOptions eo;
       eo.motion_search = satd ? av::MotionSearch::kSatd : av::MotionSearch::kSad;
       if (const char* q = std::getenv("BM_Q")) eo.quality = std::atoi(q);
@@ -427,6 +434,36 @@ int main(int argc, char** argv) {
               if (const auto re = cam.project_robot(Eigen::Vector3d(qq.x(), qq.y(), 0.0))) pe = *re - pc;
             }
           }
+          // First-order (Lucas-Kanade) prediction of an ideal translation match of the block:
+          // d = G^-1 sum_x g g^T m(x), G = sum g g^T, with the exact motion m(x) of each pixel.
+          Eigen::Vector2d plk = pred;
+          {
+            Eigen::Matrix2d G = Eigen::Matrix2d::Zero();
+            Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
+            for (int y = 0; y < 16; ++y)
+              for (int x = 0; x < 16; ++x) {
+                const int X = x0 + x, Y = y0 + y;
+                const double gx = 0.5 * (curpx(std::min(X + 1, W - 1), Y) - curpx(std::max(X - 1, 0), Y));
+                const double gy = 0.5 * (curpx(X, std::min(Y + 1, H - 1)) - curpx(X, std::max(Y - 1, 0)));
+                const Eigen::Vector2d px(X + 0.5, Y + 0.5);
+                const auto qx = cam.floor_point_robot(px);
+                if (!qx) continue;
+                const Eigen::Vector2d qq(c * qx->x() - sn * qx->y() + rel.x_m, sn * qx->x() + c * qx->y() + rel.y_m);
+                const auto rx = cam.project_robot(Eigen::Vector3d(qq.x(), qq.y(), 0.0));
+                if (!rx) continue;
+                const Eigen::Vector2d g2(gx, gy);
+                G += g2 * g2.transpose();
+                rhs += g2 * g2.dot(*rx - px);
+              }
+            if (G.determinant() > 1e-6 * G.trace() * G.trace()) plk = G.inverse() * rhs;
+          }
+          {
+            const Eigen::Vector2d al = pred.normalized();
+            const double dl = (m - plk).dot(al);
+            if (std::abs((m - pred).dot(al)) < 1.5) {
+              lk_stats[0] += 1; lk_stats[1] += dl; lk_stats[2] += std::abs(dl); lk_stats[3] += (m - plk).norm();
+            }
+          }
           {
             auto& e = eff_stats;
             const double d0 = (m - pred).dot(pred.normalized()), d1 = (m - pe).dot(pred.normalized());
@@ -464,6 +501,8 @@ int main(int argc, char** argv) {
       const auto& q = eff_stats;
       fmt::print("  centroid: n {:.0f} bias centre {:+.2f} % eff {:+.2f} % | along |e| centre {:.3f} eff {:.3f} | 2-D |e| centre {:.3f} eff {:.3f}\n",
                  q[0], 100 * q[1] / q[5], 100 * q[2] / q[5], q[3] / q[0], q[4] / q[0], q[6] / q[0], q[7] / q[0]);
+      fmt::print("  first-order match (LK, exact per-pixel motion): n {:.0f} bias {:+.2f} % | along |e| {:.3f} | 2-D |e| {:.3f}\n",
+                 lk_stats[0], 100 * lk_stats[1] / q[5], lk_stats[2] / lk_stats[0], lk_stats[3] / lk_stats[0]);
     }
     return 0;
   }
