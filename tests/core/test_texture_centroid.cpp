@@ -5,6 +5,7 @@
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
 #include "mvnav/texture_centroid.hpp"
+#include "texture_centroid_sums.hpp"
 
 #include <algorithm>
 #include <array>
@@ -107,18 +108,21 @@ mvnav::BlockOffset reference_centroid(const std::vector<std::uint8_t>& px, int s
 TEST_CASE("texture centroids: every block, interior and border, matches the per-pixel definition", "[core][centroid]") {
   // A 100x70 picture with a padded stride (rows of 113 bytes), so the 16 px grid leaves
   // partial blocks on the right and bottom; 16x16 blocks everywhere, plus 8x8 and 16x8 ones
-  // and blocks hanging over each border. Three textures: smooth-ish random, full-swing
-  // 0/255 noise (the largest squared differences the integer sums must hold), and flat.
+  // and blocks hanging over each border, a 16x48 one and a 100 px wide one. Four textures:
+  // smooth-ish random, full-swing 0/255 noise, a 0,0,255,255 checker whose every central
+  // difference is +-255 (the largest squared differences the integer sums must hold, over
+  // the widest and tallest blocks), and flat.
   constexpr int W = 100, H = 70, kStride = 113;
-  for (int texture = 0; texture < 3; ++texture) {
+  for (int texture = 0; texture < 4; ++texture) {
     std::vector<std::uint8_t> px(static_cast<std::size_t>(kStride * H), 0);
     std::uint32_t state = 12345u + static_cast<std::uint32_t>(texture);
     auto rnd = [&state] { return (state = state * 1664525u + 1013904223u) >> 24; };
     for (int y = 0; y < H; ++y)
       for (int x = 0; x < kStride; ++x)
         px[static_cast<std::size_t>(y * kStride + x)] =
-            texture == 0 ? static_cast<std::uint8_t>((x * 7 + y * 3 + static_cast<int>(rnd() % 40)) % 256)
+            texture == 0   ? static_cast<std::uint8_t>((x * 7 + y * 3 + static_cast<int>(rnd() % 40)) % 256)
             : texture == 1 ? static_cast<std::uint8_t>((rnd() & 1) != 0 ? 255 : 0)
+            : texture == 2 ? static_cast<std::uint8_t>(((x / 2 + y / 2) % 2) * 255)
                            : std::uint8_t{90};
     mvnav::ImageView view;
     view.width_px = W;
@@ -135,7 +139,8 @@ TEST_CASE("texture centroids: every block, interior and border, matches the per-
         f.add(v);
       }
     for (const auto [w, h, cx, cy] : {std::array{8, 8, 4, 4}, std::array{8, 8, 52, 36}, std::array{16, 8, 40, 20},
-                                      std::array{16, 8, 92, 66}, std::array{16, 16, 2, 30}, std::array{16, 16, 99, 69}}) {
+                                      std::array{16, 8, 92, 66}, std::array{16, 16, 2, 30}, std::array{16, 16, 99, 69},
+                                      std::array{16, 48, 40, 35}, std::array{100, 16, 50, 30}}) {
       mvnav::BlockVector v;
       v.w = static_cast<std::uint8_t>(w);
       v.h = static_cast<std::uint8_t>(h);
@@ -155,6 +160,29 @@ TEST_CASE("texture centroids: every block, interior and border, matches the per-
       nonzero += (want.dx_px != 0.0f || want.dy_px != 0.0f) ? 1 : 0;
     }
     if (texture < 2) CHECK(nonzero > static_cast<int>(f.size()) / 2);  // the textures do move the points
-    else CHECK(nonzero == 0);
+    else if (texture == 3) CHECK(nonzero == 0);
+  }
+}
+
+TEST_CASE("texture centroid block sums: the SIMD versions equal the portable one", "[core][centroid]") {
+  // 18 x 18 bytes around a 16x16 block, random and full-swing (0/255: the largest squared
+  // differences, which the 32-bit lanes must hold), 1..16 rows.
+  constexpr int kStride = 40;
+  std::vector<std::uint8_t> px(static_cast<std::size_t>(kStride * 20));
+  std::uint32_t state = 99u;
+  auto rnd = [&state] { return (state = state * 1664525u + 1013904223u) >> 24; };
+  for (int trial = 0; trial < 40; ++trial) {
+    for (auto& b : px) b = static_cast<std::uint8_t>(trial % 2 == 0 ? rnd() : ((rnd() & 1) != 0 ? 255 : 0));
+    const std::uint8_t* p = px.data() + kStride + 1;
+    for (int rows = 1; rows <= 16; ++rows) {
+      const auto want = mvnav::detail::interior16_sums_scalar(p, kStride, rows);
+      INFO("trial " << trial << " rows " << rows);
+#if defined(MVNAV_CENTROID_X86)
+      CHECK(mvnav::detail::interior16_sums_sse2(p, kStride, rows) == want);
+      if (mvnav::detail::cpu_has_avx2()) CHECK(mvnav::detail::interior16_sums_avx2(p, kStride, rows) == want);
+#endif
+      CHECK(mvnav::detail::interior16_sums(p, kStride, rows, mvnav::detail::cpu_has_avx2()) == want);
+      if (trial == 1 && rows == 16) CHECK(want.ey > 16LL * 16 * 255 * 255 / 4);  // the full swing was exercised
+    }
   }
 }
