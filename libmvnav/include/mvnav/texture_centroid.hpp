@@ -20,8 +20,8 @@
 /// motion is smaller). Weighting |gradient| instead of its square helped less (0.353 px).
 ///
 /// Cost (bench_planar_tuning `cost`, the README sample, 320x240, the 180 blocks of the
-/// evaluated area): ~14 us per frame, ~7 % of decoding it; integer sums, 16 columns at a time
-/// with SSE2 on x86-64 (scalar elsewhere, same sums).
+/// evaluated area): ~11-14 us per frame, ~5.5 % of decoding it; integer sums, 16 columns at a
+/// time with SSE2 or AVX2 on x86-64 (a portable loop elsewhere, same sums).
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
 
