@@ -38,8 +38,8 @@ struct Rigid {
 }
 
 /// An offset, px, rounded (half away from zero, as std::round) to the row cache's sub-pel
-/// grid; without the library call (inlined: ~1 us a frame of 170 vectors). Offsets that are
-/// not finite or not within the picture's reach count as 0.
+/// grid, without the roundf library call (same values; no measurable change in time). Offsets
+/// that are not finite or not within the picture's reach count as 0.
 [[nodiscard]] inline double round_to_grid(float offset_px) noexcept {
   constexpr double kScale = LookupTable::kSubPel;
   const double x = static_cast<double>(offset_px) * kScale;  // float * 4 + 0.5: exact in double
