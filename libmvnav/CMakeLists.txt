@@ -20,6 +20,12 @@ mvnav_setup_library(mvnav_core core)
 target_link_libraries(mvnav_core PUBLIC Eigen3::Eigen PRIVATE fmt::fmt)
 set(exported mvnav_core)
 
+# Output files (atomic ".part" commits, FIFOs and devices written in place): POSIX, no FFmpeg.
+add_library(mvnav_io src/io/output_target.cpp)
+mvnav_setup_library(mvnav_io io)
+target_link_libraries(mvnav_io PUBLIC mvnav_core PRIVATE fmt::fmt)
+list(APPEND exported mvnav_io)
+
 # Floor simulator: pure rendering (no FFmpeg); encoding goes through mvnav::av.
 file(GLOB MVNAV_SIM_SOURCES CONFIGURE_DEPENDS src/sim/*.cpp)
 if(MVNAV_SIM_SOURCES)
@@ -40,7 +46,7 @@ if(MVNAV_WITH_FFMPEG)
     src/av/v4l2_controls.cpp
     src/av/video_writer.cpp)
   mvnav_setup_library(mvnav_av av)
-  target_link_libraries(mvnav_av PUBLIC mvnav_core PRIVATE fmt::fmt PkgConfig::FFMPEG)
+  target_link_libraries(mvnav_av PUBLIC mvnav_core PRIVATE mvnav_io fmt::fmt PkgConfig::FFMPEG)
   list(APPEND exported mvnav_av)
 endif()
 

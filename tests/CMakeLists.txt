@@ -34,6 +34,7 @@ mvnav_add_test_dir(core LIBS mvnav::core)
 # The core's internal helpers (libmvnav/src/core/filters.hpp) are tested directly too.
 target_include_directories(mvnav_test_core PRIVATE ${PROJECT_SOURCE_DIR}/libmvnav/src/core)
 mvnav_add_test_dir(viz LIBS mvnav::viz)
+mvnav_add_test_dir(io LIBS mvnav::io)
 if(TARGET mvnav_sim)
   mvnav_add_test_dir(sim LIBS mvnav::sim mvnav::av)
 endif()

@@ -1,5 +1,7 @@
 #include "bench_charts.hpp"
 
+#include "mvnav/io/output_target.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -14,20 +16,7 @@
 namespace mvnav::bench {
 
 void write_svg_file(const std::string& path, const std::string& svg) {
-  const std::string part = path + ".part";
-  {
-    std::ofstream out(part, std::ios::binary | std::ios::trunc);
-    out << svg;
-    out.flush();
-    if (!out) {
-      std::remove(part.c_str());
-      throw std::runtime_error(fmt::format("cannot write '{}'", path));
-    }
-  }
-  if (std::rename(part.c_str(), path.c_str()) != 0) {
-    std::remove(part.c_str());
-    throw std::runtime_error(fmt::format("cannot create '{}'", path));
-  }
+  mvnav::io::write_whole_file(path, svg.data(), svg.size());
 }
 
 namespace {

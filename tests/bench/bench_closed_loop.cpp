@@ -19,6 +19,8 @@
 #include "closed_loop.hpp"
 
 #include "mvnav/av/ffmpeg_log.hpp"
+#include "mvnav/error.hpp"
+#include "mvnav/io/output_target.hpp"
 
 #include <fmt/format.h>
 
@@ -374,17 +376,12 @@ int main(int argc, char** argv) {
   if (opt.out != "-") {
     const std::string path =
         opt.out.empty() ? std::string(MVNAV_SOURCE_DIR) + "/tests/bench/results/closed_loop_" + today() + ".txt" : opt.out;
-    const std::string part = path + ".part";
-    {
-      std::ofstream f(part);
-      f << text;
-      f.flush();
-      if (!f) {
-        std::fprintf(stderr, "mvnav_bench_closed_loop: cannot write '%s'\n", path.c_str());
-        return 4;
-      }
+    try {
+      mvnav::io::write_whole_file(path, text.data(), text.size());
+    } catch (const mvnav::Error& e) {
+      std::fprintf(stderr, "mvnav_bench_closed_loop: %s\n", e.what());
+      return 4;
     }
-    std::filesystem::rename(part, path);
     std::fprintf(stderr, "results written to %s\n", path.c_str());
   }
   return failures ? 1 : 0;

@@ -43,6 +43,8 @@
 #include "bench_charts.hpp"
 
 #include "mvnav/av/ffmpeg_log.hpp"
+#include "mvnav/error.hpp"
+#include "mvnav/io/output_target.hpp"
 #include "mvnav/av/image_io.hpp"
 #include "mvnav/av/mv_encoder.hpp"
 #include "mvnav/camera.hpp"
@@ -664,13 +666,9 @@ int main(int argc, char** argv) {
   if (false_default > 0) target_met = false;
 
   if (!opt.out_csv.empty()) {
-    const std::string part = opt.out_csv + ".part";
-    std::FILE* f = std::fopen(part.c_str(), "w");
-    if (!f) {
-      fmt::print(stderr, "error: cannot write {}\n", part);
-      return 4;
-    }
-    fmt::print(f, "beyond,approach,surface,speed_cm_s,run,seed,method,frames,panic,panic_reason,panic_edge_cm,"
+    std::string csv;
+    auto f = std::back_inserter(csv);
+    fmt::format_to(f, "beyond,approach,surface,speed_cm_s,run,seed,method,frames,panic,panic_reason,panic_edge_cm,"
                   "standstill_cm,panic_time_s,panic_frames\n");
     for (std::size_t i = 0; i < jobs.size(); ++i) {
       const Job& j = jobs[i];
@@ -679,7 +677,7 @@ int main(int argc, char** argv) {
         const double st = mr.panicked && std::isfinite(mr.panic_edge_m)
                               ? standstill_m(mr.panic_edge_m, j.speed_cm_s / 100.0, edge_angle(j.approach), opt) * 100
                               : std::nan("");
-        fmt::print(f, "{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", beyond_name(j.beyond), approach_name(j.approach),
+        fmt::format_to(f, "{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", beyond_name(j.beyond), approach_name(j.approach),
                    surfaces[j.surface].name, j.speed_cm_s, j.run, j.seed, kMethodNames[m], results[i].frames,
                    mr.panicked ? 1 : 0, mvnav::to_string(mr.reason),
                    std::isfinite(mr.panic_edge_m) ? fmt::format("{:.2f}", mr.panic_edge_m * 100) : "",
@@ -687,9 +685,10 @@ int main(int argc, char** argv) {
                    std::isfinite(mr.panic_time_s) ? fmt::format("{:.2f}", mr.panic_time_s) : "", mr.panic_frames);
       }
     }
-    const bool ok = std::fclose(f) == 0;
-    if (!ok || std::rename(part.c_str(), opt.out_csv.c_str()) != 0) {
-      fmt::print(stderr, "error: cannot write {}\n", opt.out_csv);
+    try {
+      mvnav::io::write_whole_file(opt.out_csv, csv.data(), csv.size());
+    } catch (const mvnav::Error& e) {
+      fmt::print(stderr, "error: {}\n", e.what());
       return 4;
     }
   }

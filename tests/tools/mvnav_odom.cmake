@@ -91,3 +91,11 @@ set_tests_properties("tools: mvnav-odom --method planar on the sample" PROPERTIE
 odom_refuses("--calibrate with the planar method" "applies to --method thesis"
              ${PROJECT_SOURCE_DIR}/examples/data/forward_100cm_brick.mp4 --method planar -o ${MVNAV_TOOL_TMP}/planar2.csv
              --calibrate-distance-cm 100)
+
+# -o and --dump-mvs onto a FIFO, a character device and symlinks: each stays what it was and
+# gets the rows (scripts/output_targets.sh; as root it runs again as nobody).
+add_test(NAME "tools: mvnav-odom writes FIFOs, devices and symlinks in place"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/output_targets.sh ${ODOM}
+                 ${PROJECT_SOURCE_DIR}/examples/data/forward_100cm_brick.mp4 ${MVNAV_TOOL_TMP}/output_targets --as-nobody)
+set_tests_properties("tools: mvnav-odom writes FIFOs, devices and symlinks in place" PROPERTIES
+  TIMEOUT 300 PASS_REGULAR_EXPRESSION "(^|\n)OK\n" FAIL_REGULAR_EXPRESSION "FAIL")

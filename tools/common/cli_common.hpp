@@ -23,10 +23,7 @@ enum ExitCode : int {
 };
 
 /// An output file or stream that could not be written (exit code kExitOutput).
-class OutputError : public mvnav::IoError {
- public:
-  using mvnav::IoError::IoError;
-};
+using OutputError = mvnav::OutputError;
 
 /// Parses with `app`, then runs `body`; maps CLI11 errors and mvnav::Error kinds to the
 /// exit codes above and prints one clear line "<tool>: error: ..." on stderr.

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <iostream>
 
@@ -72,23 +73,36 @@ double FieldInput::frame_rate_hz() const noexcept {
   return frames_ > 1 && last_time_s_ > 0 ? static_cast<double>(frames_ - 1) / last_time_s_ : 0.0;
 }
 
-OutputFile::OutputFile(std::string path) : path_(std::move(path)) {
+OutputFile::OutputFile(std::string path) : path_(std::move(path)), uncaught_at_start_(std::uncaught_exceptions()) {
   if (path_.empty() || path_ == "-") return;
-  part_ = path_ + ".part";
-  file_ = std::make_unique<std::ofstream>(part_, std::ios::binary | std::ios::trunc);
+  target_ = mvnav::io::OutputTarget(path_);
+  file_ = std::make_unique<std::ofstream>(target_.write_path(), std::ios::binary | std::ios::trunc);
   if (!*file_) throw OutputError(fmt::format("cannot write '{}'", path_));
 }
 
 OutputFile::~OutputFile() {
-  if (file_ && !committed_) {
-    file_.reset();
-    std::remove(part_.c_str());
+  if (committed_ || !active()) return;
+  // Unwinding after rows were written: keep them, marked, rather than lose a robot's log.
+  const bool wrote = file_ && (target_.in_place() || file_->tellp() > 0);
+  if (std::uncaught_exceptions() > uncaught_at_start_ && wrote) {
+    try {
+      commit_incomplete("the run ended early on an error (see the tool's message)");
+      return;
+    } catch (const std::exception&) {
+    }
   }
+  file_.reset();  // target_ drops the .part
 }
 
 std::ostream& OutputFile::stream() {
   if (file_) return *file_;
   return std::cout;
+}
+
+void OutputFile::commit_incomplete(std::string_view why) {
+  if (!active() || committed_) return;
+  stream() << "# incomplete: " << why << '\n';
+  commit();
 }
 
 void OutputFile::commit() {
@@ -102,7 +116,7 @@ void OutputFile::commit() {
   const bool ok = static_cast<bool>(*file_);
   file_->close();
   if (!ok || file_->fail()) throw OutputError(fmt::format("writing '{}' failed (disk full?)", path_));
-  if (std::rename(part_.c_str(), path_.c_str()) != 0) throw OutputError(fmt::format("cannot create '{}'", path_));
+  target_.commit();
   committed_ = true;
 }
 

@@ -3,6 +3,7 @@
 /// motion-vector log, told apart by the log's header line. And OutputFile: a file that
 /// only appears under its name once complete.
 #include "mvnav/av/mv_source.hpp"
+#include "mvnav/io/output_target.hpp"
 #include "mvnav/motion_field.hpp"
 #include "mvnav/mv_log.hpp"
 
@@ -11,6 +12,7 @@
 #include <optional>
 #include <ostream>
 #include <string>
+#include <string_view>
 
 namespace mvnav::tools {
 
@@ -45,8 +47,10 @@ class FieldInput {
   double last_time_s_ = 0.0;
 };
 
-/// An output file written as "<path>.part" and renamed to `path` by commit(); removed if
-/// never committed. "-" means stdout; an empty path means no output.
+/// A tool's text output (CSV, TUM, logs). A regular file appears under its name only when
+/// complete (mvnav::io::OutputTarget: "<path>.part", renamed); a FIFO or device is written in
+/// place. "-" means stdout; an empty path means no output. A run that ends on an exception
+/// after writing keeps its rows: they are committed with a last "# incomplete: ..." line.
 class OutputFile {
  public:
   explicit OutputFile(std::string path);
@@ -55,14 +59,17 @@ class OutputFile {
   OutputFile& operator=(const OutputFile&) = delete;
   [[nodiscard]] bool active() const noexcept { return !path_.empty(); }
   [[nodiscard]] std::ostream& stream();
-  /// Flushes, checks for write errors (throws IoError naming the file) and renames.
+  /// Flushes, checks for write errors (throws OutputError naming the file) and commits.
   void commit();
+  /// Appends "# incomplete: <why>" and commits: what was written stays, marked as partial.
+  void commit_incomplete(std::string_view why);
 
  private:
   std::string path_;
-  std::string part_;
+  mvnav::io::OutputTarget target_;
   std::unique_ptr<std::ofstream> file_;
   bool committed_ = false;
+  int uncaught_at_start_ = 0;
 };
 
 }  // namespace mvnav::tools

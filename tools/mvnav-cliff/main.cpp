@@ -107,7 +107,9 @@ int run(const Options& opt) {
       os << fmt::format("{},{:.6f},LOST,{:d},{:d},1,PANIC,{:.3f}\n", frames > 0 ? frame.field.frame_index() + 1 : 0,
                         frames > 0 ? frame.field.time_s() : 0.0, last.watching, last.warning,
                         frames > 0 ? frame.latency_ms() : 0.0);
-      out.commit();
+      // Both logs keep what they had, marked, like any output of a run that ended early.
+      out.commit_incomplete("the input was lost mid-run");
+      wheel_log.commit_incomplete("the input was lost mid-run");
       summary();
       pictures.finish_quietly();
       if (pictures.active()) fmt::print(stderr, "mvnav-cliff: {}\n", pictures.summary());

@@ -5,6 +5,7 @@
 #include "render.hpp"
 
 #include "mvnav/error.hpp"
+#include "mvnav/io/output_target.hpp"
 #include "mvnav/pioneer/sim_robot.hpp"
 #include "mvnav/version.hpp"
 
@@ -23,6 +24,7 @@
 #include <optional>
 #include <numbers>
 #include <poll.h>
+#include <sys/stat.h>
 #include <stdlib.h>
 #include <string>
 #include <termios.h>
@@ -97,23 +99,46 @@ struct Options {
 };
 
 void write_pose(const std::string& path, const SimRobot& r) {
-  const std::string part = path + ".part";
-  {
-    std::ofstream out(part);
-    if (!out) throw mvnav::tools::OutputError(fmt::format("--pose-out '{}': cannot write", path));
-    const auto& s = r.stats();
-    out << "time_s,true_x_mm,true_y_mm,true_heading_deg,true_distance_mm,odom_x_mm,odom_y_mm,odom_heading_deg,"
-           "sessions_opened,sessions_closed,watchdog_trips,stop_commands,bad_packets_received\n";
-    out << fmt::format("{:.3f},{:.3f},{:.3f},{:.4f},{:.3f},{:.3f},{:.3f},{:.4f},{},{},{},{},{}\n", r.time_s(),
-                       r.true_pose().x_m * 1000.0, r.true_pose().y_m * 1000.0, r.true_heading_change_rad() / kDeg +
-                                                                                   r.options().start_pose.yaw_rad / kDeg,
-                       r.true_distance_m() * 1000.0, r.odometry_pose().x_m * 1000.0, r.odometry_pose().y_m * 1000.0,
-                       r.odometry_pose().yaw_rad / kDeg, s.sessions_opened, s.sessions_closed, s.watchdog_trips,
-                       s.stops, s.bad_packets_received);
-    out.flush();
-    if (!out) throw mvnav::tools::OutputError(fmt::format("--pose-out '{}': write failed", path));
+  const auto& s = r.stats();
+  std::string text =
+      "time_s,true_x_mm,true_y_mm,true_heading_deg,true_distance_mm,odom_x_mm,odom_y_mm,odom_heading_deg,"
+      "sessions_opened,sessions_closed,watchdog_trips,stop_commands,bad_packets_received\n";
+  text += fmt::format("{:.3f},{:.3f},{:.3f},{:.4f},{:.3f},{:.3f},{:.3f},{:.4f},{},{},{},{},{}\n", r.time_s(),
+                      r.true_pose().x_m * 1000.0, r.true_pose().y_m * 1000.0,
+                      r.true_heading_change_rad() / kDeg + r.options().start_pose.yaw_rad / kDeg,
+                      r.true_distance_m() * 1000.0, r.odometry_pose().x_m * 1000.0, r.odometry_pose().y_m * 1000.0,
+                      r.odometry_pose().yaw_rad / kDeg, s.sessions_opened, s.sessions_closed, s.watchdog_trips, s.stops,
+                      s.bad_packets_received);
+  try {
+    mvnav::io::write_whole_file(path, text.data(), text.size());
+  } catch (const mvnav::OutputError& e) {
+    throw mvnav::OutputError(fmt::format("--pose-out: {}", e.what()));
   }
-  std::filesystem::rename(part, path);
+}
+
+/// --link: a symlink to the pty. Only a symlink (a previous run's) is ever replaced, and
+/// atomically; anything else at the path is left alone and refused.
+void make_link(const std::string& link, const std::string& pty_path) {
+  struct stat st {};
+  if (::lstat(link.c_str(), &st) == 0 && !S_ISLNK(st.st_mode))
+    throw mvnav::OutputError(fmt::format("--link '{}': something that is not a symlink is there; refusing to replace it",
+                                         link));
+  const std::string tmp = fmt::format("{}.tmp{}", link, ::getpid());
+  std::error_code ec;
+  std::filesystem::remove(tmp, ec);
+  std::filesystem::create_symlink(pty_path, tmp, ec);
+  if (!ec) std::filesystem::rename(tmp, link, ec);
+  if (ec) {
+    std::filesystem::remove(tmp);
+    throw mvnav::OutputError(fmt::format("--link '{}': cannot create the symlink: {}", link, ec.message()));
+  }
+}
+
+/// Removes --link at exit only while it is still our symlink to `pty_path`.
+void remove_link(const std::string& link, const std::string& pty_path) noexcept {
+  std::error_code ec;
+  if (std::filesystem::is_symlink(link, ec) && std::filesystem::read_symlink(link, ec) == pty_path && !ec)
+    std::filesystem::remove(link, ec);
 }
 
 int run(const Options& o) {
@@ -135,12 +160,7 @@ int run(const Options& o) {
   std::signal(SIGPIPE, SIG_IGN);  // a FIFO reader that goes away is an EPIPE, handled there
 
   Pty pty;
-  if (!o.link.empty()) {
-    std::error_code ec;
-    std::filesystem::remove(o.link, ec);
-    std::filesystem::create_symlink(pty.slave_name(), o.link, ec);
-    if (ec) throw mvnav::tools::OutputError(fmt::format("--link '{}': cannot create the symlink: {}", o.link, ec.message()));
-  }
+  if (!o.link.empty()) make_link(o.link, pty.slave_name());
   struct sigaction sa {};
   sa.sa_handler = on_signal;
   sigemptyset(&sa.sa_mask);
@@ -187,10 +207,7 @@ int run(const Options& o) {
   }
   if (!o.pose_out.empty()) write_pose(o.pose_out, robot);
   if (camera) std::fprintf(stderr, "mvnav-pioneer-sim: %s\n", camera->finish(robot).c_str());
-  if (!o.link.empty()) {
-    std::error_code ec;
-    std::filesystem::remove(o.link, ec);
-  }
+  if (!o.link.empty()) remove_link(o.link, pty.slave_name());
   const auto& s = robot.stats();
   std::fprintf(stderr, "%s",
                fmt::format("mvnav-pioneer-sim: {:.1f} s, {} sessions, {} packets in ({} bad), {} SIPs out, {} watchdog "

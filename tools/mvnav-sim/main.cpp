@@ -149,34 +149,6 @@ std::shared_ptr<const mvnav::sim::Surface> make_surface(const Options& opt) {
   return mvnav::sim::make_procedural_surface(*kind, opt.seed, opt.surface_size_px);
 }
 
-/// A video file written under a temporary name (same extension, so the container is the
-/// same) and renamed on commit(); removed if never committed.
-class PendingVideo {
- public:
-  explicit PendingVideo(const std::string& path) : path_(path) {
-    if (path_.empty()) return;
-    const fs::path p(path_);
-    temp_ = (p.parent_path() / fs::path(p.stem().string() + fmt::format(".part{}", ::getpid()) + p.extension().string()))
-                .string();
-  }
-  ~PendingVideo() {
-    if (!temp_.empty() && !committed_) std::remove(temp_.c_str());
-  }
-  PendingVideo(const PendingVideo&) = delete;
-  PendingVideo& operator=(const PendingVideo&) = delete;
-  [[nodiscard]] const std::string& temp_path() const noexcept { return temp_; }
-  void commit() {
-    if (temp_.empty() || committed_) return;
-    if (std::rename(temp_.c_str(), path_.c_str()) != 0)
-      throw mvnav::IoError(fmt::format("--output '{}': cannot create the file", path_));
-    committed_ = true;
-  }
-
- private:
-  std::string path_;
-  std::string temp_;
-  bool committed_ = false;
-};
 
 void check_output_dir(const std::string& flag, const std::string& path) {
   if (path.empty() || path == "-") return;
@@ -244,8 +216,7 @@ int run(const Options& opt) {
       throw mvnav::IoError(fmt::format("--frames-dir '{}': not an existing directory", opt.frames_dir));
   }
 
-  // Outputs (temporary names until the run completes).
-  PendingVideo video(opt.output);
+  // Outputs (mvnav::io::OutputTarget: regular files appear under their names when complete).
   std::optional<mvnav::av::MvEncoder> encoder;
   if (!opt.output.empty() || !opt.mv_log.empty()) {
     mvnav::av::EncoderOptions eo;
@@ -255,13 +226,9 @@ int run(const Options& opt) {
     eo.frame_rate_hz = opt.fps;
     eo.quality = opt.quality;
     eo.gop_frames = opt.gop;
-    eo.output_path = video.temp_path();
-    // Encoder errors name the flags (and the output file by its real name, not the temporary one).
-    auto reword = [&](const std::string& what) {
-      std::string m = what;
-      if (!video.temp_path().empty())
-        for (std::size_t at; (at = m.find(video.temp_path())) != std::string::npos;)
-          m.replace(at, video.temp_path().size(), opt.output);
+    eo.output_path = opt.output;
+    // Encoder errors name the flags.
+    auto reword = [&](const std::string& m) {
       return fmt::format("--codec {} --quality {} --gop {} --size {}{}: {}", opt.codec, opt.quality, opt.gop, opt.size,
                          opt.output.empty() ? "" : " --output '" + opt.output + "'", m);
     };
@@ -317,7 +284,6 @@ int run(const Options& opt) {
   }
   progress.finish();
   const double total_ms = ms_since(t_run);
-  video.commit();
   truth_file.commit();
   mv_file.commit();
 

@@ -33,6 +33,12 @@ class IoError : public Error {
   using Error::Error;
 };
 
+/// An output file, stream or device that cannot be written (tools exit with code 4).
+class OutputError : public IoError {
+ public:
+  using IoError::IoError;
+};
+
 /// A demuxer, decoder or encoder failure; carries FFmpeg's AVERROR code when there is one.
 class DecodeError : public Error {
  public:

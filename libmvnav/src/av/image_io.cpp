@@ -1,4 +1,5 @@
 #include "mvnav/av/image_io.hpp"
+#include "mvnav/io/output_target.hpp"
 
 #include "handles.hpp"
 #include "mvnav/error.hpp"
@@ -93,19 +94,7 @@ void write_png_gray(const std::string& path, const GrayImage& image) {
   rc = avcodec_send_frame(ctx.get(), frame.get());
   if (rc >= 0) rc = avcodec_receive_packet(ctx.get(), pkt.get());
   if (rc < 0) throw DecodeError(fmt::format("PNG encoding of '{}' failed: {}", path, error_string(rc)), rc);
-  const std::string part = path + ".part";
-  {
-    std::ofstream out(part, std::ios::binary);
-    out.write(reinterpret_cast<const char*>(pkt->data), pkt->size);
-    if (!out) {
-      std::remove(part.c_str());
-      throw IoError(fmt::format("cannot write '{}'", path));
-    }
-  }
-  if (std::rename(part.c_str(), path.c_str()) != 0) {
-    std::remove(part.c_str());
-    throw IoError(fmt::format("cannot write '{}'", path));
-  }
+  mvnav::io::write_whole_file(path, pkt->data, static_cast<std::size_t>(pkt->size));
 }
 
 }  // namespace mvnav::av

@@ -3,6 +3,7 @@
 
 #include "handles.hpp"
 #include "mvnav/error.hpp"
+#include "mvnav/io/output_target.hpp"
 
 extern "C" {
 #include <libavutil/motion_vector.h>
@@ -84,7 +85,7 @@ struct MvEncoder::Impl {
   CodecContextPtr decoder;
   FormatOutputPtr muxer;
   AVStream* out_stream = nullptr;
-  std::string part_path;
+  mvnav::io::OutputTarget target;
   FramePtr in_frame = make_frame();
   FramePtr out_frame = make_frame();
   PacketPtr packet = make_packet();
@@ -248,10 +249,10 @@ struct MvEncoder::Impl {
       if (rc < 0) throw DecodeError(fmt::format("'{}': {}", options.output_path, error_string(rc)), rc);
       out_stream->time_base = e->time_base;
       out_stream->avg_frame_rate = rate;
-      part_path = options.output_path + ".part";
+      target = mvnav::io::OutputTarget(options.output_path);
       if (!(muxer->oformat->flags & AVFMT_NOFILE)) {
-        rc = avio_open(&muxer->pb, part_path.c_str(), AVIO_FLAG_WRITE);
-        if (rc < 0) throw IoError(fmt::format("cannot write '{}': {}", part_path, error_string(rc)));
+        rc = avio_open(&muxer->pb, target.write_path().c_str(), AVIO_FLAG_WRITE);
+        if (rc < 0) throw OutputError(fmt::format("cannot write '{}': {}", options.output_path, error_string(rc)));
       }
       rc = avformat_write_header(muxer.get(), nullptr);
       if (rc < 0) throw IoError(fmt::format("cannot write the header of '{}': {}", options.output_path, error_string(rc)));
@@ -355,16 +356,13 @@ struct MvEncoder::Impl {
       if (rc < 0) throw IoError(fmt::format("finishing '{}' failed: {}", options.output_path, error_string(rc)));
       if (muxer->pb != nullptr) avio_closep(&muxer->pb);
       muxer.reset();
-      if (std::rename(part_path.c_str(), options.output_path.c_str()) != 0)
-        throw IoError(fmt::format("cannot rename '{}' to '{}'", part_path, options.output_path));
+      target.commit();
     }
   }
 
   void discard() noexcept {
-    if (muxer) {
-      muxer.reset();
-      std::remove(part_path.c_str());
-    }
+    muxer.reset();
+    target.discard();
   }
 };
 

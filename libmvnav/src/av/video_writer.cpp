@@ -2,6 +2,7 @@
 
 #include "handles.hpp"
 #include "mvnav/error.hpp"
+#include "mvnav/io/output_target.hpp"
 
 extern "C" {
 #include <libavutil/imgutils.h>
@@ -66,22 +67,7 @@ void write_png_rgb(const std::string& path, const RgbView& image) {
   rc = avcodec_send_frame(ctx.get(), frame.get());
   if (rc >= 0) rc = avcodec_receive_packet(ctx.get(), pkt.get());
   if (rc < 0) throw DecodeError(fmt::format("PNG encoding of '{}' failed: {}", path, error_string(rc)), rc);
-  const std::string part = path + ".part";
-  {
-    std::ofstream out(part, std::ios::binary | std::ios::trunc);
-    if (!out) throw IoError(fmt::format("cannot write '{}'", path));
-    out.write(reinterpret_cast<const char*>(pkt->data), pkt->size);
-    out.flush();
-    if (!out) {
-      out.close();
-      std::remove(part.c_str());
-      throw IoError(fmt::format("writing '{}' failed (disk full?)", path));
-    }
-  }
-  if (std::rename(part.c_str(), path.c_str()) != 0) {
-    std::remove(part.c_str());
-    throw IoError(fmt::format("cannot create '{}'", path));
-  }
+  mvnav::io::write_whole_file(path, pkt->data, static_cast<std::size_t>(pkt->size));
 }
 
 void VideoWriterOptions::validate() const {
@@ -135,7 +121,7 @@ void rgb_to_yuv420(const RgbView& v, YuvBuffer& out) {
 
 struct VideoWriter::Impl {
   std::string path;
-  std::string part_path;
+  mvnav::io::OutputTarget target;
   VideoWriterOptions options;
   int width = 0;
   int height = 0;
@@ -213,9 +199,9 @@ struct VideoWriter::Impl {
     if (rc < 0) throw DecodeError(fmt::format("'{}': {}", path, error_string(rc)), rc);
     stream->time_base = e->time_base;
     stream->avg_frame_rate = rate;
-    part_path = path + ".part";
+    target = mvnav::io::OutputTarget(path);
     if (!(oc->oformat->flags & AVFMT_NOFILE)) {
-      rc = avio_open(&oc->pb, part_path.c_str(), AVIO_FLAG_WRITE);
+      rc = avio_open(&oc->pb, target.write_path().c_str(), AVIO_FLAG_WRITE);
       if (rc < 0) throw IoError(fmt::format("cannot write '{}': {}", path, error_string(rc)));
     }
     rc = avformat_write_header(oc, nullptr);
@@ -347,8 +333,7 @@ struct VideoWriter::Impl {
     if (muxer->pb != nullptr) crc = avio_closep(&muxer->pb);
     muxer.reset();
     if (crc < 0) throw IoError(fmt::format("writing '{}' failed (disk full?): {}", path, error_string(crc)));
-    if (std::rename(part_path.c_str(), path.c_str()) != 0)
-      throw IoError(fmt::format("cannot rename '{}' to '{}'", part_path, path));
+    target.commit();
   }
 
   void discard() noexcept {
@@ -362,10 +347,8 @@ struct VideoWriter::Impl {
       cv.notify_all();
       worker.join();
     }
-    if (muxer) {
-      muxer.reset();
-      if (!part_path.empty()) std::remove(part_path.c_str());
-    }
+    muxer.reset();
+    target.discard();
   }
 
   ~Impl() { discard(); }

@@ -4,7 +4,8 @@ cmake_minimum_required(VERSION 3.20)  # policies NEW: quoted strings are not var
 #   [-DTRUTH=mvnav-sim truth csv with edge_dist_cm] [-DMIN_EDGE_CM=15]
 # panic: the last row is the first PANIC (state PANIC, panic 1), WARNING came before it,
 #        and (with TRUTH) the camera was still at least MIN_EDGE_CM from the edge;
-# clear: no row is PANIC; lost: the last row is motion LOST, state PANIC.
+# clear: no row is PANIC; lost: the last row is motion LOST, state PANIC, and the file ends
+#        with the "# incomplete: the input was lost mid-run" line (rows kept, marked).
 # Every mode but none: the header is exact, every row has 8 columns, frames and times
 # increase, and latency_ms is a number in [0, 1000).
 string(REPLACE "|" ";" args "${ARGS}")
@@ -29,6 +30,15 @@ if(NOT EXISTS ${CSV} OR EXISTS ${CSV}.part)
   message(FATAL_ERROR "mvnav-cliff ${args}: '${CSV}' missing or left as .part")
 endif()
 file(STRINGS ${CSV} lines)
+list(GET lines -1 final_line)
+if(MODE STREQUAL "lost")
+  if(NOT final_line STREQUAL "# incomplete: the input was lost mid-run")
+    message(FATAL_ERROR "a lost run's CSV must end with its '# incomplete' line; got '${final_line}'")
+  endif()
+  list(POP_BACK lines)
+elseif(final_line MATCHES "^#")
+  message(FATAL_ERROR "a run that did not fail ends with '${final_line}'")
+endif()
 list(POP_FRONT lines header)
 if(NOT header STREQUAL "frame,time_s,motion,watching,warning,panic,state,latency_ms")
   message(FATAL_ERROR "unexpected CSV header '${header}'")

@@ -1,5 +1,5 @@
-# Exit codes of mvnav-odom on bad input: 3 for input errors, 2 for usage errors, and no
-# output file left behind.
+# Exit codes of mvnav-odom on bad input: 3 for input errors, 2 for usage errors; a run that
+# fails midway keeps what it wrote, marked by a last "# incomplete:" line.
 function(expect_exit code)
   execute_process(COMMAND ${ODOM} ${ARGN} RESULT_VARIABLE rc OUTPUT_QUIET ERROR_QUIET)
   if(NOT rc EQUAL ${code})
@@ -13,9 +13,17 @@ expect_exit(3 ${MEDIA}/hevc.mkv)
 expect_exit(3 ${MEDIA}/bad.csv)
 file(REMOVE ${MEDIA}/half.csv)
 expect_exit(3 ${MEDIA}/truncated.avi --dump-mvs ${MEDIA}/half.csv)
-if(EXISTS ${MEDIA}/half.csv OR EXISTS ${MEDIA}/half.csv.part)
-  message(FATAL_ERROR "a failed run left a half-written motion-vector log behind")
+if(NOT EXISTS ${MEDIA}/half.csv OR EXISTS ${MEDIA}/half.csv.part)
+  message(FATAL_ERROR "a run that failed midway lost its motion-vector log (or left a .part)")
 endif()
+file(STRINGS ${MEDIA}/half.csv half_lines)
+list(LENGTH half_lines half_n)
+list(GET half_lines -1 half_last)
+if(half_n LESS 3 OR NOT half_last MATCHES "^# incomplete: ")
+  message(FATAL_ERROR "a partial motion-vector log must end with '# incomplete: ...'; ${half_n} lines, last '${half_last}'")
+endif()
+# What it kept replays: the log reader skips the comment.
+expect_exit(0 ${MEDIA}/half.csv)
 expect_exit(2 ${MEDIA}/good.mp4 --threads 0)
 expect_exit(2)
 expect_exit(0 ${MEDIA}/good.mp4)
