@@ -405,6 +405,56 @@ TEST_CASE("precipice: fail-safe on missing data, stale frames and gaps", "[core]
     CHECK_FALSE(timed.update(f0, forward_step(dx)).panic);
     CHECK(timed.update(f1, forward_step(dx)).reason == DangerReason::kFrameGap);
   }
+  SECTION("a gap of more than max_frame_gap_frames periods: PANIC while it lasts and at its end") {
+    // The interval limit off: only the period-based one (3 periods by default) applies.
+    mvnav::PrecipiceDetector det(cam.setup(), PrecipiceParams{.max_frame_interval_s = kInf});
+    const mvnav::PrecipiceContext at_10hz{.frame_period_s = 0.1};
+    const auto at = [&](std::int64_t i, double t) {
+      auto f = flat(cam, dx, i);
+      f.set_time_s(t);
+      return f;
+    };
+    CHECK(det.overdue_at_s(at_10hz) == kInf);  // no field yet
+    CHECK_FALSE(det.update(at(0, 0.0), forward_step(dx), at_10hz).panic);
+    CHECK_FALSE(det.update(at(1, 0.1), forward_step(dx), at_10hz).panic);
+    CHECK(det.overdue_at_s(at_10hz) == Approx(0.4));
+    CHECK_FALSE(det.overdue(0.39, at_10hz));  // under 3 periods since the last field
+    const auto o = det.overdue(0.45, at_10hz);
+    REQUIRE(o);
+    CHECK(o->panic);
+    CHECK(o->state == CliffState::kPanic);
+    CHECK(o->reason == DangerReason::kFrameGap);
+    CHECK(o->frame_index == 1);
+    CHECK(o->time_s == Approx(0.45));
+    CHECK_FALSE(o->judged);
+    CHECK(det.overdue(1.05, at_10hz));         // still, while it lasts
+    CHECK_FALSE(det.last_report().panic);      // the detector's state is untouched
+    CHECK_FALSE(det.overdue(1.05, {}));        // period unknown (and no interval limit): unchecked
+    // The field that ends the gap: consecutive index, 1 s later.
+    const auto r = det.update(at(2, 1.1), forward_step(dx), at_10hz);
+    CHECK(r.panic);
+    CHECK(r.reason == DangerReason::kFrameGap);
+    CHECK_FALSE(det.update(at(3, 1.2), forward_step(dx), at_10hz).panic);
+    // 2.5 periods is no gap; at 5 Hz the limit is 0.6 s.
+    CHECK_FALSE(det.update(at(4, 1.45), forward_step(dx), at_10hz).panic);
+    const mvnav::PrecipiceContext at_5hz{.frame_period_s = 0.2};
+    CHECK_FALSE(det.update(at(5, 2.0), forward_step(dx), at_5hz).panic);
+    CHECK(det.update(at(6, 2.7), forward_step(dx), at_5hz).reason == DangerReason::kFrameGap);
+    // The interval limit still applies without a period, and caps it with one.
+    mvnav::PrecipiceDetector capped(cam.setup(), PrecipiceParams{.max_frame_interval_s = 0.25});
+    CHECK_FALSE(capped.update(at(0, 0.0), forward_step(dx)).panic);
+    CHECK(capped.overdue_at_s() == Approx(0.25));
+    CHECK(capped.overdue(0.3));
+    CHECK(capped.overdue_at_s(at_5hz) == Approx(0.25));
+
+    // Not forward: a silent camera is no danger, unless the robot is commanded forward.
+    mvnav::PrecipiceDetector still(cam.setup());
+    (void)still.update(at(0, 0.0), stop_step(), at_10hz);
+    CHECK_FALSE(still.overdue(5.0, at_10hz));
+    const auto c = still.overdue(5.0, {.commanded_forward = true, .frame_period_s = 0.1});
+    REQUIRE(c);
+    CHECK(c->reason == DangerReason::kFrameGap);
+  }
   SECTION("I-frames repeat the previous judgement, then count as no data") {
     mvnav::PrecipiceDetector det(cam.setup(), PrecipiceParams{.max_blind_frames = 1});
     for (std::int64_t i = 0; i < 3; ++i) det.update(flat(cam, dx, i), forward_step(dx));
@@ -661,6 +711,7 @@ TEST_CASE("precipice: parameter validation names the field", "[core][precipice]"
       {PrecipiceParams{.min_vectors = -1}, "min_vectors"},
       {PrecipiceParams{.max_skipped_frames = -1}, "max_skipped_frames"},
       {PrecipiceParams{.max_frame_interval_s = 0.0}, "max_frame_interval_s"},
+      {PrecipiceParams{.max_frame_gap_frames = 0}, "max_frame_gap_frames"},
       {PrecipiceParams{.max_frame_age_s = std::nan("")}, "max_frame_age_s"},
       {PrecipiceParams{.max_blind_frames = -1}, "max_blind_frames"},
       {PrecipiceParams{.forward_hold_frames = -2}, "forward_hold_frames"},

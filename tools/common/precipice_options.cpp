@@ -19,6 +19,7 @@ PrecipiceParams PrecipiceFlags::to_params() const {
   if (min_band_vectors) p.min_vectors = *min_band_vectors;
   if (max_skipped_frames) p.max_skipped_frames = *max_skipped_frames;
   if (max_frame_interval_s) p.max_frame_interval_s = *max_frame_interval_s;
+  if (max_frame_gap_frames) p.max_frame_gap_frames = *max_frame_gap_frames;
   if (max_frame_age_s) p.max_frame_age_s = *max_frame_age_s;
   if (max_blind_frames) p.max_blind_frames = *max_blind_frames;
   if (forward_hold_frames) p.forward_hold_frames = *forward_hold_frames;
@@ -57,6 +58,9 @@ void add_precipice_flags(CLI::App& app, PrecipiceFlags& f) {
                  "frames that may be missing between two fields while forward; more = danger (PANIC)")->group(g);
   app.add_option("--max-frame-interval-s", f.max_frame_interval_s,
                  "largest time between two fields while forward, s; more = danger (PANIC)")->group(g);
+  app.add_option("--max-frame-gap-frames", f.max_frame_gap_frames,
+                 "largest time between two frames while forward, in frame periods (3); more = danger (PANIC), "
+                 "raised while no frame comes, not only when the next one does")->group(g);
   app.add_option("--max-frame-age-s", f.max_frame_age_s,
                  "oldest a frame may be (capture -> decision) while forward, s; older = danger (PANIC)")->group(g);
   app.add_option("--max-blind-frames", f.max_blind_frames,

@@ -22,6 +22,7 @@ struct PrecipiceFlags {
   std::optional<int> min_band_vectors;
   std::optional<int> max_skipped_frames;
   std::optional<double> max_frame_interval_s;
+  std::optional<int> max_frame_gap_frames;
   std::optional<double> max_frame_age_s;
   std::optional<int> max_blind_frames;
   std::optional<int> forward_hold_frames;
@@ -35,7 +36,7 @@ struct PrecipiceFlags {
 
 /// Adds --precipice-method, --patch-filter, --patch-ratio, --persistence-frames,
 /// --recovery-frames, --trend-frames, --slope-threshold-per-frame, --min-band-vectors,
-/// --max-skipped-frames, --max-frame-interval-s, --max-frame-age-s, --max-blind-frames,
+/// --max-skipped-frames, --max-frame-interval-s, --max-frame-gap-frames, --max-frame-age-s, --max-blind-frames,
 /// --forward-hold-frames, --max-mismatch-frames, --commanded-forward (group "Precipice detection").
 void add_precipice_flags(CLI::App& app, PrecipiceFlags& flags);
 

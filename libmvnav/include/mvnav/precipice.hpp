@@ -60,10 +60,12 @@
 /// Fail-safe: while the robot is (commanded) forward, a frame the detector cannot judge is
 /// danger (PANIC with the reason): too few vectors in the bands, a stale frame (the caller
 /// passes its age), a gap in frame indices or time, too many frames in a row without
-/// vectors (I-frames), or a commanded-forward robot whose field says another motion.
+/// vectors (I-frames), or a commanded-forward robot whose field says another motion. A
+/// gap is also danger while it lasts: precipice_overdue() gives the PANIC a caller emits
+/// when no frame has come for too long, without waiting for the next one.
 ///
 /// Conventions: SI units; pixels and vectors as in motion_field.hpp. The core never prints,
-/// opens files or reads clocks: frame age comes from the caller.
+/// opens files or reads clocks: frame age, frame period and "now" come from the caller.
 #include "mvnav/camera.hpp"
 #include "mvnav/geometry.hpp"
 #include "mvnav/motion_field.hpp"
@@ -72,6 +74,7 @@
 #include <array>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string_view>
 #include <vector>
 
@@ -96,7 +99,7 @@ enum class DangerReason : std::uint8_t {
   kEdge,            ///< band evidence (the state machine) raised WATCHING/WARNING/PANIC
   kTooFewVectors,   ///< forward, but the bands hold fewer than min_vectors non-zero vectors
   kStaleFrame,      ///< forward, but the frame is older than max_frame_age_s
-  kFrameGap,        ///< forward, but frames were skipped (index or time gap)
+  kFrameGap,        ///< forward, but frames were skipped (index or time gap) or none came for too long
   kNoData,          ///< forward, but more than max_blind_frames frames in a row carried no vectors
   kMotionMismatch,  ///< commanded forward, but the field's motion has been BACKWARD/LEFT/RIGHT
                     ///< for more than max_mismatch_frames frames
@@ -165,6 +168,10 @@ struct PrecipiceParams {
   int max_skipped_frames = 1;
   /// Largest time between two fields, s, while forward (> 0; infinity disables).
   double max_frame_interval_s = 0.35;
+  /// Largest time between two fields in frame periods (PrecipiceContext::frame_period_s),
+  /// while forward (>= 1). Unlike max_frame_interval_s it scales with the frame rate: at
+  /// 10 fps, 3 periods = 0.3 s, two frames missing and the third late.
+  int max_frame_gap_frames = 3;
   /// Oldest frame age the caller may pass in PrecipiceContext, s (> 0; infinity disables).
   double max_frame_age_s = 0.3;
   /// Consecutive frames without vectors (I-frames) that repeat the previous judgement
@@ -269,6 +276,9 @@ struct PrecipiceContext {
   /// Age of the frame when it reaches the detector (now - capture time), s; NaN: unknown,
   /// not checked.
   double frame_age_s = std::numeric_limits<double>::quiet_NaN();
+  /// The stream's nominal frame period (1 / frame rate), s; NaN: unknown, the
+  /// max_frame_gap_frames check is off.
+  double frame_period_s = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// One frame's result.
@@ -351,6 +361,24 @@ struct PrecipiceState {
                                              const PrecipiceParams& params,
                                              const PrecipiceContext& context = {});
 
+/// The time (on the fields' clock, s) after which no new field is danger: the last field's
+/// time plus the smaller of max_frame_interval_s and max_frame_gap_frames x
+/// context.frame_period_s. Infinity before the first field or when both are off.
+[[nodiscard]] double precipice_overdue_at_s(const PrecipiceState& state, const PrecipiceParams& params,
+                                            const PrecipiceContext& context = {}) noexcept;
+
+/// The fail-safe decision while no field arrives (pure; `state` is not changed): at
+/// `now_s` on the fields' clock (e.g. the last field's time plus the time since it
+/// arrived), PANIC with reason kFrameGap when now_s > precipice_overdue_at_s() and the
+/// robot counts as forward (the last field did, or context.commanded_forward); nullopt
+/// otherwise. The report repeats the last one's flags and bands, with the last field's
+/// frame_index, time_s = now_s and judged = false. The field that ends the gap is PANIC
+/// (kFrameGap) from precipice_step() in turn.
+/// Preconditions: params.validate() passed.
+[[nodiscard]] std::optional<PrecipiceReport> precipice_overdue(const PrecipiceState& state, double now_s,
+                                                               const PrecipiceParams& params,
+                                                               const PrecipiceContext& context = {});
+
 /// Thin stateful wrapper of precipice_step(). Not thread-safe (one per stream).
 class PrecipiceDetector {
  public:
@@ -363,6 +391,14 @@ class PrecipiceDetector {
   /// (valid until the next update()).
   const PrecipiceReport& update(const MotionField& field, const OdometryStep& step,
                                 const PrecipiceContext& context = {});
+  /// precipice_overdue() on this detector's state: the PANIC for a field overdue at `now_s`.
+  [[nodiscard]] std::optional<PrecipiceReport> overdue(double now_s, const PrecipiceContext& context = {}) const {
+    return precipice_overdue(state_, now_s, params_, context);
+  }
+  /// precipice_overdue_at_s() on this detector's state.
+  [[nodiscard]] double overdue_at_s(const PrecipiceContext& context = {}) const noexcept {
+    return precipice_overdue_at_s(state_, params_, context);
+  }
   /// Forgets everything: flags, runs, history, reference.
   void reset() noexcept;
 

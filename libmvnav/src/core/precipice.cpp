@@ -90,6 +90,14 @@ void forget_motion(PrecipiceState& s) noexcept {
   s.history_head = 0;
 }
 
+/// The largest time between two fields that is not a gap, s (infinity: unchecked).
+double max_gap_s(const PrecipiceParams& params, const PrecipiceContext& context) noexcept {
+  double gap = params.max_frame_interval_s;
+  if (std::isfinite(context.frame_period_s) && context.frame_period_s > 0.0)
+    gap = std::min(gap, params.max_frame_gap_frames * context.frame_period_s);
+  return gap;
+}
+
 }  // namespace
 
 std::string_view to_string(CliffState state) noexcept {
@@ -168,6 +176,7 @@ void PrecipiceParams::validate() const {
   if (max_skipped_frames < 0) fail("max_skipped_frames", ">= 0", std::to_string(max_skipped_frames));
   if (!(max_frame_interval_s > 0.0))
     fail("max_frame_interval_s", "> 0 s (infinity disables)", fmt::format("{}", max_frame_interval_s));
+  if (max_frame_gap_frames < 1) fail("max_frame_gap_frames", ">= 1", std::to_string(max_frame_gap_frames));
   if (!(max_frame_age_s > 0.0)) fail("max_frame_age_s", "> 0 s (infinity disables)", fmt::format("{}", max_frame_age_s));
   if (max_blind_frames < 0) fail("max_blind_frames", ">= 0", std::to_string(max_blind_frames));
   if (forward_hold_frames < 0) fail("forward_hold_frames", ">= 0", std::to_string(forward_hold_frames));
@@ -293,7 +302,7 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
     } else if (state.started) {
       const std::int64_t skipped = field.frame_index() - state.last_frame_index - 1;
       const double dt = field.time_s() - state.last_time_s;
-      if (skipped > params.max_skipped_frames || skipped < 0 || dt > params.max_frame_interval_s)
+      if (skipped > params.max_skipped_frames || skipped < 0 || dt > max_gap_s(params, context))
         fail = DangerReason::kFrameGap;
     }
   }
@@ -450,6 +459,26 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
   state.last_frame_index = field.frame_index();
   state.last_time_s = field.time_s();
   state.last = r;
+  return r;
+}
+
+double precipice_overdue_at_s(const PrecipiceState& state, const PrecipiceParams& params,
+                              const PrecipiceContext& context) noexcept {
+  if (!state.started) return std::numeric_limits<double>::infinity();
+  return state.last_time_s + max_gap_s(params, context);
+}
+
+std::optional<PrecipiceReport> precipice_overdue(const PrecipiceState& state, double now_s,
+                                                 const PrecipiceParams& params, const PrecipiceContext& context) {
+  if (!(now_s > precipice_overdue_at_s(state, params, context))) return std::nullopt;
+  if (!state.believed_forward && !context.commanded_forward) return std::nullopt;
+  PrecipiceReport r = state.last;
+  r.time_s = now_s;
+  r.judged = false;
+  r.forward = true;
+  r.panic = true;
+  r.state = CliffState::kPanic;
+  r.reason = DangerReason::kFrameGap;
   return r;
 }
 
