@@ -2,8 +2,8 @@
 /// @file error.hpp  The one exception hierarchy of libmvnav.
 ///
 /// Data-dependent outcomes (an empty field, too few vectors) are status values, not
-/// exceptions. Exceptions are for misuse (ConfigError), bad files (FormatError) and
-/// I/O or codec failures (IoError, DecodeError).
+/// exceptions. Exceptions are for misuse (ConfigError), bad files (FormatError),
+/// I/O or codec failures (IoError, DecodeError) and a caller's cancellation (Interrupted).
 #include <stdexcept>
 #include <string>
 
@@ -42,6 +42,13 @@ class DecodeError : public Error {
 
  private:
   int averror_ = 0;
+};
+
+/// A blocking operation ended early because the caller's interrupt flag was raised (e.g.
+/// LiveOptions::interrupt, set by a tool's SIGINT/SIGTERM handler).
+class Interrupted : public Error {
+ public:
+  using Error::Error;
 };
 
 }  // namespace mvnav

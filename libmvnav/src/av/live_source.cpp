@@ -1,6 +1,7 @@
 #include "mvnav/av/live_source.hpp"
 
 #include "handles.hpp"
+#include "polled_input.hpp"
 #include "mvnav/av/mv_source.hpp"
 #include "mvnav/av/v4l2_controls.hpp"
 #include "mvnav/reference_interval.hpp"
@@ -104,8 +105,10 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
   bool camera = false;        // a device node (EOF = lost)
   bool regular_file = false;  // EOF = normal end (if complete)
   bool reencode = false;
+  bool arrival_stamped = false;  // a polled input: frame times are arrival times
   std::string label;  // "camera '/dev/video0'" or "'file.mp4'"
 
+  std::unique_ptr<PolledInput> polled;  // before `format`: it must outlive the context using it
   FormatInputPtr format;
   CodecContextPtr decoder;
   int stream_index = -1;
@@ -151,14 +154,24 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
   std::int64_t pace_ts0 = 0;
   bool have_ts0 = false;
   std::int64_t ts0 = 0;
+  std::optional<LiveClock::time_point> first_arrival;
   LiveFrame work;
+
+  // Consumer-thread state.
+  LiveClock::time_point last_delivery{};  // or when opening ended, before the first frame
 
   Impl(std::string in, const LiveOptions& o)
       : input(std::move(in)), options(o), queue(static_cast<std::size_t>(std::max(1, o.queue_frames))) {}
 
+  /// stop() or the caller's interrupt flag.
+  [[nodiscard]] bool stopping() const noexcept {
+    return stop_requested.load() || (options.interrupt != nullptr && options.interrupt->load());
+  }
+  [[nodiscard]] bool interrupted() const noexcept { return options.interrupt != nullptr && options.interrupt->load(); }
+  static int stop_cb(void* opaque) noexcept { return static_cast<const Impl*>(opaque)->stopping() ? 1 : 0; }
   static int interrupt_cb(void* opaque) noexcept {
     const auto* s = static_cast<const Impl*>(opaque);
-    if (s->stop_requested.load()) return 1;
+    if (s->stopping()) return 1;
     const std::int64_t d = s->deadline_ns.load();
     return d != 0 && LiveClock::now().time_since_epoch().count() > d ? 1 : 0;
   }
@@ -169,6 +182,7 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
 
   [[noreturn]] void throw_open_error(int rc) {
     const std::string err = error_string(rc);
+    if (rc == AVERROR_EXIT && interrupted()) throw Interrupted(fmt::format("opening {} was interrupted", label));
     if (camera) {
       if (rc == AVERROR(ENOENT) || rc == AVERROR(ENODEV) || rc == AVERROR(ENXIO))
         throw IoError(fmt::format("{}: no such device ({}); is the camera connected? (ls /dev/video*)", label, err));
@@ -225,12 +239,31 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
     ctx->interrupt_callback.callback = &Impl::interrupt_cb;
     ctx->interrupt_callback.opaque = this;
     if (camera) ctx->flags |= AVFMT_FLAG_NONBLOCK;  // reads return EAGAIN: a dead camera cannot hang us
+    set_deadline(options.open_timeout_s);
+    polled = PolledInput::open_if_stream(input, demuxer == "v4l2" || demuxer == "video4linux2");
+    if (polled) {
+      // Wait for the first byte here: FFmpeg's probe would otherwise wait inside a read
+      // with no better message than a timeout.
+      polled->set_interrupt({&Impl::interrupt_cb, this});
+      const auto deadline = LiveClock::now() + std::chrono::duration_cast<LiveClock::duration>(
+                                                   std::chrono::duration<double>(options.open_timeout_s));
+      const auto w = polled->wait_readable(deadline, {&Impl::stop_cb, this});
+      if (w != PolledInput::Wait::kReady) {
+        avformat_free_context(ctx);
+        if (interrupted()) throw Interrupted(fmt::format("opening {} was interrupted", label));
+        if (w == PolledInput::Wait::kInterrupted) throw IoError(fmt::format("opening {} was stopped", label));
+        throw IoError(fmt::format("cannot open {}: nothing arrived within {} s (is anything writing to the {}?)", label,
+                                  options.open_timeout_s, polled->kind()));
+      }
+      ctx->pb = polled->avio();
+      ctx->flags |= AVFMT_FLAG_CUSTOM_IO;
+      arrival_stamped = true;
+    }
     if (!camera && !regular_file) {  // a live stream: probe little, start at once
       ctx->probesize = 64 * 1024;
       ctx->format_probesize = 64 * 1024;
       ctx->max_analyze_duration = AV_TIME_BASE / 2;
     }
-    set_deadline(options.open_timeout_s);
     dopts = dict_owner.release();
     int rc = avformat_open_input(&ctx, input.c_str(), in_fmt, &dopts);  // frees ctx on failure
     dict_owner.reset(dopts);
@@ -239,6 +272,7 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
     if (!camera) {  // a camera's header says it all; probing would spin on EAGAIN
       rc = avformat_find_stream_info(ctx, nullptr);
       if (rc < 0) {
+        if (rc == AVERROR_EXIT && interrupted()) throw Interrupted(fmt::format("opening {} was interrupted", label));
         if (rc == AVERROR_EXIT) throw IoError(fmt::format("{}: no stream information within {} s", label, options.open_timeout_s));
         throw DecodeError(fmt::format("{}: cannot read stream information: {}", label, error_string(rc)), rc);
       }
@@ -312,6 +346,7 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
         controls.push_back(fmt::format("controls not locked: {}", e.what()));
       }
     }
+    last_delivery = LiveClock::now();
     reader = std::thread([self = shared_from_this()] { self->run(); });
   }
 
@@ -322,7 +357,7 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
       read_loop();
     } catch (...) {
       std::lock_guard lock(error_mutex);
-      if (!stop_requested.load()) error = std::current_exception();
+      if (!stopping()) error = std::current_exception();
     }
     queue.close();
     {
@@ -334,7 +369,7 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
 
   /// Sleeps until `t` in short steps (stop() stays responsive).
   void sleep_until(LiveClock::time_point t) {
-    while (!stop_requested.load()) {
+    while (!stopping()) {
       const auto now = LiveClock::now();
       if (now >= t) return;
       std::this_thread::sleep_for(std::min<LiveClock::duration>(t - now, std::chrono::milliseconds(20)));
@@ -346,7 +381,7 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
     const double stall = options.stall_timeout_s;
     auto last_data = LiveClock::now();
     bool first = true;
-    while (!stop_requested.load()) {
+    while (!stopping()) {
       set_deadline(first ? options.open_timeout_s : stall);
       int rc = av_read_frame(format.get(), packet.get());
       if (rc == AVERROR(EAGAIN)) {
@@ -358,7 +393,7 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
         continue;
       }
       std::unique_lock work_lock(work_mutex);
-      if (stop_requested.load() || encoder_closed) break;
+      if (stopping() || encoder_closed) break;
       if (rc == AVERROR_EOF) {
         drain(dec);
         end_of_stream();
@@ -453,6 +488,10 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
     }
     LiveFrame& out = work;
     out.captured = capture_time_of(f->pts != AV_NOPTS_VALUE ? f->pts : ts);
+    if (arrival_stamped) {
+      if (!first_arrival) first_arrival = out.captured;
+      t = std::chrono::duration<double>(out.captured - *first_arrival).count();
+    }
     if (f->width != width || f->height != height)
       throw StreamLost(fmt::format("{}: frame {} is {}x{}, the stream started at {}x{}", label, index, f->width,
                                    f->height, width, height));
@@ -558,24 +597,41 @@ LiveSource::~LiveSource() {
   }
 }
 
-bool LiveSource::next(LiveFrame& out) {
+bool LiveSource::next(LiveFrame& out) { return next_until(out, LiveClock::time_point::max()) == Next::kFrame; }
+
+LiveSource::Next LiveSource::next_until(LiveFrame& out, LiveClock::time_point deadline) {
   Impl& s = *impl_;
   const double wait_s = s.delivered == 0 ? s.options.open_timeout_s : s.options.stall_timeout_s;
-  const auto r = s.queue.pop(out, std::chrono::duration<double>(wait_s));
-  if (r == LatestQueue<LiveFrame>::PopResult::kItem) {
-    out.dropped_total = s.queue.dropped();
-    ++s.delivered;
-    return true;
+  const auto lost_at =
+      s.last_delivery + std::chrono::duration_cast<LiveClock::duration>(std::chrono::duration<double>(wait_s));
+  while (true) {
+    if (s.interrupted()) {
+      stop();
+      return Next::kEnd;
+    }
+    // Short slices: the interrupt flag cannot wake the queue (a signal handler may not notify).
+    const auto now = LiveClock::now();
+    const auto until = std::min({deadline, lost_at, now + std::chrono::milliseconds(20)});
+    const auto r = s.queue.pop(out, std::max(LiveClock::duration::zero(), until - now));
+    if (r == LatestQueue<LiveFrame>::PopResult::kItem) {
+      out.dropped_total = s.queue.dropped();
+      ++s.delivered;
+      s.last_delivery = LiveClock::now();
+      return Next::kFrame;
+    }
+    if (s.stop_requested.load()) return Next::kEnd;
+    if (r == LatestQueue<LiveFrame>::PopResult::kClosed) {
+      s.wait_reader(s.options.stall_timeout_s);
+      std::lock_guard lock(s.error_mutex);
+      if (s.error) std::rethrow_exception(s.error);
+      return Next::kEnd;
+    }
+    const auto after = LiveClock::now();
+    if (after >= lost_at)
+      throw StreamLost(fmt::format("{}: no frame for {} s after {} frames: the stream stopped", s.label, wait_s,
+                                   s.delivered));
+    if (after >= deadline) return Next::kTimeout;
   }
-  if (s.stop_requested.load()) return false;
-  if (r == LatestQueue<LiveFrame>::PopResult::kClosed) {
-    s.wait_reader(s.options.stall_timeout_s);
-    std::lock_guard lock(s.error_mutex);
-    if (s.error) std::rethrow_exception(s.error);
-    return false;
-  }
-  throw StreamLost(fmt::format("{}: no frame for {} s after {} frames: the stream stopped", s.label, wait_s,
-                               s.delivered));
 }
 
 void LiveSource::stop() noexcept {
@@ -601,6 +657,7 @@ std::string LiveSource::description() const {
 const std::vector<std::string>& LiveSource::control_report() const noexcept { return impl_->controls; }
 bool LiveSource::is_camera() const noexcept { return impl_->camera; }
 bool LiveSource::reencodes() const noexcept { return impl_->reencode; }
+bool LiveSource::arrival_stamped() const noexcept { return impl_->arrival_stamped; }
 int LiveSource::width_px() const noexcept { return impl_->reencode ? impl_->width & ~1 : impl_->width; }
 int LiveSource::height_px() const noexcept { return impl_->reencode ? impl_->height & ~1 : impl_->height; }
 double LiveSource::frame_rate_hz() const noexcept { return impl_->frame_rate_hz; }

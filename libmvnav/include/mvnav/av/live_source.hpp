@@ -9,6 +9,11 @@
 /// consumer always gets the newest, and a consumer that falls behind makes the queue drop
 /// the oldest field, counted. Each field carries the time its frame was captured.
 ///
+/// FIFOs, pipes ("pipe:N") and raw character devices are read through poll(): opening never
+/// blocks waiting for a writer, every wait honours the timeouts, stop() and
+/// LiveOptions::interrupt, and their frames are stamped when they arrive (their own
+/// timestamps are synthetic, so a stalled writer would otherwise look like a steady stream).
+///
 /// Endings: a regular file that ends (complete) is the normal end (next() returns false).
 /// Everything else that stops the stream -- a live stream's end, a read error, a file
 /// shorter than its header says, no frame for `stall_timeout_s` -- throws StreamLost
@@ -18,6 +23,7 @@
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -131,6 +137,11 @@ struct LiveOptions {
   double stall_timeout_s = 2.0;
   /// Opening (and the first frame) may take this long, s.
   double open_timeout_s = 10.0;
+  /// The caller's cancel flag (nullptr = none), e.g. set by a SIGINT/SIGTERM handler (a
+  /// lock-free atomic store is async-signal-safe). Once true, opening throws
+  /// mvnav::Interrupted, next() returns false and the reader stops; every wait checks it
+  /// at least every 20 ms. Must outlive the source.
+  const std::atomic<bool>* interrupt = nullptr;
   /// Re-encode even a stream whose codec exports vectors (mvnav-capture: a file tuned
   /// for motion fields whatever the camera sends).
   bool force_reencode = false;
@@ -159,10 +170,12 @@ struct LiveOptions {
 /// One delivered frame.
 struct LiveFrame {
   /// Its motion field: frame_index = capture sequence number from 0 (a gap = frames
-  /// dropped before the consumer), time_s = stream time from the first frame.
+  /// dropped before the consumer), time_s = stream time from the first frame; for
+  /// arrival-stamped inputs (LiveSource::arrival_stamped()) the arrival time since the
+  /// first frame's arrival, so a stall shows as a time gap.
   MotionField field;
-  /// When the frame was captured: read from the device (for --realtime files: when its
-  /// paced arrival time came).
+  /// When the frame was captured: read from the device (FIFOs, pipes: when its last byte
+  /// arrived; for --realtime files: when its paced arrival time came).
   LiveClock::time_point captured{};
   /// When its motion field was ready for the consumer.
   LiveClock::time_point ready{};
@@ -210,9 +223,18 @@ class LiveSource {
   ~LiveSource();
 
   /// Waits for the newest field. true: `out` holds it. false: the input ended normally
-  /// (a complete file, or after stop()). Throws StreamLost when the stream stopped
-  /// mid-run (see the file comment), other mvnav::Error kinds for decode failures.
+  /// (a complete file, or after stop() or LiveOptions::interrupt). Throws StreamLost when
+  /// the stream stopped mid-run (see the file comment), other mvnav::Error kinds for
+  /// decode failures.
   bool next(LiveFrame& out);
+  /// What next_until() got.
+  enum class Next { kFrame, kEnd, kTimeout };
+  /// next() that waits only until `deadline`: kFrame (`out` holds it), kEnd (as next()
+  /// returning false) or kTimeout (no frame by then; the stream is not lost yet). Throws
+  /// as next(); StreamLost comes `stall_timeout_s` after the last delivered frame
+  /// (`open_timeout_s` after opening, before the first), however the waits are cut up.
+  /// For a consumer that must act while the input is silent.
+  Next next_until(LiveFrame& out, LiveClock::time_point deadline);
   /// Asks the reader to stop; next() then returns false. Thread-safe, idempotent.
   void stop() noexcept;
   /// Stops the reader (waiting up to `stall_timeout_s`), and completes the encoder's
@@ -227,6 +249,8 @@ class LiveSource {
   [[nodiscard]] bool is_camera() const noexcept;
   /// True when raw frames go through the encoder (false: vectors decoded directly).
   [[nodiscard]] bool reencodes() const noexcept;
+  /// True when frame times are arrival times (FIFOs, pipes, raw character devices).
+  [[nodiscard]] bool arrival_stamped() const noexcept;
   [[nodiscard]] int width_px() const noexcept;
   [[nodiscard]] int height_px() const noexcept;
   [[nodiscard]] double frame_rate_hz() const noexcept;
