@@ -58,13 +58,20 @@ void PioneerDriver::send(const Bytes& packet) {
   last_send_ = now();
 }
 
+milliseconds PioneerDriver::interruptible_wait(milliseconds wait) const {
+  if (options_.interrupt == nullptr) return wait;
+  if (options_.interrupt->load())
+    throw Interrupted(fmt::format("Pioneer on '{}': interrupted before the session was ready", port_.name()));
+  return std::min(wait, milliseconds(50));
+}
+
 std::optional<Packet> PioneerDriver::wait_packet(Clock::time_point deadline) {
   std::array<std::uint8_t, 256> buffer{};
   while (true) {
     if (auto p = parser_.next()) return p;
     const Clock::time_point t = now();
     if (t >= deadline) return std::nullopt;
-    const std::size_t n = port_.read(buffer, ceil_ms(deadline - t));
+    const std::size_t n = port_.read(buffer, interruptible_wait(ceil_ms(deadline - t)));
     parser_.feed(std::span<const std::uint8_t>(buffer.data(), n));
   }
 }
@@ -243,7 +250,7 @@ bool PioneerDriver::wait_for_motors(bool enabled, milliseconds timeout) {
     if (stats_.sips > first && state().motors_enabled == enabled) return true;
     const Clock::time_point t = now();
     if (t >= deadline) return false;
-    poll(ceil_ms(deadline - t));
+    poll(interruptible_wait(ceil_ms(deadline - t)));
   }
 }
 

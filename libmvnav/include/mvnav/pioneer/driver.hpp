@@ -17,6 +17,7 @@
 #include "mvnav/pioneer/serial_port.hpp"
 #include "mvnav/pioneer/sip.hpp"
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <functional>
@@ -38,6 +39,11 @@ struct DriverOptions {
   std::optional<RobotParams> params;
   /// Monotonic clock; empty = std::chrono::steady_clock::now. Tests pass a virtual clock.
   std::function<std::chrono::steady_clock::time_point()> clock;
+  /// The caller's cancel flag (nullptr = none; e.g. set by a SIGINT handler). connect()
+  /// and wait_for_motors() throw mvnav::Interrupted within 50 ms once it is true: they
+  /// wait seconds for a silent robot, before it moves. Stops, poll() and
+  /// wait_until_stopped() ignore it, so a stop sequence always runs. Must outlive the driver.
+  const std::atomic<bool>* interrupt = nullptr;
 
   /// Throws mvnav::ConfigError naming the field if a value is out of range.
   void validate() const;
@@ -73,11 +79,13 @@ class PioneerDriver {
   /// factors from the reported subclass, sends OPEN and PULSE and waits for the first SIP.
   /// Motors stay disabled (the robot disables them on OPEN).
   /// Throws TimeoutError (naming the device and what was waited for) if the robot never
-  /// answers, SerialError on port failure, mvnav::FormatError for an unknown subclass.
+  /// answers, SerialError on port failure, mvnav::FormatError for an unknown subclass,
+  /// mvnav::Interrupted (DriverOptions::interrupt).
   const Identity& connect();
   /// ENABLE 1 / ENABLE 0. Precondition: connected.
   void enable_motors(bool on = true);
   /// Polls until FLAGS bit 0 equals `enabled` or `timeout` passes; returns whether it did.
+  /// Throws mvnav::Interrupted (DriverOptions::interrupt).
   bool wait_for_motors(bool enabled, std::chrono::milliseconds timeout);
   /// VEL (mm/s) + RVEL (deg/s), rounded to the protocol's integer units and clamped to
   /// the model's MaxVelocity / MaxRVelocity. @param v_m_s forward, @param w_rad_s
@@ -119,6 +127,8 @@ class PioneerDriver {
   Clock::time_point now() const;
   void send(const Bytes& packet);
   std::optional<Packet> wait_packet(Clock::time_point deadline);
+  /// The longest single wait for an interruptible call; throws Interrupted when raised.
+  std::chrono::milliseconds interruptible_wait(std::chrono::milliseconds wait) const;
   void discard_input_for(std::chrono::milliseconds span);
   bool handle(const Packet& packet);  // true for a decoded SIP
   void keepalive();
