@@ -310,6 +310,110 @@ TEST_CASE("a pipe that stops delivering mid-run is StreamLost within the stall t
   std::filesystem::remove(fifo);
 }
 
+TEST_CASE("a FIFO nobody writes to: the open gives up after open_timeout_s, or at once on an interrupt",
+          "[av][live][fifo]") {
+  const std::string fifo = tmp("nowriter.fifo");
+  std::filesystem::remove(fifo);
+  REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+  LiveOptions o;
+  o.input_format = "rawvideo";
+  o.width_px = 64;
+  o.height_px = 48;
+  o.frame_rate_hz = 10;
+  o.pixel_format = "gray";
+  o.open_timeout_s = 0.5;
+  auto t0 = LiveClock::now();
+  CHECK_THROWS_WITH(LiveSource(fifo, o), Catch::Matchers::Contains("cannot open '" + fifo + "': nothing arrived within 0.5 s"));
+  const double waited_ms = ms(LiveClock::now() - t0);
+  CHECK(waited_ms >= 450.0);
+  CHECK(waited_ms < 5000.0);  // generous: the old open(2) never returned
+
+  std::atomic<bool> interrupt{false};
+  o.open_timeout_s = 60;
+  o.interrupt = &interrupt;
+  std::thread raise([&] {
+    std::this_thread::sleep_for(200ms);
+    interrupt = true;
+  });
+  t0 = LiveClock::now();
+  CHECK_THROWS_AS(LiveSource(fifo, o), mvnav::Interrupted);
+  raise.join();
+  CHECK(ms(LiveClock::now() - t0) < 2000.0);
+  std::filesystem::remove(fifo);
+}
+
+TEST_CASE("raw frames through a FIFO are stamped on arrival: a writer's pause is a time gap while it lasts",
+          "[av][live][fifo]") {
+  const std::string fifo = tmp("raw.fifo");
+  std::filesystem::remove(fifo);
+  REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+  constexpr int kW = 64, kH = 48;
+  std::atomic<bool> quit{false};
+  std::thread writer([&] {
+    std::FILE* out = std::fopen(fifo.c_str(), "wb");  // blocks until the reader opens
+    if (out == nullptr) return;
+    std::vector<std::uint8_t> img(kW * kH);
+    for (int i = 0; i < 16 && !quit.load(); ++i) {
+      for (int y = 0; y < kH; ++y)
+        for (int x = 0; x < kW; ++x)
+          img[static_cast<std::size_t>(y * kW + x)] = static_cast<std::uint8_t>(128 + 60 * std::sin((x + 2 * i) * 0.4) * std::cos(y * 0.3));
+      std::fwrite(img.data(), 1, img.size(), out);
+      std::fflush(out);
+      std::this_thread::sleep_for(i == 7 ? 600ms : 20ms);  // the stall: after frame 7
+    }
+    std::fclose(out);
+  });
+  struct Joiner {
+    std::atomic<bool>& quit;
+    std::thread& t;
+    ~Joiner() {
+      quit = true;
+      if (t.joinable()) t.join();
+    }
+  } joiner{quit, writer};
+  LiveOptions o;
+  o.input_format = "rawvideo";
+  o.width_px = kW;
+  o.height_px = kH;
+  o.frame_rate_hz = 50;  // the file's own time stamps would say 20 ms apart, pause or not
+  o.pixel_format = "gray";
+  o.queue_frames = 2;
+  o.open_timeout_s = 10;
+  o.stall_timeout_s = 10;
+  LiveSource live(fifo, o);
+  CHECK(live.arrival_stamped());
+  std::vector<std::pair<std::int64_t, double>> got;  // (frame index, time_s) of the delivered frames
+  int timeouts_in_pause = 0;
+  LiveFrame f;
+  try {
+    while (true) {
+      const auto r = live.next_until(f, LiveClock::now() + 100ms);
+      if (r == LiveSource::Next::kEnd) break;
+      if (r == LiveSource::Next::kTimeout) {
+        if (!got.empty() && got.back().first <= 7) ++timeouts_in_pause;
+        continue;
+      }
+      got.emplace_back(f.field.frame_index(), f.field.time_s());
+    }
+    FAIL("a pipe's end counted as a complete file");
+  } catch (const mvnav::av::StreamLost& e) {
+    CHECK_THAT(e.what(), Catch::Matchers::Contains("raw.fifo") && Catch::Matchers::Contains("ended"));
+  }
+  CHECK(live.stats().frames_captured == 16);
+  REQUIRE(got.size() >= 2);
+  CHECK(got.front().second < 0.3);  // from the first frame's arrival (a late consumer may drop it)
+  // The pause after frame 7 is the largest gap between delivered frames, by arrival; the
+  // file's own time stamps would have said 20 ms (bounds generous for a loaded machine).
+  std::size_t widest = 1;
+  for (std::size_t i = 1; i < got.size(); ++i)
+    if (got[i].second - got[i - 1].second > got[widest].second - got[widest - 1].second) widest = i;
+  CHECK(got[widest].second - got[widest - 1].second > 0.3);
+  CHECK(got[widest - 1].first <= 7);
+  CHECK(got[widest].first >= 8);
+  CHECK(timeouts_in_pause >= 2);  // the consumer heard nothing while it lasted
+  std::filesystem::remove(fifo);
+}
+
 TEST_CASE("a missing camera device fails at once with a clear message", "[av][live]") {
   const auto t0 = LiveClock::now();
   try {

@@ -8,6 +8,7 @@
 #include "mvnav/pioneer/driver.hpp"
 #include "mvnav/pioneer/sim_robot.hpp"
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -79,6 +80,25 @@ TEST_CASE("a robot that never answers gives a clear timeout error, quickly", "[p
   CHECK(port.now() - start == 2 * 3 * 400ms);
   CHECK(std::chrono::steady_clock::now() - real_start < 1s);
   CHECK_FALSE(driver.is_open());
+}
+
+TEST_CASE("an interrupt ends the handshake with a silent robot within 50 ms", "[pioneer][driver]") {
+  FakeSerialPort port("/dev/ttyUSB7");
+  std::atomic<bool> interrupt{false};
+  DriverOptions o = on_clock(port.clock());
+  o.interrupt = &interrupt;
+  PioneerDriver driver(port, o);
+  const auto start = port.now();
+  port.on_idle = [&](FakeSerialPort& p) {
+    if (p.now() - start >= 300ms) interrupt = true;  // Ctrl-C 0.3 s into a 2 s handshake
+  };
+  CHECK_THROWS_AS(driver.connect(), mvnav::Interrupted);
+  CHECK(port.now() - start <= 350ms);
+  CHECK_FALSE(driver.is_open());
+  interrupt = false;  // without the flag the same robot times out as before
+  o.interrupt = nullptr;
+  PioneerDriver plain(port, o);
+  CHECK_THROWS_AS(plain.connect(), TimeoutError);
 }
 
 TEST_CASE("an unknown subclass is refused unless factors are given", "[pioneer][driver]") {
