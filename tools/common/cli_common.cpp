@@ -1,5 +1,7 @@
 #include "cli_common.hpp"
 
+#include "interrupt.hpp"
+
 #include "mvnav/error.hpp"
 
 #include <fmt/format.h>
@@ -40,6 +42,9 @@ int run_tool(CLI::App& app, int argc, char** argv, const std::function<int()>& b
   } catch (const OutputError& e) {
     fmt::print(stderr, "{}: error: {}\n", name, e.what());
     return kExitOutput;
+  } catch (const mvnav::Interrupted& e) {
+    fmt::print(stderr, "{}: interrupted ({}): {}\n", name, interrupt_signal_name(), e.what());
+    return interrupted_exit_code();
   } catch (const mvnav::Error& e) {
     fmt::print(stderr, "{}: error: {}\n", name, e.what());
     return kExitInput;

@@ -29,7 +29,8 @@ class OutputError : public mvnav::IoError {
 };
 
 /// Parses with `app`, then runs `body`; maps CLI11 errors and mvnav::Error kinds to the
-/// exit codes above and prints one clear line "<tool>: error: ..." on stderr.
+/// exit codes above and prints one clear line "<tool>: error: ..." on stderr;
+/// mvnav::Interrupted gives interrupted_exit_code() (interrupt.hpp: 130 SIGINT, 143 SIGTERM).
 int run_tool(CLI::App& app, int argc, char** argv, const std::function<int()>& body);
 
 /// Splits "a,b,c" at commas (no trimming of inner text beyond surrounding blanks).

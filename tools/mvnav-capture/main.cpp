@@ -3,6 +3,7 @@
 // Parsing and wiring only; the pipeline is mvnav::av::LiveSource.
 #include "cli_common.hpp"
 #include "field_input.hpp"
+#include "interrupt.hpp"
 #include "live_options.hpp"
 
 #include "mvnav/av/ffmpeg_log.hpp"
@@ -14,14 +15,10 @@
 #include <fmt/format.h>
 
 #include <chrono>
-#include <csignal>
 #include <filesystem>
 #include <optional>
 
 namespace {
-
-volatile std::sig_atomic_t g_interrupted = 0;
-extern "C" void on_signal(int) { g_interrupted = 1; }
 
 struct Options {
   std::string input;
@@ -49,8 +46,8 @@ int run(const Options& opt) {
   mvnav::tools::OutputFile log_file(opt.mv_log);
   std::optional<mvnav::MvLogWriter> log;
   if (log_file.active()) log.emplace(log_file.stream());
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  mvnav::tools::install_interrupt_handlers();
+  lo.interrupt = mvnav::tools::interrupt_flag();
 
   mvnav::av::LiveSource live(opt.input, lo);
   mvnav::tools::print_live_setup("mvnav-capture", live);
@@ -69,7 +66,7 @@ int run(const Options& opt) {
                secs, end);
   };
   try {
-    while (!g_interrupted && live.next(frame)) {
+    while (!mvnav::tools::interrupted() && live.next(frame)) {
       if (!first_time_s) first_time_s = frame.field.time_s();
       if (log) log->write(frame.field);
       const auto now = Clock::now();
@@ -85,7 +82,7 @@ int run(const Options& opt) {
   live.finish();  // encoder flushed, trailer written, <output>.part renamed
   log_file.commit();
   status("\n");
-  if (g_interrupted) fmt::print(stderr, "mvnav-capture: interrupted; '{}' is complete\n", opt.output);
+  if (mvnav::tools::interrupted()) fmt::print(stderr, "mvnav-capture: interrupted; '{}' is complete\n", opt.output);
   if (!lost.empty())
     throw mvnav::av::StreamLost(fmt::format("{} (the {} frames recorded before are in '{}')", lost,
                                             live.stats().frames_captured, opt.output));
@@ -103,7 +100,8 @@ int main(int argc, char** argv) {
                "off (reported). Frames/s and dropped frames are shown while it runs. Ctrl-C (SIGINT/SIGTERM)\n"
                "stops it with a complete file. Output files appear under their name only when complete.\n"
                "Exit codes: 0 ok (also after Ctrl-C), 2 usage, 3 input (missing/busy camera, unsupported\n"
-               "format, stream lost mid-run: what was recorded before is kept), 4 output, 70 internal.",
+               "format, nothing from a FIFO within --open-timeout-s, stream lost mid-run: what was recorded\n"
+               "before is kept), 4 output, 70 internal, 130/143 SIGINT/SIGTERM before the recording started.",
                "mvnav-capture"};
   app.set_version_flag("--version", MVNAV_VERSION_STRING);
   app.set_config("--config", "", "setup file (TOML: key = value per flag, e.g. size = \"640x480\")");

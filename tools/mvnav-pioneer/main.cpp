@@ -1,6 +1,7 @@
 // mvnav-pioneer: talk to a Pioneer 2 robot over its serial port (info, drive, stop,
 // monitor). Parsing and wiring only; the protocol and session are mvnav::pioneer.
 #include "cli_common.hpp"
+#include "interrupt.hpp"
 
 #include "mvnav/error.hpp"
 #include "mvnav/pioneer/driver.hpp"
@@ -23,20 +24,18 @@ using mvnav::ConfigError;
 using mvnav::pioneer::PioneerDriver;
 using mvnav::pioneer::PosixSerialPort;
 
-constexpr int kExitInterrupted = 130;  // 128 + SIGINT, the shell convention
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
-volatile std::sig_atomic_t g_signal = 0;
-extern "C" void on_signal(int sig) { g_signal = sig; }
-
 void install_signal_handlers() {
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-  sigaction(SIGHUP, &sa, nullptr);
+  mvnav::tools::install_interrupt_handlers(/*hangup=*/true);
   std::signal(SIGPIPE, SIG_IGN);
+}
+
+/// Driver options whose handshake and motor wait end at Ctrl-C.
+mvnav::pioneer::DriverOptions interruptible() {
+  mvnav::pioneer::DriverOptions o;
+  o.interrupt = mvnav::tools::interrupt_flag();
+  return o;
 }
 
 struct Options {
@@ -62,7 +61,7 @@ std::string pose_summary(const mvnav::pioneer::RobotState& s) {
 
 int run_info(const Options& o) {
   PosixSerialPort port(o.port, o.baud);
-  PioneerDriver d(port);
+  PioneerDriver d(port, interruptible());
   d.connect();
   d.poll(200ms);
   const auto& id = d.identity();
@@ -84,10 +83,12 @@ int run_info(const Options& o) {
 
 int run_stop(const Options& o) {
   PosixSerialPort port(o.port, o.baud);
-  PioneerDriver d(port);
+  PioneerDriver d(port, interruptible());
   d.connect();
   d.stop();
-  const bool still = d.wait_until_stopped(3s);
+  bool still = false;
+  // In slices: Ctrl-C ends the wait (the STOP is already out).
+  for (int i = 0; i < 12 && !still && !mvnav::tools::interrupted(); ++i) still = d.wait_until_stopped(250ms);
   d.close();
   fmt::print("{}\n", still ? "stopped" : "STOP sent; the robot still reported motion after 3 s");
   return still ? mvnav::tools::kExitOk : mvnav::tools::kExitInput;
@@ -101,7 +102,7 @@ int run_drive(const Options& o) {
   if (std::abs(o.rvel_deg_s) > 300.0)
     throw ConfigError(fmt::format("--rvel-deg-s {}: expected -300..300 (MaxRVelocity)", o.rvel_deg_s));
   PosixSerialPort port(o.port, o.baud);
-  PioneerDriver d(port);
+  PioneerDriver d(port, interruptible());
   d.connect();
   if (!o.quiet) print_identity(d, o.port);
   bool interrupted = false;
@@ -115,7 +116,7 @@ int run_drive(const Options& o) {
     const double start = d.session_time_s();
     mvnav::tools::ProgressLine progress(!o.quiet && mvnav::tools::stderr_is_terminal());
     while (d.session_time_s() - start < o.seconds) {
-      if (g_signal != 0) {
+      if (mvnav::tools::interrupted()) {
         interrupted = true;
         break;
       }
@@ -137,7 +138,7 @@ int run_drive(const Options& o) {
   }
   if (interrupted) {
     std::fprintf(stderr, "mvnav-pioneer: interrupted: STOP and CLOSE sent\n");
-    return kExitInterrupted;
+    return mvnav::tools::interrupted_exit_code();
   }
   return mvnav::tools::kExitOk;
 }
@@ -146,14 +147,14 @@ int run_monitor(const Options& o) {
   if (o.monitor_seconds < 0.0)
     throw ConfigError(fmt::format("--seconds {}: expected a duration >= 0 s (0 = until Ctrl-C)", o.monitor_seconds));
   PosixSerialPort port(o.port, o.baud);
-  PioneerDriver d(port);
+  PioneerDriver d(port, interruptible());
   d.connect();
   if (!o.quiet) print_identity(d, o.port);
   try {
     fmt::print("time_s,x_mm,y_mm,heading_deg,vel_mm_s,rotvel_deg_s,left_mm_s,right_mm_s,battery_v,left_stall,"
                "right_stall,front_bumpers,rear_bumpers,motors_enabled,moving,flags\n");
     const double start = d.session_time_s();
-    while (g_signal == 0 && (o.monitor_seconds == 0.0 || d.session_time_s() - start < o.monitor_seconds)) {
+    while (!mvnav::tools::interrupted() && (o.monitor_seconds == 0.0 || d.session_time_s() - start < o.monitor_seconds)) {
       if (d.poll(100ms) == 0) continue;
       const auto& s = d.state();
       fmt::print("{:.3f},{:.1f},{:.1f},{:.2f},{:.1f},{:.2f},{:.1f},{:.1f},{:.1f},{},{},{},{},{},{},0x{:04X}\n",
@@ -177,7 +178,7 @@ int run_monitor(const Options& o) {
 int main(int argc, char** argv) {
   CLI::App app{"mvnav-pioneer: connect to a Pioneer 2 robot (P2OS/AROS) over its serial port.\n"
                "Exit codes: 0 ok, 2 bad command line, 3 serial port or robot error (timeout, lost link),\n"
-               "70 internal error, 130 drive interrupted by Ctrl-C (the robot was stopped).\n"
+               "70 internal error, 130/143 interrupted by SIGINT/SIGTERM (a drive sends STOP first).\n"
                "Ctrl-C or any error while driving sends STOP before exiting.",
                "mvnav-pioneer"};
   app.set_version_flag("--version", MVNAV_VERSION_STRING);
