@@ -5,6 +5,7 @@
 #include "cli_common.hpp"
 #include "cliff_pictures.hpp"
 #include "field_input.hpp"
+#include "interrupt.hpp"
 #include "live_options.hpp"
 #include "odometry_options.hpp"
 #include "precipice_options.hpp"
@@ -20,15 +21,14 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <csignal>
+#include <chrono>
+#include <cmath>
 #include <optional>
 #include <vector>
 
 namespace {
 
 constexpr int kExitPanic = 10;  ///< --stop-on-panic: stopped at the first PANIC
-volatile std::sig_atomic_t g_interrupted = 0;
-extern "C" void on_signal(int) { g_interrupted = 1; }
 
 struct Options {
   std::string input;
@@ -64,8 +64,8 @@ int run(const Options& opt) {
   lo.copy_luma = opt.pictures.any();
   mvnav::tools::CliffPictures pictures(opt.pictures, opt.input);
   mvnav::tools::OutputFile out(opt.output);
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  mvnav::tools::install_interrupt_handlers();
+  lo.interrupt = mvnav::tools::interrupt_flag();
   mvnav::av::LiveSource live(opt.input, lo);
   mvnav::tools::print_live_setup("mvnav-cliff", live);
   mvnav::VOdometryEstimator vo(opt.camera.to_setup(live.width_px(), live.height_px()), vparams);
@@ -78,7 +78,7 @@ int run(const Options& opt) {
   if (wheel_log.active()) mvnav::tools::write_wheel_log_header(wheel_log.stream());
   std::optional<mvnav::tools::RobotLink> robot;
   if (opt.robot.enabled()) {
-    robot.emplace(opt.robot);
+    robot.emplace(opt.robot, mvnav::tools::interrupt_flag());
     fmt::print(stderr, "mvnav-cliff: robot {}{}\n", robot->describe(),
                opt.robot.drive_cm_s > 0.0 ? fmt::format(", driving forward at {} cm/s once frames arrive",
                                                         opt.robot.drive_cm_s)
@@ -97,9 +97,41 @@ int run(const Options& opt) {
                first_panic >= 0 ? fmt::format(" (first at frame {})", first_panic) : "", percentile(latencies, 0.5),
                percentile(latencies, 0.95), percentile(latencies, 1.0), st.frames_dropped);
   };
-  while (!g_interrupted) {
+  const auto context = [&] {
+    mvnav::PrecipiceContext ctx;
+    ctx.commanded_forward = opt.precipice.commanded_forward || (robot && robot->commanded_forward());
+    ctx.frame_period_s = 1.0 / live.frame_rate_hz();
+    return ctx;
+  };
+  // Robot stop and counters of a decision (a frame's or a stall's).
+  const auto decided = [&](const mvnav::PrecipiceReport& r) {
+    if (robot && r.panic && robot->panic_stop(near_view_m))  // within the frame that raised PANIC
+      fmt::print(stderr, "mvnav-cliff: E_STOP sent (STOP could not brake in time from {:.0f} cm/s)\n",
+                 robot->state().vel_m_s * 100.0);
+    if (r.panic) {
+      ++panics;
+      if (first_panic < 0) first_panic = r.frame_index;
+    }
+  };
+  const auto stop_at_panic = [&](const mvnav::PrecipiceReport& r) {
+    live.stop();
+    out.commit();
+    if (wheel_log.active()) wheel_log.commit();
+    summary();
+    pictures.finish_quietly();
+    if (pictures.active()) fmt::print(stderr, "mvnav-cliff: {}\n", pictures.summary());
+    fmt::print(stderr, "mvnav-cliff: PANIC at frame {} ({:.3f} s, {}): stopping (exit {})\n", r.frame_index, r.time_s,
+               mvnav::to_string(r.reason), kExitPanic);
+    return kExitPanic;
+  };
+  using LiveClock = mvnav::av::LiveClock;
+  const auto period = std::chrono::duration_cast<LiveClock::duration>(std::chrono::duration<double>(1.0 / live.frame_rate_hz()));
+  // Wake up when the next frame's absence becomes danger (fail-safe PANIC while a stall lasts).
+  LiveClock::time_point wake = LiveClock::time_point::max();
+  while (!mvnav::tools::interrupted()) {
+    mvnav::av::LiveSource::Next got{};
     try {
-      if (!live.next(frame)) break;
+      got = live.next_until(frame, wake);
     } catch (const mvnav::Error&) {
       // Lost mid-run: stop the robot, the last row says PANIC, then the error and a non-zero exit.
       if (robot) robot->panic_stop(near_view_m);
@@ -114,25 +146,38 @@ int run(const Options& opt) {
       fmt::print(stderr, "mvnav-cliff: PANIC: the input was lost mid-run\n");
       throw;
     }
+    if (got == mvnav::av::LiveSource::Next::kEnd) break;
+    if (got == mvnav::av::LiveSource::Next::kTimeout) {
+      // No frame for too long: judged now, on the frames' clock, not when the next one comes.
+      const auto now = LiveClock::now();
+      wake = now + period;
+      if (robot) robot->service();
+      const double now_s = frame.field.time_s() + std::chrono::duration<double>(now - frame.captured).count();
+      const auto r = detector.overdue(now_s, context());
+      if (!r) continue;
+      decided(*r);
+      os << fmt::format("{},{:.6f},STALL,{:d},{:d},1,PANIC,{:.3f}\n", r->frame_index, r->time_s, r->watching,
+                        r->warning, frame.latency_ms(now));
+      if (tty)
+        fmt::print(stderr, "\rframe {:6d} {:8} {:8} {:>15} {:6.1f} ms {:4d} dropped ", r->frame_index, "STALL", "PANIC",
+                   mvnav::to_string(r->reason), frame.latency_ms(now), frame.dropped_total);
+      if (opt.stop_on_panic) return stop_at_panic(*r);
+      continue;
+    }
     const mvnav::OdometryStep step = vo.estimate(frame.field, pictures.active() ? &debug : nullptr);
     if (robot) robot->service();  // keep-alive, wheel odometry; throws if the link is lost
-    mvnav::PrecipiceContext ctx;
-    ctx.commanded_forward = opt.precipice.commanded_forward || (robot && robot->commanded_forward());
+    mvnav::PrecipiceContext ctx = context();
     ctx.frame_age_s = frame.latency_ms() / 1000.0;
     const mvnav::PrecipiceReport& r = detector.update(frame.field, step, ctx);
-    if (robot) {
-      if (r.panic && robot->panic_stop(near_view_m))  // within the frame that raised PANIC
-        fmt::print(stderr, "mvnav-cliff: E_STOP sent (STOP could not brake in time from {:.0f} cm/s)\n",
-                   robot->state().vel_m_s * 100.0);
-      else if (frames == 0 && r.state != mvnav::CliffState::kPanic) robot->start_driving();
-    }
+    decided(r);
+    if (robot && frames == 0 && r.state != mvnav::CliffState::kPanic) robot->start_driving();
     const double latency_ms = frame.latency_ms();  // capture -> decision
     latencies.push_back(latency_ms);
     ++frames;
-    if (r.panic) {
-      ++panics;
-      if (first_panic < 0) first_panic = frame.field.frame_index();
-    }
+    const double due_s = detector.overdue_at_s(context());
+    wake = std::isfinite(due_s) ? frame.captured + std::chrono::duration_cast<LiveClock::duration>(
+                                                       std::chrono::duration<double>(due_s - frame.field.time_s() + 1e-3))
+                                : LiveClock::time_point::max();
     visual.apply(step);
     if (wheel_log.active() && robot)
       mvnav::tools::write_wheel_log_row(wheel_log.stream(), frame.field.frame_index(), frame.field.time_s(),
@@ -145,17 +190,18 @@ int run(const Options& opt) {
                  mvnav::to_string(step.motion), mvnav::to_string(r.state),
                  r.panic ? mvnav::to_string(r.reason) : std::string_view{}, latency_ms, frame.dropped_total);
     pictures.offer(frame, step, &debug.classification, r, visual);  // after the decision; never blocks
-    if (r.panic && opt.stop_on_panic) {
-      live.stop();
-      out.commit();
-      if (wheel_log.active()) wheel_log.commit();
-      summary();
-      pictures.finish_quietly();
-      if (pictures.active()) fmt::print(stderr, "mvnav-cliff: {}\n", pictures.summary());
-      fmt::print(stderr, "mvnav-cliff: PANIC at frame {} ({:.3f} s, {}): stopping (exit {})\n",
-                 frame.field.frame_index(), frame.field.time_s(), mvnav::to_string(r.reason), kExitPanic);
-      return kExitPanic;
-    }
+    if (r.panic && opt.stop_on_panic) return stop_at_panic(r);
+  }
+  if (mvnav::tools::interrupted()) {
+    if (robot) robot->stop();  // first, before any output is finished
+    live.stop();
+    out.commit();
+    if (wheel_log.active()) wheel_log.commit();
+    summary();
+    pictures.finish_quietly();
+    fmt::print(stderr, "mvnav-cliff: interrupted ({}){} (exit {})\n", mvnav::tools::interrupt_signal_name(),
+               robot ? ": robot stopped" : "", mvnav::tools::interrupted_exit_code());
+    return mvnav::tools::interrupted_exit_code();
   }
   out.commit();
   if (wheel_log.active()) wheel_log.commit();
@@ -174,11 +220,15 @@ int main(int argc, char** argv) {
                "INPUT is a V4L2 camera (/dev/videoN), any FFmpeg URL, or a video file (--realtime paces it like a\n"
                "camera). Raw camera frames are re-encoded for their vectors; H.264 is decoded directly.\n"
                "Per-frame CSV on stdout or -o: frame,time_s,motion,watching,warning,panic,state,latency_ms\n"
-               "(state CLEAR/WATCHING/WARNING/PANIC; latency = frame capture -> decision, ms). A one-line live\n"
-               "status on stderr when it is a terminal. Same setup file and camera/odometry flags as mvnav-odom.\n"
+               "(state CLEAR/WATCHING/WARNING/PANIC; latency = frame capture -> decision, ms). While moving, no frame\n"
+               "for more than --max-frame-gap-frames frame periods is PANIC at once: a row with motion STALL (frame =\n"
+               "the last one's, time_s = now on the frames' clock) per frame period while the stall lasts. FIFOs,\n"
+               "pipes and raw devices are stamped on arrival. A one-line live status on stderr when it is a terminal.\n"
+               "Same setup file and camera/odometry flags as mvnav-odom.\n"
                "Exit codes: 0 the input ended (no --stop-on-panic, or no PANIC), 10 --stop-on-panic stopped at the\n"
-               "first PANIC, 2 usage, 3 input: missing/busy camera, unsupported format, or the input lost mid-run\n"
-               "(its last CSV row is motion LOST, state PANIC), 4 output, 70 internal.\n"
+               "first PANIC, 2 usage, 3 input: missing/busy camera, unsupported format, nothing from a FIFO within\n"
+               "--open-timeout-s, or the input lost mid-run (its last CSV row is motion LOST, state PANIC), 4 output,\n"
+               "70 internal, 130/143 interrupted by SIGINT/SIGTERM (at any stage; the robot is stopped).\n"
                "With --pioneer DEV the robot drives forward at --drive-cm-s once frames arrive and is stopped within\n"
                "the frame that raises PANIC (it then stays stopped); it is also stopped on Ctrl-C, at the end of the\n"
                "input and on any error.",

@@ -42,9 +42,11 @@ void add_robot_flags(CLI::App& app, RobotFlags& f) {
       ->group(group);
 }
 
-RobotLink::RobotLink(const RobotFlags& flags) : flags_(flags) {
+RobotLink::RobotLink(const RobotFlags& flags, const std::atomic<bool>* interrupt) : flags_(flags) {
   port_ = std::make_unique<pioneer::PosixSerialPort>(flags.port, flags.baud);
-  driver_ = std::make_unique<pioneer::PioneerDriver>(*port_);
+  pioneer::DriverOptions options;
+  options.interrupt = interrupt;
+  driver_ = std::make_unique<pioneer::PioneerDriver>(*port_, options);
   driver_->connect();
   if (flags.drive_cm_s > 0.0) {
     driver_->enable_motors(true);
@@ -90,6 +92,13 @@ bool RobotLink::panic_stop(double near_view_m, double margin_m) {
   driving_ = false;
   ++stops_sent_;
   return estop;
+}
+
+void RobotLink::stop() noexcept {
+  if (stops_sent_ > 0 && !driving_) return;
+  driver_->try_stop();
+  driving_ = false;
+  ++stops_sent_;
 }
 
 void write_wheel_log_header(std::ostream& os) {

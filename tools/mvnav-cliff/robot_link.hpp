@@ -8,6 +8,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <atomic>
 #include <memory>
 #include <optional>
 #include <ostream>
@@ -35,8 +36,9 @@ void add_robot_flags(CLI::App& app, RobotFlags& flags);
 class RobotLink {
  public:
   /// Opens the port, runs the handshake and (when driving) enables the motors. Throws
-  /// mvnav::pioneer::SerialError / TimeoutError naming the device.
-  explicit RobotLink(const RobotFlags& flags);
+  /// mvnav::pioneer::SerialError / TimeoutError naming the device, mvnav::Interrupted once
+  /// `interrupt` (may be nullptr; must outlive the link) is raised during the handshake.
+  explicit RobotLink(const RobotFlags& flags, const std::atomic<bool>* interrupt = nullptr);
   /// Stops the robot (best effort) and closes the session.
   ~RobotLink();
   RobotLink(const RobotLink&) = delete;
@@ -62,6 +64,8 @@ class RobotLink {
   /// `near_view_m`, the nearest floor the camera sees, else STOP). Idempotent.
   /// @return true if E_STOP was sent.
   bool panic_stop(double near_view_m, double margin_m = 0.10);
+  /// STOP now (Ctrl-C, end of run), best effort; no-op when already stopped.
+  void stop() noexcept;
   /// The robot's wheel odometry (from its SIPs).
   [[nodiscard]] const pioneer::RobotState& state() const noexcept { return driver_->state(); }
   /// Stop commands sent so far.

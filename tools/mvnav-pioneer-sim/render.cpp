@@ -71,6 +71,8 @@ struct RobotCamera::Impl {
   bool reader_gone = false;
   std::int64_t next_frame = 0;
   std::int64_t delivered = 0, undelivered = 0;
+  std::optional<double> first_delivery_s;  // robot time of the first delivered frame
+  std::int64_t withheld = 0;               // frames held back by --camera-stall
   std::vector<std::uint8_t> pending;  // the rest of the frame being written
   std::size_t pending_at = 0;
   std::vector<float> reflectance;
@@ -164,6 +166,13 @@ void add_render_flags(CLI::App& app, RenderFlags& f) {
       ->capture_default_str()
       ->group(floor);
   app.add_option("--seed", f.seed, "random seed (procedural floor, sensor noise)")->capture_default_str()->group(floor);
+  app.add_option("--camera-stall", f.camera_stall,
+                 "fault: the camera delivers no frame from AT_S s after its first delivered frame, for FOR_S s (the "
+                 "FIFO stays open; counted as not delivered)")
+      ->expected(2)
+      ->delimiter(',')
+      ->type_name("AT_S,FOR_S")
+      ->group(cam);
 }
 
 RobotCamera::RobotCamera(const RenderFlags& flags, const Pose2& start_pose) : impl_(std::make_unique<Impl>()) {
@@ -195,6 +204,10 @@ RobotCamera::RobotCamera(const RenderFlags& flags, const Pose2& start_pose) : im
     scene.edge = e;
     m.edge = e;
   }
+  if (!flags.camera_stall.empty() &&
+      !(flags.camera_stall.size() == 2 && flags.camera_stall[0] >= 0.0 && flags.camera_stall[1] > 0.0 &&
+        std::isfinite(flags.camera_stall[0] + flags.camera_stall[1])))
+    throw ConfigError("--camera-stall: expected AT_S,FOR_S with AT_S >= 0 and FOR_S > 0 seconds");
   if (!(flags.noise_sigma >= 0.0 && flags.noise_sigma <= 64.0))
     throw ConfigError(fmt::format("--noise-sigma {}: expected 0..64 grey levels", flags.noise_sigma));
   sim::SensorParams sp;
@@ -249,16 +262,25 @@ void RobotCamera::service(const pioneer::SimRobot& robot) {
     m.next_frame += behind;
     m.undelivered += behind;
   }
-  m.renderer->render(pose, m.reflectance);
-  m.sensor->expose(m.reflectance, k, m.image);
-  const bool deliver = m.fd >= 0 && m.pending.empty();
+  bool stalled = false;
+  if (!m.flags.camera_stall.empty() && m.first_delivery_s) {
+    const double since = robot.time_s() - *m.first_delivery_s;
+    stalled = since >= m.flags.camera_stall[0] && since < m.flags.camera_stall[0] + m.flags.camera_stall[1];
+  }
+  if (!stalled) {
+    m.renderer->render(pose, m.reflectance);
+    m.sensor->expose(m.reflectance, k, m.image);
+  }
+  const bool deliver = m.fd >= 0 && m.pending.empty() && !stalled;
   if (deliver) {
     m.pending = m.image.pixels;
     m.pending_at = 0;
     ++m.delivered;
+    if (!m.first_delivery_s) m.first_delivery_s = robot.time_s();
     m.push();
   } else {
     ++m.undelivered;
+    if (stalled) ++m.withheld;
   }
   m.rows.push_back({k, robot.time_s(), pose, m.edge_distance(pose), robot.vel_setpoint_m_s(), robot.true_vel_m_s(),
                     deliver});
@@ -285,9 +307,10 @@ std::string RobotCamera::finish(const pioneer::SimRobot& robot) {
     out.commit();
   }
   const Pose2 p = m.local(robot.true_pose());
-  std::string s = fmt::format("render: {} frames written, {} not delivered{}; final pose x_cm={:.1f} y_cm={:.1f} "
+  std::string s = fmt::format("render: {} frames written, {} not delivered{}{}; final pose x_cm={:.1f} y_cm={:.1f} "
                               "yaw_deg={:.2f} ({})",
                               m.delivered, m.undelivered,
+                              m.withheld > 0 ? fmt::format(" ({} withheld by --camera-stall)", m.withheld) : "",
                               m.write_error.empty() ? "" : fmt::format(" (output closed: {})", m.write_error),
                               p.x_m * 100, p.y_m * 100, p.yaw_rad * kRadToDeg,
                               robot.true_vel_m_s() == 0.0 ? "at rest" : "still moving");

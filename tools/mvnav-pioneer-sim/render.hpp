@@ -39,10 +39,14 @@ struct RenderFlags {
   double edge_lower_gain = 1.0;
   double noise_sigma = 0.0;
   std::uint64_t seed = 1;
+  /// --camera-stall AT_S,FOR_S: no frame from AT_S after the first delivered one, for
+  /// FOR_S (the FIFO stays open): a camera that stalls. Empty = none.
+  std::vector<double> camera_stall;
 };
 
 /// Adds --render-to, --truth, --size, --fps, the camera setup flags, --surface, --texture,
-/// --texel-cm, --edge-*, --noise-sigma and --seed (groups "Camera (--render-to)" and "Floor").
+/// --texel-cm, --edge-*, --noise-sigma, --seed and --camera-stall (groups "Camera (--render-to)"
+/// and "Floor").
 void add_render_flags(CLI::App& app, RenderFlags& flags);
 
 /// The real-time camera. Not thread-safe.
