@@ -14,6 +14,7 @@
 #include "mvnav/planar.hpp"
 #include "mvnav/reference_interval.hpp"
 #include "mvnav/texture_centroid.hpp"
+#include "mvnav/vector_refine.hpp"
 #include "mvnav/version.hpp"
 #include "mvnav/vodometry.hpp"
 
@@ -35,6 +36,7 @@ struct Options {
   std::string format = "csv";
   std::string dump_mvs;
   int threads = 1;
+  int refine_iterations = mvnav::RefineParams{}.iterations;
   std::optional<double> calibrate_distance_cm;
   std::optional<double> calibrate_angle_deg;
   mvnav::tools::CameraFlags camera;
@@ -132,6 +134,9 @@ int run(const Options& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   std::int64_t frames = 0;
 
+  mvnav::RefineParams refine_params;
+  refine_params.iterations = opt.refine_iterations;
+  mvnav::MotionNormaliser normaliser(refine_params);
   std::optional<mvnav::PlanarEstimator> uses_meter;  // --method planar with pictures: per-vector inliers
   std::vector<mvnav::PlanarVectorUse> planar_uses;
   std::optional<mvnav::PlanarEstimator> step_meter;  // --method thesis with a re-encoder: the step size
@@ -162,16 +167,20 @@ int run(const Options& opt) {
   // Analyses one field (the input's, or a re-encoded one with `picture` its luma); returns the
   // planar fit of the step for the reference-interval controller (model_motion_px NaN:
   // unknown).
-  auto analyse = [&](const mvnav::MotionField& field, const mvnav::GrayImage& picture) -> mvnav::PlanarStep {
+  // `raw`: the field as decoded when `field` is its normalised copy (vector_refine.hpp); the
+  // log and the search-range checks read the vectors as the encoder wrote them.
+  auto analyse = [&](const mvnav::MotionField& field, const mvnav::GrayImage& picture,
+                     const mvnav::MotionField* raw_field = nullptr) -> mvnav::PlanarStep {
+    const mvnav::MotionField& raw = raw_field != nullptr ? *raw_field : field;
     ++frames;
     check_size(field);
-    if (mv_writer) mv_writer->write(field);
+    if (mv_writer) mv_writer->write(raw);
     const bool intra = field.type() == mvnav::PictureType::kI;
     mvnav::PlanarStep fit;  // model_motion_px NaN: unknown
     if (planar) {
       const mvnav::PlanarStep& st = po->apply(pending_step ? *pending_step : po->measure(field));
       pending_step.reset();
-      writer.write(field, {mvnav::to_string(st.dominant), st.inliers, st.forward_m, st.yaw_rad, po->distance_m(),
+      writer.write(raw, {mvnav::to_string(st.dominant), st.inliers, st.forward_m, st.yaw_rad, po->distance_m(),
                            po->turn_rad(), po->pose()});
       if (opt.pictures.any()) {
         // The fit's per-vector inliers, for the overlay: the same estimate again (deterministic),
@@ -197,11 +206,11 @@ int run(const Options& opt) {
       fit = st;
       if (!intra && st.status != mvnav::PlanarStatus::kIntraFrame)
         limit_monitor.add(raw_median, st.status == mvnav::PlanarStatus::kAtSearchLimit ||
-                                      mvnav::search_limit_share(field, file_range_px, planar_params.eval_top_fraction) >
+                                      mvnav::search_limit_share(raw, file_range_px, planar_params.eval_top_fraction) >
                                           planar_params.at_limit_share);
     } else {
       const mvnav::OdometryStep& step = vo->update(field, pictures.wants_frames() ? &debug : nullptr);
-      writer.write(field, {mvnav::to_string(step.motion), step.valid_blocks, step.forward_m, step.yaw_rad,
+      writer.write(raw, {mvnav::to_string(step.motion), step.valid_blocks, step.forward_m, step.yaw_rad,
                            vo->distance_m(), vo->turn_rad(), vo->pose()});
       if (opt.pictures.any())
         pictures.add({&field, &picture, &debug.classification,
@@ -209,8 +218,8 @@ int run(const Options& opt) {
                                                  step.yaw_rad, vo->distance_m(), vo->turn_rad(), vo->pose())},
                      vo->estimator().lut().setup(), params.eval_top_fraction, input.frame_rate_hz());
       if (!intra) {
-        const double raw_median = mvnav::median_motion_px(field);  // NaN without vectors: all intra, unknown
-        limit_monitor.add(raw_median, mvnav::search_limit_share(field, file_range_px, params.eval_top_fraction) >
+        const double raw_median = mvnav::median_motion_px(raw);  // NaN without vectors: all intra, unknown
+        limit_monitor.add(raw_median, mvnav::search_limit_share(raw, file_range_px, params.eval_top_fraction) >
                                           planar_params.at_limit_share);
         // The interval follows the planar fit's image motion of the step, whatever the method:
         // the raw median of a slow robot's vectors is 0 (most round to zero) and would hold
@@ -226,15 +235,19 @@ int run(const Options& opt) {
   };
 
   if (!reencode) {
+    mvnav::MotionField raw;
     mvnav::MotionField field;
     // The planar fit reads each vector at its block's texture centroid (texture_centroid.hpp),
     // from the decoded picture the vectors belong to.
     const bool centroids = planar && planar_params.use_texture_centroids;
-    while (input.next(field, pictures.wants_frames() || centroids ? &luma : nullptr)) {
-      if (centroids && luma.width_px == field.width_px() && luma.height_px == field.height_px())
-        mvnav::compute_texture_centroids(luma.view(), field,
-                                         static_cast<int>(planar_params.eval_top_fraction * field.height_px()));
-      (void)analyse(field, luma);
+    const double top_fraction = planar ? planar_params.eval_top_fraction : params.eval_top_fraction;
+    while (input.next(raw, input.is_video() ? &luma : nullptr)) {
+      const bool picture = input.is_video() && luma.width_px == raw.width_px() && luma.height_px == raw.height_px();
+      const int top_px = static_cast<int>(top_fraction * raw.height_px());
+      // Every vector as one displayed frame of motion, refined on the pictures (vector_refine.hpp).
+      (void)normaliser.process(raw, picture ? &luma : nullptr, field, top_px);
+      if (centroids && picture) mvnav::compute_texture_centroids(luma.view(), field, top_px);
+      (void)analyse(field, luma, &raw);
       const auto p = input.progress();
       progress.update(p.frames_done, p.frames_total ? *p.frames_total : -1);
     }
@@ -308,6 +321,20 @@ int run(const Options& opt) {
              opt.input, frames, input.description(), input.width_px(), input.height_px(), distance_m * 100,
              mvnav::rad_to_deg(turn_rad), pose.x_m * 100, pose.y_m * 100, mvnav::rad_to_deg(pose.yaw_rad),
              secs > 0 ? static_cast<double>(frames) / secs : 0.0, interval_text);
+  if (!reencoder && normaliser.fields() > 0) {
+    // Which path the steps took: refined on the pictures, or the decoded vectors as they are.
+    const mvnav::RefineStats& rs = normaliser.totals();
+    std::string dist;
+    for (int d = 1; d <= mvnav::RefineStats::kMaxDistance; ++d)
+      if (const int n = rs.by_distance[static_cast<std::size_t>(d)]; n > 0 && rs.used > 0)
+        dist += fmt::format("{}{} {:.1f} %", dist.empty() ? "" : ", ", d, 100.0 * n / rs.used);
+    fmt::print(stderr, "mvnav-odom: vectors: {} decoded, {} used ({} measured on the pictures, {:.1f} %, {} of them "
+               "from the previous frame's motion), {} future not used{}; reference distance in frames: {}\n",
+               rs.vectors_in, rs.used, rs.refined, rs.used > 0 ? 100.0 * rs.refined / rs.used : 0.0, rs.predicted,
+               rs.future_dropped,
+               rs.no_reference > 0 ? fmt::format(", {} without their reference picture", rs.no_reference) : "",
+               dist.empty() ? "none" : dist);
+  }
   const std::string warning = limit_monitor.warning(opt.input);
   if (!warning.empty()) fmt::print(stderr, "mvnav-odom: {}\n", warning);
   if (planar && (opt.calibrate_distance_cm || opt.calibrate_angle_deg))
@@ -339,6 +366,11 @@ int main(int argc, char** argv) {
   app.add_option("--dump-mvs", opt.dump_mvs,
                  "also write every frame's motion vectors to this CSV log ('-' = stdout); format: mv_log.hpp "
                  "(version 2, with texture centroids, for --method planar)");
+  app.add_option("--refine-iterations", opt.refine_iterations,
+                 "Lucas-Kanade steps refining each decoded vector on the pictures (0 = the vectors as decoded, "
+                 "normalised to one frame)")
+      ->check(CLI::Range(0, 10))
+      ->capture_default_str();
   app.add_option("--threads", opt.threads, "decoder slice threads (1 = single-threaded)")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();

@@ -1,0 +1,133 @@
+#pragma once
+/// @file vector_refine.hpp  Every vector as one displayed frame of motion, whatever encoded it.
+///
+/// A decoder's vectors point into whichever picture the encoder chose: the previous one, the
+/// anchor three frames back for a P-frame after two B-frames, any of several references in
+/// H.264, or a future picture for a B-frame. FFmpeg's `source` only says past or future, and
+/// some encoders' B-frame vectors (MPEG-4 direct mode) are not the block's motion at all.
+/// The estimators read each vector as the motion from the previous displayed frame, so a
+/// field is first turned into exactly that:
+/// - with the decoded pictures (refine_field()), every block's motion from the previous
+///   picture is measured there, by Lucas-Kanade steps to sub-pixel accuracy, starting from the
+///   better (lower SAD) of two seeds: the decoded vector divided by the distance to the picture
+///   it references (the recent picture its block matches best at the vector's position), and
+///   the block's motion in the previous frame (constant velocity). Blocks without a vector
+///   (intra, B blocks predicted from the future only, I-frames) are measured from the second
+///   seed alone, so every displayed frame gets its own motion;
+/// - without pictures (a motion-vector log: ReferenceTracker), each past vector's motion is
+///   divided by the distance to the last I or P frame before it, in display order.
+/// Future vectors are not used: their reference is displayed later, so reading them would
+/// delay every frame by the reordering depth.
+#include "mvnav/image.hpp"
+#include "mvnav/motion_field.hpp"
+
+#include <array>
+#include <cstdint>
+#include <deque>
+#include <span>
+#include <utility>
+#include <vector>
+
+namespace mvnav {
+
+/// A picture displayed before the current one.
+struct PastPicture {
+  std::int64_t frame_index = 0;  ///< display-order index
+  ImageView luma;                ///< plane 0: the decoded luma
+};
+
+struct RefineParams {
+  /// Lucas-Kanade (Gauss-Newton) steps per vector; 0 = identify the reference only.
+  int iterations = 2;
+  /// A refinement moving the vector further than this is refused (the block is ambiguous
+  /// or occluded): the decoded vector is kept, px.
+  double max_correction_px = 1.5;
+  /// Minimum mean squared gradient over the block, grey levels^2 per px^2, for a refinement:
+  /// flatter blocks keep the decoded vector.
+  double min_texture = 4.0;
+  /// A measurement is accepted where the reference explains the block: mean squared residual
+  /// at most this share of the block's grey-level variance (plus coding noise). A
+  /// match in perspective on fine texture leaves ~0.3-0.5, an unrelated block ~2.
+  double max_residual_share = 0.7;
+  /// The structural guess is kept when the block matches there within this mean absolute
+  /// difference, grey levels per px; otherwise the other recent pictures are tried.
+  double match_sad_per_px = 6.0;
+  /// Another picture must match this much better (SAD ratio) than the best so far to be
+  /// chosen: ties (a still robot, flat blocks) keep the guess.
+  double switch_ratio = 0.8;
+  /// Throws ConfigError naming the field.
+  void validate() const;
+};
+
+/// How a field's vectors were normalised.
+struct RefineStats {
+  static constexpr int kMaxDistance = 16;
+  int vectors_in = 0;       ///< vectors of the raw field
+  int used = 0;             ///< past vectors in the output field
+  int refined = 0;          ///< of which refined by Lucas-Kanade on the previous picture
+  int predicted = 0;        ///< of which seeded by the previous frame's motion (no usable vector)
+  int future_dropped = 0;   ///< future vectors left out
+  int no_reference = 0;     ///< past vectors whose reference picture was not available (dropped)
+  /// How many used vectors referenced the picture d frames back (index d, 1..kMaxDistance).
+  std::array<int, kMaxDistance + 1> by_distance{};
+  /// The most common reference distance of the field's used vectors (0 without any).
+  [[nodiscard]] int typical_distance() const noexcept;
+};
+
+/// Display-order bookkeeping of I and P pictures, for inputs without pictures.
+class ReferenceTracker {
+ public:
+  /// Frames back to the picture this field's past vectors reference: the last I or P frame
+  /// shown before it (1 when none has been seen yet, as for a stream starting on a P-frame).
+  [[nodiscard]] int past_distance(const MotionField& field) const noexcept;
+  /// Records `field` (call once per field, in display order, after past_distance()).
+  void observe(const MotionField& field) noexcept;
+
+ private:
+  std::int64_t last_anchor_ = -1;
+};
+
+/// `out` = `raw`'s past vectors with their motion divided by `distance_frames` (exactly: the
+/// motion_scale is multiplied), future vectors dropped; metadata and texture centroids kept
+/// in step with the vectors. Returns what was done. Throws ConfigError when distance < 1.
+RefineStats normalise_field(const MotionField& raw, int distance_frames, MotionField& out);
+
+/// `out` = `raw` as one frame of motion per block, measured on the pictures (see above):
+/// `current` is the picture `raw` belongs to, `past` the pictures displayed before it, most
+/// recent first (absent ones are simply not candidates). `guess_distance` is the structural
+/// guess (ReferenceTracker); `previous_flow` the previous frame's output (nullptr: none).
+/// Vectors whose block centre lies above row `top_v_px` are normalised with the guess but not
+/// measured (outside an estimator's area). Measured motion is stored in 1/4096 px. Pure;
+/// throws ConfigError when a picture's size differs from the field's.
+RefineStats refine_field(const MotionField& raw, const ImageView& current, std::span<const PastPicture> past,
+                         int guess_distance, const RefineParams& params, MotionField& out, int top_v_px = 0,
+                         const MotionField* previous_flow = nullptr);
+
+/// The stateful wrapper a stream needs: the reference tracker and the recent pictures.
+/// Feed every field in display order; a field without a picture (a log) is normalised from
+/// the picture types alone.
+class MotionNormaliser {
+ public:
+  /// `history_frames`: pictures kept as candidate references (1..RefineStats::kMaxDistance).
+  explicit MotionNormaliser(const RefineParams& params = {}, int history_frames = 16);
+  /// `out` = `raw` as one frame of motion per vector (see refine_field()). `picture`: the
+  /// field's decoded luma, or nullptr. Returns this field's statistics.
+  const RefineStats& process(const MotionField& raw, const GrayImage* picture, MotionField& out, int top_v_px = 0);
+  /// Sums over every field processed.
+  [[nodiscard]] const RefineStats& totals() const noexcept { return totals_; }
+  [[nodiscard]] std::int64_t fields() const noexcept { return fields_; }
+
+ private:
+  RefineParams params_;
+  int history_ = 16;
+  ReferenceTracker tracker_;
+  std::deque<std::pair<std::int64_t, GrayImage>> ring_;  // most recent first
+  std::vector<PastPicture> past_;
+  MotionField previous_;  // the last output field (one frame of motion per block)
+  bool have_previous_ = false;
+  RefineStats last_;
+  RefineStats totals_;
+  std::int64_t fields_ = 0;
+};
+
+}  // namespace mvnav

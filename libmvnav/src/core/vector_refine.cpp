@@ -1,0 +1,491 @@
+#include "mvnav/vector_refine.hpp"
+
+#include "mvnav/error.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <vector>
+
+namespace mvnav {
+
+namespace {
+
+constexpr int kRefinedScale = 4096;  // 1/4096 px: far below what any match resolves
+
+/// A block's pixel rectangle in its picture (w x h around the centre dst).
+struct Rect {
+  int x0 = 0, y0 = 0, w = 0, h = 0;
+};
+
+Rect block_rect(const BlockVector& v) {
+  return {v.dst_x - v.w / 2, v.dst_y - v.h / 2, v.w, v.h};
+}
+
+std::uint8_t clamped(const ImageView& img, int x, int y) noexcept {
+  x = std::clamp(x, 0, img.width_px - 1);
+  y = std::clamp(y, 0, img.height_px - 1);
+  return img.data[0][static_cast<std::ptrdiff_t>(y) * img.stride[0] + x];
+}
+
+bool inside(const ImageView& img, int x0, int y0, int w, int h) noexcept {
+  return x0 >= 0 && y0 >= 0 && x0 + w <= img.width_px && y0 + h <= img.height_px;
+}
+
+/// Sum of absolute differences between the block of `cur` at r and that of `ref` moved by
+/// (ox, oy) whole pixels; reads outside `ref` repeat its border, as codecs extend it.
+std::uint32_t block_sad(const ImageView& cur, const ImageView& ref, const Rect& r, int ox, int oy) noexcept {
+  std::uint32_t sad = 0;
+  if (inside(ref, r.x0 + ox, r.y0 + oy, r.w, r.h) && inside(cur, r.x0, r.y0, r.w, r.h)) {
+    for (int y = 0; y < r.h; ++y) {
+      const std::uint8_t* a = cur.data[0] + static_cast<std::ptrdiff_t>(r.y0 + y) * cur.stride[0] + r.x0;
+      const std::uint8_t* b = ref.data[0] + static_cast<std::ptrdiff_t>(r.y0 + oy + y) * ref.stride[0] + r.x0 + ox;
+      for (int x = 0; x < r.w; ++x) sad += static_cast<std::uint32_t>(std::abs(int{a[x]} - int{b[x]}));
+    }
+    return sad;
+  }
+  for (int y = 0; y < r.h; ++y)
+    for (int x = 0; x < r.w; ++x)
+      sad += static_cast<std::uint32_t>(
+          std::abs(int{clamped(cur, r.x0 + x, r.y0 + y)} - int{clamped(ref, r.x0 + ox + x, r.y0 + oy + y)}));
+  return sad;
+}
+
+/// Lucas-Kanade on one block: starting from `d` (px, current -> reference), Gauss-Newton
+/// steps on sum (R(x + d) - I(x))^2 with I's central-difference gradients (R(x + d) ~ I(x)
+/// near the solution). Pixels whose samples leave either picture are skipped. Returns false
+/// when the block carries too little texture or the steps do not settle.
+class BlockLk {
+ public:
+  static constexpr double kNoise2 = 4.0;  // grey levels^2: what coding noise alone leaves
+
+  bool refine(const ImageView& cur, const ImageView& ref, const Rect& r, const RefineParams& p, double& dx,
+              double& dy) {
+    const int W = cur.width_px, H = cur.height_px;
+    const int xa = std::max(r.x0, 1), xb = std::min(r.x0 + r.w, W - 1);
+    const int ya = std::max(r.y0, 1), yb = std::min(r.y0 + r.h, H - 1);
+    if (xb <= xa || yb <= ya) return false;
+    n_ = 0;
+    const std::size_t cap = static_cast<std::size_t>((xb - xa) * (yb - ya));
+    if (gx_.size() < cap) {
+      gx_.resize(cap);
+      gy_.resize(cap);
+      iv_.resize(cap);
+      xs_.resize(cap);
+      ys_.resize(cap);
+    }
+    double hxx = 0, hxy = 0, hyy = 0;
+    const std::ptrdiff_t s = cur.stride[0];
+    for (int y = ya; y < yb; ++y) {
+      const std::uint8_t* row = cur.data[0] + static_cast<std::ptrdiff_t>(y) * s;
+      for (int x = xa; x < xb; ++x) {
+        const float gx = 0.5f * (float(row[x + 1]) - float(row[x - 1]));
+        const float gy = 0.5f * (float(row[x + s]) - float(row[x - s]));
+        gx_[n_] = gx;
+        gy_[n_] = gy;
+        iv_[n_] = row[x];
+        xs_[n_] = x;
+        ys_[n_] = y;
+        hxx += gx * gx;
+        hxy += gx * gy;
+        hyy += gy * gy;
+        ++n_;
+      }
+    }
+    if (n_ == 0 || (hxx + hyy) / static_cast<double>(n_) < p.min_texture) return false;
+    // A little damping: along an edge (aperture problem) the step moves only across it.
+    const double lambda = 1e-3 * (hxx + hyy);
+    const double a = hxx + lambda, b = hxy, c = hyy + lambda;
+    const double det = a * c - b * b;
+    if (!(det > 0.0)) return false;
+    const double x0 = dx, y0 = dy;
+    const int RW = ref.width_px, RH = ref.height_px;
+    const std::ptrdiff_t rs = ref.stride[0];
+    for (int it = 0; it < p.iterations; ++it) {
+      const double fxd = std::floor(dx), fyd = std::floor(dy);
+      const int ix = static_cast<int>(fxd), iy = static_cast<int>(fyd);
+      const float fx = static_cast<float>(dx - fxd), fy = static_cast<float>(dy - fyd);
+      const float w00 = (1 - fx) * (1 - fy), w10 = fx * (1 - fy), w01 = (1 - fx) * fy, w11 = fx * fy;
+      double bx = 0, by = 0;
+      std::size_t used = 0;
+      for (std::size_t k = 0; k < n_; ++k) {
+        const int sx = xs_[k] + ix, sy = ys_[k] + iy;
+        if (sx < 0 || sy < 0 || sx + 1 >= RW || sy + 1 >= RH) continue;
+        const std::uint8_t* q = ref.data[0] + static_cast<std::ptrdiff_t>(sy) * rs + sx;
+        const float rv = w00 * q[0] + w10 * q[1] + w01 * q[rs] + w11 * q[rs + 1];
+        const float e = rv - iv_[k];
+        bx += gx_[k] * e;
+        by += gy_[k] * e;
+        ++used;
+      }
+      if (used * 2 < n_) return false;  // most of the block left the reference picture
+      // R(x + d + delta) ~ R(x + d) + grad . delta = I(x)  ->  H delta = -sum grad e
+      const double ddx = -(c * bx - b * by) / det;
+      const double ddy = -(a * by - b * bx) / det;
+      dx += ddx;
+      dy += ddy;
+      if (std::hypot(dx - x0, dy - y0) > p.max_correction_px) return false;
+    }
+    if (!std::isfinite(dx) || !std::isfinite(dy)) return false;
+    // A wrong seed also settles somewhere on fine texture: accept only a position where the
+    // reference explains most of the block (params: max_residual_share).
+    return residual2(ref, dx, dy) <= p.max_residual_share * variance() + kNoise2;
+  }
+
+  /// Mean squared residual R(x + d) - I(x) over the block's pixels (inf when most leave R).
+  [[nodiscard]] double residual2(const ImageView& ref, double dx, double dy) const {
+    const double fxd = std::floor(dx), fyd = std::floor(dy);
+    const int ix = static_cast<int>(fxd), iy = static_cast<int>(fyd);
+    const float fx = static_cast<float>(dx - fxd), fy = static_cast<float>(dy - fyd);
+    const float w00 = (1 - fx) * (1 - fy), w10 = fx * (1 - fy), w01 = (1 - fx) * fy, w11 = fx * fy;
+    const std::ptrdiff_t rs = ref.stride[0];
+    double e2 = 0;
+    std::size_t used = 0;
+    for (std::size_t k = 0; k < n_; ++k) {
+      const int sx = xs_[k] + ix, sy = ys_[k] + iy;
+      if (sx < 0 || sy < 0 || sx + 1 >= ref.width_px || sy + 1 >= ref.height_px) continue;
+      const std::uint8_t* q = ref.data[0] + static_cast<std::ptrdiff_t>(sy) * rs + sx;
+      const float e = w00 * q[0] + w10 * q[1] + w01 * q[rs] + w11 * q[rs + 1] - iv_[k];
+      e2 += double(e) * e;
+      ++used;
+    }
+    return used * 2 < n_ ? std::numeric_limits<double>::infinity() : e2 / static_cast<double>(used);
+  }
+
+  /// Variance of the block's grey levels.
+  [[nodiscard]] double variance() const {
+    double s = 0, s2 = 0;
+    for (std::size_t k = 0; k < n_; ++k) s += iv_[k], s2 += double(iv_[k]) * iv_[k];
+    const double n = static_cast<double>(n_);
+    return std::max(0.0, s2 / n - (s / n) * (s / n));
+  }
+
+ private:
+  std::vector<float> gx_, gy_, iv_;
+  std::vector<int> xs_, ys_;
+  std::size_t n_ = 0;
+};
+
+void check_picture(const ImageView& img, const MotionField& f, const char* what) {
+  if (img.data[0] == nullptr || img.width_px != f.width_px() || img.height_px != f.height_px())
+    throw ConfigError(fmt::format("refine_field: the {} picture is {}x{}, the field {}x{} (frame {})", what,
+                                  img.width_px, img.height_px, f.width_px(), f.height_px(), f.frame_index()));
+}
+
+/// `v` with its motion divided by `d` frames, exactly where the sub-pel scale allows.
+BlockVector divided(BlockVector v, int d) {
+  if (d == 1) return v;
+  const int scale = v.motion_scale == 0 ? 1 : v.motion_scale;
+  if (static_cast<long>(scale) * d <= std::numeric_limits<std::uint16_t>::max()) {
+    v.motion_scale = static_cast<std::uint16_t>(scale * d);
+  } else {
+    v.motion_x = static_cast<std::int32_t>(std::lround(double(v.motion_x) * kRefinedScale / (double(scale) * d)));
+    v.motion_y = static_cast<std::int32_t>(std::lround(double(v.motion_y) * kRefinedScale / (double(scale) * d)));
+    v.motion_scale = kRefinedScale;
+  }
+  return v;
+}
+
+void start_output(const MotionField& raw, MotionField& out) {
+  out.reset(raw.frame_index(), raw.time_s(), raw.type(), raw.width_px(), raw.height_px());
+  out.reserve(raw.size());
+}
+
+void push(const MotionField& raw, std::size_t i, const BlockVector& v, MotionField& out) {
+  out.add(v);
+  if (raw.has_centroids()) out.mutable_centroids().push_back(raw.centroids()[i]);
+}
+
+}  // namespace
+
+void RefineParams::validate() const {
+  if (iterations < 0 || iterations > 10)
+    throw ConfigError(fmt::format("RefineParams::iterations {}: expected 0..10", iterations));
+  if (!(max_correction_px > 0.0 && max_correction_px <= 16.0))
+    throw ConfigError(fmt::format("RefineParams::max_correction_px {}: expected (0, 16] px", max_correction_px));
+  if (!(min_texture >= 0.0 && std::isfinite(min_texture)))
+    throw ConfigError(fmt::format("RefineParams::min_texture {}: expected >= 0", min_texture));
+  if (!(max_residual_share > 0.0 && max_residual_share <= 1.0))
+    throw ConfigError(fmt::format("RefineParams::max_residual_share {}: expected (0, 1]", max_residual_share));
+  if (!(match_sad_per_px >= 0.0 && std::isfinite(match_sad_per_px)))
+    throw ConfigError(fmt::format("RefineParams::match_sad_per_px {}: expected >= 0", match_sad_per_px));
+  if (!(switch_ratio > 0.0 && switch_ratio <= 1.0))
+    throw ConfigError(fmt::format("RefineParams::switch_ratio {}: expected (0, 1]", switch_ratio));
+}
+
+int RefineStats::typical_distance() const noexcept {
+  int best = 0;
+  for (int d = 1; d <= kMaxDistance; ++d)
+    if (by_distance[static_cast<std::size_t>(d)] > by_distance[static_cast<std::size_t>(best)]) best = d;
+  return by_distance[static_cast<std::size_t>(best)] > 0 ? best : 0;
+}
+
+int ReferenceTracker::past_distance(const MotionField& field) const noexcept {
+  if (last_anchor_ < 0 || field.frame_index() <= last_anchor_) return 1;
+  return static_cast<int>(std::min<std::int64_t>(field.frame_index() - last_anchor_, RefineStats::kMaxDistance));
+}
+
+void ReferenceTracker::observe(const MotionField& field) noexcept {
+  // An unknown type (a log of another tool) counts as an anchor: one frame of motion, as before.
+  if (field.type() != PictureType::kB) last_anchor_ = field.frame_index();
+}
+
+RefineStats normalise_field(const MotionField& raw, int distance_frames, MotionField& out) {
+  if (distance_frames < 1 || distance_frames > RefineStats::kMaxDistance)
+    throw ConfigError(fmt::format("normalise_field: distance {} frames: expected 1..{}", distance_frames,
+                                  RefineStats::kMaxDistance));
+  RefineStats st;
+  st.vectors_in = static_cast<int>(raw.size());
+  start_output(raw, out);
+  const auto vs = raw.vectors();
+  for (std::size_t i = 0; i < vs.size(); ++i) {
+    if (vs[i].direction() == RefDirection::kFuture) {
+      ++st.future_dropped;
+      continue;
+    }
+    push(raw, i, divided(vs[i], distance_frames), out);
+    ++st.used;
+    ++st.by_distance[static_cast<std::size_t>(distance_frames)];
+  }
+  return st;
+}
+
+namespace {
+
+/// The previous frame's motion per macroblock cell (mean of its vectors), px.
+class CellFlow {
+ public:
+  void assign(const MotionField& f) {
+    cols_ = f.mb_cols();
+    rows_ = f.mb_rows();
+    sum_.assign(static_cast<std::size_t>(cols_ * rows_), Eigen::Vector2d::Zero());
+    n_.assign(sum_.size(), 0);
+    for (const BlockVector& v : f.vectors()) {
+      const std::size_t c = cell(v.dst_x, v.dst_y);
+      sum_[c] += v.motion_px();
+      ++n_[c];
+    }
+    for (std::size_t c = 0; c < sum_.size(); ++c)
+      if (n_[c] > 0) sum_[c] /= n_[c], n_[c] = 1;
+    // Cells without a vector take the nearest filled cell of their row (in perspective the
+    // floor's motion changes mostly from row to row), so coverage does not erode from frame
+    // to frame where blocks are measured from this flow alone.
+    for (int y = 0; y < rows_; ++y)
+      for (int x = 0; x < cols_; ++x) {
+        const std::size_t c = static_cast<std::size_t>(y * cols_ + x);
+        if (n_[c] != 0) continue;
+        for (int r = 1; r < cols_; ++r) {
+          const int xl = x - r, xr = x + r;
+          const std::size_t cl = static_cast<std::size_t>(y * cols_ + xl), cr = static_cast<std::size_t>(y * cols_ + xr);
+          if (xl >= 0 && n_[cl] == 1) { sum_[c] = sum_[cl]; n_[c] = 2; break; }
+          if (xr < cols_ && n_[cr] == 1) { sum_[c] = sum_[cr]; n_[c] = 2; break; }
+        }
+      }
+  }
+  [[nodiscard]] bool get(int x, int y, Eigen::Vector2d& m) const {
+    if (cols_ == 0) return false;
+    const std::size_t c = cell(x, y);
+    if (n_[c] == 0) return false;
+    m = sum_[c];
+    return true;
+  }
+  [[nodiscard]] std::size_t cell(int x, int y) const noexcept {
+    const int cx = std::clamp(x / 16, 0, cols_ - 1), cy = std::clamp(y / 16, 0, rows_ - 1);
+    return static_cast<std::size_t>(cy * cols_ + cx);
+  }
+
+ private:
+  int cols_ = 0, rows_ = 0;
+  std::vector<Eigen::Vector2d> sum_;
+  std::vector<int> n_;
+};
+
+std::size_t flow_cell(const MotionField& f, int x, int y) {
+  const int cx = std::clamp(x / 16, 0, f.mb_cols() - 1), cy = std::clamp(y / 16, 0, f.mb_rows() - 1);
+  return static_cast<std::size_t>(cy * f.mb_cols() + cx);
+}
+
+/// Macroblock cells whose centre lies at or below row top_v_px.
+int area_cells(const MotionField& f, int top_v_px) {
+  int n = 0;
+  for (int row = 0; row < f.mb_rows(); ++row)
+    if (row * 16 + std::min(16, f.height_px() - row * 16) / 2 >= top_v_px) n += f.mb_cols();
+  return n;
+}
+
+std::int32_t to_fixed(double px) { return static_cast<std::int32_t>(std::lround(px * kRefinedScale)); }
+
+}  // namespace
+
+RefineStats refine_field(const MotionField& raw, const ImageView& current, std::span<const PastPicture> past,
+                         int guess_distance, const RefineParams& params, MotionField& out, int top_v_px,
+                         const MotionField* previous_flow) {
+  params.validate();
+  check_picture(current, raw, "current");
+  for (const PastPicture& pp : past) check_picture(pp.luma, raw, "past");
+  guess_distance = std::clamp(guess_distance, 1, RefineStats::kMaxDistance);
+  // The candidate pictures by distance (1..kMaxDistance frames back).
+  std::array<const ImageView*, RefineStats::kMaxDistance + 1> by_d{};
+  for (const PastPicture& pp : past) {
+    const std::int64_t d = raw.frame_index() - pp.frame_index;
+    if (d >= 1 && d <= RefineStats::kMaxDistance && by_d[static_cast<std::size_t>(d)] == nullptr)
+      by_d[static_cast<std::size_t>(d)] = &pp.luma;
+  }
+  const ImageView* prev = by_d[1];
+  CellFlow flow;
+  if (previous_flow != nullptr && previous_flow->width_px() == raw.width_px() &&
+      previous_flow->height_px() == raw.height_px())
+    flow.assign(*previous_flow);
+  RefineStats st;
+  st.vectors_in = static_cast<int>(raw.size());
+  start_output(raw, out);
+  BlockLk lk;
+  // Measures one block's motion from the previous picture, from the better of two seeds.
+  auto measure = [&](BlockVector o, const Eigen::Vector2d* seed_a, const Eigen::Vector2d* seed_b,
+                     std::size_t centroid_of) {
+    const Rect r = block_rect(o);
+    Eigen::Vector2d seed = seed_a != nullptr ? *seed_a : *seed_b;
+    bool from_b = seed_a == nullptr;
+    if (seed_a != nullptr && seed_b != nullptr) {
+      const auto sad = [&](const Eigen::Vector2d& m) {
+        return block_sad(current, *prev, r, static_cast<int>(std::floor(m.x() + 0.5)),
+                         static_cast<int>(std::floor(m.y() + 0.5)));
+      };
+      if (sad(*seed_b) < sad(*seed_a)) seed = *seed_b, from_b = true;
+    }
+    double dx = seed.x(), dy = seed.y();
+    const bool ok = params.iterations > 0 && lk.refine(current, *prev, r, params, dx, dy);
+    if (!ok && seed_a == nullptr) return false;  // a prediction that the picture does not confirm
+    if (ok) {
+      o.motion_x = to_fixed(dx);
+      o.motion_y = to_fixed(dy);
+      o.motion_scale = kRefinedScale;
+      ++st.refined;
+      if (from_b) ++st.predicted;
+    }
+    out.add(o);
+    if (raw.has_centroids()) out.mutable_centroids().push_back(centroid_of < raw.size() ? raw.centroids()[centroid_of]
+                                                                                        : BlockOffset{});
+    ++st.used;
+    return true;
+  };
+  std::vector<char> covered(static_cast<std::size_t>(raw.mb_cols() * raw.mb_rows()), 0);
+  const auto vs = raw.vectors();
+  for (std::size_t i = 0; i < vs.size(); ++i) {
+    const BlockVector& v = vs[i];
+    if (v.direction() == RefDirection::kFuture) {
+      ++st.future_dropped;
+      continue;
+    }
+    if (v.dst_y < top_v_px || prev == nullptr) {
+      push(raw, i, divided(v, guess_distance), out);
+      ++st.used;
+      ++st.by_distance[static_cast<std::size_t>(guess_distance)];
+      continue;
+    }
+    const Rect r = block_rect(v);
+    const Eigen::Vector2d m = v.motion_px();
+    const int ox = static_cast<int>(std::floor(m.x() + 0.5)), oy = static_cast<int>(std::floor(m.y() + 0.5));
+    // The reference: the structural guess when the block matches there (the usual case),
+    // else the recent picture it matches best at the vector's whole-pixel position.
+    int best = 0;
+    std::uint32_t best_sad = std::numeric_limits<std::uint32_t>::max(), guess_sad = best_sad;
+    if (by_d[static_cast<std::size_t>(guess_distance)] != nullptr) {
+      guess_sad = block_sad(current, *by_d[static_cast<std::size_t>(guess_distance)], r, ox, oy);
+      best = guess_distance, best_sad = guess_sad;
+    }
+    if (best == 0 || guess_sad > params.match_sad_per_px * r.w * r.h) {
+      for (int d = 1; d <= RefineStats::kMaxDistance; ++d) {
+        if (d == guess_distance || by_d[static_cast<std::size_t>(d)] == nullptr) continue;
+        const std::uint32_t sad = block_sad(current, *by_d[static_cast<std::size_t>(d)], r, ox, oy);
+        if (static_cast<double>(sad) < params.switch_ratio * static_cast<double>(best_sad)) best_sad = sad, best = d;
+      }
+    }
+    if (best == 0) {
+      ++st.no_reference;
+      continue;
+    }
+    ++st.by_distance[static_cast<std::size_t>(best)];
+    const Eigen::Vector2d seed_a = m / best;
+    Eigen::Vector2d seed_b;
+    const bool has_b = flow.get(v.dst_x, v.dst_y, seed_b);
+    BlockVector o = divided(v, best);
+    if (measure(o, &seed_a, has_b ? &seed_b : nullptr, i)) covered[flow_cell(raw, v.dst_x, v.dst_y)] = 1;
+  }
+  // Blocks without a usable vector: measured from the previous frame's motion alone.
+  if (prev != nullptr) {
+    for (int row = 0; row < raw.mb_rows(); ++row)
+      for (int col = 0; col < raw.mb_cols(); ++col) {
+        const std::size_t c = static_cast<std::size_t>(row * raw.mb_cols() + col);
+        if (covered[c]) continue;
+        BlockVector o;
+        o.w = static_cast<std::uint8_t>(std::min(16, raw.width_px() - col * 16));
+        o.h = static_cast<std::uint8_t>(std::min(16, raw.height_px() - row * 16));
+        o.dst_x = static_cast<std::int16_t>(col * 16 + o.w / 2);
+        o.dst_y = static_cast<std::int16_t>(row * 16 + o.h / 2);
+        if (o.dst_y < top_v_px) continue;
+        Eigen::Vector2d seed_b;
+        if (!flow.get(o.dst_x, o.dst_y, seed_b)) continue;
+        (void)measure(o, nullptr, &seed_b, raw.size());
+      }
+  }
+  return st;
+}
+
+MotionNormaliser::MotionNormaliser(const RefineParams& params, int history_frames)
+    : params_(params), history_(history_frames) {
+  params_.validate();
+  if (history_frames < 1 || history_frames > RefineStats::kMaxDistance)
+    throw ConfigError(fmt::format("MotionNormaliser: history {} frames: expected 1..{}", history_frames,
+                                  RefineStats::kMaxDistance));
+}
+
+const RefineStats& MotionNormaliser::process(const MotionField& raw, const GrayImage* picture, MotionField& out,
+                                             int top_v_px) {
+  const int guess = tracker_.past_distance(raw);
+  tracker_.observe(raw);
+  const bool usable = picture != nullptr && picture->width_px == raw.width_px() && picture->height_px == raw.height_px();
+  if (!usable) {
+    ring_.clear();
+    have_previous_ = false;
+    last_ = normalise_field(raw, guess, out);
+  } else {
+    past_.clear();
+    for (const auto& [index, img] : ring_) past_.push_back({index, img.view()});
+    last_ = refine_field(raw, picture->view(), past_, guess, params_, out, top_v_px,
+                         have_previous_ ? &previous_ : nullptr);
+    previous_ = out;
+    have_previous_ = true;
+    // Keep this picture as a reference for the next ones (reusing the oldest buffer).
+    GrayImage keep;
+    if (static_cast<int>(ring_.size()) >= history_) {
+      keep = std::move(ring_.back().second);
+      ring_.pop_back();
+    }
+    keep.width_px = picture->width_px;
+    keep.height_px = picture->height_px;
+    keep.pixels.assign(picture->pixels.begin(), picture->pixels.end());
+    ring_.emplace_front(raw.frame_index(), std::move(keep));
+  }
+  // Vectors, none usable (all future, say): unknown motion, which the estimators carry over
+  // from the previous step, never a standstill.
+  if (out.empty() && !raw.empty()) out.set_type(PictureType::kUnknown);
+  // An I-frame measured from the previous picture carries motion like a P-frame, when most
+  // of its area was measured; else it stays intra and the estimators carry the last step on.
+  if (raw.type() == PictureType::kI && last_.refined * 2 >= area_cells(raw, top_v_px))
+    out.set_type(PictureType::kP);
+  totals_.vectors_in += last_.vectors_in;
+  totals_.used += last_.used;
+  totals_.refined += last_.refined;
+  totals_.predicted += last_.predicted;
+  totals_.future_dropped += last_.future_dropped;
+  totals_.no_reference += last_.no_reference;
+  for (std::size_t d = 0; d < last_.by_distance.size(); ++d) totals_.by_distance[d] += last_.by_distance[d];
+  ++fields_;
+  return last_;
+}
+
+}  // namespace mvnav
