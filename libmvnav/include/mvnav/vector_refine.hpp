@@ -52,6 +52,9 @@ struct RefineParams {
   /// The structural guess is kept when the block matches there within this mean absolute
   /// difference, grey levels per px; otherwise the other recent pictures are tried.
   double match_sad_per_px = 6.0;
+  /// Where neither seed leads Lucas-Kanade to a match, a SAD search this far around the
+  /// better one (2 px steps), px; 0 = none.
+  int rescue_radius_px = 8;
   /// Another picture must match this much better (SAD ratio) than the best so far to be
   /// chosen: ties (a still robot, flat blocks) keep the guess.
   double switch_ratio = 0.8;
@@ -65,7 +68,8 @@ struct RefineStats {
   int vectors_in = 0;       ///< vectors of the raw field
   int used = 0;             ///< past vectors in the output field
   int refined = 0;          ///< of which refined by Lucas-Kanade on the previous picture
-  int predicted = 0;        ///< of which seeded by the previous frame's motion (no usable vector)
+  int predicted = 0;        ///< of which seeded by the previous frame's motion
+  int rescued = 0;          ///< of which found by a SAD search where neither seed held
   int future_dropped = 0;   ///< future vectors left out
   int no_reference = 0;     ///< past vectors whose reference picture was not available (dropped)
   /// How many used vectors referenced the picture d frames back (index d, 1..kMaxDistance).

@@ -212,6 +212,8 @@ void RefineParams::validate() const {
     throw ConfigError(fmt::format("RefineParams::max_residual_share {}: expected (0, 1]", max_residual_share));
   if (!(match_sad_per_px >= 0.0 && std::isfinite(match_sad_per_px)))
     throw ConfigError(fmt::format("RefineParams::match_sad_per_px {}: expected >= 0", match_sad_per_px));
+  if (rescue_radius_px < 0 || rescue_radius_px > 32)
+    throw ConfigError(fmt::format("RefineParams::rescue_radius_px {}: expected 0..32", rescue_radius_px));
   if (!(switch_ratio > 0.0 && switch_ratio <= 1.0))
     throw ConfigError(fmt::format("RefineParams::switch_ratio {}: expected (0, 1]", switch_ratio));
 }
@@ -344,27 +346,55 @@ RefineStats refine_field(const MotionField& raw, const ImageView& current, std::
   start_output(raw, out);
   BlockLk lk;
   // Measures one block's motion from the previous picture, from the better of two seeds.
+  auto sad_at = [&](const Rect& r, const Eigen::Vector2d& m) {
+    return block_sad(current, *prev, r, static_cast<int>(std::floor(m.x() + 0.5)),
+                     static_cast<int>(std::floor(m.y() + 0.5)));
+  };
   auto measure = [&](BlockVector o, const Eigen::Vector2d* seed_a, const Eigen::Vector2d* seed_b,
                      std::size_t centroid_of) {
     const Rect r = block_rect(o);
-    Eigen::Vector2d seed = seed_a != nullptr ? *seed_a : *seed_b;
-    bool from_b = seed_a == nullptr;
-    if (seed_a != nullptr && seed_b != nullptr) {
-      const auto sad = [&](const Eigen::Vector2d& m) {
-        return block_sad(current, *prev, r, static_cast<int>(std::floor(m.x() + 0.5)),
-                         static_cast<int>(std::floor(m.y() + 0.5)));
-      };
-      if (sad(*seed_b) < sad(*seed_a)) seed = *seed_b, from_b = true;
+    const std::uint32_t sad_a = seed_a != nullptr ? sad_at(r, *seed_a) : std::numeric_limits<std::uint32_t>::max();
+    const std::uint32_t sad_b = seed_b != nullptr ? sad_at(r, *seed_b) : std::numeric_limits<std::uint32_t>::max();
+    // Seeds in order of how well the block matches there.
+    const Eigen::Vector2d* seeds[2] = {seed_a, seed_b};
+    if (sad_b < sad_a) std::swap(seeds[0], seeds[1]);
+    bool ok = false, from_b = false, rescued = false;
+    double dx = 0, dy = 0;
+    if (params.iterations > 0) {
+      for (const Eigen::Vector2d* sd : seeds) {
+        if (sd == nullptr) continue;
+        dx = sd->x(), dy = sd->y();
+        if ((ok = lk.refine(current, *prev, r, params, dx, dy))) {
+          from_b = sd == seed_b;
+          break;
+        }
+      }
+      if (!ok && params.rescue_radius_px > 0) {
+        // Neither seed holds (motion that starts or changes at once, a vector that is not
+        // the block's motion): a coarse SAD search around the better seed, then LK from there.
+        const Eigen::Vector2d c = *seeds[0];
+        const int cx = static_cast<int>(std::floor(c.x() + 0.5)), cy = static_cast<int>(std::floor(c.y() + 0.5));
+        const int R = params.rescue_radius_px;
+        std::uint32_t best = std::numeric_limits<std::uint32_t>::max();
+        int bx = cx, by = cy;
+        for (int oy = -R; oy <= R; oy += 2)
+          for (int ox = -R; ox <= R; ox += 2)
+            if (const std::uint32_t sd = block_sad(current, *prev, r, cx + ox, cy + oy); sd < best)
+              best = sd, bx = cx + ox, by = cy + oy;
+        dx = bx, dy = by;
+        rescued = ok = lk.refine(current, *prev, r, params, dx, dy);
+      }
     }
-    double dx = seed.x(), dy = seed.y();
-    const bool ok = params.iterations > 0 && lk.refine(current, *prev, r, params, dx, dy);
-    if (!ok && seed_a == nullptr) return false;  // a prediction that the picture does not confirm
-    if (ok) {
+    if (!ok) {
+      // Unmeasured: the decoded vector stays when its block matches there, else it goes.
+      if (seed_a == nullptr || static_cast<double>(sad_a) > params.match_sad_per_px * r.w * r.h) return false;
+    } else {
       o.motion_x = to_fixed(dx);
       o.motion_y = to_fixed(dy);
       o.motion_scale = kRefinedScale;
       ++st.refined;
       if (from_b) ++st.predicted;
+      if (rescued) ++st.rescued;
     }
     out.add(o);
     if (raw.has_centroids()) out.mutable_centroids().push_back(centroid_of < raw.size() ? raw.centroids()[centroid_of]
@@ -481,6 +511,7 @@ const RefineStats& MotionNormaliser::process(const MotionField& raw, const GrayI
   totals_.used += last_.used;
   totals_.refined += last_.refined;
   totals_.predicted += last_.predicted;
+  totals_.rescued += last_.rescued;
   totals_.future_dropped += last_.future_dropped;
   totals_.no_reference += last_.no_reference;
   for (std::size_t d = 0; d < last_.by_distance.size(); ++d) totals_.by_distance[d] += last_.by_distance[d];
