@@ -97,6 +97,35 @@ TEST_CASE("bad log content is refused naming the line and column", "[core][mvlog
   CHECK_THROWS_AS(read_all(h + "0,nan,I,,,,,,,,,,,320,240\n"), mvnav::FormatError);
 }
 
+TEST_CASE("a frame size libmvnav cannot analyse is bad content, not a bad setting", "[core][mvlog]") {
+  const std::string h = std::string(mvnav::kMvLogHeader) + "\n";
+  for (const char* size : {"65535,65535", "1,1", "15,240", "320,8193", "0,240"}) {
+    INFO(size);
+    CHECK_THROWS_AS(read_all(h + "0,0,I,,,,,,,,,,," + size + "\n"), mvnav::FormatError);
+  }
+  CHECK_THROWS_WITH(read_all(h + "0,0,I,,,,,,,,,,,65535,65535\n"),
+                    Catch::Contains("log.csv:2") && Catch::Contains("column 'frame_w'") &&
+                        Catch::Contains("[16, 8192]") && Catch::Contains("'65535'"));
+  CHECK_THROWS_WITH(read_all(h + "0,0,I,,,,,,,,,,,320,1\n"),
+                    Catch::Contains("log.csv:2") && Catch::Contains("column 'frame_h'") && Catch::Contains("'1'"));
+  // The limits themselves are fine.
+  CHECK(read_all(h + "0,0,I,,,,,,,,,,,16,16\n1,0.1,I,,,,,,,,,,,16,16\n").size() == 2);
+  CHECK(read_all(h + "0,0,I,,,,,,,,,,,8192,8192\n").size() == 1);
+}
+
+TEST_CASE("times must be non-negative and never go backwards", "[core][mvlog]") {
+  const std::string h = std::string(mvnav::kMvLogHeader) + "\n";
+  CHECK_THROWS_WITH(read_all(h + "0,-0.1,I,,,,,,,,,,,320,240\n"),
+                    Catch::Contains("log.csv:2") && Catch::Contains("column 'time_s'") && Catch::Contains(">= 0") &&
+                        Catch::Contains("'-0.1'"));
+  CHECK_THROWS_WITH(read_all(h + "0,0,I,,,,,,,,,,,320,240\n1,0.2,P,-1,16,16,8,8,0,0,4,8,8,320,240\n"
+                                 "2,0.1,P,-1,16,16,8,8,0,0,4,8,8,320,240\n"),
+                    Catch::Contains("log.csv:4") && Catch::Contains("column 'time_s'") &&
+                        Catch::Contains("previous frame's 0.2") && Catch::Contains("'0.1'"));
+  // A repeated time is accepted (see mv_log.hpp).
+  CHECK(read_all(h + "0,0,I,,,,,,,,,,,320,240\n1,0,I,,,,,,,,,,,320,240\n").size() == 2);
+}
+
 TEST_CASE("is_mv_log_header tells a log from anything else", "[core][mvlog]") {
   CHECK(mvnav::is_mv_log_header(mvnav::kMvLogHeader));
   CHECK(mvnav::is_mv_log_header(std::string(mvnav::kMvLogHeader) + "\r"));

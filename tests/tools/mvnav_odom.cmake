@@ -59,6 +59,22 @@ file(WRITE ${MVNAV_TOOL_TMP}/truncated_line.csv
   "frame,time_s,type,source,w,h,dst_x,dst_y,motion_x,motion_y,motion_scale,src_x,src_y,frame_w,frame_h\n0,0,I,,,,,,,,,,,320,240\n1,0.1,P,-1,16,16,8,8,0,-4\n")
 odom_refuses("a log with a truncated line" "truncated_line.csv:3: expected 15 comma-separated columns, got 10"
              ${MVNAV_TOOL_TMP}/truncated_line.csv)
+# A log's frame size or times that libmvnav cannot use: bad input (exit 3, check_exit_codes.cmake).
+set(log_header "frame,time_s,type,source,w,h,dst_x,dst_y,motion_x,motion_y,motion_scale,src_x,src_y,frame_w,frame_h")
+file(WRITE ${MEDIA}/huge_frame.csv "${log_header}\n0,0,I,,,,,,,,,,,65535,65535\n1,0.1,P,-1,16,16,8,8,4,0,4,9,8,65535,65535\n")
+file(WRITE ${MEDIA}/tiny_frame.csv "${log_header}\n0,0,I,,,,,,,,,,,1,1\n1,0.1,P,-1,16,16,8,8,4,0,4,9,8,1,1\n")
+file(WRITE ${MEDIA}/negative_time.csv "${log_header}\n0,-0.5,I,,,,,,,,,,,320,240\n")
+file(WRITE ${MEDIA}/backwards_time.csv
+  "${log_header}\n0,0,I,,,,,,,,,,,320,240\n1,0.2,P,-1,16,16,8,8,4,0,4,9,8,320,240\n2,0.1,P,-1,16,16,8,8,4,0,4,9,8,320,240\n")
+odom_refuses("a log with a 65535x65535 frame" "huge_frame.csv:2: column 'frame_w': expected an integer in \\[16, 8192\\], got '65535'"
+             ${MEDIA}/huge_frame.csv)
+odom_refuses("a log with a 1x1 frame" "tiny_frame.csv:2: column 'frame_w': expected an integer in \\[16, 8192\\], got '1'"
+             ${MEDIA}/tiny_frame.csv)
+odom_refuses("a log with a negative time" "negative_time.csv:2: column 'time_s': expected a time >= 0 s, got '-0.5'"
+             ${MEDIA}/negative_time.csv)
+odom_refuses("a log whose time goes backwards"
+             "backwards_time.csv:4: column 'time_s': expected a time >= the previous frame's 0.2 s .*, got '0.1'"
+             ${MEDIA}/backwards_time.csv)
 add_test(NAME "tools: mvnav-odom --format tum"
          COMMAND ${ODOM} ${MEDIA}/good.mp4 --format tum)
 set_tests_properties("tools: mvnav-odom --format tum" PROPERTIES FIXTURES_REQUIRED tool_media

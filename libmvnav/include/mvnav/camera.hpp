@@ -21,8 +21,8 @@ struct CameraSetup {
   double axis_distance_m = 1.00;  ///< floor distance from the camera's foot point to where the optical axis meets the floor, m (> 0)
   double hfov_rad = 35.5 * std::numbers::pi / 180.0;  ///< horizontal view angle, rad (0, pi)
   double vfov_rad = 27.0 * std::numbers::pi / 180.0;  ///< vertical view angle, rad (0, pi)
-  int width_px = 320;             ///< frame width, px (> 0)
-  int height_px = 240;            ///< frame height, px (> 0)
+  int width_px = 320;             ///< frame width, px (1..kMaxFrameSidePx, motion_field.hpp)
+  int height_px = 240;            ///< frame height, px (1..kMaxFrameSidePx)
   double offset_m = 0.34;         ///< camera ahead (+) of the robot's rotation centre, m
 
   /// Throws ConfigError naming the field when a value is out of range, or when the

@@ -21,6 +21,11 @@
 
 namespace mvnav {
 
+/// Frame sizes libmvnav analyses, px each way: at least one 16x16 macroblock, at most what
+/// CameraSetup accepts.
+inline constexpr int kMinFrameSidePx = 16;
+inline constexpr int kMaxFrameSidePx = 8192;
+
 /// Picture coding type of a decoded frame.
 enum class PictureType : std::uint8_t { kUnknown, kI, kP, kB };
 

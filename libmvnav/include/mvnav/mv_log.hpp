@@ -6,14 +6,15 @@
 ///     frame,time_s,type,source,w,h,dst_x,dst_y,motion_x,motion_y,motion_scale,src_x,src_y,frame_w,frame_h
 ///
 /// - `frame`: display-order frame index from 0 (strictly increasing from frame to frame);
-///   `time_s`: presentation time in seconds (shortest decimal that round-trips the double);
+///   `time_s`: presentation time in seconds (shortest decimal that round-trips the double),
+///   >= 0 and never smaller than the previous frame's (equal is accepted);
 ///   `type`: picture type I, P, B or ? (unknown).
 /// - `source,w,h,dst_x,dst_y,motion_x,motion_y,motion_scale,src_x,src_y`: FFmpeg's
 ///   AVMotionVector fields with FFmpeg's meanings (see motion_field.hpp): source < 0 past
 ///   reference, > 0 future; dst = block centre in this frame; the content sits at
 ///   dst + motion/motion_scale in the reference frame; src = FFmpeg's truncated integer copy.
-/// - `frame_w,frame_h`: the frame size in pixels, repeated on every line so each line
-///   stands alone.
+/// - `frame_w,frame_h`: the frame size in pixels, kMinFrameSidePx..kMaxFrameSidePx
+///   (16..8192) each, repeated on every line so each line stands alone.
 /// - A frame without vectors (an I-frame, or a P-frame whose blocks are all intra) is one
 ///   line with the ten vector fields empty: `12,1.2,I,,,,,,,,,,,320,240`.
 /// - Lines starting with '#' are comments and are skipped.
@@ -84,6 +85,7 @@ class MvLogReader {
   bool eof_ = false;
   std::int64_t line_no_ = 0;
   std::int64_t last_frame_ = -1;
+  double last_time_s_ = 0.0;
   bool v2_ = false;
   bool centroid_frame_ = false;  ///< the current frame's first line had a centroid
 };

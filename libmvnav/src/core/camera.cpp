@@ -1,6 +1,7 @@
 #include "mvnav/camera.hpp"
 
 #include "mvnav/error.hpp"
+#include "mvnav/motion_field.hpp"
 
 #include <Eigen/Geometry>
 
@@ -23,9 +24,9 @@ void CameraSetup::validate() const {
   if (!(vfov_rad > 0.0 && vfov_rad < std::numbers::pi))
     throw ConfigError(fmt::format("camera setup: vertical view angle must be in (0, 180) degrees, got {}",
                                   rad_to_deg(vfov_rad)));
-  if (width_px <= 0 || height_px <= 0 || width_px > 8192 || height_px > 8192)
-    throw ConfigError(fmt::format("camera setup: frame size must be 1..8192 px each way, got {}x{}", width_px,
-                                  height_px));
+  if (width_px <= 0 || height_px <= 0 || width_px > kMaxFrameSidePx || height_px > kMaxFrameSidePx)
+    throw ConfigError(fmt::format("camera setup: frame size must be 1..{} px each way, got {}x{}", kMaxFrameSidePx,
+                                  width_px, height_px));
   if (!std::isfinite(offset_m))
     throw ConfigError("camera setup: camera offset from the rotation centre must be finite");
   const double tilt = std::atan(axis_distance_m / height_m);

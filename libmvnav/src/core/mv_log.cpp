@@ -157,15 +157,21 @@ bool MvLogReader::next(MotionField& out) {
     if (type_text.size() != 1 || (type_text != "I" && type_text != "P" && type_text != "B" && type_text != "?"))
       p.fail(kType, "one of I, P, B, ?");
     const PictureType type = picture_type_from_char(type_text[0]);
-    const int fw = p.integer<int>(kFrameW, 1, 65535);
-    const int fh = p.integer<int>(kFrameH, 1, 65535);
+    // A size the analysis refuses is the log's fault: say so here, naming the line.
+    const int fw = p.integer<int>(kFrameW, kMinFrameSidePx, kMaxFrameSidePx);
+    const int fh = p.integer<int>(kFrameH, kMinFrameSidePx, kMaxFrameSidePx);
     const bool no_vector = p.field(kSource).empty();
     if (!started) {
       if (f <= last_frame_)
         p.fail(kFrame, fmt::format("a frame index greater than the previous frame's {}", last_frame_));
+      if (t < 0.0) p.fail(kTime, "a time >= 0 s");
+      // Equal times pass: a damaged stream can repeat a timestamp and the log keeps what the decoder gave.
+      if (last_frame_ >= 0 && t < last_time_s_)
+        p.fail(kTime, fmt::format("a time >= the previous frame's {} s (times never go backwards)", last_time_s_));
       out.reset(f, t, type, fw, fh);
       frame = f;
       last_frame_ = f;
+      last_time_s_ = t;
       started = true;
     } else {
       if (t != out.time_s()) p.fail(kTime, fmt::format("the same time as the frame's first line ({})", out.time_s()));
