@@ -66,6 +66,20 @@ TEST_CASE("a truncated video is an error, not a short clean run", "[av][bad-inpu
   CHECK_THROWS_AS(drain(avi_cut), mvnav::Error);
 }
 
+TEST_CASE("a decoder failure names the file, the frame and what was wrong", "[av][bad-input]") {
+  mvnav::av::set_ffmpeg_log_quiet(true);
+  const std::string good = tmp("good_h263.avi");
+  mvnav::testing::write_test_video(good, "h263", 176, 144, 10);
+  drain(good);
+  // FFmpeg's h263 decoder rejects a damaged picture header with -1, which av_strerror
+  // reads as EPERM ("Operation not permitted").
+  const std::string bad = tmp("damaged_h263.avi");
+  mvnav::testing::write_damaged_avi_copy(good, bad, 4);
+  CHECK_THROWS_AS(drain(bad), mvnav::DecodeError);
+  CHECK_THROWS_WITH(drain(bad), Catch::Matches("'.*damaged_h263\\.avi': cannot decode frame [0-9]+: Invalid data "
+                                               "found when processing input"));
+}
+
 TEST_CASE("unreadable images are refused naming the file", "[av][bad-input]") {
   CHECK_THROWS_AS(mvnav::av::read_image_gray(tmp("no-such.png")), mvnav::IoError);
   const std::string text = tmp("text.png");

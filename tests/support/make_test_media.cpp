@@ -1,5 +1,5 @@
 // Writes the inputs the tool tests feed to mvnav-* (a ctest fixture):
-//   good.mp4 (mpeg4), truncated.mp4, hevc.mkv, mjpeg.avi, text.mp4, empty.mp4
+//   good.mp4 (mpeg4), truncated.mp4, damaged_h263.avi, hevc.mkv, mjpeg.avi, text.mp4, empty.mp4
 #include "test_media.hpp"
 
 #include <cstdio>
@@ -17,6 +17,8 @@ int main(int argc, char** argv) {
     mvnav::testing::write_truncated_copy(dir + "/good.mp4", dir + "/truncated.mp4", 0.6);
     mvnav::testing::write_test_video(dir + "/good.avi", "mpeg4", 160, 128, 20);
     mvnav::testing::write_truncated_copy(dir + "/good.avi", dir + "/truncated.avi", 0.5);
+    mvnav::testing::write_test_video(dir + "/good_h263.avi", "h263", 176, 144, 10);
+    mvnav::testing::write_damaged_avi_copy(dir + "/good_h263.avi", dir + "/damaged_h263.avi", 4);
     mvnav::testing::write_test_video(dir + "/hevc.mkv", "libx265", 160, 128, 5);
     mvnav::testing::write_test_video(dir + "/mjpeg.avi", "mjpeg", 160, 128, 5);
     std::ofstream(dir + "/text.mp4") << "hello, this is not a video\n";

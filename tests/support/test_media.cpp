@@ -6,6 +6,7 @@ extern "C" {
 #include <libavutil/opt.h>
 }
 
+#include <algorithm>
 #include <cstdint>
 #include <fstream>
 #include <iterator>
@@ -91,6 +92,30 @@ void write_truncated_copy(const std::string& from, const std::string& to, double
   if (bytes.empty()) throw std::runtime_error("cannot read " + from);
   std::ofstream out(to, std::ios::binary | std::ios::trunc);
   out.write(bytes.data(), static_cast<std::streamsize>(static_cast<double>(bytes.size()) * fraction));
+}
+
+void write_damaged_avi_copy(const std::string& from, const std::string& to, int frame) {
+  std::ifstream in(from, std::ios::binary);
+  std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string movi = "movi";
+  auto p = std::search(bytes.begin(), bytes.end(), movi.begin(), movi.end());
+  if (p == bytes.end()) throw std::runtime_error(from + ": no AVI 'movi' list");
+  // Walk the chunks of the movi list (id, little-endian size, payload padded to even).
+  std::size_t at = static_cast<std::size_t>(p - bytes.begin()) + 4;
+  int seen = 0;
+  while (at + 8 <= bytes.size()) {
+    const std::string id(bytes.data() + at, 4);
+    std::uint32_t size = 0;
+    for (int i = 3; i >= 0; --i) size = size << 8 | static_cast<std::uint8_t>(bytes[at + 4 + static_cast<std::size_t>(i)]);
+    if (id == "00dc" && seen++ == frame) {
+      if (size < 4 || at + 12 > bytes.size()) break;
+      for (std::size_t i = 0; i < 4; ++i) bytes[at + 8 + i] = static_cast<char>(0xff);
+      std::ofstream(to, std::ios::binary | std::ios::trunc).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+      return;
+    }
+    at += 8 + size + (size & 1u);
+  }
+  throw std::runtime_error(from + ": no video frame " + std::to_string(frame));
 }
 
 }  // namespace mvnav::testing

@@ -12,4 +12,9 @@ void write_test_video(const std::string& path, const std::string& encoder, int w
 /// Copies the first `fraction` of `from` to `to`.
 void write_truncated_copy(const std::string& from, const std::string& to, double fraction);
 
+/// Copies the AVI `from` to `to` with the first 4 bytes of video frame `frame` (0-based, in
+/// file order) set to 0xff: a damaged picture start code, which FFmpeg's h263 decoder
+/// rejects with a bare -1 rather than an AVERROR code.
+void write_damaged_avi_copy(const std::string& from, const std::string& to, int frame);
+
 }  // namespace mvnav::testing

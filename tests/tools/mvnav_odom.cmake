@@ -32,6 +32,8 @@ odom_refuses("a missing file" "mvnav-odom: error: cannot open '.*nope.mp4': No s
 odom_refuses("a zero-byte file" "error: '.*empty.mp4' is empty \\(0 bytes\\)" ${MEDIA}/empty.mp4)
 odom_refuses("a text file" "error: '.*text.mp4' is not a video FFmpeg can read" ${MEDIA}/text.mp4)
 odom_refuses("a truncated mp4" "error: .*truncated.mp4" ${MEDIA}/truncated.mp4)
+odom_refuses("a damaged h263 video" "error: '.*damaged_h263.avi': cannot decode frame [0-9]+: Invalid data found when processing input"
+             ${MEDIA}/damaged_h263.avi)
 odom_refuses("a truncated avi" "error: '.*truncated.avi' ended after [0-9]+ of its 20 frames" ${MEDIA}/truncated.avi)
 odom_refuses("an HEVC video" "error: '.*hevc.mkv': its video codec 'hevc' cannot export motion vectors" ${MEDIA}/hevc.mkv)
 odom_refuses("an MJPEG video" "codec 'mjpeg' cannot export motion vectors" ${MEDIA}/mjpeg.avi)

@@ -46,8 +46,11 @@ using FramePtr = std::unique_ptr<AVFrame, FrameDeleter>;
 using PacketPtr = std::unique_ptr<AVPacket, PacketDeleter>;
 using SwsPtr = std::unique_ptr<SwsContext, SwsDeleter>;
 
-/// av_strerror as a string.
+/// av_strerror as a string. For opening and writing files, where errno codes are real.
 std::string error_string(int averror);
+/// The same for decoder, encoder and demuxer calls: a bare -1, which old FFmpeg codec code
+/// returns for damaged data and av_strerror reads as EPERM, reads as AVERROR_INVALIDDATA.
+std::string codec_error_string(int averror);
 /// FramePtr/PacketPtr allocation that throws std::bad_alloc on failure.
 FramePtr make_frame();
 PacketPtr make_packet();

@@ -54,7 +54,7 @@ GrayImage read_image_gray(const std::string& path) {
   if (!ctx) throw std::bad_alloc();
   ctx->thread_count = 1;
   int rc = avcodec_open2(ctx.get(), codec, nullptr);
-  if (rc < 0) throw DecodeError(fmt::format("cannot open the PNG decoder: {}", error_string(rc)), rc);
+  if (rc < 0) throw DecodeError(fmt::format("cannot open the PNG decoder: {}", codec_error_string(rc)), rc);
   PacketPtr pkt = make_packet();
   rc = av_new_packet(pkt.get(), static_cast<int>(bytes.size()));
   if (rc < 0) throw std::bad_alloc();
@@ -62,7 +62,7 @@ GrayImage read_image_gray(const std::string& path) {
   FramePtr frame = make_frame();
   rc = avcodec_send_packet(ctx.get(), pkt.get());
   if (rc >= 0) rc = avcodec_receive_frame(ctx.get(), frame.get());
-  if (rc < 0) throw FormatError(fmt::format("image '{}' is not a decodable PNG: {}", path, error_string(rc)));
+  if (rc < 0) throw FormatError(fmt::format("image '{}' is not a decodable PNG: {}", path, codec_error_string(rc)));
   if (frame->width <= 0 || frame->height <= 0) throw FormatError(fmt::format("image '{}' is empty", path));
   return to_gray(frame.get(), path);
 }
@@ -78,7 +78,7 @@ void write_png_gray(const std::string& path, const GrayImage& image) {
   ctx->pix_fmt = AV_PIX_FMT_GRAY8;
   ctx->time_base = {1, 1};
   int rc = avcodec_open2(ctx.get(), codec, nullptr);
-  if (rc < 0) throw DecodeError(fmt::format("cannot open the PNG encoder: {}", error_string(rc)), rc);
+  if (rc < 0) throw DecodeError(fmt::format("cannot open the PNG encoder: {}", codec_error_string(rc)), rc);
   FramePtr frame = make_frame();
   frame->width = image.width_px;
   frame->height = image.height_px;
@@ -92,7 +92,7 @@ void write_png_gray(const std::string& path, const GrayImage& image) {
   PacketPtr pkt = make_packet();
   rc = avcodec_send_frame(ctx.get(), frame.get());
   if (rc >= 0) rc = avcodec_receive_packet(ctx.get(), pkt.get());
-  if (rc < 0) throw DecodeError(fmt::format("PNG encoding of '{}' failed: {}", path, error_string(rc)), rc);
+  if (rc < 0) throw DecodeError(fmt::format("PNG encoding of '{}' failed: {}", path, codec_error_string(rc)), rc);
   const std::string part = path + ".part";
   {
     std::ofstream out(part, std::ios::binary);

@@ -240,7 +240,7 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
       rc = avformat_find_stream_info(ctx, nullptr);
       if (rc < 0) {
         if (rc == AVERROR_EXIT) throw IoError(fmt::format("{}: no stream information within {} s", label, options.open_timeout_s));
-        throw DecodeError(fmt::format("{}: cannot read stream information: {}", label, error_string(rc)), rc);
+        throw DecodeError(fmt::format("{}: cannot read stream information: {}", label, codec_error_string(rc)), rc);
       }
     }
     deadline_ns.store(0);
@@ -281,7 +281,10 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
     if (!reencode) av_dict_set(&copts, "flags2", "+export_mvs", 0);
     rc = avcodec_open2(dec, codec, &copts);
     av_dict_free(&copts);
-    if (rc < 0) throw DecodeError(fmt::format("{}: cannot open the {} decoder: {}", label, codec_name, error_string(rc)), rc);
+    if (rc < 0)
+      throw DecodeError(fmt::format("{}: cannot open the {} decoder: {}", label, codec_name,
+                                    codec_error_string(rc)),
+                        rc);
     width = st->codecpar->width;
     height = st->codecpar->height;
     if (width < 16 || height < 16)
@@ -368,7 +371,7 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
         throw StreamLost(fmt::format("{}: no data for {} s after {} frames: the stream stopped", label,
                                      first ? options.open_timeout_s : stall, captured.load()));
       if (rc < 0)
-        throw StreamLost(fmt::format("{}: reading failed after {} frames: {}", label, captured.load(), error_string(rc)));
+        throw StreamLost(fmt::format("{}: cannot read frame {}: {}", label, captured.load(), codec_error_string(rc)));
       last_data = LiveClock::now();
       if (packet->stream_index != stream_index) {
         av_packet_unref(packet.get());
@@ -385,8 +388,7 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
       rc = avcodec_send_packet(dec, packet.get());
       av_packet_unref(packet.get());
       if (rc < 0 && rc != AVERROR(EAGAIN) && rc != AVERROR_INVALIDDATA)
-        throw StreamLost(fmt::format("{}: the decoder rejected a packet after {} frames: {}", label, captured.load(),
-                                     error_string(rc)));
+        throw StreamLost(fmt::format("{}: cannot decode frame {}: {}", label, captured.load(), codec_error_string(rc)));
       receive(dec);
       if (options.max_frames > 0 && captured.load() >= options.max_frames) return;
     }
@@ -413,7 +415,7 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
       const int rc = avcodec_receive_frame(dec, frame.get());
       if (rc == AVERROR(EAGAIN) || rc == AVERROR_EOF) return;
       if (rc < 0)
-        throw StreamLost(fmt::format("{}: decoding failed after {} frames: {}", label, captured.load(), error_string(rc)));
+        throw StreamLost(fmt::format("{}: cannot decode frame {}: {}", label, captured.load(), codec_error_string(rc)));
       process(frame.get());
       av_frame_unref(frame.get());
     }

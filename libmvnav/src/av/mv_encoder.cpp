@@ -211,7 +211,7 @@ struct MvEncoder::Impl {
     av_dict_free(&opts);
     if (rc < 0)
       throw DecodeError(fmt::format("cannot open the {} encoder at {}x{}, {} Hz: {}", encoder_name, options.width_px,
-                                    options.height_px, options.frame_rate_hz, error_string(rc)),
+                                    options.height_px, options.frame_rate_hz, codec_error_string(rc)),
                         rc);
 
     const AVCodec* dec = avcodec_find_decoder(e->codec_id);
@@ -233,7 +233,8 @@ struct MvEncoder::Impl {
     av_dict_set(&dopts, "flags2", "+export_mvs", 0);
     rc = avcodec_open2(d, dec, &dopts);
     av_dict_free(&dopts);
-    if (rc < 0) throw DecodeError(fmt::format("cannot open the decoder for {}: {}", encoder_name, error_string(rc)), rc);
+    if (rc < 0)
+      throw DecodeError(fmt::format("cannot open the decoder for {}: {}", encoder_name, codec_error_string(rc)), rc);
 
     in_frame->format = AV_PIX_FMT_YUV420P;
     in_frame->width = e->width;
@@ -282,12 +283,13 @@ struct MvEncoder::Impl {
 
   void decode_packet(MotionField& out) {
     int rc = avcodec_send_packet(decoder.get(), packet.get());
-    if (rc < 0) throw DecodeError(fmt::format("decoding our own {} packet failed: {}", encoder_name, error_string(rc)), rc);
+    if (rc < 0)
+      throw DecodeError(fmt::format("decoding our own {} packet failed: {}", encoder_name, codec_error_string(rc)), rc);
     rc = avcodec_receive_frame(decoder.get(), out_frame.get());
     if (rc == AVERROR(EAGAIN))
       throw DecodeError(fmt::format("the {} decoder delayed frame {}: zero-delay settings not honoured", encoder_name,
                                     frames));
-    if (rc < 0) throw DecodeError(fmt::format("decoding frame {} failed: {}", frames, error_string(rc)), rc);
+    if (rc < 0) throw DecodeError(fmt::format("decoding frame {} failed: {}", frames, codec_error_string(rc)), rc);
     const AVFrame* f = out_frame.get();
     PictureType type = PictureType::kUnknown;
     switch (f->pict_type) {
@@ -326,12 +328,12 @@ struct MvEncoder::Impl {
     in_frame->pts = frames;
     if (is_mpegvideo_family(encoder_name)) in_frame->quality = encoder->global_quality;
     int rc = avcodec_send_frame(encoder.get(), in_frame.get());
-    if (rc < 0) throw DecodeError(fmt::format("encoding frame {} failed: {}", frames, error_string(rc)), rc);
+    if (rc < 0) throw DecodeError(fmt::format("encoding frame {} failed: {}", frames, codec_error_string(rc)), rc);
     rc = avcodec_receive_packet(encoder.get(), packet.get());
     if (rc == AVERROR(EAGAIN))
       throw DecodeError(fmt::format("the {} encoder delayed frame {}: zero-delay settings not honoured", encoder_name,
                                     frames));
-    if (rc < 0) throw DecodeError(fmt::format("encoding frame {} failed: {}", frames, error_string(rc)), rc);
+    if (rc < 0) throw DecodeError(fmt::format("encoding frame {} failed: {}", frames, codec_error_string(rc)), rc);
     decode_packet(out);
     if (options.texture_centroids && out.width_px() == img.width_px && out.height_px() == img.height_px)
       compute_texture_centroids(img, out,

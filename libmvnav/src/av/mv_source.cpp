@@ -140,7 +140,8 @@ MvSource MvSource::open(const std::string& url, const SourceOptions& options) {
   }
   impl->format.reset(fmt_ctx);
   rc = avformat_find_stream_info(fmt_ctx, nullptr);
-  if (rc < 0) throw DecodeError(fmt::format("'{}': cannot read stream information: {}", url, error_string(rc)), rc);
+  if (rc < 0)
+    throw DecodeError(fmt::format("'{}': cannot read stream information: {}", url, codec_error_string(rc)), rc);
 
   for (unsigned i = 0; i < fmt_ctx->nb_streams; ++i) {
     const AVStream* s = fmt_ctx->streams[i];
@@ -175,7 +176,8 @@ MvSource MvSource::open(const std::string& url, const SourceOptions& options) {
   av_dict_set(&dec_opts, "flags2", "+export_mvs", 0);
   rc = avcodec_open2(dec, codec, &dec_opts);
   av_dict_free(&dec_opts);
-  if (rc < 0) throw DecodeError(fmt::format("'{}': cannot open the {} decoder: {}", url, codec_name, error_string(rc)), rc);
+  if (rc < 0)
+    throw DecodeError(fmt::format("'{}': cannot open the {} decoder: {}", url, codec_name, codec_error_string(rc)), rc);
 
   impl->time_base = stream->time_base;
   if (stream->start_time != AV_NOPTS_VALUE) {
@@ -210,7 +212,9 @@ bool MvSource::next(MotionField& out, GrayImage* luma) {
       return false;
     }
     if (rc != AVERROR(EAGAIN))
-      throw DecodeError(fmt::format("'{}': decoding frame {} failed: {}", s.url, s.frames_done, error_string(rc)), rc);
+      throw DecodeError(fmt::format("'{}': cannot decode frame {}: {}", s.url, s.frames_done,
+                                    codec_error_string(rc)),
+                        rc);
     if (s.flushing)  // EAGAIN while draining cannot happen; guard against a hang
       throw DecodeError(fmt::format("'{}': decoder stalled while flushing", s.url));
     rc = av_read_frame(s.format.get(), s.packet.get());
@@ -220,7 +224,8 @@ bool MvSource::next(MotionField& out, GrayImage* luma) {
       continue;
     }
     if (rc < 0)
-      throw DecodeError(fmt::format("'{}': reading after frame {} failed: {}", s.url, s.frames_done, error_string(rc)),
+      throw DecodeError(fmt::format("'{}': cannot read frame {}: {}", s.url, s.frames_done,
+                                    codec_error_string(rc)),
                         rc);
     if (s.packet->stream_index != s.stream_index) {
       av_packet_unref(s.packet.get());
@@ -235,8 +240,8 @@ bool MvSource::next(MotionField& out, GrayImage* luma) {
       continue;
     }
     if (rc < 0 && rc != AVERROR(EAGAIN))
-      throw DecodeError(fmt::format("'{}': decoder rejected a packet after frame {}: {}", s.url, s.frames_done,
-                                    error_string(rc)),
+      throw DecodeError(fmt::format("'{}': cannot decode frame {}: {}", s.url, s.frames_done,
+                                    codec_error_string(rc)),
                         rc);
   }
 }

@@ -18,6 +18,10 @@ std::string error_string(int averror) {
   return buf;
 }
 
+std::string codec_error_string(int averror) {
+  return error_string(averror == AVERROR(EPERM) ? AVERROR_INVALIDDATA : averror);
+}
+
 FramePtr make_frame() {
   FramePtr f(av_frame_alloc());
   if (!f) throw std::bad_alloc();

@@ -51,7 +51,8 @@ void write_png_rgb(const std::string& path, const RgbView& image) {
   ctx->pix_fmt = AV_PIX_FMT_RGB24;
   ctx->time_base = {1, 1};
   int rc = avcodec_open2(ctx.get(), codec, nullptr);
-  if (rc < 0) throw DecodeError(fmt::format("cannot open the PNG encoder for '{}': {}", path, error_string(rc)), rc);
+  if (rc < 0)
+    throw DecodeError(fmt::format("cannot open the PNG encoder for '{}': {}", path, codec_error_string(rc)), rc);
   FramePtr frame = make_frame();
   frame->width = image.width_px;
   frame->height = image.height_px;
@@ -65,7 +66,7 @@ void write_png_rgb(const std::string& path, const RgbView& image) {
   PacketPtr pkt = make_packet();
   rc = avcodec_send_frame(ctx.get(), frame.get());
   if (rc >= 0) rc = avcodec_receive_packet(ctx.get(), pkt.get());
-  if (rc < 0) throw DecodeError(fmt::format("PNG encoding of '{}' failed: {}", path, error_string(rc)), rc);
+  if (rc < 0) throw DecodeError(fmt::format("PNG encoding of '{}' failed: {}", path, codec_error_string(rc)), rc);
   const std::string part = path + ".part";
   {
     std::ofstream out(part, std::ios::binary | std::ios::trunc);
@@ -205,7 +206,7 @@ struct VideoWriter::Impl {
     av_dict_free(&opts);
     if (rc < 0)
       throw DecodeError(fmt::format("cannot open the {} encoder for '{}' at {}x{}: {}", codec_name, path, width, height,
-                                    error_string(rc)),
+                                    codec_error_string(rc)),
                         rc);
     stream = avformat_new_stream(oc, nullptr);
     if (stream == nullptr) throw std::bad_alloc();
@@ -232,7 +233,7 @@ struct VideoWriter::Impl {
     while (true) {
       const int rc = avcodec_receive_packet(encoder.get(), packet.get());
       if (rc == AVERROR(EAGAIN) || rc == AVERROR_EOF) return;
-      if (rc < 0) throw DecodeError(fmt::format("encoding '{}' failed: {}", path, error_string(rc)), rc);
+      if (rc < 0) throw DecodeError(fmt::format("encoding '{}' failed: {}", path, codec_error_string(rc)), rc);
       av_packet_rescale_ts(packet.get(), encoder->time_base, stream->time_base);
       packet->stream_index = stream->index;
       const int wrc = av_interleaved_write_frame(muxer.get(), packet.get());
@@ -255,7 +256,7 @@ struct VideoWriter::Impl {
     if (is_mpeg_family(options.codec)) frame->quality = encoder->global_quality;
     rc = avcodec_send_frame(encoder.get(), frame.get());
     if (rc < 0)
-      throw DecodeError(fmt::format("encoding frame {} of '{}' failed: {}", encoded, path, error_string(rc)), rc);
+      throw DecodeError(fmt::format("encoding frame {} of '{}' failed: {}", encoded, path, codec_error_string(rc)), rc);
     drain();
     ++encoded;
   }
@@ -339,7 +340,8 @@ struct VideoWriter::Impl {
     finished = true;
     join_worker();
     const int rc = avcodec_send_frame(encoder.get(), nullptr);
-    if (rc < 0 && rc != AVERROR_EOF) throw DecodeError(fmt::format("flushing '{}' failed: {}", path, error_string(rc)), rc);
+    if (rc < 0 && rc != AVERROR_EOF)
+      throw DecodeError(fmt::format("flushing '{}' failed: {}", path, codec_error_string(rc)), rc);
     drain();
     const int trc = av_write_trailer(muxer.get());
     if (trc < 0) throw IoError(fmt::format("finishing '{}' failed: {}", path, error_string(trc)));
