@@ -209,6 +209,20 @@ TEST_CASE("codec options: unknown keys and out-of-range subq are refused, valid 
   CHECK_THROWS_WITH(mvnav::av::MvEncoder(o), Catch::Contains("key=value"));
 }
 
+TEST_CASE("settings the encoder refuses and unknown containers are ConfigErrors", "[av][encoder]") {
+  mvnav::av::EncoderOptions o;
+  o.codec = "h263";
+  o.width_px = 4000;  // within validate()'s range, beyond any H.263 picture format
+  o.height_px = 3000;
+  CHECK_THROWS_AS(mvnav::av::MvEncoder(o), mvnav::ConfigError);
+  CHECK_THROWS_WITH(mvnav::av::MvEncoder(o), Catch::Contains("4000x3000") && Catch::Contains("Invalid argument"));
+  o = {};
+  o.output_path = std::string(MVNAV_TEST_TMP_DIR) + "/never.xyz";
+  o.codec_options = "cmp=satd";  // the options dictionary is built before the container is checked
+  CHECK_THROWS_AS(mvnav::av::MvEncoder(o), mvnav::ConfigError);
+  CHECK_THROWS_WITH(mvnav::av::MvEncoder(o), Catch::Contains("cannot tell the container of"));
+}
+
 TEST_CASE("motion search: SATD differs from SAD, and codec options can turn it back exactly", "[av][encoder]") {
   mvnav::av::set_ffmpeg_log_quiet(true);
   const Pattern pattern(5);

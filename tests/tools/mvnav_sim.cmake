@@ -2,13 +2,16 @@
 #
 # This file is two things. Included by tests/tools/CMakeLists.txt it adds the tests.
 # Run as a script (cmake -DSIM=... -DRC=... -DREGEX=... -DARGS=a|b|c [-DABSENT=file]
-# [-DEXISTS=file] -P mvnav_sim.cmake) it runs mvnav-sim once and checks the exit code,
+# [-DEXISTS=file] [-DPRELOAD=lib] -P mvnav_sim.cmake) it runs mvnav-sim once and checks the exit code,
 # the message on stderr (or stdout) and which files exist afterwards: ctest alone cannot
 # check an exit code and a message at once.
 if(CMAKE_SCRIPT_MODE_FILE)
   string(REPLACE "|" ";" args "${ARGS}")
   if(ABSENT)
     file(REMOVE ${ABSENT})
+  endif()
+  if(PRELOAD)
+    set(ENV{LD_PRELOAD} ${PRELOAD})
   endif()
   execute_process(COMMAND ${SIM} ${args} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
   set(all "${out}${err}")
@@ -38,13 +41,13 @@ set(SIM_SCRIPT ${CMAKE_CURRENT_LIST_FILE})
 set(SIM_SMALL --size 160x120 --surface-size-px 256 -q)
 set(SIM_FAST ${SIM_SMALL} --still-before-s 0 --still-after-s 0)
 
-# sim_run(name rc regex [ABSENT file] [EXISTS file] ARGS args...)
+# sim_run(name rc regex [ABSENT file] [EXISTS file] [PRELOAD library] ARGS args...)
 function(sim_run name rc regex)
-  cmake_parse_arguments(S "" "ABSENT;EXISTS" "ARGS" ${ARGN})
+  cmake_parse_arguments(S "" "ABSENT;EXISTS;PRELOAD" "ARGS" ${ARGN})
   string(REPLACE ";" "|" joined "${S_ARGS}")
   add_test(NAME "tools: mvnav-sim ${name}"
            COMMAND ${CMAKE_COMMAND} -DSIM=${SIM} -DRC=${rc} "-DREGEX=${regex}" "-DARGS=${joined}"
-                   -DABSENT=${S_ABSENT} -DEXISTS_FILE=${S_EXISTS} -P ${SIM_SCRIPT})
+                   -DABSENT=${S_ABSENT} -DEXISTS_FILE=${S_EXISTS} -DPRELOAD=${S_PRELOAD} -P ${SIM_SCRIPT})
 endfunction()
 
 add_test(NAME "tools: mvnav-sim --help" COMMAND ${SIM} --help)
@@ -124,6 +127,18 @@ sim_run("refuses an odd frame size for the encoder" 2 "--size 161x121 --output '
   ABSENT ${SIM_TMP}/never.mp4 ARGS --size 161x121 -q --output ${SIM_TMP}/never.mp4)
 sim_run("refuses an unknown container" 2 "--output '.*never.xyz': cannot tell the container of '.*never.xyz'"
   ARGS ${SIM_FAST} --output ${SIM_TMP}/never.xyz)
+sim_run("refuses a frame size the h263 encoder has no format for" 2
+  "--codec h263 .*--size 4000x3000 --output '.*never.avi': cannot open the h263p? encoder at 4000x3000.*Invalid argument"
+  ABSENT ${SIM_TMP}/never.avi ARGS --surface-size-px 256 -q --codec h263 --size 4000x3000 --output ${SIM_TMP}/never.avi)
+# The same refusals under LeakSanitizer (preloaded; not in a sanitizer build, which has its
+# own): a leak on the error path turns exit 2 into LSan's exit code.
+find_library(MVNAV_LSAN_RUNTIME NAMES liblsan.so.0 lsan)
+if(MVNAV_LSAN_RUNTIME AND NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  sim_run("refuses an unknown container without leaking" 2 "cannot tell the container of '.*never.xyz'"
+    PRELOAD ${MVNAV_LSAN_RUNTIME} ARGS ${SIM_FAST} --output ${SIM_TMP}/never.xyz)
+  sim_run("refuses a frame size the h263 encoder has no format for without leaking" 2 "cannot open the h263p? encoder"
+    PRELOAD ${MVNAV_LSAN_RUNTIME} ARGS --surface-size-px 256 -q --codec h263 --size 4000x3000 --output ${SIM_TMP}/never.avi)
+endif()
 sim_run("refuses a bad glare spot" 2 "--glare '1,2,3': expected U_PX,V_PX,RADIUS_PX,STRENGTH" ARGS ${SIM_FAST} --glare 1,2,3)
 sim_run("refuses a bad rectangle" 2 "--rect '1,2,-3,4': LENGTH_CM and WIDTH_CM must be positive"
   ARGS ${SIM_FAST} --rect 1,2,-3,4)

@@ -9,7 +9,9 @@ extern "C" {
 }
 
 #include <memory>
+#include <new>
 #include <string>
+#include <utility>
 
 namespace mvnav::av::detail {
 
@@ -35,9 +37,6 @@ struct PacketDeleter {
 struct SwsDeleter {
   void operator()(SwsContext* p) const noexcept { sws_freeContext(p); }
 };
-struct DictDeleter {
-  void operator()(AVDictionary* p) const noexcept { av_dict_free(&p); }
-};
 
 using FormatInputPtr = std::unique_ptr<AVFormatContext, FormatInputDeleter>;
 using FormatOutputPtr = std::unique_ptr<AVFormatContext, FormatOutputDeleter>;
@@ -45,6 +44,36 @@ using CodecContextPtr = std::unique_ptr<AVCodecContext, CodecContextDeleter>;
 using FramePtr = std::unique_ptr<AVFrame, FrameDeleter>;
 using PacketPtr = std::unique_ptr<AVPacket, PacketDeleter>;
 using SwsPtr = std::unique_ptr<SwsContext, SwsDeleter>;
+
+/// Owns an AVDictionary. Not a std::unique_ptr: FFmpeg takes `AVDictionary**` and may
+/// replace or free the dictionary behind it, so out() lends the owned pointer's address.
+class DictPtr {
+ public:
+  DictPtr() = default;
+  DictPtr(const DictPtr&) = delete;
+  DictPtr& operator=(const DictPtr&) = delete;
+  DictPtr(DictPtr&& other) noexcept : p_(std::exchange(other.p_, nullptr)) {}
+  DictPtr& operator=(DictPtr&& other) noexcept {
+    if (this != &other) {
+      av_dict_free(&p_);
+      p_ = std::exchange(other.p_, nullptr);
+    }
+    return *this;
+  }
+  ~DictPtr() { av_dict_free(&p_); }
+
+  /// For FFmpeg calls that fill, consume or replace the dictionary (av_dict_set, avcodec_open2).
+  [[nodiscard]] AVDictionary** out() noexcept { return &p_; }
+  [[nodiscard]] AVDictionary* get() const noexcept { return p_; }
+  /// av_dict_set(); throws std::bad_alloc when FFmpeg cannot allocate the entry.
+  void set(const char* key, const char* value) {
+    if (av_dict_set(&p_, key, value, 0) < 0) throw std::bad_alloc();
+  }
+  void set(const char* key, const std::string& value) { set(key, value.c_str()); }
+
+ private:
+  AVDictionary* p_ = nullptr;
+};
 
 /// av_strerror as a string. For opening and writing files, where errno codes are real.
 std::string error_string(int averror);

@@ -214,11 +214,10 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
       if (in_fmt == nullptr)
         throw ConfigError(fmt::format("unknown input format '{}' for {} (this FFmpeg lacks it)", demuxer, label));
     }
-    AVDictionary* dopts = nullptr;
-    if (options.width_px > 0) av_dict_set(&dopts, "video_size", fmt::format("{}x{}", options.width_px, options.height_px).c_str(), 0);
-    if (options.frame_rate_hz > 0) av_dict_set(&dopts, "framerate", rate_text(options.frame_rate_hz).c_str(), 0);
-    if (!options.pixel_format.empty()) av_dict_set(&dopts, camera ? "input_format" : "pixel_format", options.pixel_format.c_str(), 0);
-    std::unique_ptr<AVDictionary, DictDeleter> dict_owner(dopts);
+    DictPtr dopts;
+    if (options.width_px > 0) dopts.set("video_size", fmt::format("{}x{}", options.width_px, options.height_px));
+    if (options.frame_rate_hz > 0) dopts.set("framerate", rate_text(options.frame_rate_hz));
+    if (!options.pixel_format.empty()) dopts.set(camera ? "input_format" : "pixel_format", options.pixel_format);
 
     AVFormatContext* ctx = avformat_alloc_context();
     if (ctx == nullptr) throw std::bad_alloc();
@@ -231,9 +230,7 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
       ctx->max_analyze_duration = AV_TIME_BASE / 2;
     }
     set_deadline(options.open_timeout_s);
-    dopts = dict_owner.release();
-    int rc = avformat_open_input(&ctx, input.c_str(), in_fmt, &dopts);  // frees ctx on failure
-    dict_owner.reset(dopts);
+    int rc = avformat_open_input(&ctx, input.c_str(), in_fmt, dopts.out());  // frees ctx on failure
     if (rc < 0) throw_open_error(rc);
     format.reset(ctx);
     if (!camera) {  // a camera's header says it all; probing would spin on EAGAIN
@@ -277,10 +274,9 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
     dec->pkt_timebase = st->time_base;
     dec->thread_count = options.decoder_threads;
     dec->thread_type = FF_THREAD_SLICE;
-    AVDictionary* copts = nullptr;
-    if (!reencode) av_dict_set(&copts, "flags2", "+export_mvs", 0);
-    rc = avcodec_open2(dec, codec, &copts);
-    av_dict_free(&copts);
+    DictPtr copts;
+    if (!reencode) copts.set("flags2", "+export_mvs");
+    rc = avcodec_open2(dec, codec, copts.out());
     if (rc < 0)
       throw DecodeError(fmt::format("{}: cannot open the {} decoder: {}", label, codec_name,
                                     codec_error_string(rc)),

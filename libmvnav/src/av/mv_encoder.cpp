@@ -117,7 +117,7 @@ struct MvEncoder::Impl {
     // (motion_est.c get_limits(): full-pel range = me_range >> (1 + qpel)), in pixels for libx264.
     if (options.me_range_px > 0)
       e->me_range = options.me_range_px * (!is_mpegvideo_family(encoder_name) ? 1 : encoder_name == "mpeg4" ? 4 : 2);
-    AVDictionary* opts = nullptr;
+    DictPtr opts;  // freed on every path, the throws included
     if (is_mpegvideo_family(encoder_name)) {
       // Experimental compliance lifts mpegvideo's 600-frame GOP cap and allows the
       // unofficial MPEG-1/2 frame rates (5, 10, 12, 15 Hz) the thesis rig uses.
@@ -127,11 +127,11 @@ struct MvEncoder::Impl {
       e->flags |= AV_CODEC_FLAG_QSCALE;
       e->global_quality = FF_QP2LAMBDA * (options.quality == 0 ? kMotionQscale : options.quality);
       e->mb_decision = FF_MB_DECISION_SIMPLE;
-      av_dict_set(&opts, "sc_threshold", "1000000000", 0);
-      av_dict_set(&opts, "mpv_flags", "+strict_gop", 0);
+      opts.set("sc_threshold", "1000000000");
+      opts.set("mpv_flags", "+strict_gop");
       // subq: how many quarter-pel candidates around the full-pel minimum are compared (ranked
       // by a quadratic fit of the full-pel costs); 8 is FFmpeg's default and its maximum.
-      av_dict_set(&opts, "subq", "8", 0);
+      opts.set("subq", "8");
       // A wider diamond and the last frame's vectors as extra predictors: fewer blocks stuck in
       // a local minimum of low-texture floors (see kMotionQscale for the numbers).
       // MotionSearch::kSatd: SATD (the Hadamard-transformed difference) for the full- and the
@@ -145,45 +145,39 @@ struct MvEncoder::Impl {
       // vectors.) Not the default: with it the precipice bench had a false PANIC (1 of 400
       // edge-free runs, tile at 5 cm/s, 29 frames), none with kSad.
       if (options.motion_search == MotionSearch::kSatd) {
-        av_dict_set(&opts, "cmp", "satd", 0);
-        av_dict_set(&opts, "subcmp", "satd", 0);
-        av_dict_set(&opts, "dia_size", "4", 0);
+        opts.set("cmp", "satd");
+        opts.set("subcmp", "satd");
+        opts.set("dia_size", "4");
       } else {
-        av_dict_set(&opts, "dia_size", "2", 0);
+        opts.set("dia_size", "2");
       }
-      av_dict_set(&opts, "last_pred", "2", 0);
-      av_dict_set(&opts, "mepre", "2", 0);
+      opts.set("last_pred", "2");
+      opts.set("mepre", "2");
     } else {
-      av_dict_set(&opts, "preset", "medium", 0);
-      av_dict_set(&opts, "tune", "zerolatency", 0);
-      av_dict_set(&opts, "crf", fmt::format("{}", options.quality == 0 ? 23 : options.quality).c_str(), 0);
-      av_dict_set(&opts, "x264-params", "scenecut=0:bframes=0:ref=1:rc-lookahead=0:sync-lookahead=0", 0);
-      if (options.threads == 1) av_dict_set(&opts, "threads", "1", 0);
+      opts.set("preset", "medium");
+      opts.set("tune", "zerolatency");
+      opts.set("crf", fmt::format("{}", options.quality == 0 ? 23 : options.quality));
+      opts.set("x264-params", "scenecut=0:bframes=0:ref=1:rc-lookahead=0:sync-lookahead=0");
+      if (options.threads == 1) opts.set("threads", "1");
     }
 
     if (!options.codec_options.empty()) {
-      AVDictionary* extra = nullptr;
-      if (av_dict_parse_string(&extra, options.codec_options.c_str(), "=", ":", 0) < 0) {
-        av_dict_free(&extra);
-        av_dict_free(&opts);
+      DictPtr extra;
+      if (av_dict_parse_string(extra.out(), options.codec_options.c_str(), "=", ":", 0) < 0) {
         throw ConfigError(fmt::format("codec options '{}': expected key=value pairs separated by ':'",
                                       options.codec_options));
       }
       // FFmpeg 5.1's mpegvideo encoders index a table of 8 quarter-pel candidates with subq
       // unchecked (subq 9 crashes the process).
-      if (const AVDictionaryEntry* sq = av_dict_get(extra, "subq", nullptr, 0); sq != nullptr) {
+      if (const AVDictionaryEntry* sq = av_dict_get(extra.get(), "subq", nullptr, 0); sq != nullptr) {
         char* end = nullptr;
         const long v = std::strtol(sq->value, &end, 10);
         if (end == sq->value || *end != '\0' || v < 0 || v > 8) {
-          const std::string value = sq->value;
-          av_dict_free(&extra);
-          av_dict_free(&opts);
           throw ConfigError(fmt::format("codec options '{}': subq must be 0..8, got '{}'", options.codec_options,
-                                        value));
+                                        sq->value));
         }
       }
-      av_dict_copy(&opts, extra, 0);
-      av_dict_free(&extra);
+      if (av_dict_copy(opts.out(), extra.get(), 0) < 0) throw std::bad_alloc();
     }
 
     if (!options.output_path.empty()) {
@@ -200,19 +194,20 @@ struct MvEncoder::Impl {
       if (oc->oformat->flags & AVFMT_GLOBALHEADER) e->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
     }
 
-    int rc = avcodec_open2(e, enc, &opts);
-    if (rc >= 0 && av_dict_count(opts) > 0) {
-      const AVDictionaryEntry* unknown = av_dict_get(opts, "", nullptr, AV_DICT_IGNORE_SUFFIX);
-      const std::string key = unknown != nullptr ? unknown->key : "?";
-      av_dict_free(&opts);
-      throw ConfigError(fmt::format("the {} encoder has no option '{}' (codec options '{}')", encoder_name, key,
-                                    options.codec_options));
+    int rc = avcodec_open2(e, enc, opts.out());
+    if (rc >= 0 && av_dict_count(opts.get()) > 0) {
+      const AVDictionaryEntry* unknown = av_dict_get(opts.get(), "", nullptr, AV_DICT_IGNORE_SUFFIX);
+      throw ConfigError(fmt::format("the {} encoder has no option '{}' (codec options '{}')", encoder_name,
+                                    unknown != nullptr ? unknown->key : "?", options.codec_options));
     }
-    av_dict_free(&opts);
-    if (rc < 0)
-      throw DecodeError(fmt::format("cannot open the {} encoder at {}x{}, {} Hz: {}", encoder_name, options.width_px,
-                                    options.height_px, options.frame_rate_hz, codec_error_string(rc)),
-                        rc);
+    if (rc < 0) {
+      const std::string what = fmt::format("cannot open the {} encoder at {}x{}, {} Hz: {}", encoder_name,
+                                           options.width_px, options.height_px, options.frame_rate_hz,
+                                           codec_error_string(rc));
+      // EINVAL: the encoder refused these settings (h263 at a size it has no format for): a bad option.
+      if (rc == AVERROR(EINVAL)) throw ConfigError(what);
+      throw DecodeError(what, rc);
+    }
 
     const AVCodec* dec = avcodec_find_decoder(e->codec_id);
     if (dec == nullptr) throw DecodeError(fmt::format("no decoder for {}", encoder_name));
@@ -229,10 +224,9 @@ struct MvEncoder::Impl {
       std::memcpy(d->extradata, e->extradata, static_cast<std::size_t>(e->extradata_size));
       d->extradata_size = e->extradata_size;
     }
-    AVDictionary* dopts = nullptr;
-    av_dict_set(&dopts, "flags2", "+export_mvs", 0);
-    rc = avcodec_open2(d, dec, &dopts);
-    av_dict_free(&dopts);
+    DictPtr dopts;
+    dopts.set("flags2", "+export_mvs");
+    rc = avcodec_open2(d, dec, dopts.out());
     if (rc < 0)
       throw DecodeError(fmt::format("cannot open the decoder for {}: {}", encoder_name, codec_error_string(rc)), rc);
 

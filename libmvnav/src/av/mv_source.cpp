@@ -126,13 +126,10 @@ MvSource MvSource::open(const std::string& url, const SourceOptions& options) {
     if (input_format == nullptr)
       throw ConfigError(fmt::format("unknown input format '{}' for '{}'", options.input_format, url));
   }
-  AVDictionary* raw_opts = nullptr;
-  for (const auto& [k, v] : options.demuxer_options) av_dict_set(&raw_opts, k.c_str(), v.c_str(), 0);
-  std::unique_ptr<AVDictionary, DictDeleter> demux_opts(raw_opts);
+  DictPtr demux_opts;
+  for (const auto& [k, v] : options.demuxer_options) demux_opts.set(k.c_str(), v);
   AVFormatContext* fmt_ctx = nullptr;
-  raw_opts = demux_opts.release();
-  int rc = avformat_open_input(&fmt_ctx, url.c_str(), input_format, &raw_opts);
-  demux_opts.reset(raw_opts);
+  int rc = avformat_open_input(&fmt_ctx, url.c_str(), input_format, demux_opts.out());
   if (rc < 0) {
     if (rc == AVERROR_INVALIDDATA)
       throw FormatError(fmt::format("'{}' is not a video FFmpeg can read ({})", url, error_string(rc)));
@@ -172,10 +169,9 @@ MvSource MvSource::open(const std::string& url, const SourceOptions& options) {
   dec->pkt_timebase = stream->time_base;
   dec->thread_count = options.threads;
   dec->thread_type = FF_THREAD_SLICE;  // frame threads would delay every frame
-  AVDictionary* dec_opts = nullptr;
-  av_dict_set(&dec_opts, "flags2", "+export_mvs", 0);
-  rc = avcodec_open2(dec, codec, &dec_opts);
-  av_dict_free(&dec_opts);
+  DictPtr dec_opts;
+  dec_opts.set("flags2", "+export_mvs");
+  rc = avcodec_open2(dec, codec, dec_opts.out());
   if (rc < 0)
     throw DecodeError(fmt::format("'{}': cannot open the {} decoder: {}", url, codec_name, codec_error_string(rc)), rc);
 

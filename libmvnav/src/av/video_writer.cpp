@@ -190,20 +190,19 @@ struct VideoWriter::Impl {
     e->max_b_frames = 0;
     e->thread_count = options.threads;
     if (oc->oformat->flags & AVFMT_GLOBALHEADER) e->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
-    AVDictionary* opts = nullptr;
+    DictPtr opts;
     if (is_mpeg_family(codec_name)) {
       e->flags |= AV_CODEC_FLAG_QSCALE;
       e->global_quality = FF_QP2LAMBDA * (options.quality == 0 ? 5 : options.quality);
       e->strict_std_compliance = FF_COMPLIANCE_EXPERIMENTAL;  // any frame rate
       // A picture for people, not for analysis: no motion search (about a third of the
       // encoding time; the static overlay parts cost nothing either way).
-      av_dict_set(&opts, "motion_est", "zero", 0);
+      opts.set("motion_est", "zero");
     } else if (codec_name == "libx264") {
-      av_dict_set(&opts, "preset", "ultrafast", 0);
-      av_dict_set(&opts, "crf", fmt::format("{}", options.quality == 0 ? 20 : options.quality).c_str(), 0);
+      opts.set("preset", "ultrafast");
+      opts.set("crf", fmt::format("{}", options.quality == 0 ? 20 : options.quality));
     }
-    rc = avcodec_open2(e, enc, &opts);
-    av_dict_free(&opts);
+    rc = avcodec_open2(e, enc, opts.out());
     if (rc < 0)
       throw DecodeError(fmt::format("cannot open the {} encoder for '{}' at {}x{}: {}", codec_name, path, width, height,
                                     codec_error_string(rc)),

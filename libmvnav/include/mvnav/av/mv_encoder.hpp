@@ -62,7 +62,8 @@ struct EncoderOptions {
 class MvEncoder {
  public:
   /// Opens encoder, decoder and (optionally) the output file.
-  /// Throws ConfigError (bad options) or DecodeError/IoError (codec or file failures).
+  /// Throws ConfigError (bad options, including settings the encoder refuses) or
+  /// DecodeError/IoError (codec or file failures).
   explicit MvEncoder(const EncoderOptions& options);
   MvEncoder(MvEncoder&&) noexcept;
   MvEncoder& operator=(MvEncoder&&) noexcept;
