@@ -49,8 +49,49 @@ set_tests_properties("tools: mvnav-odom exit codes" PROPERTIES FIXTURES_REQUIRED
 add_test(NAME "tools: mvnav-odom loads the thesis rig setup file"
          COMMAND ${ODOM} --config ${PROJECT_SOURCE_DIR}/examples/setups/thesis_rig.toml ${MEDIA}/good.mp4 -o ${MEDIA}/rig.csv)
 set_tests_properties("tools: mvnav-odom loads the thesis rig setup file" PROPERTIES FIXTURES_REQUIRED tool_media)
-file(WRITE ${MVNAV_TOOL_TMP}/misspelt.toml "height-cn = 31\n")
-odom_refuses("a misspelt setup-file key" "height-cn" --config ${MVNAV_TOOL_TMP}/misspelt.toml ${MEDIA}/good.mp4)
+# A bad setup file: exit 2 and a message naming the file, the line and what was expected
+# (never CLI11's "INI was not able to parse").
+# `regex` follows "--config 'FILE': " unless it starts with "--" itself.
+function(odom_bad_setup name content regex)
+  string(MAKE_C_IDENTIFIER "${name}" stem)
+  string(FIND "${regex}" "--" at)
+  if(NOT at EQUAL 0)
+    set(regex "--config '[^']*/${stem}\\.toml': ${regex}")
+  endif()
+  file(WRITE ${MVNAV_TOOL_TMP}/${stem}.toml "${content}")
+  add_test(NAME "tools: mvnav-odom refuses a setup file with ${name}"
+           COMMAND ${CMAKE_COMMAND} -DCLIFF=${ODOM} -DRC=2 "-DREGEX=mvnav-odom: error: ${regex}"
+                   "-DARGS=--config|${MVNAV_TOOL_TMP}/${stem}.toml|${MEDIA}/good.mp4|-o|${MVNAV_TOOL_TMP}/${stem}.csv"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_exit_message.cmake)
+  set_tests_properties("tools: mvnav-odom refuses a setup file with ${name}" PROPERTIES FIXTURES_REQUIRED tool_media
+    FAIL_REGULAR_EXPRESSION "INI was not able")
+endfunction()
+odom_bad_setup("a misspelt key" "height-cn = 31\n"
+  "--config '[^']*a_misspelt_key.toml': line 1: unknown key 'height-cn': .*did you mean 'height-cm'")
+odom_bad_setup("a line without '='" "# the rig\nheight-cm 31\n"
+  "--config '[^']*\\.toml': line 2: 'height-cm 31': expected key = value TOML")
+odom_bad_setup("a section" "[camera]\nheight-cm = 31\n" "line 1: '\\[camera\\]': sections are not used")
+odom_bad_setup("an unquoted value with a blank" "method = \"thesis\"\nheight-cm = 31 cm\n"
+  "line 2: 'height-cm = 31 cm': expected key = value TOML")
+odom_bad_setup("an unconvertible value" "height-cm = \"abc\"\n" "line 1: height-cm = \"abc\": Could not convert")
+odom_bad_setup("a value the tool refuses" "\nheight-cm = -5\n"
+  "--height-cm -5: expected a positive height in cm \\(set by --config '[^']*a_value_the_tool_refuses.toml' line 2\\)")
+odom_bad_setup("a key set twice" "height-cm = 31\n\nheight-cm = 32\n" "line 3: 'height-cm' is set again \\(first on line 1\\)")
+odom_bad_setup("an unclosed string" "method = \"thesis\n" "line 1: 'method = \"thesis': expected key = value TOML")
+odom_bad_setup("an unclosed array" "height-cm = [31,\n32\n" "line 1: 'height-cm = \\[31, 32': expected key = value TOML")
+odom_bad_setup("a flag that cannot be set there" "config = \"other.toml\"\n" "line 1: 'config' cannot be set in a setup file")
+add_test(NAME "tools: mvnav-odom refuses a missing setup file"
+         COMMAND ${CMAKE_COMMAND} -DCLIFF=${ODOM} -DRC=2
+                 "-DREGEX=mvnav-odom: error: --config '[^']*no_such.toml': cannot read the setup file"
+                 "-DARGS=--config|${MVNAV_TOOL_TMP}/no_such.toml|${MEDIA}/good.mp4"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_exit_message.cmake)
+set_tests_properties("tools: mvnav-odom refuses a missing setup file" PROPERTIES FIXTURES_REQUIRED tool_media)
+# The command line wins over the file, so the file's bad value is never read.
+add_test(NAME "tools: mvnav-odom --height-cm overrides the setup file"
+         COMMAND ${ODOM} --config ${MVNAV_TOOL_TMP}/an_unconvertible_value.toml --height-cm 31 ${MEDIA}/good.mp4
+                 -o ${MVNAV_TOOL_TMP}/override.csv)
+set_tests_properties("tools: mvnav-odom --height-cm overrides the setup file" PROPERTIES FIXTURES_REQUIRED tool_media
+  PASS_REGULAR_EXPRESSION "frames \\(mpeg4 video 160x128\\)")
 odom_refuses("a negative height" "--height-cm -5: expected a positive height" ${MEDIA}/good.mp4 --height-cm -5)
 odom_refuses("a zero view angle" "--hfov-deg 0: expected a view angle in \\(0, 180\\)" ${MEDIA}/good.mp4 --hfov-deg 0)
 odom_refuses("a 180 degree view angle" "--vfov-deg 180" ${MEDIA}/good.mp4 --vfov-deg 180)

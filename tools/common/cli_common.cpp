@@ -1,5 +1,7 @@
 #include "cli_common.hpp"
 
+#include "setup_file.hpp"
+
 #include "mvnav/error.hpp"
 
 #include <fmt/format.h>
@@ -22,20 +24,26 @@ int run_tool(CLI::App& app, int argc, char** argv, const std::function<int()>& b
     return app.exit(e);
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
+  } catch (const CLI::FileError& e) {
+    // CLI11's "FILE was not readable (missing?)": only --config files are read while parsing.
+    const CLI::Option* config = app.get_config_ptr();
+    const std::string file = config != nullptr && !config->results().empty() ? config->results().back() : "?";
+    fmt::print(stderr, "{}: error: --config '{}': cannot read the setup file (missing or unreadable)\n", name, file);
+    return kExitUsage;
   } catch (const CLI::ParseError& e) {
-    fmt::print(stderr, "{}: error: {}\nRun with --help for usage.\n", name, e.what());
+    fmt::print(stderr, "{}: error: {}\nRun with --help for usage.\n", name, with_setup_origin(app, e.what()));
     return kExitUsage;
   } catch (const mvnav::ConfigError& e) {
-    fmt::print(stderr, "{}: error: {}\n", name, e.what());
+    fmt::print(stderr, "{}: error: {}\n", name, with_setup_origin(app, e.what()));
     return kExitUsage;
   }
   try {
     return body();
   } catch (const mvnav::ConfigError& e) {
-    fmt::print(stderr, "{}: error: {}\n", name, e.what());
+    fmt::print(stderr, "{}: error: {}\n", name, with_setup_origin(app, e.what()));
     return kExitUsage;
   } catch (const CLI::ParseError& e) {
-    fmt::print(stderr, "{}: error: {}\n", name, e.what());
+    fmt::print(stderr, "{}: error: {}\n", name, with_setup_origin(app, e.what()));
     return kExitUsage;
   } catch (const OutputError& e) {
     fmt::print(stderr, "{}: error: {}\n", name, e.what());

@@ -4,6 +4,7 @@
 #include "cli_common.hpp"
 #include "field_input.hpp"
 #include "live_options.hpp"
+#include "setup_file.hpp"
 
 #include "mvnav/av/ffmpeg_log.hpp"
 #include "mvnav/av/live_source.hpp"
@@ -106,8 +107,7 @@ int main(int argc, char** argv) {
                "format, stream lost mid-run: what was recorded before is kept), 4 output, 70 internal.",
                "mvnav-capture"};
   app.set_version_flag("--version", MVNAV_VERSION_STRING);
-  app.set_config("--config", "", "setup file (TOML: key = value per flag, e.g. size = \"640x480\")");
-  app.allow_config_extras(false);
+  mvnav::tools::add_config_flag(app, "setup file (TOML: key = value per flag, e.g. size = \"640x480\")");
   Options opt;
   app.add_option("INPUT", opt.input, "camera device (/dev/video0), FFmpeg URL, or video file")->required();
   app.add_option("-o,--output", opt.output, "recorded video (container from the extension: .mp4, .mkv, .avi, .ts)")

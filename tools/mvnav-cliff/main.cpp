@@ -9,6 +9,7 @@
 #include "odometry_options.hpp"
 #include "precipice_options.hpp"
 #include "robot_link.hpp"
+#include "setup_file.hpp"
 
 #include "mvnav/av/ffmpeg_log.hpp"
 #include "mvnav/av/live_source.hpp"
@@ -184,8 +185,7 @@ int main(int argc, char** argv) {
                "input and on any error.",
                "mvnav-cliff"};
   app.set_version_flag("--version", MVNAV_VERSION_STRING);
-  app.set_config("--config", "", "setup file (TOML: key = value per flag, e.g. height-cm = 31)");
-  app.allow_config_extras(false);
+  mvnav::tools::add_config_flag(app, "setup file (TOML: key = value per flag, e.g. height-cm = 31)");
   Options opt;
   app.add_option("INPUT", opt.input, "camera device (/dev/video0), FFmpeg URL, or video file")->required();
   app.add_option("-o,--output", opt.output, "per-frame CSV file ('-' = stdout)")->capture_default_str();

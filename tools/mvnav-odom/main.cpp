@@ -5,6 +5,7 @@
 #include "odometry_options.hpp"
 #include "pictures.hpp"
 #include "reencode.hpp"
+#include "setup_file.hpp"
 #include "trajectory_writer.hpp"
 
 #include "mvnav/av/ffmpeg_log.hpp"
@@ -326,8 +327,7 @@ int main(int argc, char** argv) {
                "Per-frame CSV (or TUM) on stdout or -o; a summary on stderr.",
                "mvnav-odom"};
   app.set_version_flag("--version", MVNAV_VERSION_STRING);
-  app.set_config("--config", "", "setup file (TOML: key = value per flag, e.g. height-cm = 31)");
-  app.allow_config_extras(false);  // a misspelt key is an error, not silently ignored
+  mvnav::tools::add_config_flag(app, "setup file (TOML: key = value per flag, e.g. height-cm = 31)");
   Options opt;
   app.add_option("INPUT", opt.input, "video file, URL or motion-vector log (.csv)")->required();
   app.add_option("-o,--output", opt.output, "per-frame trajectory file ('-' = stdout)")->capture_default_str();

@@ -4,6 +4,7 @@
 #include "camera_options.hpp"
 #include "cli_common.hpp"
 #include "field_input.hpp"
+#include "setup_file.hpp"
 
 #include "mvnav/av/ffmpeg_log.hpp"
 #include "mvnav/av/image_io.hpp"
@@ -355,8 +356,7 @@ int main(int argc, char** argv) {
       "Example: mvnav-sim --segment 10,0,10 --output run.mp4 --truth run.csv",
       "mvnav-sim"};
   app.set_version_flag("--version", MVNAV_VERSION_STRING);
-  app.set_config("--config", "", "setup file (TOML: key = value per flag, e.g. height-cm = 31)");
-  app.allow_config_extras(false);
+  mvnav::tools::add_config_flag(app, "setup file (TOML: key = value per flag, e.g. height-cm = 31)");
   Options opt;
 
   const char* traj = "Trajectory";
