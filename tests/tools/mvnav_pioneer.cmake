@@ -38,6 +38,25 @@ pio_session("monitor streams SIPs" monitor)
 pio_session("info prints identity and a SIP" info:Rover:p2at8 --name Rover --subclass p2at8)
 pio_session("stop" stop)
 
+# The wait for the simulator's pty path (scripts/wait_for_pty.sh): a simulator that starts
+# late (8 s, as under sanitizers) is waited for; one that exits first, or takes longer than
+# MVNAV_TEST_PTY_TIMEOUT_S, ends the wait at once with the reason.
+set(PIO_SLOW_SIM ${CMAKE_CURRENT_SOURCE_DIR}/scripts/slow_start.sh)
+add_test(NAME "tools: mvnav-pioneer session waits for a simulator that starts late"
+         COMMAND ${CMAKE_COMMAND} -E env MVNAV_SLOW_START_SIM=${PIO_SIM} MVNAV_SLOW_START_S=8
+                 bash ${PIO_SCRIPT} ${PIO_SLOW_SIM} ${PIO} ${PIO_TMP}/slow_start stop)
+set_tests_properties("tools: mvnav-pioneer session waits for a simulator that starts late" PROPERTIES
+  TIMEOUT 60 PASS_REGULAR_EXPRESSION "(^|\n)OK\n" FAIL_REGULAR_EXPRESSION "FAIL:")
+add_test(NAME "tools: mvnav-pioneer session stops waiting when the simulator exits"
+         COMMAND bash ${PIO_SCRIPT} ${PIO_SIM} ${PIO} ${PIO_TMP}/sim_exits stop --bogus)
+set_tests_properties("tools: mvnav-pioneer session stops waiting when the simulator exits" PROPERTIES
+  TIMEOUT 10 PASS_REGULAR_EXPRESSION "FAIL: the simulator exited before printing its pty path")
+add_test(NAME "tools: mvnav-pioneer session gives up after MVNAV_TEST_PTY_TIMEOUT_S"
+         COMMAND ${CMAKE_COMMAND} -E env MVNAV_TEST_PTY_TIMEOUT_S=2 MVNAV_SLOW_START_SIM=${PIO_SIM} MVNAV_SLOW_START_S=6
+                 bash ${PIO_SCRIPT} ${PIO_SLOW_SIM} ${PIO} ${PIO_TMP}/sim_late stop)
+set_tests_properties("tools: mvnav-pioneer session gives up after MVNAV_TEST_PTY_TIMEOUT_S" PROPERTIES
+  TIMEOUT 10 PASS_REGULAR_EXPRESSION "FAIL: no pty path from the simulator within 2 s")
+
 add_test(NAME "tools: mvnav-pioneer refuses a missing port" COMMAND ${PIO} --port /dev/no-such-tty info)
 set_tests_properties("tools: mvnav-pioneer refuses a missing port" PROPERTIES
   PASS_REGULAR_EXPRESSION "mvnav-pioneer: error: serial port '/dev/no-such-tty': cannot open: No such file")

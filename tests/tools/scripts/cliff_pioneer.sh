@@ -11,6 +11,7 @@
 #    visual one, and the two agree within 6 cm after 40 cm of travel.
 # usage: cliff_pioneer.sh SIM CLIFF WORKDIR SPEED_CM_S
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/wait_for_pty.sh"
 sim=$1; cliff=$2; dir=$3; speed=$4
 mkdir -p "$dir"
 rm -f "$dir"/frames.fifo "$dir"/sim.out "$dir"/sim.err "$dir"/pose.csv "$dir"/truth.csv "$dir"/cliff.csv \
@@ -22,8 +23,7 @@ mkfifo "$dir/frames.fifo" || { echo "FAIL: mkfifo"; exit 1; }
   --truth "$dir/truth.csv" --surface carpet --edge-distance-cm 120 --edge-kind drop --edge-drop-cm 150 \
   --edge-lower-gain 0.6 --noise-sigma 1.5 --fps 10 --size 320x240 >"$dir/sim.out" 2>"$dir/sim.err" &
 simpid=$!
-for _ in $(seq 300); do [ -s "$dir/sim.out" ] && break; sleep 0.02; done
-dev=$(head -n1 "$dir/sim.out")
+dev=$(wait_for_pty_path "$dir/sim.out" "$simpid") || fail "$dev"
 [ -c "$dev" ] || fail "the simulator printed '$dev', not a character device"
 "$cliff" "$dir/frames.fifo" --input-format rawvideo --size 320x240 --fps 10 --pixel-format gray \
   --pioneer "$dev" --drive-cm-s "$speed" --stop-on-panic --wheel-log "$dir/wheel.csv" -o "$dir/cliff.csv" \

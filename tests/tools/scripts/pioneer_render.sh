@@ -12,6 +12,7 @@
 #    and "crossed the edge: no";
 #  - a reader that goes away (EPIPE) does not stop the simulator.
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/wait_for_pty.sh"
 sim=$1; tool=$2; dir=$3
 W=320; H=240; FRAME=$((W * H))
 mkdir -p "$dir"
@@ -26,8 +27,7 @@ mkfifo "$dir/frames.fifo" || { echo "FAIL: mkfifo"; exit 1; }
 simpid=$!
 cat "$dir/frames.fifo" >"$dir/frames.raw" &
 catpid=$!
-for _ in $(seq 300); do [ -s "$dir/sim.out" ] && break; sleep 0.02; done
-dev=$(head -n1 "$dir/sim.out")
+dev=$(wait_for_pty_path "$dir/sim.out" "$simpid") || fail "$dev"
 [ -c "$dev" ] || fail "the simulator printed '$dev', not a character device"
 sleep 0.6  # a few frames of the robot standing still
 "$tool" -q --port "$dev" drive --vel-mm-s 200 --seconds 2 >"$dir/tool.out" 2>"$dir/tool.err" || fail "drive failed"

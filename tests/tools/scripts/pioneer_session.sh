@@ -7,6 +7,7 @@
 #   MODE timeout                 the sim never answers (--silent): exit 3, timeout error within 5 s
 #   MODE monitor / info / stop   the subcommand succeeds and prints what it should
 set -u
+. "$(dirname "${BASH_SOURCE[0]}")/wait_for_pty.sh"
 sim=$1; tool=$2; dir=$3; mode=$4; shift 4
 mkdir -p "$dir"
 rm -f "$dir/pose.csv" "$dir/sim.out" "$dir/sim.err" "$dir/tool.out" "$dir/tool.err"
@@ -15,8 +16,7 @@ fail() { echo "FAIL: $*"; echo "--- sim stderr"; cat "$dir/sim.err"; echo "--- t
 
 "$sim" --exit-after-close --max-seconds 30 --pose-out "$dir/pose.csv" "$@" >"$dir/sim.out" 2>"$dir/sim.err" &
 simpid=$!
-for _ in $(seq 200); do [ -s "$dir/sim.out" ] && break; sleep 0.02; done
-dev=$(head -n1 "$dir/sim.out")
+dev=$(wait_for_pty_path "$dir/sim.out" "$simpid") || fail "$dev"
 [ -c "$dev" ] || fail "the simulator printed '$dev', not a character device"
 
 field() {  # field NAME -> value from the pose CSV
