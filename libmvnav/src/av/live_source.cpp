@@ -228,11 +228,10 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
       if (in_fmt == nullptr)
         throw ConfigError(fmt::format("unknown input format '{}' for {} (this FFmpeg lacks it)", demuxer, label));
     }
-    AVDictionary* dopts = nullptr;
-    if (options.width_px > 0) av_dict_set(&dopts, "video_size", fmt::format("{}x{}", options.width_px, options.height_px).c_str(), 0);
-    if (options.frame_rate_hz > 0) av_dict_set(&dopts, "framerate", rate_text(options.frame_rate_hz).c_str(), 0);
-    if (!options.pixel_format.empty()) av_dict_set(&dopts, camera ? "input_format" : "pixel_format", options.pixel_format.c_str(), 0);
-    std::unique_ptr<AVDictionary, DictDeleter> dict_owner(dopts);
+    DictPtr dopts;
+    if (options.width_px > 0) dopts.set("video_size", fmt::format("{}x{}", options.width_px, options.height_px));
+    if (options.frame_rate_hz > 0) dopts.set("framerate", rate_text(options.frame_rate_hz));
+    if (!options.pixel_format.empty()) dopts.set(camera ? "input_format" : "pixel_format", options.pixel_format);
 
     AVFormatContext* ctx = avformat_alloc_context();
     if (ctx == nullptr) throw std::bad_alloc();
@@ -264,9 +263,8 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
       ctx->format_probesize = 64 * 1024;
       ctx->max_analyze_duration = AV_TIME_BASE / 2;
     }
-    dopts = dict_owner.release();
-    int rc = avformat_open_input(&ctx, input.c_str(), in_fmt, &dopts);  // frees ctx on failure
-    dict_owner.reset(dopts);
+    set_deadline(options.open_timeout_s);
+    int rc = avformat_open_input(&ctx, input.c_str(), in_fmt, dopts.out());  // frees ctx on failure
     if (rc < 0) throw_open_error(rc);
     format.reset(ctx);
     if (!camera) {  // a camera's header says it all; probing would spin on EAGAIN
@@ -274,7 +272,7 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
       if (rc < 0) {
         if (rc == AVERROR_EXIT && interrupted()) throw Interrupted(fmt::format("opening {} was interrupted", label));
         if (rc == AVERROR_EXIT) throw IoError(fmt::format("{}: no stream information within {} s", label, options.open_timeout_s));
-        throw DecodeError(fmt::format("{}: cannot read stream information: {}", label, error_string(rc)), rc);
+        throw DecodeError(fmt::format("{}: cannot read stream information: {}", label, codec_error_string(rc)), rc);
       }
     }
     deadline_ns.store(0);
@@ -311,11 +309,13 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
     dec->pkt_timebase = st->time_base;
     dec->thread_count = options.decoder_threads;
     dec->thread_type = FF_THREAD_SLICE;
-    AVDictionary* copts = nullptr;
-    if (!reencode) av_dict_set(&copts, "flags2", "+export_mvs", 0);
-    rc = avcodec_open2(dec, codec, &copts);
-    av_dict_free(&copts);
-    if (rc < 0) throw DecodeError(fmt::format("{}: cannot open the {} decoder: {}", label, codec_name, error_string(rc)), rc);
+    DictPtr copts;
+    if (!reencode) copts.set("flags2", "+export_mvs");
+    rc = avcodec_open2(dec, codec, copts.out());
+    if (rc < 0)
+      throw DecodeError(fmt::format("{}: cannot open the {} decoder: {}", label, codec_name,
+                                    codec_error_string(rc)),
+                        rc);
     width = st->codecpar->width;
     height = st->codecpar->height;
     if (width < 16 || height < 16)
@@ -403,7 +403,7 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
         throw StreamLost(fmt::format("{}: no data for {} s after {} frames: the stream stopped", label,
                                      first ? options.open_timeout_s : stall, captured.load()));
       if (rc < 0)
-        throw StreamLost(fmt::format("{}: reading failed after {} frames: {}", label, captured.load(), error_string(rc)));
+        throw StreamLost(fmt::format("{}: cannot read frame {}: {}", label, captured.load(), codec_error_string(rc)));
       last_data = LiveClock::now();
       if (packet->stream_index != stream_index) {
         av_packet_unref(packet.get());
@@ -420,8 +420,7 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
       rc = avcodec_send_packet(dec, packet.get());
       av_packet_unref(packet.get());
       if (rc < 0 && rc != AVERROR(EAGAIN) && rc != AVERROR_INVALIDDATA)
-        throw StreamLost(fmt::format("{}: the decoder rejected a packet after {} frames: {}", label, captured.load(),
-                                     error_string(rc)));
+        throw StreamLost(fmt::format("{}: cannot decode frame {}: {}", label, captured.load(), codec_error_string(rc)));
       receive(dec);
       if (options.max_frames > 0 && captured.load() >= options.max_frames) return;
     }
@@ -448,7 +447,7 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
       const int rc = avcodec_receive_frame(dec, frame.get());
       if (rc == AVERROR(EAGAIN) || rc == AVERROR_EOF) return;
       if (rc < 0)
-        throw StreamLost(fmt::format("{}: decoding failed after {} frames: {}", label, captured.load(), error_string(rc)));
+        throw StreamLost(fmt::format("{}: cannot decode frame {}: {}", label, captured.load(), codec_error_string(rc)));
       process(frame.get());
       av_frame_unref(frame.get());
     }

@@ -126,13 +126,10 @@ MvSource MvSource::open(const std::string& url, const SourceOptions& options) {
     if (input_format == nullptr)
       throw ConfigError(fmt::format("unknown input format '{}' for '{}'", options.input_format, url));
   }
-  AVDictionary* raw_opts = nullptr;
-  for (const auto& [k, v] : options.demuxer_options) av_dict_set(&raw_opts, k.c_str(), v.c_str(), 0);
-  std::unique_ptr<AVDictionary, DictDeleter> demux_opts(raw_opts);
+  DictPtr demux_opts;
+  for (const auto& [k, v] : options.demuxer_options) demux_opts.set(k.c_str(), v);
   AVFormatContext* fmt_ctx = nullptr;
-  raw_opts = demux_opts.release();
-  int rc = avformat_open_input(&fmt_ctx, url.c_str(), input_format, &raw_opts);
-  demux_opts.reset(raw_opts);
+  int rc = avformat_open_input(&fmt_ctx, url.c_str(), input_format, demux_opts.out());
   if (rc < 0) {
     if (rc == AVERROR_INVALIDDATA)
       throw FormatError(fmt::format("'{}' is not a video FFmpeg can read ({})", url, error_string(rc)));
@@ -140,7 +137,8 @@ MvSource MvSource::open(const std::string& url, const SourceOptions& options) {
   }
   impl->format.reset(fmt_ctx);
   rc = avformat_find_stream_info(fmt_ctx, nullptr);
-  if (rc < 0) throw DecodeError(fmt::format("'{}': cannot read stream information: {}", url, error_string(rc)), rc);
+  if (rc < 0)
+    throw DecodeError(fmt::format("'{}': cannot read stream information: {}", url, codec_error_string(rc)), rc);
 
   for (unsigned i = 0; i < fmt_ctx->nb_streams; ++i) {
     const AVStream* s = fmt_ctx->streams[i];
@@ -171,11 +169,11 @@ MvSource MvSource::open(const std::string& url, const SourceOptions& options) {
   dec->pkt_timebase = stream->time_base;
   dec->thread_count = options.threads;
   dec->thread_type = FF_THREAD_SLICE;  // frame threads would delay every frame
-  AVDictionary* dec_opts = nullptr;
-  av_dict_set(&dec_opts, "flags2", "+export_mvs", 0);
-  rc = avcodec_open2(dec, codec, &dec_opts);
-  av_dict_free(&dec_opts);
-  if (rc < 0) throw DecodeError(fmt::format("'{}': cannot open the {} decoder: {}", url, codec_name, error_string(rc)), rc);
+  DictPtr dec_opts;
+  dec_opts.set("flags2", "+export_mvs");
+  rc = avcodec_open2(dec, codec, dec_opts.out());
+  if (rc < 0)
+    throw DecodeError(fmt::format("'{}': cannot open the {} decoder: {}", url, codec_name, codec_error_string(rc)), rc);
 
   impl->time_base = stream->time_base;
   if (stream->start_time != AV_NOPTS_VALUE) {
@@ -210,7 +208,9 @@ bool MvSource::next(MotionField& out, GrayImage* luma) {
       return false;
     }
     if (rc != AVERROR(EAGAIN))
-      throw DecodeError(fmt::format("'{}': decoding frame {} failed: {}", s.url, s.frames_done, error_string(rc)), rc);
+      throw DecodeError(fmt::format("'{}': cannot decode frame {}: {}", s.url, s.frames_done,
+                                    codec_error_string(rc)),
+                        rc);
     if (s.flushing)  // EAGAIN while draining cannot happen; guard against a hang
       throw DecodeError(fmt::format("'{}': decoder stalled while flushing", s.url));
     rc = av_read_frame(s.format.get(), s.packet.get());
@@ -220,7 +220,8 @@ bool MvSource::next(MotionField& out, GrayImage* luma) {
       continue;
     }
     if (rc < 0)
-      throw DecodeError(fmt::format("'{}': reading after frame {} failed: {}", s.url, s.frames_done, error_string(rc)),
+      throw DecodeError(fmt::format("'{}': cannot read frame {}: {}", s.url, s.frames_done,
+                                    codec_error_string(rc)),
                         rc);
     if (s.packet->stream_index != s.stream_index) {
       av_packet_unref(s.packet.get());
@@ -235,8 +236,8 @@ bool MvSource::next(MotionField& out, GrayImage* luma) {
       continue;
     }
     if (rc < 0 && rc != AVERROR(EAGAIN))
-      throw DecodeError(fmt::format("'{}': decoder rejected a packet after frame {}: {}", s.url, s.frames_done,
-                                    error_string(rc)),
+      throw DecodeError(fmt::format("'{}': cannot decode frame {}: {}", s.url, s.frames_done,
+                                    codec_error_string(rc)),
                         rc);
   }
 }

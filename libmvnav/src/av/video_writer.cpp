@@ -52,7 +52,8 @@ void write_png_rgb(const std::string& path, const RgbView& image) {
   ctx->pix_fmt = AV_PIX_FMT_RGB24;
   ctx->time_base = {1, 1};
   int rc = avcodec_open2(ctx.get(), codec, nullptr);
-  if (rc < 0) throw DecodeError(fmt::format("cannot open the PNG encoder for '{}': {}", path, error_string(rc)), rc);
+  if (rc < 0)
+    throw DecodeError(fmt::format("cannot open the PNG encoder for '{}': {}", path, codec_error_string(rc)), rc);
   FramePtr frame = make_frame();
   frame->width = image.width_px;
   frame->height = image.height_px;
@@ -66,7 +67,7 @@ void write_png_rgb(const std::string& path, const RgbView& image) {
   PacketPtr pkt = make_packet();
   rc = avcodec_send_frame(ctx.get(), frame.get());
   if (rc >= 0) rc = avcodec_receive_packet(ctx.get(), pkt.get());
-  if (rc < 0) throw DecodeError(fmt::format("PNG encoding of '{}' failed: {}", path, error_string(rc)), rc);
+  if (rc < 0) throw DecodeError(fmt::format("PNG encoding of '{}' failed: {}", path, codec_error_string(rc)), rc);
   mvnav::io::write_whole_file(path, pkt->data, static_cast<std::size_t>(pkt->size));
 }
 
@@ -175,23 +176,22 @@ struct VideoWriter::Impl {
     e->max_b_frames = 0;
     e->thread_count = options.threads;
     if (oc->oformat->flags & AVFMT_GLOBALHEADER) e->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
-    AVDictionary* opts = nullptr;
+    DictPtr opts;
     if (is_mpeg_family(codec_name)) {
       e->flags |= AV_CODEC_FLAG_QSCALE;
       e->global_quality = FF_QP2LAMBDA * (options.quality == 0 ? 5 : options.quality);
       e->strict_std_compliance = FF_COMPLIANCE_EXPERIMENTAL;  // any frame rate
       // A picture for people, not for analysis: no motion search (about a third of the
       // encoding time; the static overlay parts cost nothing either way).
-      av_dict_set(&opts, "motion_est", "zero", 0);
+      opts.set("motion_est", "zero");
     } else if (codec_name == "libx264") {
-      av_dict_set(&opts, "preset", "ultrafast", 0);
-      av_dict_set(&opts, "crf", fmt::format("{}", options.quality == 0 ? 20 : options.quality).c_str(), 0);
+      opts.set("preset", "ultrafast");
+      opts.set("crf", fmt::format("{}", options.quality == 0 ? 20 : options.quality));
     }
-    rc = avcodec_open2(e, enc, &opts);
-    av_dict_free(&opts);
+    rc = avcodec_open2(e, enc, opts.out());
     if (rc < 0)
       throw DecodeError(fmt::format("cannot open the {} encoder for '{}' at {}x{}: {}", codec_name, path, width, height,
-                                    error_string(rc)),
+                                    codec_error_string(rc)),
                         rc);
     stream = avformat_new_stream(oc, nullptr);
     if (stream == nullptr) throw std::bad_alloc();
@@ -218,7 +218,7 @@ struct VideoWriter::Impl {
     while (true) {
       const int rc = avcodec_receive_packet(encoder.get(), packet.get());
       if (rc == AVERROR(EAGAIN) || rc == AVERROR_EOF) return;
-      if (rc < 0) throw DecodeError(fmt::format("encoding '{}' failed: {}", path, error_string(rc)), rc);
+      if (rc < 0) throw DecodeError(fmt::format("encoding '{}' failed: {}", path, codec_error_string(rc)), rc);
       av_packet_rescale_ts(packet.get(), encoder->time_base, stream->time_base);
       packet->stream_index = stream->index;
       const int wrc = av_interleaved_write_frame(muxer.get(), packet.get());
@@ -241,7 +241,7 @@ struct VideoWriter::Impl {
     if (is_mpeg_family(options.codec)) frame->quality = encoder->global_quality;
     rc = avcodec_send_frame(encoder.get(), frame.get());
     if (rc < 0)
-      throw DecodeError(fmt::format("encoding frame {} of '{}' failed: {}", encoded, path, error_string(rc)), rc);
+      throw DecodeError(fmt::format("encoding frame {} of '{}' failed: {}", encoded, path, codec_error_string(rc)), rc);
     drain();
     ++encoded;
   }
@@ -325,7 +325,8 @@ struct VideoWriter::Impl {
     finished = true;
     join_worker();
     const int rc = avcodec_send_frame(encoder.get(), nullptr);
-    if (rc < 0 && rc != AVERROR_EOF) throw DecodeError(fmt::format("flushing '{}' failed: {}", path, error_string(rc)), rc);
+    if (rc < 0 && rc != AVERROR_EOF)
+      throw DecodeError(fmt::format("flushing '{}' failed: {}", path, codec_error_string(rc)), rc);
     drain();
     const int trc = av_write_trailer(muxer.get());
     if (trc < 0) throw IoError(fmt::format("finishing '{}' failed: {}", path, error_string(trc)));
