@@ -36,7 +36,7 @@ target_include_directories(mvnav_test_core PRIVATE ${PROJECT_SOURCE_DIR}/libmvna
 mvnav_add_test_dir(viz LIBS mvnav::viz)
 mvnav_add_test_dir(io LIBS mvnav::io)
 if(TARGET mvnav_sim)
-  mvnav_add_test_dir(sim LIBS mvnav::sim mvnav::av)
+  mvnav_add_test_dir(sim LIBS mvnav::sim mvnav::av mvnav_test_media)
 endif()
 if(TARGET mvnav_pioneer)
   mvnav_add_test_dir(pioneer LIBS mvnav::pioneer)
@@ -45,7 +45,7 @@ if(MVNAV_WITH_FFMPEG)
   # Test-only media writer (any FFmpeg encoder, for inputs the library must refuse).
   add_library(mvnav_test_media STATIC support/test_media.cpp)
   target_include_directories(mvnav_test_media PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
-  target_link_libraries(mvnav_test_media PRIVATE PkgConfig::FFMPEG)
+  target_link_libraries(mvnav_test_media PUBLIC mvnav::core PRIVATE PkgConfig::FFMPEG)
   mvnav_add_test_dir(av LIBS mvnav::av mvnav_test_media)
 endif()
 # The closed loop in simulation (support/closed_loop.hpp): SimRobot + driver + renderer +

@@ -45,7 +45,8 @@ for c in "${cases[@]}"; do
       t0=$(date +%s%N)
       ffmpeg -v error -threads 1 -flags2 +export_mvs -i "$vid" -f null - 
       t1=$(date +%s%N)
-      summary=$("$odom" "$vid" -o /dev/null "${extra[@]}" 2>&1 >/dev/null | sed -n 1p)
+      # A regular file, not /dev/null: an old build (ODOM=) would rename over a device as root.
+      summary=$("$odom" "$vid" -o "$out/odom_rows.tmp" "${extra[@]}" 2>&1 >/dev/null | sed -n 1p)
       t2=$(date +%s%N)
       read -r dist ang ex ey < <(sed -E 's/.*distance ([-0-9.]+) cm, angle ([-0-9.]+) deg, end pose x ([-0-9.]+) cm y ([-0-9.]+) cm.*/\1 \2 \3 \4/' <<<"$summary")
       case $kind in

@@ -27,6 +27,26 @@ void check(int rc, const char* what) {
 }  // namespace
 
 void write_test_video(const std::string& path, const std::string& encoder, int w, int h, int frames) {
+  // A noise pattern moving 2 px per frame.
+  std::mt19937 rng(7);
+  std::vector<std::uint8_t> noise(static_cast<std::size_t>(w + 64) * static_cast<std::size_t>(h));
+  for (auto& p : noise) p = static_cast<std::uint8_t>(rng() & 0xff);
+  std::vector<GrayImage> pictures;
+  for (int i = 0; i < frames; ++i) {
+    GrayImage g(w, h);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) g.at(x, y) = noise[static_cast<std::size_t>(y * (w + 64) + x + (2 * i) % 64)];
+    pictures.push_back(std::move(g));
+  }
+  std::vector<std::pair<std::string, std::string>> opts{{"g", "10"}};
+  if (encoder == "libx265") opts.emplace_back("x265-params", "log-level=none");
+  write_gray_video(path, encoder, pictures, 10, opts);
+}
+
+void write_gray_video(const std::string& path, const std::string& encoder, const std::vector<GrayImage>& frames,
+                      int fps, const std::vector<std::pair<std::string, std::string>>& options) {
+  if (frames.empty()) throw std::runtime_error("write_gray_video: no frames");
+  const int w = frames.front().width_px, h = frames.front().height_px;
   const AVCodec* codec = avcodec_find_encoder_by_name(encoder.c_str());
   if (codec == nullptr) throw std::runtime_error("no encoder " + encoder);
   AVFormatContext* oc = nullptr;
@@ -34,15 +54,15 @@ void write_test_video(const std::string& path, const std::string& encoder, int w
   AVCodecContext* c = avcodec_alloc_context3(codec);
   c->width = w;
   c->height = h;
-  c->time_base = {1, 10};
-  c->framerate = {10, 1};
+  c->time_base = {1, fps};
+  c->framerate = {fps, 1};
   c->pix_fmt = codec->id == AV_CODEC_ID_MJPEG ? AV_PIX_FMT_YUVJ420P : AV_PIX_FMT_YUV420P;
-  c->gop_size = 10;
   if (oc->oformat->flags & AVFMT_GLOBALHEADER) c->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
   AVDictionary* opts = nullptr;
-  if (encoder == "libx265") av_dict_set(&opts, "x265-params", "log-level=none", 0);
-  check(avcodec_open2(c, codec, &opts), "open encoder");
+  for (const auto& [k, v] : options) av_dict_set(&opts, k.c_str(), v.c_str(), 0);
+  const int orc = avcodec_open2(c, codec, &opts);
   av_dict_free(&opts);
+  check(orc, "open encoder");
   AVStream* st = avformat_new_stream(oc, nullptr);
   check(avcodec_parameters_from_context(st->codecpar, c), "params");
   st->time_base = c->time_base;
@@ -53,26 +73,23 @@ void write_test_video(const std::string& path, const std::string& encoder, int w
   f->width = w;
   f->height = h;
   check(av_frame_get_buffer(f, 0), "frame buffer");
-  std::mt19937 rng(7);
-  std::vector<std::uint8_t> noise(static_cast<std::size_t>(w + 64) * static_cast<std::size_t>(h));
-  for (auto& p : noise) p = static_cast<std::uint8_t>(rng() & 0xff);
   AVPacket* pkt = av_packet_alloc();
   auto drain = [&] {
     while (avcodec_receive_packet(c, pkt) == 0) {
+      if (pkt->duration == 0) pkt->duration = 1;  // one frame: mp4 would drop a last packet without one
       av_packet_rescale_ts(pkt, c->time_base, st->time_base);
       pkt->stream_index = st->index;
       check(av_interleaved_write_frame(oc, pkt), "write");
     }
   };
-  for (int i = 0; i < frames; ++i) {
+  for (std::size_t i = 0; i < frames.size(); ++i) {
     check(av_frame_make_writable(f), "writable");
     for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x)
-        f->data[0][y * f->linesize[0] + x] = noise[static_cast<std::size_t>(y * (w + 64) + x + (2 * i) % 64)];
+      for (int x = 0; x < w; ++x) f->data[0][y * f->linesize[0] + x] = frames[i].at(x, y);
     for (int p = 1; p < 3; ++p)
       for (int y = 0; y < h / 2; ++y)
         for (int x = 0; x < w / 2; ++x) f->data[p][y * f->linesize[p] + x] = 128;
-    f->pts = i;
+    f->pts = static_cast<std::int64_t>(i);
     check(avcodec_send_frame(c, f), "send frame");
     drain();
   }

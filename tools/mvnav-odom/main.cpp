@@ -170,8 +170,10 @@ int run(const Options& opt) {
   // unknown).
   // `raw`: the field as decoded when `field` is its normalised copy (vector_refine.hpp); the
   // log and the search-range checks read the vectors as the encoder wrote them.
+  // `span`: the frames `field`'s vectors span (a log's B-frame pattern); planar steps are
+  // divided along their arc (step_fraction), exactly for a constant (v, w).
   auto analyse = [&](const mvnav::MotionField& field, const mvnav::GrayImage& picture,
-                     const mvnav::MotionField* raw_field = nullptr) -> mvnav::PlanarStep {
+                     const mvnav::MotionField* raw_field = nullptr, int span = 1) -> mvnav::PlanarStep {
     const mvnav::MotionField& raw = raw_field != nullptr ? *raw_field : field;
     ++frames;
     check_size(field);
@@ -179,7 +181,8 @@ int run(const Options& opt) {
     const bool intra = field.type() == mvnav::PictureType::kI;
     mvnav::PlanarStep fit;  // model_motion_px NaN: unknown
     if (planar) {
-      const mvnav::PlanarStep& st = po->apply(pending_step ? *pending_step : po->measure(field));
+      const mvnav::PlanarStep& st =
+          po->apply(pending_step ? *pending_step : mvnav::step_fraction(po->measure(field), span));
       pending_step.reset();
       writer.write(raw, {mvnav::to_string(st.dominant), st.inliers, st.forward_m, st.yaw_rad, po->distance_m(),
                            po->turn_rad(), po->pose()});
@@ -243,12 +246,17 @@ int run(const Options& opt) {
     const bool centroids = planar && planar_params.use_texture_centroids;
     const double top_fraction = planar ? planar_params.eval_top_fraction : params.eval_top_fraction;
     while (input.next(raw, input.is_video() ? &luma : nullptr)) {
-      const bool picture = input.is_video() && luma.width_px == raw.width_px() && luma.height_px == raw.height_px();
+      // --refine-iterations 0: the vectors alone, exactly as a log of them is analysed.
+      const bool picture = input.is_video() && opt.refine_iterations > 0 && luma.width_px == raw.width_px() &&
+                           luma.height_px == raw.height_px();
       const int top_px = static_cast<int>(top_fraction * raw.height_px());
       // Every vector as one displayed frame of motion, refined on the pictures (vector_refine.hpp).
-      (void)normaliser.process(raw, picture ? &luma : nullptr, field, top_px);
+      const mvnav::RefineStats& rs = normaliser.process(raw, picture ? &luma : nullptr, field, top_px);
       if (centroids && picture) mvnav::compute_texture_centroids(luma.view(), field, top_px);
-      (void)analyse(field, luma, &raw);
+      if (!picture && planar)  // no pictures: the fit of the whole span, then one frame's share of it
+        (void)analyse(raw, luma, &raw, std::max(1, rs.typical_distance()));
+      else
+        (void)analyse(field, luma, &raw);
       const auto p = input.progress();
       progress.update(p.frames_done, p.frames_total ? *p.frames_total : -1);
     }
@@ -369,8 +377,8 @@ int main(int argc, char** argv) {
                  "also write every frame's motion vectors to this CSV log ('-' = stdout); format: mv_log.hpp "
                  "(version 2, with texture centroids, for --method planar)");
   app.add_option("--refine-iterations", opt.refine_iterations,
-                 "Lucas-Kanade steps refining each decoded vector on the pictures (0 = the vectors as decoded, "
-                 "normalised to one frame)")
+                 "Lucas-Kanade steps measuring each block's motion on the decoded pictures (0 = the vectors "
+                 "alone, normalised to one frame from the picture types, as for a motion-vector log)")
       ->check(CLI::Range(0, 10))
       ->capture_default_str();
   app.add_option("--threads", opt.threads, "decoder slice threads (1 = single-threaded)")

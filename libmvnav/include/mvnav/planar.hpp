@@ -238,6 +238,12 @@ class PlanarOdometry {
 
 /// Robust planar step of one frame (see the file comment). Pure. Throws ConfigError for
 /// invalid params or a field whose frame size differs from the LUT's.
+/// One frame's share of a step that spans `frames` frames of constant (v, w): the k-th root
+/// of the step on SE(2) (its twist divided by k), so an arc stays on its circle; covariance
+/// divided by k^2. For fields whose vectors reference a picture several frames back when no
+/// picture is at hand to measure one frame (a motion-vector log with B-frames). frames >= 1.
+[[nodiscard]] PlanarStep step_fraction(const PlanarStep& step, int frames);
+
 [[nodiscard]] PlanarStep estimate_planar(const MotionField& field, const LookupTable& lut,
                                          const PlanarParams& params = {});
 

@@ -53,8 +53,9 @@ struct RefineParams {
   /// difference, grey levels per px; otherwise the other recent pictures are tried.
   double match_sad_per_px = 6.0;
   /// Where neither seed leads Lucas-Kanade to a match, a SAD search this far around the
-  /// better one (2 px steps), px; 0 = none.
-  int rescue_radius_px = 8;
+  /// better one (2 px steps, then 1 px), px; 0 = none. Only blocks whose seeds both fail pay
+  /// for it: in the bench, the frames where a motion starts at once.
+  int rescue_radius_px = 16;
   /// Another picture must match this much better (SAD ratio) than the best so far to be
   /// chosen: ties (a still robot, flat blocks) keep the guess.
   double switch_ratio = 0.8;

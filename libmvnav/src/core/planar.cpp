@@ -606,4 +606,33 @@ const PlanarStep& PlanarOdometry::apply(PlanarStep s) {
   return last_;
 }
 
+PlanarStep step_fraction(const PlanarStep& step, int frames) {
+  if (frames < 1) throw ConfigError(fmt::format("step_fraction: {} frames: expected >= 1", frames));
+  if (frames == 1) return step;
+  // V(theta) maps a twist's translation rho to the step's translation: t = V rho.
+  const auto v_of = [](double th, double& a, double& b) {
+    if (std::abs(th) < 1e-9) {
+      a = 1.0 - th * th / 6.0, b = th / 2.0;
+    } else {
+      a = std::sin(th) / th, b = (1.0 - std::cos(th)) / th;
+    }
+  };
+  double a = 0, b = 0;
+  v_of(step.yaw_rad, a, b);
+  const double det = a * a + b * b;  // V = [[a, -b], [b, a]]
+  const double rx = (a * step.forward_m + b * step.lateral_m) / det;
+  const double ry = (-b * step.forward_m + a * step.lateral_m) / det;
+  const double k = frames;
+  const double th = step.yaw_rad / k;
+  v_of(th, a, b);
+  PlanarStep out = step;
+  out.yaw_rad = th;
+  out.forward_m = (a * rx - b * ry) / k;
+  out.lateral_m = (b * rx + a * ry) / k;
+  out.covariance = step.covariance / (k * k);
+  out.median_motion_px = step.median_motion_px / k;
+  out.model_motion_px = step.model_motion_px / k;
+  return out;
+}
+
 }  // namespace mvnav

@@ -381,6 +381,11 @@ RefineStats refine_field(const MotionField& raw, const ImageView& current, std::
           for (int ox = -R; ox <= R; ox += 2)
             if (const std::uint32_t sd = block_sad(current, *prev, r, cx + ox, cy + oy); sd < best)
               best = sd, bx = cx + ox, by = cy + oy;
+        const int gx = bx, gy = by;  // then the whole pixels around the best of the 2 px grid
+        for (int oy = -1; oy <= 1; ++oy)
+          for (int ox = -1; ox <= 1; ++ox)
+            if (const std::uint32_t sd = block_sad(current, *prev, r, gx + ox, gy + oy); sd < best)
+              best = sd, bx = gx + ox, by = gy + oy;
         dx = bx, dy = by;
         rescued = ok = lk.refine(current, *prev, r, params, dx, dy);
       }

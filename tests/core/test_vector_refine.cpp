@@ -1,0 +1,207 @@
+#include "catch.hpp"
+#include "synthetic_field.hpp"
+
+#include "mvnav/camera.hpp"
+#include "mvnav/error.hpp"
+#include "mvnav/geometry.hpp"
+#include "mvnav/planar.hpp"
+#include "mvnav/pose2.hpp"
+#include "mvnav/vector_refine.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+using mvnav::MotionField;
+using mvnav::PictureType;
+
+namespace {
+
+/// One frame of a constant (v, w) arc: the chord (the planar fit's nonholonomic prior).
+mvnav::Pose2 arc_step(double dx, double dpsi) { return {dx, dx * std::tan(dpsi / 2), dpsi}; }
+
+/// The exact field of frame `index` whose past vectors span `span` frames of a constant
+/// per-frame motion (dx, dpsi), with `future` extra future vectors of nonsense motion.
+MotionField pattern_field(const mvnav::CameraModel& cam, std::int64_t index, PictureType type, int span, double dx,
+                          double dpsi, int future = 0) {
+  mvnav::Pose2 t{};
+  for (int k = 0; k < span; ++k) t = mvnav::compose(t, arc_step(dx, dpsi));
+  MotionField f = span > 0 ? mvnav::testing::exact_field(cam, t.x_m, t.y_m, t.yaw_rad, 4096, type)
+                           : MotionField(cam.setup().width_px, cam.setup().height_px);
+  f.set_frame_index(index);
+  f.set_type(type);
+  for (int i = 0; i < future; ++i) {
+    mvnav::BlockVector v;
+    v.source = 1;
+    v.dst_x = static_cast<std::int16_t>(8 + 16 * i);
+    v.dst_y = 200;
+    v.motion_x = 4000 * 7;
+    v.motion_scale = 4;
+    f.add(v);
+  }
+  return f;
+}
+
+mvnav::Pose2 truth_after(int frames, double dx, double dpsi) {
+  mvnav::Pose2 t{};
+  for (int k = 0; k < frames; ++k) t = mvnav::compose(t, arc_step(dx, dpsi));
+  return t;
+}
+
+struct Pattern {
+  std::string name;
+  std::string types;  // display order, e.g. "IBBPBBP"
+};
+
+}  // namespace
+
+TEST_CASE("vector_refine: the tracker's distances follow the anchors in display order", "[core][refine]") {
+  const mvnav::CameraModel cam(mvnav::CameraSetup{});
+  mvnav::ReferenceTracker tr;
+  const std::string types = "IBBPBBPPBP";
+  const std::vector<int> expected = {1, 1, 2, 3, 1, 2, 3, 1, 1, 2};
+  for (std::size_t i = 0; i < types.size(); ++i) {
+    const PictureType t = mvnav::picture_type_from_char(types[i]);
+    MotionField f(cam.setup().width_px, cam.setup().height_px);
+    f.reset(static_cast<std::int64_t>(i), 0.1 * static_cast<double>(i), t, f.width_px(), f.height_px());
+    CAPTURE(i, types[i]);
+    CHECK(tr.past_distance(f) == expected[i]);
+    tr.observe(f);
+  }
+}
+
+TEST_CASE("vector_refine: IBBP, IBP and P-only fields of one motion give the same motion", "[core][refine]") {
+  const mvnav::CameraSetup s{};
+  const mvnav::CameraModel cam(s);
+  const mvnav::LookupTable lut(s);
+  // A straight run and an arc, 1.5 cm and 0.8 deg per frame.
+  for (const auto& [dx, dpsi] : {std::pair{0.015, 0.0}, std::pair{0.015, 0.014}}) {
+    for (const Pattern& pat : {Pattern{"P only", "IPPPPPPPPPPPP"}, Pattern{"IBP", "IBPBPBPBPBPBP"},
+                               Pattern{"IBBP", "IBBPBBPBBPBBP"}}) {
+      CAPTURE(pat.name, dx, dpsi);
+      mvnav::ReferenceTracker tr;
+      mvnav::PlanarOdometry odo(s);
+      for (std::size_t i = 0; i < pat.types.size(); ++i) {
+        const PictureType t = mvnav::picture_type_from_char(pat.types[i]);
+        // What the encoder wrote: past vectors over the frames back to the last anchor.
+        const int span = t == PictureType::kI ? 0 : tr.past_distance([&] {
+          MotionField probe(s.width_px, s.height_px);
+          probe.reset(static_cast<std::int64_t>(i), 0.0, t, s.width_px, s.height_px);
+          return probe;
+        }());
+        const MotionField raw = pattern_field(cam, static_cast<std::int64_t>(i), t, span, dx, dpsi,
+                                              t == PictureType::kB ? 6 : 0);
+        const int k = tr.past_distance(raw);
+        MotionField norm;
+        const auto st = mvnav::normalise_field(raw, k, norm);
+        tr.observe(raw);
+        CHECK(st.future_dropped == (t == PictureType::kB ? 6 : 0));
+        CHECK(norm.size() == raw.size() - static_cast<std::size_t>(st.future_dropped));
+        // Without pictures: the planar fit of the k-frame step, then one frame's share of it.
+        (void)odo.apply(mvnav::step_fraction(odo.measure(raw), k));
+      }
+      // 12 frames of motion after the I-frame, exactly (the fields are exact, 1/4096 px).
+      CHECK(odo.distance_m() == Approx(12 * std::hypot(dx, dx * std::tan(dpsi / 2))).margin(1e-5));
+      CHECK(odo.turn_rad() == Approx(12 * dpsi).margin(1e-5));
+      CHECK(odo.pose().x_m == Approx(truth_after(12, dx, dpsi).x_m).margin(1e-5));
+      CHECK(odo.pose().y_m == Approx(truth_after(12, dx, dpsi).y_m).margin(1e-5));
+    }
+  }
+}
+
+TEST_CASE("planar: step_fraction is the k-th root of a step on SE(2)", "[core][refine]") {
+  mvnav::PlanarStep s;
+  s.status = mvnav::PlanarStatus::kOk;
+  const mvnav::Pose2 one{0.02, 0.001, 0.05};
+  mvnav::Pose2 three{};
+  for (int k = 0; k < 3; ++k) three = mvnav::compose(three, one);
+  s.forward_m = three.x_m, s.lateral_m = three.y_m, s.yaw_rad = three.yaw_rad;
+  s.covariance = Eigen::Matrix3d::Identity() * 9e-6;
+  const auto f = mvnav::step_fraction(s, 3);
+  CHECK(f.forward_m == Approx(one.x_m).margin(1e-12));
+  CHECK(f.lateral_m == Approx(one.y_m).margin(1e-12));
+  CHECK(f.yaw_rad == Approx(one.yaw_rad).margin(1e-12));
+  CHECK(f.covariance(0, 0) == Approx(1e-6));
+  CHECK(mvnav::step_fraction(s, 1).forward_m == s.forward_m);
+  CHECK_THROWS_AS(mvnav::step_fraction(s, 0), mvnav::ConfigError);
+}
+
+TEST_CASE("vector_refine: normalising divides the motion exactly and keeps the metadata", "[core][refine]") {
+  const mvnav::CameraModel cam(mvnav::CameraSetup{});
+  MotionField raw = mvnav::testing::exact_field(cam, 0.03, 0.0, 0.0, 4, PictureType::kP);
+  raw.set_frame_index(7);
+  MotionField out;
+  const auto st = mvnav::normalise_field(raw, 3, out);
+  REQUIRE(out.size() == raw.size());
+  CHECK(st.by_distance[3] == static_cast<int>(raw.size()));
+  CHECK(out.frame_index() == 7);
+  for (std::size_t i = 0; i < raw.size(); ++i) {
+    CHECK(out.vectors()[i].motion_px().x() == Approx(raw.vectors()[i].motion_px().x() / 3).margin(1e-12));
+    CHECK(out.vectors()[i].motion_px().y() == Approx(raw.vectors()[i].motion_px().y() / 3).margin(1e-12));
+  }
+  CHECK_THROWS_AS(mvnav::normalise_field(raw, 0, out), mvnav::ConfigError);
+  mvnav::RefineParams bad;
+  bad.max_residual_share = 0.0;
+  CHECK_THROWS_WITH(bad.validate(), Catch::Contains("max_residual_share"));
+}
+
+TEST_CASE("vector_refine: on pictures, a vector to the frame three back and a zero direct-mode vector are both "
+          "measured as one frame of motion", "[core][refine]") {
+  // A random texture moving 3 px right per frame: frame k is the texture shifted by 3k.
+  const int W = 160, H = 128;
+  std::vector<mvnav::GrayImage> pics;
+  std::uint32_t seed = 12345;
+  std::vector<float> tex(static_cast<std::size_t>((W + 64) * H));
+  for (auto& t : tex) {
+    seed = seed * 1664525u + 1013904223u;
+    t = static_cast<float>(seed >> 24);
+  }
+  // A smooth texture (box-filtered noise) so Lucas-Kanade's linearisation holds over ~1 px.
+  auto texel = [&](int x, int y) {
+    float s = 0;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx)
+        s += tex[static_cast<std::size_t>(std::clamp(y + dy, 0, H - 1) * (W + 64) + std::clamp(x + dx, 0, W + 63))];
+    return static_cast<std::uint8_t>(s / 9);
+  };
+  for (int k = 0; k < 4; ++k) {
+    mvnav::GrayImage g(W, H);
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x) g.at(x, y) = texel(x + 40 - 3 * k, y);
+    pics.push_back(std::move(g));
+  }
+  MotionField raw(W, H);
+  raw.reset(3, 0.3, PictureType::kP, W, H);
+  mvnav::BlockVector v3;  // references frame 0: content 9 px to the left there
+  v3.dst_x = 72, v3.dst_y = 72, v3.motion_x = -9 * 4, v3.motion_scale = 4;
+  mvnav::BlockVector zero;  // a B-frame direct-mode vector that is not the block's motion
+  zero.dst_x = 104, zero.dst_y = 72;
+  raw.add(v3);
+  raw.add(zero);
+  const std::vector<mvnav::PastPicture> past = {{2, pics[2].view()}, {1, pics[1].view()}, {0, pics[0].view()}};
+  // The previous frame's flow: 3 px per frame everywhere (what the zero vector's block gets).
+  MotionField prev_flow(W, H);
+  prev_flow.reset(2, 0.2, PictureType::kP, W, H);
+  for (int x = 8; x < W; x += 16)
+    for (int y = 8; y < H; y += 16) {
+      mvnav::BlockVector p;
+      p.dst_x = static_cast<std::int16_t>(x), p.dst_y = static_cast<std::int16_t>(y), p.motion_x = -3 * 4,
+      p.motion_scale = 4;
+      prev_flow.add(p);
+    }
+  MotionField out;
+  const auto st = mvnav::refine_field(raw, pics[3].view(), past, 1, {}, out, 0, &prev_flow);
+  CHECK(st.by_distance[3] == 1);  // the vector's own reference, found by its match
+  bool saw_v3 = false, saw_zero = false;
+  for (const auto& o : out.vectors()) {
+    if (o.dst_x == 72 && o.dst_y == 72) saw_v3 = true;
+    if (o.dst_x == 104 && o.dst_y == 72) saw_zero = true;
+    if ((o.dst_x == 72 || o.dst_x == 104) && o.dst_y == 72) {
+      CHECK(o.motion_px().x() == Approx(-3.0).margin(0.05));
+      CHECK(o.motion_px().y() == Approx(0.0).margin(0.05));
+    }
+  }
+  CHECK(saw_v3);
+  CHECK(saw_zero);
+}
