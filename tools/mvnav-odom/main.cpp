@@ -244,6 +244,7 @@ int run(const Options& opt) {
     // The planar fit reads each vector at its block's texture centroid (texture_centroid.hpp),
     // from the decoded picture the vectors belong to.
     const bool centroids = planar && planar_params.use_texture_centroids;
+    bool camera_set = false;
     const double top_fraction = planar ? planar_params.eval_top_fraction : params.eval_top_fraction;
     while (input.next(raw, input.is_video() ? &luma : nullptr)) {
       // --refine-iterations 0: the vectors alone, exactly as a log of them is analysed.
@@ -251,7 +252,18 @@ int run(const Options& opt) {
                            luma.height_px == raw.height_px();
       const int top_px = static_cast<int>(top_fraction * raw.height_px());
       // Every vector as one displayed frame of motion, refined on the pictures (vector_refine.hpp).
-      const mvnav::RefineStats& rs = normaliser.process(raw, picture ? &luma : nullptr, field, top_px);
+      // The second seed of each block: the flow the last planar step predicts (dense).
+      std::optional<mvnav::Pose2> last;
+      if (po && po->last_step().status == mvnav::PlanarStatus::kOk) {
+        const mvnav::PlanarStep& ls = po->last_step();
+        last = mvnav::Pose2{ls.forward_m, ls.lateral_m, ls.yaw_rad};
+      }
+      if (!camera_set && picture) {
+        normaliser.set_camera(opt.camera.to_setup(raw.width_px(), raw.height_px()));
+        camera_set = true;
+      }
+      const mvnav::RefineStats& rs =
+          normaliser.process(raw, picture ? &luma : nullptr, field, top_px, last ? &*last : nullptr);
       if (centroids && picture) mvnav::compute_texture_centroids(luma.view(), field, top_px);
       if (!picture && planar)  // no pictures: the fit of the whole span, then one frame's share of it
         (void)analyse(raw, luma, &raw, std::max(1, rs.typical_distance()));

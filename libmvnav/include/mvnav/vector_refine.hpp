@@ -18,12 +18,15 @@
 ///   divided by the distance to the last I or P frame before it, in display order.
 /// Future vectors are not used: their reference is displayed later, so reading them would
 /// delay every frame by the reordering depth.
+#include "mvnav/camera.hpp"
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
+#include "mvnav/pose2.hpp"
 
 #include <array>
 #include <cstdint>
 #include <deque>
+#include <optional>
 #include <span>
 #include <utility>
 #include <vector>
@@ -108,6 +111,12 @@ RefineStats refine_field(const MotionField& raw, const ImageView& current, std::
                          int guess_distance, const RefineParams& params, MotionField& out, int top_v_px = 0,
                          const MotionField* previous_flow = nullptr);
 
+/// The flow a robot step predicts at every macroblock centre of a w x h frame (cells without a
+/// floor point or whose point leaves the view are left out): motion = where the block's floor
+/// point was in the previous frame, px, at motion_scale 4096. `step` is the previous robot
+/// frame seen from the current one (PlanarStep's forward, lateral, yaw).
+void predicted_flow(const CameraModel& camera, const Pose2& step, std::int64_t frame_index, MotionField& out);
+
 /// The stateful wrapper a stream needs: the reference tracker and the recent pictures.
 /// Feed every field in display order; a field without a picture (a log) is normalised from
 /// the picture types alone.
@@ -116,8 +125,14 @@ class MotionNormaliser {
   /// `history_frames`: pictures kept as candidate references (1..RefineStats::kMaxDistance).
   explicit MotionNormaliser(const RefineParams& params = {}, int history_frames = 16);
   /// `out` = `raw` as one frame of motion per vector (see refine_field()). `picture`: the
-  /// field's decoded luma, or nullptr. Returns this field's statistics.
-  const RefineStats& process(const MotionField& raw, const GrayImage* picture, MotionField& out, int top_v_px = 0);
+  /// field's decoded luma, or nullptr. `last_step`: the robot's last measured step, with the
+  /// camera set_camera() gave: the second seed is then the flow it predicts (dense, whatever
+  /// the previous field held) instead of the previous field's vectors. Returns this field's
+  /// statistics.
+  const RefineStats& process(const MotionField& raw, const GrayImage* picture, MotionField& out, int top_v_px = 0,
+                             const Pose2* last_step = nullptr);
+  /// The camera for last_step's predictions (its frame size must be the fields').
+  void set_camera(const CameraSetup& setup) { camera_.emplace(setup); }
   /// Sums over every field processed.
   [[nodiscard]] const RefineStats& totals() const noexcept { return totals_; }
   [[nodiscard]] std::int64_t fields() const noexcept { return fields_; }
@@ -129,6 +144,8 @@ class MotionNormaliser {
   std::deque<std::pair<std::int64_t, GrayImage>> ring_;  // most recent first
   std::vector<PastPicture> past_;
   MotionField previous_;  // the last output field (one frame of motion per block)
+  MotionField predicted_;
+  std::optional<CameraModel> camera_;
   bool have_previous_ = false;
   RefineStats last_;
   RefineStats totals_;

@@ -478,8 +478,29 @@ MotionNormaliser::MotionNormaliser(const RefineParams& params, int history_frame
                                   RefineStats::kMaxDistance));
 }
 
+void predicted_flow(const CameraModel& camera, const Pose2& step, std::int64_t frame_index, MotionField& out) {
+  const auto& s = camera.setup();
+  out.reset(frame_index, 0.0, PictureType::kP, s.width_px, s.height_px);
+  for (int r = 0; r < out.mb_rows(); ++r)
+    for (int c = 0; c < out.mb_cols(); ++c) {
+      const Eigen::Vector2d dst(c * 16 + 8, r * 16 + 8);
+      const auto p_cur = camera.floor_point_robot(dst);
+      if (!p_cur) continue;
+      const Eigen::Vector2d p_prev = step.transform(*p_cur);
+      const auto ref = camera.project_robot({p_prev.x(), p_prev.y(), 0.0});
+      if (!ref || ref->x() < 0 || ref->y() < 0 || ref->x() >= s.width_px || ref->y() >= s.height_px) continue;
+      BlockVector v;
+      v.dst_x = static_cast<std::int16_t>(dst.x());
+      v.dst_y = static_cast<std::int16_t>(dst.y());
+      v.motion_x = to_fixed(ref->x() - dst.x());
+      v.motion_y = to_fixed(ref->y() - dst.y());
+      v.motion_scale = kRefinedScale;
+      out.add(v);
+    }
+}
+
 const RefineStats& MotionNormaliser::process(const MotionField& raw, const GrayImage* picture, MotionField& out,
-                                             int top_v_px) {
+                                             int top_v_px, const Pose2* last_step) {
   const int guess = tracker_.past_distance(raw);
   tracker_.observe(raw);
   const bool usable = picture != nullptr && picture->width_px == raw.width_px() && picture->height_px == raw.height_px();
@@ -490,8 +511,13 @@ const RefineStats& MotionNormaliser::process(const MotionField& raw, const GrayI
   } else {
     past_.clear();
     for (const auto& [index, img] : ring_) past_.push_back({index, img.view()});
-    last_ = refine_field(raw, picture->view(), past_, guess, params_, out, top_v_px,
-                         have_previous_ ? &previous_ : nullptr);
+    const MotionField* seeds = have_previous_ ? &previous_ : nullptr;
+    if (last_step != nullptr && camera_ && camera_->setup().width_px == raw.width_px() &&
+        camera_->setup().height_px == raw.height_px()) {
+      predicted_flow(*camera_, *last_step, raw.frame_index(), predicted_);
+      seeds = &predicted_;
+    }
+    last_ = refine_field(raw, picture->view(), past_, guess, params_, out, top_v_px, seeds);
     previous_ = out;
     have_previous_ = true;
     // Keep this picture as a reference for the next ones (reusing the oldest buffer).
