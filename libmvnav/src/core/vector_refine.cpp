@@ -54,119 +54,121 @@ std::uint32_t block_sad(const ImageView& cur, const ImageView& ref, const Rect& 
   return sad;
 }
 
-/// Lucas-Kanade on one block: starting from `d` (px, current -> reference), Gauss-Newton
-/// steps on sum (R(x + d) - I(x))^2 with I's central-difference gradients (R(x + d) ~ I(x)
-/// near the solution). Pixels whose samples leave either picture are skipped. Returns false
-/// when the block carries too little texture or the steps do not settle.
+/// Lucas-Kanade on one block: prepare() takes the current block's gradients once, refine()
+/// starts from `d` (px, current -> reference) and takes Gauss-Newton steps on
+/// sum (R(x + d) - I(x))^2 with those gradients (R(x + d) ~ I(x) near the solution).
+/// Bilinear samples in 8-bit fixed point and integer sums, row by row, so the inner loops
+/// vectorise; samples that leave the reference picture are skipped (a slower loop).
 class BlockLk {
  public:
   static constexpr double kNoise2 = 4.0;  // grey levels^2: what coding noise alone leaves
 
-  bool refine(const ImageView& cur, const ImageView& ref, const Rect& r, const RefineParams& p, double& dx,
-              double& dy) {
+  /// False when the block carries too little texture (RefineParams::min_texture).
+  bool prepare(const ImageView& cur, const Rect& r, const RefineParams& p) {
     const int W = cur.width_px, H = cur.height_px;
-    const int xa = std::max(r.x0, 1), xb = std::min(r.x0 + r.w, W - 1);
-    const int ya = std::max(r.y0, 1), yb = std::min(r.y0 + r.h, H - 1);
-    if (xb <= xa || yb <= ya) return false;
-    n_ = 0;
-    const std::size_t cap = static_cast<std::size_t>((xb - xa) * (yb - ya));
-    if (gx_.size() < cap) {
-      gx_.resize(cap);
-      gy_.resize(cap);
-      iv_.resize(cap);
-      xs_.resize(cap);
-      ys_.resize(cap);
-    }
-    double hxx = 0, hxy = 0, hyy = 0;
-    const std::ptrdiff_t s = cur.stride[0];
-    for (int y = ya; y < yb; ++y) {
-      const std::uint8_t* row = cur.data[0] + static_cast<std::ptrdiff_t>(y) * s;
-      for (int x = xa; x < xb; ++x) {
-        const float gx = 0.5f * (float(row[x + 1]) - float(row[x - 1]));
-        const float gy = 0.5f * (float(row[x + s]) - float(row[x - s]));
-        gx_[n_] = gx;
-        gy_[n_] = gy;
-        iv_[n_] = row[x];
-        xs_[n_] = x;
-        ys_[n_] = y;
-        hxx += gx * gx;
-        hxy += gx * gy;
-        hyy += gy * gy;
-        ++n_;
+    xa_ = std::max(r.x0, 1), ya_ = std::max(r.y0, 1);
+    w_ = std::min(r.x0 + r.w, W - 1) - xa_, h_ = std::min(r.y0 + r.h, H - 1) - ya_;
+    if (w_ <= 0 || h_ <= 0) return false;
+    n_ = static_cast<std::size_t>(w_ * h_);
+    if (gx_.size() < n_) gx_.resize(n_), gy_.resize(n_), iv_.resize(n_);
+    std::int64_t hxx = 0, hxy = 0, hyy = 0, s = 0, s2 = 0;
+    const std::ptrdiff_t st = cur.stride[0];
+    for (int y = 0; y < h_; ++y) {
+      const std::uint8_t* row = cur.data[0] + static_cast<std::ptrdiff_t>(ya_ + y) * st + xa_;
+      std::int16_t* gx = gx_.data() + static_cast<std::ptrdiff_t>(y) * w_;
+      std::int16_t* gy = gy_.data() + static_cast<std::ptrdiff_t>(y) * w_;
+      std::int16_t* iv = iv_.data() + static_cast<std::ptrdiff_t>(y) * w_;
+      for (int x = 0; x < w_; ++x) {
+        gx[x] = static_cast<std::int16_t>(row[x + 1] - row[x - 1]);  // twice the gradient
+        gy[x] = static_cast<std::int16_t>(row[x + st] - row[x - st]);
+        iv[x] = static_cast<std::int16_t>(row[x] << 4);  // 1/16 grey levels, as the residuals
+        hxx += gx[x] * gx[x], hxy += gx[x] * gy[x], hyy += gy[x] * gy[x];
+        s += row[x], s2 += row[x] * row[x];
       }
     }
-    if (n_ == 0 || (hxx + hyy) / static_cast<double>(n_) < p.min_texture) return false;
+    const double n = static_cast<double>(n_);
+    hxx_ = static_cast<double>(hxx) / 4.0, hxy_ = static_cast<double>(hxy) / 4.0, hyy_ = static_cast<double>(hyy) / 4.0;
+    variance_ = std::max(0.0, static_cast<double>(s2) / n - (static_cast<double>(s) / n) * (static_cast<double>(s) / n));
+    return (hxx_ + hyy_) / n >= p.min_texture;
+  }
+
+  /// Refines (dx, dy); false when the steps do not settle within max_correction_px or the
+  /// result does not explain the block (RefineParams::max_residual_share).
+  bool refine(const ImageView& ref, const RefineParams& p, double& dx, double& dy) const {
     // A little damping: along an edge (aperture problem) the step moves only across it.
-    const double lambda = 1e-3 * (hxx + hyy);
-    const double a = hxx + lambda, b = hxy, c = hyy + lambda;
+    const double lambda = 1e-3 * (hxx_ + hyy_);
+    const double a = hxx_ + lambda, b = hxy_, c = hyy_ + lambda;
     const double det = a * c - b * b;
     if (!(det > 0.0)) return false;
     const double x0 = dx, y0 = dy;
-    const int RW = ref.width_px, RH = ref.height_px;
-    const std::ptrdiff_t rs = ref.stride[0];
+    Sums sums;
     for (int it = 0; it < p.iterations; ++it) {
-      const double fxd = std::floor(dx), fyd = std::floor(dy);
-      const int ix = static_cast<int>(fxd), iy = static_cast<int>(fyd);
-      const float fx = static_cast<float>(dx - fxd), fy = static_cast<float>(dy - fyd);
-      const float w00 = (1 - fx) * (1 - fy), w10 = fx * (1 - fy), w01 = (1 - fx) * fy, w11 = fx * fy;
-      double bx = 0, by = 0;
-      std::size_t used = 0;
-      for (std::size_t k = 0; k < n_; ++k) {
-        const int sx = xs_[k] + ix, sy = ys_[k] + iy;
-        if (sx < 0 || sy < 0 || sx + 1 >= RW || sy + 1 >= RH) continue;
-        const std::uint8_t* q = ref.data[0] + static_cast<std::ptrdiff_t>(sy) * rs + sx;
-        const float rv = w00 * q[0] + w10 * q[1] + w01 * q[rs] + w11 * q[rs + 1];
-        const float e = rv - iv_[k];
-        bx += gx_[k] * e;
-        by += gy_[k] * e;
-        ++used;
-      }
-      if (used * 2 < n_) return false;  // most of the block left the reference picture
+      if (!evaluate(ref, dx, dy, sums)) return false;  // most of the block left the reference
       // R(x + d + delta) ~ R(x + d) + grad . delta = I(x)  ->  H delta = -sum grad e
-      const double ddx = -(c * bx - b * by) / det;
-      const double ddy = -(a * by - b * bx) / det;
-      dx += ddx;
-      dy += ddy;
-      if (std::hypot(dx - x0, dy - y0) > p.max_correction_px) return false;
+      // (sums in 1/16 grey levels times twice the gradient: / 32)
+      const double bx = static_cast<double>(sums.bx) / 32.0, by = static_cast<double>(sums.by) / 32.0;
+      dx += -(c * bx - b * by) / det;
+      dy += -(a * by - b * bx) / det;
+      if (!(std::hypot(dx - x0, dy - y0) <= p.max_correction_px)) return false;
     }
-    if (!std::isfinite(dx) || !std::isfinite(dy)) return false;
     // A wrong seed also settles somewhere on fine texture: accept only a position where the
-    // reference explains most of the block (params: max_residual_share).
-    return residual2(ref, dx, dy) <= p.max_residual_share * variance() + kNoise2;
-  }
-
-  /// Mean squared residual R(x + d) - I(x) over the block's pixels (inf when most leave R).
-  [[nodiscard]] double residual2(const ImageView& ref, double dx, double dy) const {
-    const double fxd = std::floor(dx), fyd = std::floor(dy);
-    const int ix = static_cast<int>(fxd), iy = static_cast<int>(fyd);
-    const float fx = static_cast<float>(dx - fxd), fy = static_cast<float>(dy - fyd);
-    const float w00 = (1 - fx) * (1 - fy), w10 = fx * (1 - fy), w01 = (1 - fx) * fy, w11 = fx * fy;
-    const std::ptrdiff_t rs = ref.stride[0];
-    double e2 = 0;
-    std::size_t used = 0;
-    for (std::size_t k = 0; k < n_; ++k) {
-      const int sx = xs_[k] + ix, sy = ys_[k] + iy;
-      if (sx < 0 || sy < 0 || sx + 1 >= ref.width_px || sy + 1 >= ref.height_px) continue;
-      const std::uint8_t* q = ref.data[0] + static_cast<std::ptrdiff_t>(sy) * rs + sx;
-      const float e = w00 * q[0] + w10 * q[1] + w01 * q[rs] + w11 * q[rs + 1] - iv_[k];
-      e2 += double(e) * e;
-      ++used;
-    }
-    return used * 2 < n_ ? std::numeric_limits<double>::infinity() : e2 / static_cast<double>(used);
-  }
-
-  /// Variance of the block's grey levels.
-  [[nodiscard]] double variance() const {
-    double s = 0, s2 = 0;
-    for (std::size_t k = 0; k < n_; ++k) s += iv_[k], s2 += double(iv_[k]) * iv_[k];
-    const double n = static_cast<double>(n_);
-    return std::max(0.0, s2 / n - (s / n) * (s / n));
+    // reference explains most of the block.
+    if (!evaluate(ref, dx, dy, sums)) return false;
+    const double r2 = static_cast<double>(sums.e2) / 256.0 / static_cast<double>(sums.used);
+    return r2 <= p.max_residual_share * variance_ + kNoise2;
   }
 
  private:
-  std::vector<float> gx_, gy_, iv_;
-  std::vector<int> xs_, ys_;
+  struct Sums {
+    std::int64_t bx = 0, by = 0, e2 = 0;
+    std::size_t used = 0;
+  };
+
+  /// Residual sums at displacement (dx, dy); false when fewer than half the pixels sample R.
+  bool evaluate(const ImageView& ref, double dx, double dy, Sums& out) const {
+    const double fxd = std::floor(dx), fyd = std::floor(dy);
+    const int ix = static_cast<int>(fxd), iy = static_cast<int>(fyd);
+    const int fx = static_cast<int>(std::lround((dx - fxd) * 256.0)), fy = static_cast<int>(std::lround((dy - fyd) * 256.0));
+    // Weights in 1/256, products in 1/65536; >> 12 leaves 1/16 grey levels.
+    const int w00 = (256 - fx) * (256 - fy), w10 = fx * (256 - fy), w01 = (256 - fx) * fy, w11 = fx * fy;
+    const std::ptrdiff_t rs = ref.stride[0];
+    out = Sums{};
+    const int sx0 = xa_ + ix, sy0 = ya_ + iy;
+    const bool inside = sx0 >= 0 && sy0 >= 0 && sx0 + w_ + 1 <= ref.width_px && sy0 + h_ + 1 <= ref.height_px;
+    for (int y = 0; y < h_; ++y) {
+      const int sy = sy0 + y;
+      if (!inside && (sy < 0 || sy + 1 >= ref.height_px)) continue;
+      const std::uint8_t* q0 = ref.data[0] + static_cast<std::ptrdiff_t>(sy) * rs + sx0;
+      const std::uint8_t* q1 = q0 + rs;
+      const std::int16_t* gx = gx_.data() + static_cast<std::ptrdiff_t>(y) * w_;
+      const std::int16_t* gy = gy_.data() + static_cast<std::ptrdiff_t>(y) * w_;
+      const std::int16_t* iv = iv_.data() + static_cast<std::ptrdiff_t>(y) * w_;
+      std::int32_t bx = 0, by = 0, e2 = 0;  // per row: |e| < 4096, |g| < 512, 16 px wide
+      if (inside) {
+        for (int x = 0; x < w_; ++x) {
+          const std::int32_t rv = (w00 * q0[x] + w10 * q0[x + 1] + w01 * q1[x] + w11 * q1[x + 1] + 2048) >> 12;
+          const std::int32_t e = rv - iv[x];
+          bx += gx[x] * e, by += gy[x] * e, e2 += e * e;
+        }
+        out.used += static_cast<std::size_t>(w_);
+      } else {
+        for (int x = 0; x < w_; ++x) {
+          if (sx0 + x < 0 || sx0 + x + 1 >= ref.width_px) continue;
+          const std::int32_t rv = (w00 * q0[x] + w10 * q0[x + 1] + w01 * q1[x] + w11 * q1[x + 1] + 2048) >> 12;
+          const std::int32_t e = rv - iv[x];
+          bx += gx[x] * e, by += gy[x] * e, e2 += e * e;
+          ++out.used;
+        }
+      }
+      out.bx += bx, out.by += by, out.e2 += e2;
+    }
+    return out.used * 2 >= n_;
+  }
+
+  std::vector<std::int16_t> gx_, gy_, iv_;
+  int xa_ = 0, ya_ = 0, w_ = 0, h_ = 0;
   std::size_t n_ = 0;
+  double hxx_ = 0, hxy_ = 0, hyy_ = 0, variance_ = 0;
 };
 
 void check_picture(const ImageView& img, const MotionField& f, const char* what) {
@@ -360,11 +362,11 @@ RefineStats refine_field(const MotionField& raw, const ImageView& current, std::
     if (sad_b < sad_a) std::swap(seeds[0], seeds[1]);
     bool ok = false, from_b = false, rescued = false;
     double dx = 0, dy = 0;
-    if (params.iterations > 0) {
+    if (params.iterations > 0 && lk.prepare(current, r, params)) {
       for (const Eigen::Vector2d* sd : seeds) {
         if (sd == nullptr) continue;
         dx = sd->x(), dy = sd->y();
-        if ((ok = lk.refine(current, *prev, r, params, dx, dy))) {
+        if ((ok = lk.refine(*prev, params, dx, dy))) {
           from_b = sd == seed_b;
           break;
         }
@@ -387,7 +389,7 @@ RefineStats refine_field(const MotionField& raw, const ImageView& current, std::
             if (const std::uint32_t sd = block_sad(current, *prev, r, gx + ox, gy + oy); sd < best)
               best = sd, bx = gx + ox, by = gy + oy;
         dx = bx, dy = by;
-        rescued = ok = lk.refine(current, *prev, r, params, dx, dy);
+        rescued = ok = lk.refine(*prev, params, dx, dy);
       }
     }
     if (!ok) {
