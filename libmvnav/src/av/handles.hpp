@@ -35,6 +35,14 @@ struct PacketDeleter {
 struct SwsDeleter {
   void operator()(SwsContext* p) const noexcept { sws_freeContext(p); }
 };
+struct AvioDeleter {
+  // The context's buffer may have been replaced by libavformat; free the current one.
+  void operator()(AVIOContext* p) const noexcept {
+    if (p == nullptr) return;
+    av_freep(&p->buffer);
+    avio_context_free(&p);
+  }
+};
 struct DictDeleter {
   void operator()(AVDictionary* p) const noexcept { av_dict_free(&p); }
 };
@@ -45,6 +53,7 @@ using CodecContextPtr = std::unique_ptr<AVCodecContext, CodecContextDeleter>;
 using FramePtr = std::unique_ptr<AVFrame, FrameDeleter>;
 using PacketPtr = std::unique_ptr<AVPacket, PacketDeleter>;
 using SwsPtr = std::unique_ptr<SwsContext, SwsDeleter>;
+using AvioPtr = std::unique_ptr<AVIOContext, AvioDeleter>;
 
 /// av_strerror as a string.
 std::string error_string(int averror);

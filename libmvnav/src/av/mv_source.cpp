@@ -10,6 +10,7 @@ extern "C" {
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <array>
 #include <cstring>
 
@@ -42,10 +43,53 @@ PictureType to_picture_type(AVPictureType t) noexcept {
   }
 }
 
+// The bytes behind MvSource::open_memory(), read and seeked by libavformat.
+struct MemoryInput {
+  std::span<const std::uint8_t> data;
+  std::size_t pos = 0;
+};
+
+int read_memory(void* opaque, std::uint8_t* buf, int buf_size) {
+  auto* in = static_cast<MemoryInput*>(opaque);
+  const std::size_t n = std::min(in->data.size() - in->pos, static_cast<std::size_t>(std::max(buf_size, 0)));
+  if (n == 0) return AVERROR_EOF;
+  std::memcpy(buf, in->data.data() + in->pos, n);
+  in->pos += n;
+  return static_cast<int>(n);
+}
+
+std::int64_t seek_memory(void* opaque, std::int64_t offset, int whence) {
+  auto* in = static_cast<MemoryInput*>(opaque);
+  const auto size = static_cast<std::int64_t>(in->data.size());
+  if (whence & AVSEEK_SIZE) return size;
+  std::int64_t base = 0;
+  switch (whence & ~AVSEEK_FORCE) {
+    case SEEK_SET: base = 0; break;
+    case SEEK_CUR: base = static_cast<std::int64_t>(in->pos); break;
+    case SEEK_END: base = size; break;
+    default: return AVERROR(EINVAL);
+  }
+  // Compared without forming base + offset, which a demuxer's wild offset could overflow.
+  if (offset < -base || offset > size - base) return AVERROR(EINVAL);
+  in->pos = static_cast<std::size_t>(base + offset);
+  return base + offset;
+}
+
+int refuse_nested_open(AVFormatContext*, AVIOContext**, const char*, int, AVDictionary**) { return AVERROR(EPERM); }
+
+void check_source_options(const SourceOptions& options) {
+  if (options.threads < 1 || options.threads > 64)
+    throw ConfigError(fmt::format("decoder threads must be 1..64, got {}", options.threads));
+  if (!(options.fallback_frame_rate_hz > 0.0))
+    throw ConfigError("fallback frame rate must be positive");
+}
+
 }  // namespace
 
 struct MvSource::Impl {
   std::string url;
+  MemoryInput memory;  // open_memory() only; outlives `avio`, which outlives `format`
+  AvioPtr avio;
   FormatInputPtr format;
   CodecContextPtr decoder;
   FramePtr frame = make_frame();
@@ -61,6 +105,9 @@ struct MvSource::Impl {
   std::int64_t packets_read = 0;
   bool flushing = false;
   bool finished = false;
+
+  /// Opens `url` (or the bytes behind `avio`, when set) and its decoder.
+  void open(const SourceOptions& options);
 
   void fill(MotionField& out, GrayImage* luma) {
     const AVFrame* f = frame.get();
@@ -111,15 +158,7 @@ MvSource::MvSource(MvSource&&) noexcept = default;
 MvSource& MvSource::operator=(MvSource&&) noexcept = default;
 MvSource::~MvSource() = default;
 
-MvSource MvSource::open(const std::string& url, const SourceOptions& options) {
-  init_ffmpeg();
-  if (options.threads < 1 || options.threads > 64)
-    throw ConfigError(fmt::format("decoder threads must be 1..64, got {}", options.threads));
-  if (!(options.fallback_frame_rate_hz > 0.0))
-    throw ConfigError("fallback frame rate must be positive");
-  auto impl = std::make_unique<Impl>();
-  impl->url = url;
-
+void MvSource::Impl::open(const SourceOptions& options) {
   const AVInputFormat* input_format = nullptr;
   if (!options.input_format.empty()) {
     input_format = av_find_input_format(options.input_format.c_str());
@@ -130,6 +169,14 @@ MvSource MvSource::open(const std::string& url, const SourceOptions& options) {
   for (const auto& [k, v] : options.demuxer_options) av_dict_set(&raw_opts, k.c_str(), v.c_str(), 0);
   std::unique_ptr<AVDictionary, DictDeleter> demux_opts(raw_opts);
   AVFormatContext* fmt_ctx = nullptr;
+  if (avio) {
+    fmt_ctx = avformat_alloc_context();
+    if (fmt_ctx == nullptr) throw std::bad_alloc();
+    fmt_ctx->pb = avio.get();
+    // The bytes given are the whole input: a playlist or reference inside them must not
+    // make the demuxer open other files or URLs.
+    fmt_ctx->io_open = refuse_nested_open;
+  }
   raw_opts = demux_opts.release();
   int rc = avformat_open_input(&fmt_ctx, url.c_str(), input_format, &raw_opts);
   demux_opts.reset(raw_opts);
@@ -138,21 +185,21 @@ MvSource MvSource::open(const std::string& url, const SourceOptions& options) {
       throw FormatError(fmt::format("'{}' is not a video FFmpeg can read ({})", url, error_string(rc)));
     throw IoError(fmt::format("cannot open '{}': {}", url, error_string(rc)));
   }
-  impl->format.reset(fmt_ctx);
+  format.reset(fmt_ctx);
   rc = avformat_find_stream_info(fmt_ctx, nullptr);
   if (rc < 0) throw DecodeError(fmt::format("'{}': cannot read stream information: {}", url, error_string(rc)), rc);
 
   for (unsigned i = 0; i < fmt_ctx->nb_streams; ++i) {
     const AVStream* s = fmt_ctx->streams[i];
     if (s->codecpar->codec_type == AVMEDIA_TYPE_VIDEO && !(s->disposition & AV_DISPOSITION_ATTACHED_PIC)) {
-      impl->stream_index = static_cast<int>(i);
+      stream_index = static_cast<int>(i);
       break;
     }
   }
-  if (impl->stream_index < 0) throw FormatError(fmt::format("'{}' has no video stream", url));
-  AVStream* stream = fmt_ctx->streams[impl->stream_index];
+  if (stream_index < 0) throw FormatError(fmt::format("'{}' has no video stream", url));
+  AVStream* stream = fmt_ctx->streams[stream_index];
   for (unsigned i = 0; i < fmt_ctx->nb_streams; ++i)
-    if (static_cast<int>(i) != impl->stream_index) fmt_ctx->streams[i]->discard = AVDISCARD_ALL;
+    if (static_cast<int>(i) != stream_index) fmt_ctx->streams[i]->discard = AVDISCARD_ALL;
 
   const AVCodecID codec_id = stream->codecpar->codec_id;
   const char* codec_name = avcodec_get_name(codec_id);
@@ -163,9 +210,9 @@ MvSource MvSource::open(const std::string& url, const SourceOptions& options) {
                                   url, codec_name));
   const AVCodec* codec = avcodec_find_decoder(codec_id);
   if (codec == nullptr) throw DecodeError(fmt::format("'{}': no decoder for codec '{}'", url, codec_name));
-  impl->decoder.reset(avcodec_alloc_context3(codec));
-  if (!impl->decoder) throw std::bad_alloc();
-  AVCodecContext* dec = impl->decoder.get();
+  decoder.reset(avcodec_alloc_context3(codec));
+  if (!decoder) throw std::bad_alloc();
+  AVCodecContext* dec = decoder.get();
   rc = avcodec_parameters_to_context(dec, stream->codecpar);
   if (rc < 0) throw DecodeError(fmt::format("'{}': bad codec parameters: {}", url, error_string(rc)), rc);
   dec->pkt_timebase = stream->time_base;
@@ -177,15 +224,41 @@ MvSource MvSource::open(const std::string& url, const SourceOptions& options) {
   av_dict_free(&dec_opts);
   if (rc < 0) throw DecodeError(fmt::format("'{}': cannot open the {} decoder: {}", url, codec_name, error_string(rc)), rc);
 
-  impl->time_base = stream->time_base;
+  time_base = stream->time_base;
   if (stream->start_time != AV_NOPTS_VALUE) {
-    impl->start_pts = stream->start_time;
-    impl->start_known = true;
+    start_pts = stream->start_time;
+    start_known = true;
   }
   AVRational rate = stream->avg_frame_rate;
   if (rate.num <= 0 || rate.den <= 0) rate = stream->r_frame_rate;
-  impl->frame_rate_hz = (rate.num > 0 && rate.den > 0) ? av_q2d(rate) : options.fallback_frame_rate_hz;
-  if (stream->nb_frames > 0) impl->frames_total = stream->nb_frames;
+  frame_rate_hz = (rate.num > 0 && rate.den > 0) ? av_q2d(rate) : options.fallback_frame_rate_hz;
+  if (stream->nb_frames > 0) frames_total = stream->nb_frames;
+}
+
+MvSource MvSource::open(const std::string& url, const SourceOptions& options) {
+  init_ffmpeg();
+  check_source_options(options);
+  auto impl = std::make_unique<Impl>();
+  impl->url = url;
+  impl->open(options);
+  return MvSource(std::move(impl));
+}
+
+MvSource MvSource::open_memory(std::span<const std::uint8_t> data, const SourceOptions& options, std::string name) {
+  init_ffmpeg();
+  check_source_options(options);
+  auto impl = std::make_unique<Impl>();
+  impl->url = std::move(name);
+  impl->memory.data = data;
+  constexpr int kBufferBytes = 4096;
+  auto* buffer = static_cast<unsigned char*>(av_malloc(kBufferBytes));
+  if (buffer == nullptr) throw std::bad_alloc();
+  impl->avio.reset(avio_alloc_context(buffer, kBufferBytes, 0, &impl->memory, read_memory, nullptr, seek_memory));
+  if (!impl->avio) {
+    av_free(buffer);
+    throw std::bad_alloc();
+  }
+  impl->open(options);
   return MvSource(std::move(impl));
 }
 

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -46,6 +47,12 @@ class MvSource {
   /// Throws IoError (cannot open / no video stream) or DecodeError (the codec cannot
   /// export motion vectors, or the decoder does not open), naming the url.
   [[nodiscard]] static MvSource open(const std::string& url, const SourceOptions& options = {});
+  /// Opens a video held in memory (a whole file: container or raw stream, probed unless
+  /// options.input_format names a demuxer); `name` stands for the url in messages and url().
+  /// Nothing outside the bytes is opened (a playlist's entries are refused). The bytes are
+  /// not copied: `data` must outlive the MvSource. Throws as open().
+  [[nodiscard]] static MvSource open_memory(std::span<const std::uint8_t> data, const SourceOptions& options = {},
+                                            std::string name = "<memory>");
 
   MvSource(MvSource&&) noexcept;
   MvSource& operator=(MvSource&&) noexcept;
