@@ -15,6 +15,9 @@ set(MVNAV_TEST_DEFS MVNAV_TESTDATA_DIR="${MVNAV_TESTDATA_DIR}"
                     MVNAV_TEST_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}/tmp")
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 
+# Per-test ctest timeout of the unit tests, s; sanitizer builds run several times slower.
+set(MVNAV_TEST_TIMEOUT 300 CACHE STRING "ctest timeout of each unit test case, seconds")
+
 # mvnav_add_test_dir(dir LIBS ...): one Catch2 executable per layer from dir/test_*.cpp.
 function(mvnav_add_test_dir dir)
   cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
@@ -27,7 +30,7 @@ function(mvnav_add_test_dir dir)
   target_link_libraries(${target} PRIVATE mvnav_test_main ${ARG_LIBS} fmt::fmt)
   target_compile_definitions(${target} PRIVATE ${MVNAV_TEST_DEFS})
   mvnav_enable_warnings(${target})
-  catch_discover_tests(${target} TEST_PREFIX "${dir}: " PROPERTIES TIMEOUT 300)
+  catch_discover_tests(${target} TEST_PREFIX "${dir}: " PROPERTIES TIMEOUT ${MVNAV_TEST_TIMEOUT})
 endfunction()
 
 mvnav_add_test_dir(core LIBS mvnav::core)
