@@ -37,6 +37,14 @@ struct PacketDeleter {
 struct SwsDeleter {
   void operator()(SwsContext* p) const noexcept { sws_freeContext(p); }
 };
+struct AvioDeleter {
+  // The context's buffer may have been replaced by libavformat; free the current one.
+  void operator()(AVIOContext* p) const noexcept {
+    if (p == nullptr) return;
+    av_freep(&p->buffer);
+    avio_context_free(&p);
+  }
+};
 
 using FormatInputPtr = std::unique_ptr<AVFormatContext, FormatInputDeleter>;
 using FormatOutputPtr = std::unique_ptr<AVFormatContext, FormatOutputDeleter>;
@@ -44,6 +52,7 @@ using CodecContextPtr = std::unique_ptr<AVCodecContext, CodecContextDeleter>;
 using FramePtr = std::unique_ptr<AVFrame, FrameDeleter>;
 using PacketPtr = std::unique_ptr<AVPacket, PacketDeleter>;
 using SwsPtr = std::unique_ptr<SwsContext, SwsDeleter>;
+using AvioPtr = std::unique_ptr<AVIOContext, AvioDeleter>;
 
 /// Owns an AVDictionary. Not a std::unique_ptr: FFmpeg takes `AVDictionary**` and may
 /// replace or free the dictionary behind it, so out() lends the owned pointer's address.
