@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
-# Installs the Debian 12 packages listed in cmake/debian-packages.txt that are missing.
-# Run as root (or with sudo available). Does nothing when everything is installed.
+# Installs the Debian 12 packages listed in cmake/debian-packages.txt that are missing, or
+# those of another list given as the argument (e.g. tests/bench/bench-packages.txt; one
+# package a line, '#' starts a comment). Run as root (or with sudo available). Does nothing
+# when everything is installed.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/../.." && pwd)
-mapfile -t pkgs < <(grep -vE '^\s*(#|$)' "$here/cmake/debian-packages.txt")
+list=${1:-$here/cmake/debian-packages.txt}
+mapfile -t pkgs < <(sed -e 's/#.*//' -e 's/[[:space:]]*$//' -e 's/^[[:space:]]*//' "$list" | grep -v '^$')
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
