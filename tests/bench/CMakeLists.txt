@@ -54,3 +54,19 @@ if(TARGET mvnav::sim AND TARGET mvnav::av)
   target_compile_definitions(mvnav_bench_planar_tuning PRIVATE MVNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   mvnav_enable_warnings(mvnav_bench_planar_tuning)
 endif()
+
+# The peer in the same table: the default motion path next to OpenCV optical flow (Farneback,
+# pyramidal LK, DIS) on the decoded frames, all through the same planar fit; see
+# bench_flow_peer.cpp. Only when OpenCV is installed (bench-packages.txt): never a dependency
+# of the library, the tools or the tests.
+if(TARGET mvnav::av)
+  find_package(OpenCV QUIET COMPONENTS core imgproc video)
+  if(OpenCV_FOUND)
+    add_executable(mvnav_bench_flow_peer bench_flow_peer.cpp)
+    target_link_libraries(mvnav_bench_flow_peer PRIVATE mvnav::io mvnav::av fmt::fmt ${OpenCV_LIBS})
+    target_include_directories(mvnav_bench_flow_peer SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+    mvnav_enable_warnings(mvnav_bench_flow_peer)
+  else()
+    message(STATUS "OpenCV not found: mvnav_bench_flow_peer not built (tests/bench/bench-packages.txt)")
+  endif()
+endif()
