@@ -25,17 +25,31 @@ cmake --build "$build" -j "$(nproc)" --target "${targets[@]}"
 mkdir -p "$build/artifacts"
 export ASAN_OPTIONS="detect_leaks=1:${ASAN_OPTIONS:-}"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:${UBSAN_OPTIONS:-}"
-status=0
-for n in "${names[@]}"; do
-  corpus="$build/corpus/$n"
+# The targets run side by side, as many at once as there are cores (CI's time budget).
+run_one() {
+  local n=$1 corpus="$build/corpus/$1"
   mkdir -p "$corpus"
-  echo "== $n: ${secs} s" >&2
   # -timeout: an input that takes 10 s is a hang; the first corpus directory receives new inputs.
   # shellcheck disable=SC2086
   if ! "$build/tests/fuzz/mvnav_fuzz_$n" -max_total_time="$secs" -timeout=10 -print_final_stats=1 \
-         -artifact_prefix="$build/artifacts/$n-" ${MVNAV_FUZZ_FLAGS:-} "$corpus" "$here/tests/fuzz/corpus/$n"; then
+         -artifact_prefix="$build/artifacts/$n-" ${MVNAV_FUZZ_FLAGS:-} "$corpus" "$here/tests/fuzz/corpus/$n" \
+         >"$build/artifacts/$n.log" 2>&1; then
+    tail -n 40 "$build/artifacts/$n.log" >&2
     echo "fuzz.sh: $n failed; reproduce with $build/tests/fuzz/mvnav_fuzz_$n $build/artifacts/$n-*" >&2
-    status=1
+    return 1
+  fi
+  echo "== $n: ${secs} s, $(grep -o 'stat::number_of_executed_units: [0-9]*' "$build/artifacts/$n.log" | grep -o '[0-9]*$') inputs" >&2
+}
+status=0
+pids=()
+slots=$(nproc)
+for n in "${names[@]}"; do
+  run_one "$n" &
+  pids+=($!)
+  if [ ${#pids[@]} -ge "$slots" ]; then
+    wait "${pids[0]}" || status=1
+    pids=("${pids[@]:1}")
   fi
 done
+for p in "${pids[@]}"; do wait "$p" || status=1; done
 exit $status
