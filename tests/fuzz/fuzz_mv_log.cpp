@@ -1,7 +1,7 @@
 // libFuzzer target: a motion-vector log (any bytes) through MvLogReader into both odometry
 // methods (PlanarOdometry, VOdometry) and the precipice detector's three methods, as
 // mvnav-odom and mvnav-cliff feed them. Every field read must also survive a write/read
-// round trip unchanged (mv_log.hpp's promise).
+// round trip unchanged (mv_log.hpp's promise), and the poses must stay finite.
 #include "mvnav/camera.hpp"
 #include "mvnav/error.hpp"
 #include "mvnav/motion_field.hpp"
@@ -10,6 +10,7 @@
 #include "mvnav/precipice.hpp"
 #include "mvnav/vodometry.hpp"
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -56,6 +57,14 @@ struct Pipeline {
     (void)held.update(field, step, context);
     (void)thesis_rule.update(field, step, context);
     (void)slope.update(field, step, context);
+    // Whatever the vectors, the accumulated motion a robot would act on stays a number.
+    const auto finite = [](const mvnav::Pose2& p, double distance_m, double turn_rad) {
+      return std::isfinite(p.x_m) && std::isfinite(p.y_m) && std::isfinite(p.yaw_rad) && std::isfinite(distance_m) &&
+             std::isfinite(turn_rad);
+    };
+    if (!finite(planar.pose(), planar.distance_m(), planar.turn_rad()) ||
+        !finite(thesis.pose(), thesis.distance_m(), thesis.turn_rad()))
+      std::abort();
   }
 };
 
