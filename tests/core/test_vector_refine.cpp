@@ -205,3 +205,60 @@ TEST_CASE("vector_refine: on pictures, a vector to the frame three back and a ze
   CHECK(saw_v3);
   CHECK(saw_zero);
 }
+
+TEST_CASE("vector_refine: a motion beyond both seeds' reach, in an intra frame, is found by the coarse search",
+          "[core][refine]") {
+  // Box-filtered noise; what the current picture shows at (x, y) the previous one showed
+  // 34 px left and 6 px up (a 3 deg/frame turn starting at once, in an I-frame at 10 fps).
+  const int W = 320, H = 240, S = 80;
+  std::vector<std::uint8_t> noise(static_cast<std::size_t>((W + S) * (H + S)));
+  std::uint32_t seed = 777;
+  for (auto& t : noise) {
+    seed = seed * 1664525u + 1013904223u;
+    t = static_cast<std::uint8_t>(seed >> 24);
+  }
+  auto texel = [&](int x, int y) {
+    int s = 0;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx)
+        s += noise[static_cast<std::size_t>(std::clamp(y + dy, 0, H + S - 1) * (W + S) + std::clamp(x + dx, 0, W + S - 1))];
+    return static_cast<std::uint8_t>(s / 9);
+  };
+  const int mx = -34, my = -6;  // current -> previous picture, px
+  mvnav::GrayImage prev(W, H), cur(W, H);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      prev.at(x, y) = texel(x + 10, y + 10);
+      cur.at(x, y) = texel(x + 10 + mx, y + 10 + my);
+    }
+  MotionField raw(W, H);
+  raw.reset(5, 0.5, PictureType::kI, W, H);
+  // The seed a standstill predicts: zero motion everywhere.
+  MotionField still(W, H);
+  still.reset(4, 0.4, PictureType::kP, W, H);
+  for (int y = 8; y < H; y += 16)
+    for (int x = 8; x < W; x += 16) {
+      mvnav::BlockVector p;
+      p.dst_x = static_cast<std::int16_t>(x), p.dst_y = static_cast<std::int16_t>(y);
+      still.add(p);
+    }
+  const std::vector<mvnav::PastPicture> past = {{4, prev.view()}};
+  MotionField out;
+  const auto st = mvnav::refine_field(raw, cur.view(), past, 1, {}, out, 0, &still);
+  CHECK(st.searched == 1);
+  // Blocks whose match lies inside the previous picture: all but the left three columns.
+  CHECK(st.refined >= 15 * 16);
+  int wrong = 0;
+  for (const auto& o : out.vectors())
+    if (std::abs(o.motion_px().x() - mx) > 0.1 || std::abs(o.motion_px().y() - my) > 0.1) {
+      ++wrong;
+      UNSCOPED_INFO(o.dst_x << "," << o.dst_y << ": " << o.motion_px().transpose());
+    }
+  CHECK(wrong == 0);
+  // Without the search the seeds (zero, and +-16 px around it) cannot reach the motion.
+  mvnav::RefineParams no_search;
+  no_search.search_radius_px = 0;
+  const auto st0 = mvnav::refine_field(raw, cur.view(), past, 1, no_search, out, 0, &still);
+  CHECK(st0.searched == 0);
+  CHECK(st0.refined < 10);
+}

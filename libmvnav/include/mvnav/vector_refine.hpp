@@ -59,6 +59,14 @@ struct RefineParams {
   /// better one (2 px steps, then 1 px), px; 0 = none. Only blocks whose seeds both fail pay
   /// for it: in the bench, the frames where a motion starts at once.
   int rescue_radius_px = 16;
+  /// Where most textured blocks stay unmeasured, a search of the whole picture at quarter
+  /// resolution this far (px; vertically 3/4 of it) seeds a second pass; 0 = none. In the
+  /// bench: rotations of 3 deg per frame (34 px) starting in intra frames.
+  int search_radius_px = 64;
+  /// Decoded vectors that could not be measured are used only while fewer blocks than this
+  /// were measured; with that many the field stands on measurements alone. Also the least
+  /// an intra frame needs measured (and an eighth of its floor area) to count as motion.
+  int unmeasured_kept_below = 16;
   /// Another picture must match this much better (SAD ratio) than the best so far to be
   /// chosen: ties (a still robot, flat blocks) keep the guess.
   double switch_ratio = 0.8;
@@ -74,6 +82,9 @@ struct RefineStats {
   int refined = 0;          ///< of which refined by Lucas-Kanade on the previous picture
   int predicted = 0;        ///< of which seeded by the previous frame's motion
   int rescued = 0;          ///< of which found by a SAD search where neither seed held
+  int textured = 0;         ///< blocks with texture enough to be measured on the pictures
+  int unmeasured_dropped = 0;  ///< decoded vectors left out: unmeasured in a field measured enough
+  int searched = 0;         ///< fields measured again from a coarse search of the whole picture
   int future_dropped = 0;   ///< future vectors left out
   int no_reference = 0;     ///< past vectors whose reference picture was not available (dropped)
   /// How many used vectors referenced the picture d frames back (index d, 1..kMaxDistance).

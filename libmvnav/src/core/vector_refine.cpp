@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
@@ -216,6 +217,10 @@ void RefineParams::validate() const {
     throw ConfigError(fmt::format("RefineParams::match_sad_per_px {}: expected >= 0", match_sad_per_px));
   if (rescue_radius_px < 0 || rescue_radius_px > 32)
     throw ConfigError(fmt::format("RefineParams::rescue_radius_px {}: expected 0..32", rescue_radius_px));
+  if (unmeasured_kept_below < 0)
+    throw ConfigError(fmt::format("RefineParams::unmeasured_kept_below {}: expected >= 0", unmeasured_kept_below));
+  if (search_radius_px < 0 || search_radius_px > 128)
+    throw ConfigError(fmt::format("RefineParams::search_radius_px {}: expected 0..128", search_radius_px));
   if (!(switch_ratio > 0.0 && switch_ratio <= 1.0))
     throw ConfigError(fmt::format("RefineParams::switch_ratio {}: expected (0, 1]", switch_ratio));
 }
@@ -289,6 +294,14 @@ class CellFlow {
         }
       }
   }
+  /// Every cell of macroblock row r takes row_motion[r].
+  void assign_rows(int cols, const std::vector<Eigen::Vector2d>& row_motion) {
+    cols_ = cols;
+    rows_ = static_cast<int>(row_motion.size());
+    sum_.clear();
+    for (const Eigen::Vector2d& m : row_motion) sum_.insert(sum_.end(), static_cast<std::size_t>(cols), m);
+    n_.assign(sum_.size(), 1);
+  }
   [[nodiscard]] bool get(int x, int y, Eigen::Vector2d& m) const {
     if (cols_ == 0) return false;
     const std::size_t c = cell(x, y);
@@ -322,39 +335,110 @@ int area_cells(const MotionField& f, int top_v_px) {
 
 std::int32_t to_fixed(double px) { return static_cast<std::int32_t>(std::lround(px * kRefinedScale)); }
 
-}  // namespace
+/// The share of block r moved by (dx, dy) that lies inside a w x h picture.
+double overlap_share(const Rect& r, double dx, double dy, int w, int h) {
+  const double x0 = std::max(0.0, r.x0 + dx), x1 = std::min<double>(w, r.x0 + dx + r.w);
+  const double y0 = std::max(0.0, r.y0 + dy), y1 = std::min<double>(h, r.y0 + dy + r.h);
+  return x1 <= x0 || y1 <= y0 ? 0.0 : (x1 - x0) * (y1 - y0) / (double(r.w) * r.h);
+}
 
-RefineStats refine_field(const MotionField& raw, const ImageView& current, std::span<const PastPicture> past,
-                         int guess_distance, const RefineParams& params, MotionField& out, int top_v_px,
-                         const MotionField* previous_flow) {
-  params.validate();
-  check_picture(current, raw, "current");
-  for (const PastPicture& pp : past) check_picture(pp.luma, raw, "past");
-  guess_distance = std::clamp(guess_distance, 1, RefineStats::kMaxDistance);
-  // The candidate pictures by distance (1..kMaxDistance frames back).
-  std::array<const ImageView*, RefineStats::kMaxDistance + 1> by_d{};
-  for (const PastPicture& pp : past) {
-    const std::int64_t d = raw.frame_index() - pp.frame_index;
-    if (d >= 1 && d <= RefineStats::kMaxDistance && by_d[static_cast<std::size_t>(d)] == nullptr)
-      by_d[static_cast<std::size_t>(d)] = &pp.luma;
+/// A picture at a quarter of the resolution (4x4 means), for the coarse search.
+struct Quarter {
+  int w = 0, h = 0;
+  std::vector<std::uint8_t> px;
+  explicit Quarter(const ImageView& img) : w(img.width_px / 4), h(img.height_px / 4), px(static_cast<std::size_t>(w * h)) {
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        int sum = 0;
+        for (int j = 0; j < 4; ++j) {
+          const std::uint8_t* row = img.data[0] + static_cast<std::ptrdiff_t>(4 * y + j) * img.stride[0] + 4 * x;
+          sum += row[0] + row[1] + row[2] + row[3];
+        }
+        px[static_cast<std::size_t>(y * w + x)] = static_cast<std::uint8_t>((sum + 8) / 16);
+      }
   }
+  [[nodiscard]] int at(int x, int y) const { return px[static_cast<std::size_t>(y * w + x)]; }
+};
+
+/// Mean absolute difference of `cur` rows [y0, y1) against `ref` moved by (dx, dy); +inf where
+/// less than 40 % of the rows' pixels overlap.
+double band_mad(const Quarter& cur, const Quarter& ref, int y0, int y1, int dx, int dy) {
+  const int xa = std::max(0, -dx), xb = std::min(cur.w, ref.w - dx);
+  const int ya = std::max(y0, -dy), yb = std::min(y1, ref.h - dy);
+  if (xb <= xa || yb <= ya) return std::numeric_limits<double>::infinity();
+  const long n = static_cast<long>(xb - xa) * (yb - ya);
+  if (n * 10 < static_cast<long>(cur.w) * (y1 - y0) * 4) return std::numeric_limits<double>::infinity();
+  long sad = 0;
+  for (int y = ya; y < yb; ++y) {
+    const std::uint8_t* a = &cur.px[static_cast<std::size_t>(y * cur.w)];
+    const std::uint8_t* b = &ref.px[static_cast<std::size_t>((y + dy) * ref.w + dx)];
+    for (int x = xa; x < xb; ++x) sad += std::abs(int{a[x]} - int{b[x]});
+  }
+  return static_cast<double>(sad) / static_cast<double>(n);
+}
+
+/// Each macroblock row's motion (current -> previous picture, px, to about 2 px) from a
+/// search of quarter-resolution pictures: the whole floor area within radius_px, then each
+/// row's band of three macroblock rows within 16 px of that. Empty when nothing overlaps.
+std::vector<Eigen::Vector2d> coarse_row_shifts(const ImageView& current, const ImageView& prev, int top_v_px,
+                                               int radius_px) {
+  const Quarter cur(current), ref(prev);
+  const int rows = (current.height_px + 15) / 16;
+  const int top = std::clamp(top_v_px / 4, 0, std::max(0, cur.h - 1));
+  auto best_in = [&](int y0, int y1, int cx, int cy, int rx, int ry, Eigen::Vector2i& best) {
+    double bm = std::numeric_limits<double>::infinity();
+    for (int dy = cy - ry; dy <= cy + ry; ++dy)
+      for (int dx = cx - rx; dx <= cx + rx; ++dx)
+        if (const double m = band_mad(cur, ref, y0, y1, dx, dy); m < bm) bm = m, best = {dx, dy};
+    return std::isfinite(bm);
+  };
+  Eigen::Vector2i global = Eigen::Vector2i::Zero();
+  const int r = std::max(1, radius_px / 4);
+  if (cur.h - top < 2 || !best_in(top, cur.h, 0, 0, r, r * 3 / 4, global)) return {};
+  std::vector<Eigen::Vector2d> out(static_cast<std::size_t>(rows), 4.0 * global.cast<double>());
+  for (int row = 0; row < rows; ++row) {
+    const int y0 = std::clamp(4 * row - 4, top, cur.h), y1 = std::clamp(4 * row + 8, top, cur.h);
+    Eigen::Vector2i b = Eigen::Vector2i::Zero();
+    if (y1 - y0 >= 4 && best_in(y0, y1, global.x(), global.y(), 4, 4, b)) out[static_cast<std::size_t>(row)] = 4.0 * b.cast<double>();
+  }
+  return out;
+}
+
+using PicturesByDistance = std::array<const ImageView*, RefineStats::kMaxDistance + 1>;
+
+/// One measuring pass over the field: every past vector from the better of its decoded
+/// motion and the seed flow, then the blocks without a vector from the seed flow alone.
+/// snap_px > 0: the seed flow is coarse, each block first finds its best whole pixel within it.
+RefineStats refine_pass(const MotionField& raw, const ImageView& current, const PicturesByDistance& by_d,
+                        int guess_distance, const RefineParams& params, MotionField& out, int top_v_px,
+                        const CellFlow& flow, int snap_px) {
   const ImageView* prev = by_d[1];
-  CellFlow flow;
-  if (previous_flow != nullptr && previous_flow->width_px() == raw.width_px() &&
-      previous_flow->height_px() == raw.height_px())
-    flow.assign(*previous_flow);
   RefineStats st;
   st.vectors_in = static_cast<int>(raw.size());
   start_output(raw, out);
   BlockLk lk;
+  MotionField kept;  // decoded vectors not measured, but matching where they point
+  kept.reset(raw.frame_index(), raw.time_s(), raw.type(), raw.width_px(), raw.height_px());
   // Measures one block's motion from the previous picture, from the better of two seeds.
   auto sad_at = [&](const Rect& r, const Eigen::Vector2d& m) {
     return block_sad(current, *prev, r, static_cast<int>(std::floor(m.x() + 0.5)),
                      static_cast<int>(std::floor(m.y() + 0.5)));
   };
+  std::vector<int> kept_d;  // their reference distances
   auto measure = [&](BlockVector o, const Eigen::Vector2d* seed_a, const Eigen::Vector2d* seed_b,
-                     std::size_t centroid_of) {
+                     std::size_t centroid_of, int d) {
     const Rect r = block_rect(o);
+    Eigen::Vector2d snapped;
+    if (seed_b != nullptr && snap_px > 0) {
+      // A coarse seed (about 2 px): the best whole pixel near it first, where LK converges.
+      const int cx = static_cast<int>(std::floor(seed_b->x() + 0.5)), cy = static_cast<int>(std::floor(seed_b->y() + 0.5));
+      std::uint32_t best = std::numeric_limits<std::uint32_t>::max();
+      for (int oy = -snap_px; oy <= snap_px; ++oy)
+        for (int ox = -snap_px; ox <= snap_px; ++ox)
+          if (const std::uint32_t sd = block_sad(current, *prev, r, cx + ox, cy + oy); sd < best)
+            best = sd, snapped = {double(cx + ox), double(cy + oy)};
+      seed_b = &snapped;
+    }
     const std::uint32_t sad_a = seed_a != nullptr ? sad_at(r, *seed_a) : std::numeric_limits<std::uint32_t>::max();
     const std::uint32_t sad_b = seed_b != nullptr ? sad_at(r, *seed_b) : std::numeric_limits<std::uint32_t>::max();
     // Seeds in order of how well the block matches there.
@@ -363,6 +447,7 @@ RefineStats refine_field(const MotionField& raw, const ImageView& current, std::
     bool ok = false, from_b = false, rescued = false;
     double dx = 0, dy = 0;
     if (params.iterations > 0 && lk.prepare(current, r, params)) {
+      ++st.textured;
       for (const Eigen::Vector2d* sd : seeds) {
         if (sd == nullptr) continue;
         dx = sd->x(), dy = sd->y();
@@ -392,6 +477,8 @@ RefineStats refine_field(const MotionField& raw, const ImageView& current, std::
         rescued = ok = lk.refine(*prev, params, dx, dy);
       }
     }
+    // A match mostly in the codec's border extension (smeared edge pixels) is not the motion.
+    if (ok && overlap_share(r, dx, dy, current.width_px, current.height_px) < 0.75) ok = false;
     if (!ok) {
       // Unmeasured: the decoded vector stays when its block matches there, else it goes.
       if (seed_a == nullptr || static_cast<double>(sad_a) > params.match_sad_per_px * r.w * r.h) return false;
@@ -403,9 +490,12 @@ RefineStats refine_field(const MotionField& raw, const ImageView& current, std::
       if (from_b) ++st.predicted;
       if (rescued) ++st.rescued;
     }
-    out.add(o);
-    if (raw.has_centroids()) out.mutable_centroids().push_back(centroid_of < raw.size() ? raw.centroids()[centroid_of]
-                                                                                        : BlockOffset{});
+    MotionField& to = ok ? out : kept;
+    if (!ok) kept_d.push_back(d);
+    ++st.by_distance[static_cast<std::size_t>(d)];
+    to.add(o);
+    if (raw.has_centroids()) to.mutable_centroids().push_back(centroid_of < raw.size() ? raw.centroids()[centroid_of]
+                                                                                       : BlockOffset{});
     ++st.used;
     return true;
   };
@@ -445,12 +535,11 @@ RefineStats refine_field(const MotionField& raw, const ImageView& current, std::
       ++st.no_reference;
       continue;
     }
-    ++st.by_distance[static_cast<std::size_t>(best)];
     const Eigen::Vector2d seed_a = m / best;
     Eigen::Vector2d seed_b;
     const bool has_b = flow.get(v.dst_x, v.dst_y, seed_b);
     BlockVector o = divided(v, best);
-    if (measure(o, &seed_a, has_b ? &seed_b : nullptr, i)) covered[flow_cell(raw, v.dst_x, v.dst_y)] = 1;
+    if (measure(o, &seed_a, has_b ? &seed_b : nullptr, i, best)) covered[flow_cell(raw, v.dst_x, v.dst_y)] = 1;
   }
   // Blocks without a usable vector: measured from the previous frame's motion alone.
   if (prev != nullptr) {
@@ -465,11 +554,68 @@ RefineStats refine_field(const MotionField& raw, const ImageView& current, std::
         o.dst_y = static_cast<std::int16_t>(row * 16 + o.h / 2);
         if (o.dst_y < top_v_px) continue;
         Eigen::Vector2d seed_b;
-        if (!flow.get(o.dst_x, o.dst_y, seed_b)) continue;
-        (void)measure(o, nullptr, &seed_b, raw.size());
+        if (!flow.get(o.dst_x, o.dst_y, seed_b)) {
+          // No seed at all: counted as textured (or not) so that the caller can tell a
+          // field that could be measured from one that cannot.
+          if (params.iterations > 0 && lk.prepare(current, block_rect(o), params)) ++st.textured;
+          continue;
+        }
+        (void)measure(o, nullptr, &seed_b, raw.size(), 1);
       }
   }
+  // Where most textured blocks fail to match but enough do, the decoded vectors that failed
+  // are worse than none (low-rate B-frames: vectors of a motion the encoder missed). In a
+  // field that measures well they stay: flat blocks' vectors still count for the classifier.
+  if (st.refined >= params.unmeasured_kept_below && st.refined * 2 < st.textured) {
+    st.used -= static_cast<int>(kept.size());
+    st.unmeasured_dropped = static_cast<int>(kept.size());
+    for (const int d : kept_d) --st.by_distance[static_cast<std::size_t>(d)];
+  } else {
+    const bool centroids = raw.has_centroids();
+    for (std::size_t k = 0; k < kept.size(); ++k) {
+      out.add(kept.vectors()[k]);
+      if (centroids) out.mutable_centroids().push_back(kept.centroids()[k]);
+    }
+  }
   return st;
+}
+
+}  // namespace
+
+RefineStats refine_field(const MotionField& raw, const ImageView& current, std::span<const PastPicture> past,
+                         int guess_distance, const RefineParams& params, MotionField& out, int top_v_px,
+                         const MotionField* previous_flow) {
+  params.validate();
+  check_picture(current, raw, "current");
+  for (const PastPicture& pp : past) check_picture(pp.luma, raw, "past");
+  guess_distance = std::clamp(guess_distance, 1, RefineStats::kMaxDistance);
+  // The candidate pictures by distance (1..kMaxDistance frames back).
+  PicturesByDistance by_d{};
+  for (const PastPicture& pp : past) {
+    const std::int64_t d = raw.frame_index() - pp.frame_index;
+    if (d >= 1 && d <= RefineStats::kMaxDistance && by_d[static_cast<std::size_t>(d)] == nullptr)
+      by_d[static_cast<std::size_t>(d)] = &pp.luma;
+  }
+  CellFlow flow;
+  if (previous_flow != nullptr && previous_flow->width_px() == raw.width_px() &&
+      previous_flow->height_px() == raw.height_px())
+    flow.assign(*previous_flow);
+  RefineStats st = refine_pass(raw, current, by_d, guess_distance, params, out, top_v_px, flow, 0);
+  // Most textured blocks unmeasured: the motion is beyond both seeds' reach (it starts at
+  // once, in an intra frame, or the encoder's vectors missed it). A coarse search of the
+  // whole picture gives every row a seed, and the pass is run again from it.
+  if (by_d[1] == nullptr || params.iterations == 0 || params.search_radius_px == 0 || st.refined * 2 >= st.textured)
+    return st;
+  const std::vector<Eigen::Vector2d> rows = coarse_row_shifts(current, *by_d[1], top_v_px, params.search_radius_px);
+  if (rows.empty()) return st;
+  CellFlow searched;
+  searched.assign_rows(raw.mb_cols(), rows);
+  MotionField again;
+  RefineStats st2 = refine_pass(raw, current, by_d, guess_distance, params, again, top_v_px, searched, 3);
+  if (st2.refined <= st.refined) return st;
+  st2.searched = 1;
+  out = std::move(again);
+  return st2;
 }
 
 MotionNormaliser::MotionNormaliser(const RefineParams& params, int history_frames)
@@ -536,15 +682,19 @@ const RefineStats& MotionNormaliser::process(const MotionField& raw, const GrayI
   // Vectors, none usable (all future, say): unknown motion, which the estimators carry over
   // from the previous step, never a standstill.
   if (out.empty() && !raw.empty()) out.set_type(PictureType::kUnknown);
-  // An I-frame measured from the previous picture carries motion like a P-frame, when most
+  // An I-frame measured from the previous picture carries motion like a P-frame, when enough
   // of its area was measured; else it stays intra and the estimators carry the last step on.
-  if (raw.type() == PictureType::kI && last_.refined * 2 >= area_cells(raw, top_v_px))
+  if (raw.type() == PictureType::kI && last_.refined >= params_.unmeasured_kept_below &&
+      last_.refined * 8 >= area_cells(raw, top_v_px))
     out.set_type(PictureType::kP);
   totals_.vectors_in += last_.vectors_in;
   totals_.used += last_.used;
   totals_.refined += last_.refined;
   totals_.predicted += last_.predicted;
   totals_.rescued += last_.rescued;
+  totals_.textured += last_.textured;
+  totals_.unmeasured_dropped += last_.unmeasured_dropped;
+  totals_.searched += last_.searched;
   totals_.future_dropped += last_.future_dropped;
   totals_.no_reference += last_.no_reference;
   for (std::size_t d = 0; d < last_.by_distance.size(); ++d) totals_.by_distance[d] += last_.by_distance[d];
