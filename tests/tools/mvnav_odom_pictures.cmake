@@ -22,3 +22,8 @@ file(WRITE ${PIC}/bad_truth.csv "frame,time_s,x_cm,y_cm\n0,0,0,0\n")
 odom_refuses("a truth file without yaw" "truth file '.*bad_truth.csv':1: no column 'yaw_deg'"
              ${SAMPLE} --plot ${PIC}/bt.svg --truth ${PIC}/bad_truth.csv)
 odom_refuses("--truth without --plot" "--truth is drawn on the --plot map" ${SAMPLE} --truth ${SAMPLE_TRUTH})
+# A file whose own name reads "{stem}": substituted once, not again and again (it used to hang).
+add_test(NAME "tools: mvnav-odom snapshots of a file named {stem}.mp4"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/snapshot_stem.sh ${ODOM} ${SAMPLE} ${PIC}/stem_name)
+set_tests_properties("tools: mvnav-odom snapshots of a file named {stem}.mp4" PROPERTIES
+  TIMEOUT 120 PASS_REGULAR_EXPRESSION "(^|\n)OK\n")

@@ -39,10 +39,20 @@ void check_snapshot_flags(const SnapshotFlags& f) {
 }
 
 std::string snapshot_path(const SnapshotFlags& f, const std::string& input_path, std::int64_t frame) {
-  std::string name = f.snapshot_name;
+  // One left-to-right pass: text substituted in (a stem that itself reads "{stem}") is never
+  // searched again.
+  const std::string& in = f.snapshot_name;
   const std::string stem = std::filesystem::path(input_path).stem().string();
-  for (std::size_t p; (p = name.find("{stem}")) != std::string::npos;) name.replace(p, 6, stem);
-  for (std::size_t p; (p = name.find("{frame}")) != std::string::npos;) name.replace(p, 7, fmt::format("{:06d}", frame));
+  std::string name;
+  for (std::size_t i = 0; i < in.size();) {
+    if (in.compare(i, 6, "{stem}") == 0) {
+      name += stem, i += 6;
+    } else if (in.compare(i, 7, "{frame}") == 0) {
+      name += fmt::format("{:06d}", frame), i += 7;
+    } else {
+      name += in[i++];
+    }
+  }
   return (std::filesystem::path(f.snapshot_dir) / name).string();
 }
 
