@@ -11,6 +11,10 @@
 #include <limits>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace mvnav {
 
 namespace {
@@ -41,6 +45,18 @@ bool inside(const ImageView& img, int x0, int y0, int w, int h) noexcept {
 std::uint32_t block_sad(const ImageView& cur, const ImageView& ref, const Rect& r, int ox, int oy) noexcept {
   std::uint32_t sad = 0;
   if (inside(ref, r.x0 + ox, r.y0 + oy, r.w, r.h) && inside(cur, r.x0, r.y0, r.w, r.h)) {
+#if defined(__SSE2__)
+    if (r.w == 16) {  // the common case, a whole macroblock: 16 pixels per instruction
+      __m128i acc = _mm_setzero_si128();
+      for (int y = 0; y < r.h; ++y) {
+        const auto* a = cur.data[0] + static_cast<std::ptrdiff_t>(r.y0 + y) * cur.stride[0] + r.x0;
+        const auto* b = ref.data[0] + static_cast<std::ptrdiff_t>(r.y0 + oy + y) * ref.stride[0] + r.x0 + ox;
+        acc = _mm_add_epi64(acc, _mm_sad_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a)),
+                                              _mm_loadu_si128(reinterpret_cast<const __m128i*>(b))));
+      }
+      return static_cast<std::uint32_t>(_mm_cvtsi128_si32(acc) + _mm_cvtsi128_si32(_mm_srli_si128(acc, 8)));
+    }
+#endif
     for (int y = 0; y < r.h; ++y) {
       const std::uint8_t* a = cur.data[0] + static_cast<std::ptrdiff_t>(r.y0 + y) * cur.stride[0] + r.x0;
       const std::uint8_t* b = ref.data[0] + static_cast<std::ptrdiff_t>(r.y0 + oy + y) * ref.stride[0] + r.x0 + ox;
