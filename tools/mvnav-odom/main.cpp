@@ -350,11 +350,14 @@ int run(const Options& opt) {
       if (const int n = rs.by_distance[static_cast<std::size_t>(d)]; n > 0 && rs.used > 0)
         dist += fmt::format("{}{} {:.1f} %", dist.empty() ? "" : ", ", d, 100.0 * n / rs.used);
     fmt::print(stderr, "mvnav-odom: vectors: {} decoded, {} used ({} measured on the pictures, {:.1f} %, {} of them "
-               "from the previous frame's motion, {} found by search), {} future not used{}; reference distance in "
+               "from the previous frame's motion, {} found by search), {} future not used{}{}; reference distance in "
                "frames: {}\n",
                rs.vectors_in, rs.used, rs.refined, rs.used > 0 ? 100.0 * rs.refined / rs.used : 0.0, rs.predicted,
-               rs.rescued,
-               rs.future_dropped,
+               rs.rescued, rs.future_dropped,
+               rs.searched > 0 || rs.unmeasured_dropped > 0
+                   ? fmt::format(", {} frames measured again from a whole-picture search, {} unmatched vectors left out",
+                                 rs.searched, rs.unmeasured_dropped)
+                   : "",
                rs.no_reference > 0 ? fmt::format(", {} without their reference picture", rs.no_reference) : "",
                dist.empty() ? "none" : dist);
   }

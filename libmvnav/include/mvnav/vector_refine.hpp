@@ -55,9 +55,9 @@ struct RefineParams {
   /// The structural guess is kept when the block matches there within this mean absolute
   /// difference, grey levels per px; otherwise the other recent pictures are tried.
   double match_sad_per_px = 6.0;
-  /// Where neither seed leads Lucas-Kanade to a match, a SAD search this far around the
-  /// better one (2 px steps, then 1 px), px; 0 = none. Only blocks whose seeds both fail pay
-  /// for it: in the bench, the frames where a motion starts at once.
+  /// In the pass seeded by the whole-picture search (search_radius_px), where neither seed
+  /// leads Lucas-Kanade to a match: a SAD search this far around the better one (2 px steps,
+  /// then 1 px), px; 0 = none.
   int rescue_radius_px = 16;
   /// Where most textured blocks stay unmeasured, a search of the whole picture at quarter
   /// resolution this far (px; vertically 3/4 of it) seeds a second pass; 0 = none. In the
@@ -160,6 +160,7 @@ class MotionNormaliser {
   bool have_previous_ = false;
   RefineStats last_;
   RefineStats totals_;
+  std::array<double, RefineStats::kMaxDistance + 1> recent_{};  // decaying counts per reference distance
   std::int64_t fields_ = 0;
 };
 

@@ -71,6 +71,49 @@ std::uint32_t block_sad(const ImageView& cur, const ImageView& ref, const Rect& 
   return sad;
 }
 
+struct Weights {
+  std::int32_t w00, w10, w01, w11;  // bilinear, 1/65536
+};
+
+// The inner loops, on x86-64 also built for AVX2 (chosen at load time): twice the lanes of SSE2.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define MVNAV_AVX2_CLONE __attribute__((target_clones("avx2", "default")))
+#else
+#define MVNAV_AVX2_CLONE
+#endif
+
+MVNAV_AVX2_CLONE void lk_row_sums(
+    const std::uint8_t* q0, const std::uint8_t* q1, const std::int16_t* gx, const std::int16_t* gy,
+    const std::int16_t* iv, int w, Weights k, std::int32_t& bx_out, std::int32_t& by_out, std::int32_t& e2_out) {
+  std::int32_t bx = 0, by = 0, e2 = 0;
+  for (int x = 0; x < w; ++x) {
+    const std::int32_t rv = (k.w00 * q0[x] + k.w10 * q0[x + 1] + k.w01 * q1[x] + k.w11 * q1[x + 1] + 2048) >> 12;
+    const std::int32_t e = rv - iv[x];
+    bx += gx[x] * e, by += gy[x] * e, e2 += e * e;
+  }
+  bx_out = bx, by_out = by, e2_out = e2;
+}
+
+struct BlockMoments {
+  std::int32_t hxx = 0, hxy = 0, hyy = 0, s = 0, s2 = 0;  // 16x16 px of 8 bits: no overflow
+};
+
+/// One row of a block: twice the gradients, the grey levels in 1/16, and the sums of their
+/// products.
+MVNAV_AVX2_CLONE void lk_prepare_row(
+    const std::uint8_t* __restrict row, std::ptrdiff_t st, int w, std::int16_t* __restrict gx,
+    std::int16_t* __restrict gy, std::int16_t* __restrict iv, BlockMoments& m) {
+  std::int32_t hxx = 0, hxy = 0, hyy = 0, s = 0, s2 = 0;
+  for (int x = 0; x < w; ++x) {
+    const std::int32_t ax = row[x + 1] - row[x - 1], ay = row[x + st] - row[x - st], v = row[x];
+    gx[x] = static_cast<std::int16_t>(ax);
+    gy[x] = static_cast<std::int16_t>(ay);
+    iv[x] = static_cast<std::int16_t>(v << 4);
+    hxx += ax * ax, hxy += ax * ay, hyy += ay * ay, s += v, s2 += v * v;
+  }
+  m.hxx += hxx, m.hxy += hxy, m.hyy += hyy, m.s += s, m.s2 += s2;
+}
+
 /// Lucas-Kanade on one block: prepare() takes the current block's gradients once, refine()
 /// starts from `d` (px, current -> reference) and takes Gauss-Newton steps on
 /// sum (R(x + d) - I(x))^2 with those gradients (R(x + d) ~ I(x) near the solution).
@@ -88,21 +131,14 @@ class BlockLk {
     if (w_ <= 0 || h_ <= 0) return false;
     n_ = static_cast<std::size_t>(w_ * h_);
     if (gx_.size() < n_) gx_.resize(n_), gy_.resize(n_), iv_.resize(n_);
-    std::int64_t hxx = 0, hxy = 0, hyy = 0, s = 0, s2 = 0;
+    BlockMoments m;
     const std::ptrdiff_t st = cur.stride[0];
     for (int y = 0; y < h_; ++y) {
       const std::uint8_t* row = cur.data[0] + static_cast<std::ptrdiff_t>(ya_ + y) * st + xa_;
-      std::int16_t* gx = gx_.data() + static_cast<std::ptrdiff_t>(y) * w_;
-      std::int16_t* gy = gy_.data() + static_cast<std::ptrdiff_t>(y) * w_;
-      std::int16_t* iv = iv_.data() + static_cast<std::ptrdiff_t>(y) * w_;
-      for (int x = 0; x < w_; ++x) {
-        gx[x] = static_cast<std::int16_t>(row[x + 1] - row[x - 1]);  // twice the gradient
-        gy[x] = static_cast<std::int16_t>(row[x + st] - row[x - st]);
-        iv[x] = static_cast<std::int16_t>(row[x] << 4);  // 1/16 grey levels, as the residuals
-        hxx += gx[x] * gx[x], hxy += gx[x] * gy[x], hyy += gy[x] * gy[x];
-        s += row[x], s2 += row[x] * row[x];
-      }
+      const std::ptrdiff_t o = static_cast<std::ptrdiff_t>(y) * w_;
+      lk_prepare_row(row, st, w_, gx_.data() + o, gy_.data() + o, iv_.data() + o, m);
     }
+    const std::int32_t hxx = m.hxx, hxy = m.hxy, hyy = m.hyy, s = m.s, s2 = m.s2;
     const double n = static_cast<double>(n_);
     hxx_ = static_cast<double>(hxx) / 4.0, hxy_ = static_cast<double>(hxy) / 4.0, hyy_ = static_cast<double>(hyy) / 4.0;
     variance_ = std::max(0.0, static_cast<double>(s2) / n - (static_cast<double>(s) / n) * (static_cast<double>(s) / n));
@@ -124,15 +160,14 @@ class BlockLk {
       // R(x + d + delta) ~ R(x + d) + grad . delta = I(x)  ->  H delta = -sum grad e
       // (sums in 1/16 grey levels times twice the gradient: / 32)
       const double bx = static_cast<double>(sums.bx) / 32.0, by = static_cast<double>(sums.by) / 32.0;
-      dx += -(c * bx - b * by) / det;
-      dy += -(a * by - b * bx) / det;
+      const double sx = -(c * bx - b * by) / det, sy = -(a * by - b * bx) / det;
+      dx += sx, dy += sy;
       if (!(std::hypot(dx - x0, dy - y0) <= p.max_correction_px)) return false;
     }
     // A wrong seed also settles somewhere on fine texture: accept only a position where the
     // reference explains most of the block.
     if (!evaluate(ref, dx, dy, sums)) return false;
-    const double r2 = static_cast<double>(sums.e2) / 256.0 / static_cast<double>(sums.used);
-    return r2 <= p.max_residual_share * variance_ + kNoise2;
+    return residual_ok(sums, p);
   }
 
  private:
@@ -140,6 +175,11 @@ class BlockLk {
     std::int64_t bx = 0, by = 0, e2 = 0;
     std::size_t used = 0;
   };
+
+  [[nodiscard]] bool residual_ok(const Sums& sums, const RefineParams& p) const {
+    const double r2 = static_cast<double>(sums.e2) / 256.0 / static_cast<double>(sums.used);
+    return r2 <= p.max_residual_share * variance_ + kNoise2;
+  }
 
   /// Residual sums at displacement (dx, dy); false when fewer than half the pixels sample R.
   bool evaluate(const ImageView& ref, double dx, double dy, Sums& out) const {
@@ -162,11 +202,7 @@ class BlockLk {
       const std::int16_t* iv = iv_.data() + static_cast<std::ptrdiff_t>(y) * w_;
       std::int32_t bx = 0, by = 0, e2 = 0;  // per row: |e| < 4096, |g| < 512, 16 px wide
       if (inside) {
-        for (int x = 0; x < w_; ++x) {
-          const std::int32_t rv = (w00 * q0[x] + w10 * q0[x + 1] + w01 * q1[x] + w11 * q1[x + 1] + 2048) >> 12;
-          const std::int32_t e = rv - iv[x];
-          bx += gx[x] * e, by += gy[x] * e, e2 += e * e;
-        }
+        lk_row_sums(q0, q1, gx, gy, iv, w_, Weights{w00, w10, w01, w11}, bx, by, e2);
         out.used += static_cast<std::size_t>(w_);
       } else {
         for (int x = 0; x < w_; ++x) {
@@ -442,7 +478,7 @@ RefineStats refine_pass(const MotionField& raw, const ImageView& current, const 
   };
   std::vector<int> kept_d;  // their reference distances
   auto measure = [&](BlockVector o, const Eigen::Vector2d* seed_a, const Eigen::Vector2d* seed_b,
-                     std::size_t centroid_of, int d) {
+                     std::size_t centroid_of, int d, std::uint32_t known_sad_a) {
     const Rect r = block_rect(o);
     Eigen::Vector2d snapped;
     if (seed_b != nullptr && snap_px > 0) {
@@ -455,8 +491,12 @@ RefineStats refine_pass(const MotionField& raw, const ImageView& current, const 
             best = sd, snapped = {double(cx + ox), double(cy + oy)};
       seed_b = &snapped;
     }
-    const std::uint32_t sad_a = seed_a != nullptr ? sad_at(r, *seed_a) : std::numeric_limits<std::uint32_t>::max();
-    const std::uint32_t sad_b = seed_b != nullptr ? sad_at(r, *seed_b) : std::numeric_limits<std::uint32_t>::max();
+    constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+    auto pel = [](const Eigen::Vector2d& m) { return Eigen::Vector2i(int(std::floor(m.x() + 0.5)), int(std::floor(m.y() + 0.5))); };
+    const std::uint32_t sad_a = seed_a == nullptr ? kNone : known_sad_a != kNone ? known_sad_a : sad_at(r, *seed_a);
+    const std::uint32_t sad_b = seed_b == nullptr                                   ? kNone
+                                : seed_a != nullptr && pel(*seed_a) == pel(*seed_b) ? sad_a
+                                                                                    : sad_at(r, *seed_b);
     // Seeds in order of how well the block matches there.
     const Eigen::Vector2d* seeds[2] = {seed_a, seed_b};
     if (sad_b < sad_a) std::swap(seeds[0], seeds[1]);
@@ -472,9 +512,10 @@ RefineStats refine_pass(const MotionField& raw, const ImageView& current, const 
           break;
         }
       }
-      if (!ok && params.rescue_radius_px > 0) {
-        // Neither seed holds (motion that starts or changes at once, a vector that is not
-        // the block's motion): a coarse SAD search around the better seed, then LK from there.
+      if (!ok && params.rescue_radius_px > 0 && snap_px > 0) {
+        // In the pass from the whole-picture search, where neither seed holds: a SAD search
+        // around the better one, then LK from there. (In the first pass it cost 4x the SADs
+        // of everything else for a handful of blocks; the whole-picture search does better.)
         const Eigen::Vector2d c = *seeds[0];
         const int cx = static_cast<int>(std::floor(c.x() + 0.5)), cy = static_cast<int>(std::floor(c.y() + 0.5));
         const int R = params.rescue_radius_px;
@@ -555,7 +596,9 @@ RefineStats refine_pass(const MotionField& raw, const ImageView& current, const 
     Eigen::Vector2d seed_b;
     const bool has_b = flow.get(v.dst_x, v.dst_y, seed_b);
     BlockVector o = divided(v, best);
-    if (measure(o, &seed_a, has_b ? &seed_b : nullptr, i, best)) covered[flow_cell(raw, v.dst_x, v.dst_y)] = 1;
+    // (at distance 1 the match at the vector is the seed's: its SAD is known)
+    if (measure(o, &seed_a, has_b ? &seed_b : nullptr, i, best,
+                best == 1 ? best_sad : std::numeric_limits<std::uint32_t>::max())) covered[flow_cell(raw, v.dst_x, v.dst_y)] = 1;
   }
   // Blocks without a usable vector: measured from the previous frame's motion alone.
   if (prev != nullptr) {
@@ -576,7 +619,7 @@ RefineStats refine_pass(const MotionField& raw, const ImageView& current, const 
           if (params.iterations > 0 && lk.prepare(current, block_rect(o), params)) ++st.textured;
           continue;
         }
-        (void)measure(o, nullptr, &seed_b, raw.size(), 1);
+        (void)measure(o, nullptr, &seed_b, raw.size(), 1, std::numeric_limits<std::uint32_t>::max());
       }
   }
   // Where most textured blocks fail to match but enough do, the decoded vectors that failed
@@ -673,8 +716,19 @@ const RefineStats& MotionNormaliser::process(const MotionField& raw, const GrayI
     have_previous_ = false;
     last_ = normalise_field(raw, guess, out);
   } else {
+    // Candidate references: the previous picture, the guess, and the distances this stream's
+    // vectors used lately (2 % of them or more); every 32nd field all, to find a new pattern.
+    // Otherwise each unmatched vector of a P-only stream tries all 16 pictures.
+    const bool all = fields_ % 32 == 0;
+    double recent_sum = 0;
+    for (const double r : recent_) recent_sum += r;
     past_.clear();
-    for (const auto& [index, img] : ring_) past_.push_back({index, img.view()});
+    for (const auto& [index, img] : ring_) {
+      const std::int64_t d = raw.frame_index() - index;
+      if (all || d == 1 || d == guess || (d > 0 && d < static_cast<std::int64_t>(recent_.size()) &&
+                                          recent_[static_cast<std::size_t>(d)] >= 0.02 * recent_sum))
+        past_.push_back({index, img.view()});
+    }
     const MotionField* seeds = have_previous_ ? &previous_ : nullptr;
     if (last_step != nullptr && camera_ && camera_->setup().width_px == raw.width_px() &&
         camera_->setup().height_px == raw.height_px()) {
@@ -703,6 +757,7 @@ const RefineStats& MotionNormaliser::process(const MotionField& raw, const GrayI
   if (raw.type() == PictureType::kI && last_.refined >= params_.unmeasured_kept_below &&
       last_.refined * 8 >= area_cells(raw, top_v_px))
     out.set_type(PictureType::kP);
+  for (std::size_t d = 0; d < recent_.size(); ++d) recent_[d] = 0.9 * recent_[d] + last_.by_distance[d];
   totals_.vectors_in += last_.vectors_in;
   totals_.used += last_.used;
   totals_.refined += last_.refined;
