@@ -262,3 +262,52 @@ TEST_CASE("vector_refine: a motion beyond both seeds' reach, in an intra frame, 
   CHECK(st0.searched == 0);
   CHECK(st0.refined < 10);
 }
+
+TEST_CASE("vector_refine: a field whose pictures match nowhere carries no motion; one that matches does",
+          "[core][refine]") {
+  const int W = 320, H = 240;
+  auto noise = [&](std::uint32_t seed, int shift) {
+    // Box-filtered noise, shifted `shift` px to the right.
+    std::vector<std::uint8_t> n(static_cast<std::size_t>((W + 8) * H));
+    for (auto& t : n) {
+      seed = seed * 1664525u + 1013904223u;
+      t = static_cast<std::uint8_t>(seed >> 24);
+    }
+    mvnav::GrayImage g(W, H);
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x) {
+        int s = 0;
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx)
+            s += n[static_cast<std::size_t>(std::clamp(y + dy, 0, H - 1) * (W + 8) + std::clamp(x + 4 - shift + dx, 0, W + 7))];
+        g.at(x, y) = static_cast<std::uint8_t>(s / 9);
+      }
+    return g;
+  };
+  auto zero_field = [&](std::int64_t index, PictureType type) {
+    MotionField f(W, H);
+    f.reset(index, 0.1 * static_cast<double>(index), type, W, H);
+    for (int y = 8; y < H; y += 16)
+      for (int x = 8; x < W; x += 16) {
+        mvnav::BlockVector v;
+        v.dst_x = static_cast<std::int16_t>(x), v.dst_y = static_cast<std::int16_t>(y);
+        f.add(v);
+      }
+    return f;
+  };
+  const mvnav::GrayImage first = noise(1, 0), moved = noise(1, 2), unrelated = noise(99, 0);
+  for (const bool related : {true, false}) {
+    mvnav::MotionNormaliser norm;
+    MotionField out;
+    (void)norm.process(zero_field(0, PictureType::kI), &first, out);
+    const auto& st = norm.process(zero_field(1, PictureType::kP), related ? &moved : &unrelated, out);
+    CHECK(st.textured > 200);
+    if (related) {
+      CHECK(out.type() == PictureType::kP);
+      CHECK(st.refined > 200);
+    } else {
+      CHECK(out.type() == PictureType::kI);  // nothing measured: the estimators carry the last step
+      CHECK(st.refined < st.textured / 4);
+    }
+  }
+}

@@ -67,6 +67,9 @@ struct RefineParams {
   /// were measured; with that many the field stands on measurements alone. Also the least
   /// an intra frame needs measured (and an eighth of its floor area) to count as motion.
   int unmeasured_kept_below = 16;
+  /// A field (other than intra) where less than this share of the textured blocks could be
+  /// measured counts as intra: no motion measured, the estimators carry the last step on.
+  double min_measured_share = 0.25;
   /// Another picture must match this much better (SAD ratio) than the best so far to be
   /// chosen: ties (a still robot, flat blocks) keep the guess.
   double switch_ratio = 0.8;

@@ -271,6 +271,8 @@ void RefineParams::validate() const {
     throw ConfigError(fmt::format("RefineParams::rescue_radius_px {}: expected 0..32", rescue_radius_px));
   if (unmeasured_kept_below < 0)
     throw ConfigError(fmt::format("RefineParams::unmeasured_kept_below {}: expected >= 0", unmeasured_kept_below));
+  if (!(min_measured_share >= 0.0 && min_measured_share <= 1.0))
+    throw ConfigError(fmt::format("RefineParams::min_measured_share {}: expected [0, 1]", min_measured_share));
   if (search_radius_px < 0 || search_radius_px > 128)
     throw ConfigError(fmt::format("RefineParams::search_radius_px {}: expected 0..128", search_radius_px));
   if (!(switch_ratio > 0.0 && switch_ratio <= 1.0))
@@ -757,6 +759,11 @@ const RefineStats& MotionNormaliser::process(const MotionField& raw, const GrayI
   if (raw.type() == PictureType::kI && last_.refined >= params_.unmeasured_kept_below &&
       last_.refined * 8 >= area_cells(raw, top_v_px))
     out.set_type(PictureType::kP);
+  // A field whose pictures could hardly be measured (low-rate B-frames: most textured blocks
+  // match nowhere) is no measurement either: the estimators carry the last step on.
+  if (usable && raw.type() != PictureType::kI && last_.textured >= params_.unmeasured_kept_below &&
+      last_.refined < params_.min_measured_share * last_.textured)
+    out.set_type(PictureType::kI);
   for (std::size_t d = 0; d < recent_.size(); ++d) recent_[d] = 0.9 * recent_[d] + last_.by_distance[d];
   totals_.vectors_in += last_.vectors_in;
   totals_.used += last_.used;
