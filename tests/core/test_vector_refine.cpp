@@ -311,3 +311,51 @@ TEST_CASE("vector_refine: a field whose pictures match nowhere carries no motion
     }
   }
 }
+
+TEST_CASE("vector_refine: where the decoded vector and the predicted motion both match, the prediction wins",
+          "[core][refine]") {
+  // A texture repeating every 12 px across: a block matches at its motion and 12 px beside
+  // it. The encoder chose the wrong copy (+9 px); the motion is -3 px, as predicted.
+  const int W = 160, H = 128, period = 12, mx = -3;
+  std::vector<std::uint8_t> noise(static_cast<std::size_t>(period * (H + 2)));
+  std::uint32_t seed = 4242;
+  for (auto& t : noise) {
+    seed = seed * 1664525u + 1013904223u;
+    t = static_cast<std::uint8_t>(seed >> 24);
+  }
+  auto texel = [&](int x, int y) {
+    int s = 0;
+    for (int dy = 0; dy <= 2; ++dy)
+      for (int dx = -1; dx <= 1; ++dx)
+        s += noise[static_cast<std::size_t>((y + dy) * period + ((x + dx) % period + period) % period)];
+    return static_cast<std::uint8_t>(s / 9);
+  };
+  mvnav::GrayImage prev(W, H), cur(W, H);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) prev.at(x, y) = texel(x, y), cur.at(x, y) = texel(x + mx, y);
+  MotionField raw(W, H), predicted(W, H);
+  raw.reset(1, 0.1, PictureType::kP, W, H);
+  predicted.reset(0, 0.0, PictureType::kP, W, H);
+  mvnav::BlockVector v;
+  v.dst_x = 72, v.dst_y = 72, v.motion_x = (mx + period) * 4, v.motion_scale = 4;
+  raw.add(v);
+  for (int y = 8; y < H; y += 16)  // the prediction: -3 px everywhere
+    for (int x = 8; x < W; x += 16) {
+      mvnav::BlockVector p;
+      p.dst_x = static_cast<std::int16_t>(x), p.dst_y = static_cast<std::int16_t>(y), p.motion_x = mx * 4;
+      p.motion_scale = 4;
+      predicted.add(p);
+    }
+  const std::vector<mvnav::PastPicture> past = {{0, prev.view()}};
+  MotionField out;
+  (void)mvnav::refine_field(raw, cur.view(), past, 1, {}, out, 0, &predicted);
+  REQUIRE(out.size() >= 1);
+  CHECK(out.vectors()[0].motion_px().x() == Approx(mx).margin(0.05));
+  // Without a prediction (nor the whole-picture search, which this texture would fool) the
+  // decoded vector's match stands.
+  mvnav::RefineParams no_search;
+  no_search.search_radius_px = 0;
+  (void)mvnav::refine_field(raw, cur.view(), past, 1, no_search, out, 0, nullptr);
+  REQUIRE(out.size() >= 1);
+  CHECK(out.vectors()[0].motion_px().x() == Approx(mx + period).margin(0.05));
+}

@@ -536,6 +536,14 @@ RefineStats refine_pass(const MotionField& raw, const ImageView& current, const 
         rescued = ok = lk.refine(*prev, params, dx, dy);
       }
     }
+    if (ok && !from_b && seed_b != nullptr && std::hypot(seed_b->x() - dx, seed_b->y() - dy) > 0.5) {
+      // The decoded vector led to a match, but the predicted motion is elsewhere: where that
+      // leads to a match too, it is taken. Two matches this far apart are a block copied
+      // from a wrong place (an encoder that missed a fast turn keeps whole rows at a zero
+      // vector) or a repeating texture; constant velocity is the better tie-breaker.
+      double bx = seed_b->x(), by = seed_b->y();
+      if (lk.refine(*prev, params, bx, by) && std::hypot(bx - dx, by - dy) > 0.5) dx = bx, dy = by, from_b = true;
+    }
     // A match mostly in the codec's border extension (smeared edge pixels) is not the motion.
     if (ok && overlap_share(r, dx, dy, current.width_px, current.height_px) < 0.75) ok = false;
     if (!ok) {
