@@ -22,11 +22,10 @@ capture_check("records a file --realtime: video and mv log, all frames" 0
   "re-encoded with mpeg4.*36 frames, [0-9.]+ frames/s, 0 dropped" rec.mp4 "-DLOG=${CAP_TMP}/rec.csv;-DFRAMES=36"
   ${CAP_TMP}/flat.mp4 --realtime)
 capture_check("--frames 7 records exactly 7 frames" 0 "7 frames" rec7.mkv "-DFRAMES=7" ${CAP_TMP}/flat.mp4 --frames 7)
-if(MVNAV_TIMEOUT_EXE)
-  capture_check("stopped by SIGINT leaves a complete file" 0 "interrupted; '.*rec_int.mkv' is complete" rec_int.mkv
-    "-DLOG=${CAP_TMP}/rec_int.csv;-DMIN_FRAMES=3;-DMAX_FRAMES=25;-DINT_AFTER_S=1.5;-DTIMEOUT_EXE=${MVNAV_TIMEOUT_EXE}"
-    ${CAP_TMP}/flat.mp4 --realtime)
-endif()
+# SIGINT once the log holds about 3 frames of vectors (~12 KB each).
+capture_check("stopped by SIGINT leaves a complete file" 0 "interrupted; '.*rec_int.mkv' is complete" rec_int.mkv
+  "-DLOG=${CAP_TMP}/rec_int.csv;-DMIN_FRAMES=3;-DMAX_FRAMES=25;-DINT_AFTER_LOG_BYTES=36000"
+  ${CAP_TMP}/flat.mp4 --realtime)
 capture_check("refuses a missing camera" 3 "camera '/dev/video99' does not exist" never.mp4 "" /dev/video99)
 capture_check("refuses an output in a missing directory" 4 "directory '.*nowhere' does not exist" nowhere/x.mp4 ""
   ${CAP_TMP}/flat.mp4)

@@ -3,7 +3,8 @@ cmake_minimum_required(VERSION 3.20)  # policies NEW: quoted strings are not var
 # checks its exit code, message, and that the video (and log) are complete: present under
 # their names, no .part, decodable by mvnav-odom with FRAMES frames (or MIN..MAX frames).
 #   -DCAPTURE=exe -DODOM=exe -DARGS=a|b -DRC=code -DREGEX=regex -DVIDEO=file [-DLOG=file]
-#   [-DFRAMES=n | -DMIN_FRAMES=a -DMAX_FRAMES=b] [-DINT_AFTER_S=s -DTIMEOUT_EXE=timeout]
+#   [-DFRAMES=n | -DMIN_FRAMES=a -DMAX_FRAMES=b] [-DINT_AFTER_S=s -DTIMEOUT_EXE=timeout |
+#   -DINT_AFTER_LOG_BYTES=n (with LOG)]
 string(REPLACE "|" ";" args "${ARGS}")
 file(REMOVE ${VIDEO} ${VIDEO}.part)
 if(LOG)
@@ -13,6 +14,10 @@ endif()
 set(cmd ${CAPTURE} ${args} -o ${VIDEO})
 if(INT_AFTER_S)
   set(cmd ${TIMEOUT_EXE} --preserve-status -s INT ${INT_AFTER_S} ${cmd})
+elseif(INT_AFTER_LOG_BYTES)
+  # SIGINT once the log (still FILE.part) shows frames recorded: not a fixed delay, which a
+  # loaded machine can spend opening the stream.
+  set(cmd bash ${CMAKE_CURRENT_LIST_DIR}/interrupt_after_output.sh ${LOG}.part ${INT_AFTER_LOG_BYTES} ${cmd})
 endif()
 execute_process(COMMAND ${cmd} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL RC)
