@@ -62,7 +62,22 @@ if(CMAKE_SCRIPT_MODE_FILE)
         message(FATAL_ERROR "${method} --reference-interval auto: error ${p_auto} of the truth ${truth_x_cm} cm "
                             "(> 1 %)\n${auto_text}")
       endif()
-      if(NOT e_one GREATER 100)
+      if(method STREQUAL "planar")
+        # The default measures slow frames over several (LongBaseline): within 1 %; every frame
+        # against the previous one alone is not.
+        run_odom(short short_text --method|planar|--reference-interval|1|--max-baseline|0)
+        error_permyriad(${short} ${truth} e_short)
+        pct(${e_short} p_short)
+        message(STATUS "slow clip, planar, --max-baseline 0: error ${p_short}")
+        if(e_one GREATER 100)
+          message(FATAL_ERROR "planar --reference-interval 1: error ${p_one} of the truth ${truth_x_cm} cm (> 1 %)"
+                              "\n${one_text}")
+        endif()
+        if(NOT e_short GREATER 100)
+          message(FATAL_ERROR "planar --max-baseline 0: error ${p_short} (expected > 1 % on a clip this slow)"
+                              "\n${short_text}")
+        endif()
+      elseif(NOT e_one GREATER 100)
         message(FATAL_ERROR "${method} --reference-interval 1: error ${p_one} (expected > 1 % on a clip this slow)"
                             "\n${one_text}")
       endif()
@@ -113,10 +128,10 @@ add_test(NAME "tools: mvnav-odom interval: make the slow clip"
          COMMAND $<TARGET_FILE:mvnav-sim> --segment 1,0,20 --fps 30 --surface carpet --still-before-s 0
                  --still-after-s 0 -q -o ${INTERVAL_TMP}/slow.mp4 --truth ${INTERVAL_TMP}/slow_truth.csv)
 set_tests_properties("tools: mvnav-odom interval: make the slow clip" PROPERTIES FIXTURES_SETUP interval_slow)
-add_test(NAME "tools: mvnav-odom --reference-interval auto measures 1 cm/s at 30 fps within 1 %"
+add_test(NAME "tools: mvnav-odom by default and with --reference-interval auto measures 1 cm/s at 30 fps within 1 %"
          COMMAND ${CMAKE_COMMAND} -DODOM=$<TARGET_FILE:mvnav-odom> -DCLIP=${INTERVAL_TMP}/slow.mp4
                  -DTRUTH=${INTERVAL_TMP}/slow_truth.csv -DCHECK=slow -P ${INTERVAL_SCRIPT})
-set_tests_properties("tools: mvnav-odom --reference-interval auto measures 1 cm/s at 30 fps within 1 %" PROPERTIES
+set_tests_properties("tools: mvnav-odom by default and with --reference-interval auto measures 1 cm/s at 30 fps within 1 %" PROPERTIES
   FIXTURES_REQUIRED interval_slow)
 
 # 50 cm/s at 10 fps: vectors up to 20 px.

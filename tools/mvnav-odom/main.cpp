@@ -15,6 +15,7 @@
 #include "mvnav/planar.hpp"
 #include "mvnav/reference_interval.hpp"
 #include "mvnav/texture_centroid.hpp"
+#include "mvnav/long_baseline.hpp"
 #include "mvnav/vector_refine.hpp"
 #include "mvnav/version.hpp"
 #include "mvnav/vodometry.hpp"
@@ -38,6 +39,7 @@ struct Options {
   std::string dump_mvs;
   int threads = 1;
   int refine_iterations = mvnav::RefineParams{}.iterations;
+  int max_baseline = mvnav::LongBaselineParams{}.max_frames;
   std::optional<double> calibrate_distance_cm;
   std::optional<double> calibrate_angle_deg;
   mvnav::tools::CameraFlags camera;
@@ -134,6 +136,7 @@ int run(const Options& opt) {
   mvnav::tools::ProgressLine progress(mvnav::tools::stderr_is_terminal());
   const auto t0 = std::chrono::steady_clock::now();
   std::int64_t frames = 0;
+  std::int64_t long_steps = 0;  // steps measured over a longer baseline (LongBaseline)
 
   mvnav::RefineParams refine_params;
   refine_params.iterations = opt.refine_iterations;
@@ -246,6 +249,13 @@ int run(const Options& opt) {
     const bool centroids = planar && planar_params.use_texture_centroids;
     bool camera_set = false;
     const double top_fraction = planar ? planar_params.eval_top_fraction : params.eval_top_fraction;
+    std::optional<mvnav::LongBaseline> long_baseline;
+    if (planar && opt.max_baseline >= 2) {
+      mvnav::LongBaselineParams lp;
+      lp.max_frames = opt.max_baseline;
+      long_baseline.emplace(lp);
+    }
+    mvnav::MotionField long_field;
     while (input.next(raw, input.is_video() ? &luma : nullptr)) {
       // --refine-iterations 0: the vectors alone, exactly as a log of them is analysed.
       const bool picture = input.is_video() && opt.refine_iterations > 0 && luma.width_px == raw.width_px() &&
@@ -265,10 +275,23 @@ int run(const Options& opt) {
       const mvnav::RefineStats& rs =
           normaliser.process(raw, picture ? &luma : nullptr, field, top_px, last ? &*last : nullptr);
       if (centroids && picture) mvnav::compute_texture_centroids(luma.view(), field, top_px);
+      if (long_baseline && picture && planar) {
+        // Slow: this frame against one a few frames back, its step through the known poses.
+        check_size(field);
+        const mvnav::PlanarStep one = po->measure(field);
+        pending_step = one;
+        if (const int d = long_baseline->baseline(one);
+            d >= 2 && normaliser.measure_back(d, long_baseline->predicted(d, one), long_field, top_px)) {
+          if (centroids) mvnav::compute_texture_centroids(luma.view(), long_field, top_px);
+          mvnav::PlanarStep st;
+          if (long_baseline->step(d, po->measure(long_field), one, st)) pending_step = st, ++long_steps;
+        }
+      }
       if (!picture && planar)  // no pictures: the fit of the whole span, then one frame's share of it
         (void)analyse(raw, luma, &raw, std::max(1, rs.typical_distance()));
       else
         (void)analyse(field, luma, &raw);
+      if (long_baseline && po) long_baseline->record(po->pose(), po->last_step().model_motion_px);
       const auto p = input.progress();
       progress.update(p.frames_done, p.frames_total ? *p.frames_total : -1);
     }
@@ -350,7 +373,7 @@ int run(const Options& opt) {
       if (const int n = rs.by_distance[static_cast<std::size_t>(d)]; n > 0 && rs.used > 0)
         dist += fmt::format("{}{} {:.1f} %", dist.empty() ? "" : ", ", d, 100.0 * n / rs.used);
     fmt::print(stderr, "mvnav-odom: vectors: {} decoded, {} used ({} measured on the pictures, {:.1f} %, {} of them "
-               "from the previous frame's motion, {} found by search), {} future not used{}{}; reference distance in "
+               "from the previous frame's motion, {} found by search), {} future not used{}{}{}; reference distance in "
                "frames: {}\n",
                rs.vectors_in, rs.used, rs.refined, rs.used > 0 ? 100.0 * rs.refined / rs.used : 0.0, rs.predicted,
                rs.rescued, rs.future_dropped,
@@ -358,6 +381,7 @@ int run(const Options& opt) {
                    ? fmt::format(", {} frames measured again from a whole-picture search, {} unmatched vectors left out",
                                  rs.searched, rs.unmeasured_dropped)
                    : "",
+               long_steps > 0 ? fmt::format(", {} slow steps measured over several frames", long_steps) : "",
                rs.no_reference > 0 ? fmt::format(", {} without their reference picture", rs.no_reference) : "",
                dist.empty() ? "none" : dist);
   }
@@ -395,6 +419,13 @@ int main(int argc, char** argv) {
                  "Lucas-Kanade steps measuring each block's motion on the decoded pictures (0 = the vectors "
                  "alone, normalised to one frame from the picture types, as for a motion-vector log)")
       ->check(CLI::Range(0, 10))
+      ->capture_default_str();
+  app.add_option("--max-baseline", opt.max_baseline,
+                 "motion under 8 px a frame on the image is measured against the picture up to this many "
+                 "frames back (for about 8 px of motion), each frame keeping its own step: rounding and noise "
+                 "then count once per baseline, not per frame (planar method, video input; 0 = every frame "
+                 "against the previous one)")
+      ->check(CLI::Range(0, 15))
       ->capture_default_str();
   app.add_option("--threads", opt.threads, "decoder slice threads (1 = single-threaded)")
       ->check(CLI::Range(1, 64))

@@ -145,6 +145,12 @@ class MotionNormaliser {
   /// statistics.
   const RefineStats& process(const MotionField& raw, const GrayImage* picture, MotionField& out, int top_v_px = 0,
                              const Pose2* last_step = nullptr);
+  /// The picture process() took last, measured against the kept picture `frames_back` frames
+  /// before it: every block from the flow `predicted` (that frame seen from the current one,
+  /// as a PlanarStep's pose) foretells, no vectors; the motion spans all those frames
+  /// (LongBaseline). False, `out` untouched, when that picture is not kept or no camera is set;
+  /// false with `out` empty when nothing could be measured.
+  bool measure_back(int frames_back, const Pose2& predicted, MotionField& out, int top_v_px = 0);
   /// The camera for last_step's predictions (its frame size must be the fields').
   void set_camera(const CameraSetup& setup) { camera_.emplace(setup); }
   /// Sums over every field processed.

@@ -716,6 +716,22 @@ void predicted_flow(const CameraModel& camera, const Pose2& step, std::int64_t f
     }
 }
 
+bool MotionNormaliser::measure_back(int frames_back, const Pose2& predicted, MotionField& out, int top_v_px) {
+  if (!camera_ || ring_.empty() || frames_back < 1 || static_cast<std::size_t>(frames_back) >= ring_.size()) return false;
+  const auto& [index, current] = ring_.front();
+  const auto& [key_index, key] = ring_[static_cast<std::size_t>(frames_back)];
+  if (index - key_index != frames_back || camera_->setup().width_px != current.width_px ||
+      camera_->setup().height_px != current.height_px)
+    return false;
+  MotionField raw(current.width_px, current.height_px);
+  raw.reset(index, previous_.time_s(), PictureType::kP, current.width_px, current.height_px);
+  predicted_flow(*camera_, predicted, index, predicted_);
+  // The key picture stands in as the previous one: refine_field measures against distance 1.
+  const std::array<PastPicture, 1> past = {PastPicture{index - 1, key.view()}};
+  (void)refine_field(raw, current.view(), past, 1, params_, out, top_v_px, &predicted_);
+  return !out.empty();
+}
+
 const RefineStats& MotionNormaliser::process(const MotionField& raw, const GrayImage* picture, MotionField& out,
                                              int top_v_px, const Pose2* last_step) {
   const int guess = tracker_.past_distance(raw);

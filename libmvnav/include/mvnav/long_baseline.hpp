@@ -1,0 +1,63 @@
+#pragma once
+/// @file long_baseline.hpp  Slow motion measured over several frames, one step per frame.
+///
+/// A frame's motion of a few pixels or less is at the scale of the codec's rounding, of
+/// blocks the codec copied, and of the matcher's noise; a slow robot's fraction of a pixel
+/// is lost in them. LongBaseline measures such a frame against the picture d frames back
+/// instead (about target_motion_px of motion), and turns that into the frame's own step through
+/// the poses already known: pose(i) = pose(i - d) * T(i - d -> i), step = pose(i - 1)^-1 pose(i).
+/// Errors then add once per baseline, not once per frame, and the steps still sum to the path.
+#include "mvnav/planar.hpp"
+#include "mvnav/pose2.hpp"
+
+#include <deque>
+
+namespace mvnav {
+
+struct LongBaselineParams {
+  /// A one-frame step whose image motion (PlanarStep::model_motion_px) is below this is
+  /// measured over a longer baseline, px (> 0).
+  double slow_motion_px = 8.0;
+  /// The baseline is the shortest with at least this much image motion (the steps' sum), px (> 0).
+  double target_motion_px = 8.0;
+  /// A long measurement whose step differs from the one-frame fit by more than this (either
+  /// translation component, m) or 0.2 deg is a wrong match and not used.
+  double max_disagreement_m = 0.002;
+  /// Longest baseline, frames (2..15; the pictures a MotionNormaliser keeps bound it).
+  int max_frames = 12;
+  /// A long measurement with fewer inliers is not used (the one-frame step is), (>= 1).
+  int min_inliers = 20;
+  /// Throws ConfigError naming the field when a value is out of range.
+  void validate() const;
+};
+
+/// The pose history and the rules; pure, no pictures. Feed every applied step (record()).
+class LongBaseline {
+ public:
+  explicit LongBaseline(const LongBaselineParams& params = {});
+  [[nodiscard]] const LongBaselineParams& params() const noexcept { return params_; }
+  /// Frames back to measure the current frame against given its one-frame fit: the shortest
+  /// baseline whose steps (this one and the recorded ones) move the image target_motion_px,
+  /// or the longest kept; 0 = none (not slow, no estimate, or under 2 frames of history).
+  [[nodiscard]] int baseline(const PlanarStep& one_frame) const noexcept;
+  /// The pose of the current frame seen from the frame `d` back, predicted with the one-frame
+  /// step (the seed of the long measurement). Precondition: 1 <= d <= history.
+  [[nodiscard]] Pose2 predicted(int d, const PlanarStep& one_frame) const;
+  /// The current frame's step (`out`) from `measured` = T(i - d -> i), the fit of the long
+  /// field; false when it is not to be trusted (no estimate, few inliers, or it disagrees
+  /// with the one-frame fit).
+  [[nodiscard]] bool step(int d, const PlanarStep& measured, const PlanarStep& one_frame, PlanarStep& out) const;
+  /// The pose after the current frame's step was applied, and that step's image motion
+  /// (PlanarStep::model_motion_px; NaN: unknown). Call once per frame, in order.
+  void record(const Pose2& pose, double step_motion_px);
+  /// Forgets the history (a gap, a new stream).
+  void reset() noexcept { poses_.clear(), motions_.clear(); }
+  [[nodiscard]] int history() const noexcept { return static_cast<int>(poses_.size()); }
+
+ private:
+  LongBaselineParams params_;
+  std::deque<Pose2> poses_;     // poses_[k]: the pose of the frame k + 1 back
+  std::deque<double> motions_;  // motions_[k]: the image motion of that frame's step, px
+};
+
+}  // namespace mvnav

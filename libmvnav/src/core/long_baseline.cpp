@@ -1,0 +1,74 @@
+#include "mvnav/long_baseline.hpp"
+
+#include "mvnav/error.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace mvnav {
+
+void LongBaselineParams::validate() const {
+  if (!(slow_motion_px > 0.0 && std::isfinite(slow_motion_px)))
+    throw ConfigError(fmt::format("LongBaselineParams::slow_motion_px {}: expected > 0", slow_motion_px));
+  if (!(target_motion_px > 0.0 && std::isfinite(target_motion_px)))
+    throw ConfigError(fmt::format("LongBaselineParams::target_motion_px {}: expected > 0", target_motion_px));
+  if (max_frames < 2 || max_frames > 15)
+    throw ConfigError(fmt::format("LongBaselineParams::max_frames {}: expected 2..15", max_frames));
+  if (!(max_disagreement_m > 0.0 && std::isfinite(max_disagreement_m)))
+    throw ConfigError(fmt::format("LongBaselineParams::max_disagreement_m {}: expected > 0", max_disagreement_m));
+  if (min_inliers < 1) throw ConfigError(fmt::format("LongBaselineParams::min_inliers {}: expected >= 1", min_inliers));
+}
+
+LongBaseline::LongBaseline(const LongBaselineParams& params) : params_(params) { params_.validate(); }
+
+int LongBaseline::baseline(const PlanarStep& one_frame) const noexcept {
+  if (one_frame.status != PlanarStatus::kOk || !std::isfinite(one_frame.model_motion_px) ||
+      one_frame.model_motion_px >= params_.slow_motion_px)
+    return 0;
+  double sum = one_frame.model_motion_px;
+  int d = 1;
+  while (d < history() && d < params_.max_frames && sum < params_.target_motion_px) {
+    const double m = motions_[static_cast<std::size_t>(d - 1)];
+    if (!std::isfinite(m)) break;  // a step of unknown size: the baseline ends before it
+    sum += m;
+    ++d;
+  }
+  return d >= 2 ? d : 0;
+}
+
+Pose2 LongBaseline::predicted(int d, const PlanarStep& one_frame) const {
+  if (d < 1 || d > history()) throw ConfigError(fmt::format("LongBaseline::predicted: {} frames back, history {}", d, history()));
+  const Pose2& key = poses_[static_cast<std::size_t>(d - 1)];
+  const Pose2 prev_pose = poses_.front();
+  return compose(key.inverse(), compose(prev_pose, Pose2{one_frame.forward_m, one_frame.lateral_m, one_frame.yaw_rad}));
+}
+
+bool LongBaseline::step(int d, const PlanarStep& measured, const PlanarStep& one_frame, PlanarStep& out) const {
+  if (d < 2 || d > history() || measured.status != PlanarStatus::kOk || measured.inliers < params_.min_inliers)
+    return false;
+  const Pose2& key = poses_[static_cast<std::size_t>(d - 1)];
+  const Pose2 pose = compose(key, Pose2{measured.forward_m, measured.lateral_m, measured.yaw_rad});
+  const Pose2 s = compose(poses_.front().inverse(), pose);
+  // A match a period away on a repeating floor (bricks, tiles) passes every other check.
+  if (std::abs(s.x_m - one_frame.forward_m) > params_.max_disagreement_m ||
+      std::abs(s.y_m - one_frame.lateral_m) > params_.max_disagreement_m ||
+      std::abs(wrap_angle_rad(s.yaw_rad - one_frame.yaw_rad)) > 0.2 * std::numbers::pi / 180.0)
+    return false;
+  out = measured;
+  out.forward_m = s.x_m, out.lateral_m = s.y_m, out.yaw_rad = s.yaw_rad;
+  // The long field's image motion and covariance are d frames'; one frame's share of both.
+  out.model_motion_px = measured.model_motion_px / d;
+  out.covariance = measured.covariance / d;
+  return true;
+}
+
+void LongBaseline::record(const Pose2& pose, double step_motion_px) {
+  poses_.push_front(pose);
+  motions_.push_front(step_motion_px);
+  if (static_cast<int>(poses_.size()) > params_.max_frames) poses_.pop_back(), motions_.pop_back();
+}
+
+}  // namespace mvnav

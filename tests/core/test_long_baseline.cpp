@@ -1,0 +1,90 @@
+#include "catch.hpp"
+
+#include "mvnav/error.hpp"
+#include "mvnav/long_baseline.hpp"
+#include "mvnav/planar.hpp"
+#include "mvnav/pose2.hpp"
+
+#include <cmath>
+
+namespace {
+
+mvnav::PlanarStep fit(const mvnav::Pose2& t, double motion_px, int inliers = 100) {
+  mvnav::PlanarStep s;
+  s.status = mvnav::PlanarStatus::kOk;
+  s.forward_m = t.x_m, s.lateral_m = t.y_m, s.yaw_rad = t.yaw_rad;
+  s.model_motion_px = motion_px;
+  s.inliers = inliers;
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("long baseline: the baseline is the shortest whose steps move the image enough", "[core][long_baseline]") {
+  mvnav::LongBaselineParams p;  // target 8 px, slow below 8 px, at most 12 frames
+  mvnav::LongBaseline lb(p);
+  const mvnav::Pose2 step{0.001, 0.0, 0.0};
+  mvnav::Pose2 pose{};
+  CHECK(lb.baseline(fit(step, 1.0)) == 0);  // no history yet
+  for (int k = 0; k < 20; ++k) lb.record(pose = mvnav::compose(pose, step), 1.0);
+  CHECK(lb.history() == 12);
+  CHECK(lb.baseline(fit(step, 1.0)) == 8);    // 8 steps of 1 px
+  CHECK(lb.baseline(fit(step, 0.25)) == 9);   // 0.25 + 7 px < 8 px at 8 frames, 8.25 at 9
+  mvnav::LongBaseline crawl(p);
+  for (int k = 0; k < 20; ++k) crawl.record(pose, 0.25);
+  CHECK(crawl.baseline(fit(step, 0.25)) == 12);  // 3 px in 12 frames: the longest kept
+  CHECK(lb.baseline(fit(step, 9.0)) == 0);    // not slow
+  mvnav::PlanarStep intra = fit(step, 1.0);
+  intra.status = mvnav::PlanarStatus::kIntraFrame;
+  CHECK(lb.baseline(intra) == 0);
+  // A step of unknown size (an intra frame carried on) ends the baseline before it.
+  mvnav::LongBaseline gap(p);
+  gap.record(pose, 1.0);
+  gap.record(pose, std::nan(""));
+  gap.record(pose, 1.0);
+  CHECK(gap.baseline(fit(step, 1.0)) == 2);
+}
+
+TEST_CASE("long baseline: steps from long measurements telescope to the measured poses", "[core][long_baseline]") {
+  // A constant arc; every frame measured exactly against the frame d back: each step comes
+  // out as the true step, and the poses as the truth.
+  mvnav::LongBaseline lb;
+  const mvnav::Pose2 step{0.002, 0.002 * std::tan(0.001), 0.002};
+  std::vector<mvnav::Pose2> truth{mvnav::Pose2{}};
+  lb.record(truth.back(), 1.0);
+  for (int i = 1; i < 40; ++i) {
+    truth.push_back(mvnav::compose(truth.back(), step));
+    const mvnav::PlanarStep one = fit(mvnav::Pose2{step.x_m * 0.9, step.y_m, step.yaw_rad}, 1.0);  // biased
+    const int d = lb.baseline(one);
+    mvnav::PlanarStep out = one;
+    if (d >= 2) {
+      const mvnav::Pose2 pred = lb.predicted(d, one);
+      const mvnav::Pose2 t = mvnav::compose(truth[static_cast<std::size_t>(i - d)].inverse(), truth.back());
+      CHECK(std::abs(pred.x_m - t.x_m) < 0.0003);  // the seed: off by the biased last step only
+      REQUIRE(lb.step(d, fit(t, 8.0), one, out));
+      CHECK(out.forward_m == Approx(step.x_m).margin(1e-12));
+      CHECK(out.lateral_m == Approx(step.y_m).margin(1e-12));
+      CHECK(out.yaw_rad == Approx(step.yaw_rad).margin(1e-12));
+    }
+    const mvnav::Pose2 prev = i == 1 ? mvnav::Pose2{} : truth[static_cast<std::size_t>(i - 1)];
+    lb.record(d >= 2 ? mvnav::compose(prev, mvnav::Pose2{out.forward_m, out.lateral_m, out.yaw_rad}) : truth.back(),
+              1.0);
+  }
+}
+
+TEST_CASE("long baseline: a long measurement that disagrees with the one-frame fit is refused", "[core][long_baseline]") {
+  mvnav::LongBaseline lb;
+  const mvnav::Pose2 step{0.001, 0.0, 0.0};
+  mvnav::Pose2 pose{};
+  for (int k = 0; k < 12; ++k) lb.record(pose = mvnav::compose(pose, step), 1.0);
+  const mvnav::PlanarStep one = fit(step, 1.0);
+  mvnav::PlanarStep out;
+  // 4 frames back: truly 4 mm; a match one brick period away reads 4 mm + 3 cm.
+  CHECK(lb.step(4, fit({0.004, 0.0, 0.0}, 4.0), one, out));
+  CHECK_FALSE(lb.step(4, fit({0.034, 0.0, 0.0}, 4.0), one, out));
+  CHECK_FALSE(lb.step(4, fit({0.004, 0.0, 0.01}, 4.0), one, out));  // 0.57 deg of turn from nowhere
+  CHECK_FALSE(lb.step(4, fit({0.004, 0.0, 0.0}, 4.0, 5), one, out));  // too few inliers
+  mvnav::LongBaselineParams bad;
+  bad.max_frames = 16;
+  CHECK_THROWS_AS(mvnav::LongBaseline(bad), mvnav::ConfigError);
+}
