@@ -50,8 +50,10 @@ for c in "${cases[@]}"; do
       t2=$(date +%s%N)
       read -r dist ang ex ey < <(sed -E 's/.*distance ([-0-9.]+) cm, angle ([-0-9.]+) deg, end pose x ([-0-9.]+) cm y ([-0-9.]+) cm.*/\1 \2 \3 \4/' <<<"$summary")
       case $kind in
-        t) truth=$tlen; meas=$dist; err=$(awk -v m="$dist" -v t="$tlen" 'BEGIN { printf "%.3f", 100 * (m - t) / t }') ;;
-        r) truth=$tyaw; meas=$ang; err=$(awk -v m="$ang" -v t="$tyaw" 'BEGIN { if (t < 0) { t = -t }; printf "%.3f", 100 * (m - t) / t }') ;;
+        # signed: a run backwards has a negative distance (its end point behind the start)
+        t) truth=$(awk -v l="$tlen" -v x="$tx" 'BEGIN { printf "%.4f", x < 0 ? -l : l }'); meas=$dist
+           err=$(awk -v m="$dist" -v t="$truth" 'BEGIN { printf "%.3f", 100 * (m - t) / (t < 0 ? -t : t) }') ;;
+        r) truth=$tyaw; meas=$ang; err=$(awk -v m="$ang" -v t="$tyaw" 'BEGIN { printf "%.3f", 100 * (m - t) / (t < 0 ? -t : t) }') ;;
         a) truth=$tlen; meas=$(awk -v x="$ex" -v y="$ey" 'BEGIN { printf "%.2f,%.2f", x, y }' | tr , ' ' | awk '{print $1"/"$2}')
            err=$(awk -v x="$ex" -v y="$ey" -v tx="$tx" -v ty="$ty" -v l="$tlen" 'BEGIN { printf "%.3f", 100 * sqrt((x-tx)^2 + (y-ty)^2) / l }') ;;
       esac
@@ -62,6 +64,8 @@ for c in "${cases[@]}"; do
 done
 mv "$csv.part" "$csv"
 echo "--- per encoder: mean |error| % (translation+rotation), max, arcs max; odom/decode time"
+awk -F, 'NR > 1 { e = $7 < 0 ? -$7 : $7; if ($4 != "a" && e > 1) o++; if ($4 == "a" && e > 0.5) a++ }
+  END { printf "runs above 1 %%: %d, arcs above 0.5 %% of the path: %d\n", o, a }' "$csv"
 awk -F, 'NR > 1 { e = $7 < 0 ? -$7 : $7; k = $3;
   if ($4 != "a") { n[k]++; s[k] += e; if (e > m[k]) m[k] = e } else { if (e > am[k]) am[k] = e }
   dt[k] += $8; ot[k] += $9; all += ($4 != "a") ? e : 0; alln += ($4 != "a") }
