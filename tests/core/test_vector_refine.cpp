@@ -49,6 +49,33 @@ mvnav::Pose2 truth_after(int frames, double dx, double dpsi) {
   return t;
 }
 
+/// Uniform noise box-filtered over 3x3 (smooth enough for Lucas-Kanade's linearisation);
+/// clamped at the borders, or repeating across every w px.
+class NoiseTexture {
+ public:
+  NoiseTexture(int w, int h, std::uint32_t seed, bool repeat_x = false)
+      : w_(w), h_(h), repeat_x_(repeat_x), n_(static_cast<std::size_t>(w * h)) {
+    for (auto& t : n_) {
+      seed = seed * 1664525u + 1013904223u;
+      t = static_cast<std::uint8_t>(seed >> 24);
+    }
+  }
+  [[nodiscard]] std::uint8_t at(int x, int y) const {
+    int s = 0;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int xx = repeat_x_ ? ((x + dx) % w_ + w_) % w_ : std::clamp(x + dx, 0, w_ - 1);
+        s += n_[static_cast<std::size_t>(std::clamp(y + dy, 0, h_ - 1) * w_ + xx)];
+      }
+    return static_cast<std::uint8_t>(s / 9);
+  }
+
+ private:
+  int w_, h_;
+  bool repeat_x_;
+  std::vector<std::uint8_t> n_;
+};
+
 struct Pattern {
   std::string name;
   std::string types;  // display order, e.g. "IBBPBBP"
@@ -211,25 +238,13 @@ TEST_CASE("vector_refine: a motion beyond both seeds' reach, in an intra frame, 
   // Box-filtered noise; what the current picture shows at (x, y) the previous one showed
   // 34 px left and 6 px up (a 3 deg/frame turn starting at once, in an I-frame at 10 fps).
   const int W = 320, H = 240, S = 80;
-  std::vector<std::uint8_t> noise(static_cast<std::size_t>((W + S) * (H + S)));
-  std::uint32_t seed = 777;
-  for (auto& t : noise) {
-    seed = seed * 1664525u + 1013904223u;
-    t = static_cast<std::uint8_t>(seed >> 24);
-  }
-  auto texel = [&](int x, int y) {
-    int s = 0;
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx)
-        s += noise[static_cast<std::size_t>(std::clamp(y + dy, 0, H + S - 1) * (W + S) + std::clamp(x + dx, 0, W + S - 1))];
-    return static_cast<std::uint8_t>(s / 9);
-  };
+  const NoiseTexture tex(W + S, H + S, 777);
   const int mx = -34, my = -6;  // current -> previous picture, px
   mvnav::GrayImage prev(W, H), cur(W, H);
   for (int y = 0; y < H; ++y)
     for (int x = 0; x < W; ++x) {
-      prev.at(x, y) = texel(x + 10, y + 10);
-      cur.at(x, y) = texel(x + 10 + mx, y + 10 + my);
+      prev.at(x, y) = tex.at(x + 10, y + 10);
+      cur.at(x, y) = tex.at(x + 10 + mx, y + 10 + my);
     }
   MotionField raw(W, H);
   raw.reset(5, 0.5, PictureType::kI, W, H);
@@ -266,22 +281,11 @@ TEST_CASE("vector_refine: a motion beyond both seeds' reach, in an intra frame, 
 TEST_CASE("vector_refine: a field whose pictures match nowhere carries no motion; one that matches does",
           "[core][refine]") {
   const int W = 320, H = 240;
-  auto noise = [&](std::uint32_t seed, int shift) {
-    // Box-filtered noise, shifted `shift` px to the right.
-    std::vector<std::uint8_t> n(static_cast<std::size_t>((W + 8) * H));
-    for (auto& t : n) {
-      seed = seed * 1664525u + 1013904223u;
-      t = static_cast<std::uint8_t>(seed >> 24);
-    }
+  auto noise = [&](std::uint32_t seed, int shift) {  // the texture shifted `shift` px to the right
+    const NoiseTexture tex(W + 8, H, seed);
     mvnav::GrayImage g(W, H);
     for (int y = 0; y < H; ++y)
-      for (int x = 0; x < W; ++x) {
-        int s = 0;
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx)
-            s += n[static_cast<std::size_t>(std::clamp(y + dy, 0, H - 1) * (W + 8) + std::clamp(x + 4 - shift + dx, 0, W + 7))];
-        g.at(x, y) = static_cast<std::uint8_t>(s / 9);
-      }
+      for (int x = 0; x < W; ++x) g.at(x, y) = tex.at(x + 4 - shift, y);
     return g;
   };
   auto zero_field = [&](std::int64_t index, PictureType type) {
@@ -317,19 +321,8 @@ TEST_CASE("vector_refine: where the decoded vector and the predicted motion both
   // A texture repeating every 12 px across: a block matches at its motion and 12 px beside
   // it. The encoder chose the wrong copy (+9 px); the motion is -3 px, as predicted.
   const int W = 160, H = 128, period = 12, mx = -3;
-  std::vector<std::uint8_t> noise(static_cast<std::size_t>(period * (H + 2)));
-  std::uint32_t seed = 4242;
-  for (auto& t : noise) {
-    seed = seed * 1664525u + 1013904223u;
-    t = static_cast<std::uint8_t>(seed >> 24);
-  }
-  auto texel = [&](int x, int y) {
-    int s = 0;
-    for (int dy = 0; dy <= 2; ++dy)
-      for (int dx = -1; dx <= 1; ++dx)
-        s += noise[static_cast<std::size_t>((y + dy) * period + ((x + dx) % period + period) % period)];
-    return static_cast<std::uint8_t>(s / 9);
-  };
+  const NoiseTexture tex(period, H, 4242, true);
+  auto texel = [&](int x, int y) { return tex.at(x, y); };
   mvnav::GrayImage prev(W, H), cur(W, H);
   for (int y = 0; y < H; ++y)
     for (int x = 0; x < W; ++x) prev.at(x, y) = texel(x, y), cur.at(x, y) = texel(x + mx, y);
