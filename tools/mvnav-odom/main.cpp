@@ -272,8 +272,11 @@ int run(const Options& opt) {
         normaliser.set_camera(opt.camera.to_setup(raw.width_px(), raw.height_px()));
         camera_set = true;
       }
+      // Slow by the last step: the long measurement below carries the step, this field only
+      // chooses, seeds and checks it, from every other block.
+      const bool slow = long_baseline && picture && po && long_baseline->baseline(po->last_step()) >= 2;
       const mvnav::RefineStats& rs =
-          normaliser.process(raw, picture ? &luma : nullptr, field, top_px, last ? &*last : nullptr);
+          normaliser.process(raw, picture ? &luma : nullptr, field, top_px, last ? &*last : nullptr, slow ? 2 : 1);
       if (centroids && picture) mvnav::compute_texture_centroids(luma.view(), field, top_px);
       if (long_baseline && picture && planar) {
         // Slow: this frame against one a few frames back, its step through the known poses.

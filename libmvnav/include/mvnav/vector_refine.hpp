@@ -70,6 +70,10 @@ struct RefineParams {
   /// A field (other than intra) where less than this share of the textured blocks could be
   /// measured counts as intra: no motion measured, the estimators carry the last step on.
   double min_measured_share = 0.25;
+  /// 1 = every block; k > 1 = the blocks with (column + row) % k == 0 only (the others are
+  /// left out of the field, vectors and all): a cheaper field where another measurement
+  /// carries the step (LongBaseline's slow frames), 1..4.
+  int block_stride = 1;
   /// Another picture must match this much better (SAD ratio) than the best so far to be
   /// chosen: ties (a still robot, flat blocks) keep the guess.
   double switch_ratio = 0.8;
@@ -143,8 +147,9 @@ class MotionNormaliser {
   /// camera set_camera() gave: the second seed is then the flow it predicts (dense, whatever
   /// the previous field held) instead of the previous field's vectors. Returns this field's
   /// statistics.
+  /// `block_stride` overrides RefineParams::block_stride for this field.
   const RefineStats& process(const MotionField& raw, const GrayImage* picture, MotionField& out, int top_v_px = 0,
-                             const Pose2* last_step = nullptr);
+                             const Pose2* last_step = nullptr, int block_stride = 1);
   /// The picture process() took last, measured against the kept picture `frames_back` frames
   /// before it: every block from the flow `predicted` (that frame seen from the current one,
   /// as a PlanarStep's pose) foretells, no vectors; the motion spans all those frames

@@ -273,6 +273,8 @@ void RefineParams::validate() const {
     throw ConfigError(fmt::format("RefineParams::unmeasured_kept_below {}: expected >= 0", unmeasured_kept_below));
   if (!(min_measured_share >= 0.0 && min_measured_share <= 1.0))
     throw ConfigError(fmt::format("RefineParams::min_measured_share {}: expected [0, 1]", min_measured_share));
+  if (block_stride < 1 || block_stride > 4)
+    throw ConfigError(fmt::format("RefineParams::block_stride {}: expected 1..4", block_stride));
   if (search_radius_px < 0 || search_radius_px > 128)
     throw ConfigError(fmt::format("RefineParams::search_radius_px {}: expected 0..128", search_radius_px));
   if (!(switch_ratio > 0.0 && switch_ratio <= 1.0))
@@ -574,6 +576,7 @@ RefineStats refine_pass(const MotionField& raw, const ImageView& current, const 
       ++st.future_dropped;
       continue;
     }
+    if (params.block_stride > 1 && (v.dst_x / 16 + v.dst_y / 16) % params.block_stride != 0) continue;
     if (v.dst_y < top_v_px || prev == nullptr) {
       push(raw, i, divided(v, guess_distance), out);
       ++st.used;
@@ -615,7 +618,7 @@ RefineStats refine_pass(const MotionField& raw, const ImageView& current, const 
     for (int row = 0; row < raw.mb_rows(); ++row)
       for (int col = 0; col < raw.mb_cols(); ++col) {
         const std::size_t c = static_cast<std::size_t>(row * raw.mb_cols() + col);
-        if (covered[c]) continue;
+        if (covered[c] || (params.block_stride > 1 && (col + row) % params.block_stride != 0)) continue;
         BlockVector o;
         o.w = static_cast<std::uint8_t>(std::min(16, raw.width_px() - col * 16));
         o.h = static_cast<std::uint8_t>(std::min(16, raw.height_px() - row * 16));
@@ -733,7 +736,7 @@ bool MotionNormaliser::measure_back(int frames_back, const Pose2& predicted, Mot
 }
 
 const RefineStats& MotionNormaliser::process(const MotionField& raw, const GrayImage* picture, MotionField& out,
-                                             int top_v_px, const Pose2* last_step) {
+                                             int top_v_px, const Pose2* last_step, int block_stride) {
   const int guess = tracker_.past_distance(raw);
   tracker_.observe(raw);
   const bool usable = picture != nullptr && picture->width_px == raw.width_px() && picture->height_px == raw.height_px();
@@ -761,7 +764,9 @@ const RefineStats& MotionNormaliser::process(const MotionField& raw, const GrayI
       predicted_flow(*camera_, *last_step, raw.frame_index(), predicted_);
       seeds = &predicted_;
     }
-    last_ = refine_field(raw, picture->view(), past_, guess, params_, out, top_v_px, seeds);
+    RefineParams p = params_;
+    p.block_stride = block_stride;
+    last_ = refine_field(raw, picture->view(), past_, guess, p, out, top_v_px, seeds);
     previous_ = out;
     have_previous_ = true;
     // Keep this picture as a reference for the next ones (reusing the oldest buffer).
