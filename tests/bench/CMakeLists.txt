@@ -70,3 +70,12 @@ if(TARGET mvnav::av)
     message(STATUS "OpenCV not found: mvnav_bench_flow_peer not built (tests/bench/bench-packages.txt)")
   endif()
 endif()
+
+# Precipice detection on any path (issue 18): approaches on arcs, from the side and head on,
+# edge-free arcs, S-curves, turns in place and normal stops, planar and thesis methods; see
+# bench_cliff_paths.cpp and tests/support/cliff_scenario.hpp.
+if(TARGET mvnav_cliff_scenario)
+  add_executable(mvnav_bench_cliff_paths bench_cliff_paths.cpp)
+  target_link_libraries(mvnav_bench_cliff_paths PRIVATE mvnav_cliff_scenario fmt::fmt)
+  mvnav_enable_warnings(mvnav_bench_cliff_paths)
+endif()

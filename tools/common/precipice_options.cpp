@@ -6,10 +6,12 @@
 
 namespace mvnav::tools {
 
-PrecipiceParams PrecipiceFlags::to_params() const {
-  PrecipiceParams p = method == "thesis" ? PrecipiceParams::thesis()
-                      : method == "slope" ? PrecipiceParams::slope()
-                                          : PrecipiceParams{};
+PrecipiceParams PrecipiceFlags::to_params(const std::string& odometry_method) const {
+  const std::string m = resolved_method(odometry_method);
+  PrecipiceParams p = m == "thesis"   ? PrecipiceParams::thesis()
+                      : m == "slope"  ? PrecipiceParams::slope()
+                      : m == "planar" ? PrecipiceParams::planar()
+                                           : PrecipiceParams{};
   if (filter) p.filter = *filter == "mean" ? RobustFilter::kMean : RobustFilter::kMedian;
   if (patch_ratio) p.patch_ratio = *patch_ratio;
   if (persistence_frames) p.persistence_frames = *persistence_frames;
@@ -28,7 +30,7 @@ PrecipiceParams PrecipiceFlags::to_params() const {
   try {
     p.validate();
   } catch (const ConfigError& e) {
-    throw ConfigError(fmt::format("precipice detection (--precipice-method {}): {}", method, e.what()));
+    throw ConfigError(fmt::format("precipice detection (--precipice-method {}): {}", m, e.what()));
   }
   return p;
 }
@@ -36,11 +38,14 @@ PrecipiceParams PrecipiceFlags::to_params() const {
 void add_precipice_flags(CLI::App& app, PrecipiceFlags& f) {
   const char* g = "Precipice detection";
   app.add_option("--precipice-method", f.method,
-                 "held-reference (default: the thesis' bands and state machine with the reference step held while "
-                 "the edge is near, patch ratio 0.85; sees stair steps of 10 cm and more), thesis (the thesis' own "
-                 "rule: half of this frame's PANIC band average, mean filter), slope (thesis rule plus the "
-                 "least-squares slope trigger of Chapter VIII)")
-      ->check(CLI::IsMember({"held-reference", "thesis", "slope"}))->capture_default_str()->group(g);
+                 "planar (the default with --method planar: each patch judged against the floor motion the "
+                 "planar (v, w) estimate predicts there, on any path with a forward component; data lost after "
+                 "motion is PANIC, a stop is not), held-reference (the default with --method thesis: the thesis' "
+                 "bands and state machine on FORWARD frames with the reference step held while the edge is near, "
+                 "patch ratio 0.85; sees stair steps of 10 cm and more), thesis (the thesis' own rule: half of this "
+                 "frame's PANIC band average, mean filter), slope (thesis rule plus the least-squares slope trigger "
+                 "of Chapter VIII)")
+      ->check(CLI::IsMember({"planar", "held-reference", "thesis", "slope"}))->group(g);
   app.add_option("--patch-filter", f.filter, "patch value over its vectors: mean or median (default: the method's)")
       ->check(CLI::IsMember({"mean", "median"}))->group(g);
   app.add_option("--patch-ratio", f.patch_ratio,

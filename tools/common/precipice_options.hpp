@@ -12,7 +12,9 @@
 namespace mvnav::tools {
 
 struct PrecipiceFlags {
-  std::string method = "held-reference";
+  /// planar, held-reference, thesis or slope; empty: the odometry method's (planar for
+  /// --method planar, held-reference for --method thesis).
+  std::string method;
   std::optional<std::string> filter;
   std::optional<double> patch_ratio;
   std::optional<int> persistence_frames;
@@ -30,8 +32,13 @@ struct PrecipiceFlags {
   std::optional<double> speedup_ratio;
   bool commanded_forward = false;
 
-  /// The method's defaults with the given flags applied; validated (ConfigError names the flag).
-  [[nodiscard]] PrecipiceParams to_params() const;
+  /// The method's defaults with the given flags applied; validated (ConfigError names the
+  /// flag). `odometry_method` ("planar" or "thesis") picks the method when none was given.
+  [[nodiscard]] PrecipiceParams to_params(const std::string& odometry_method = "thesis") const;
+  /// The method to_params() uses.
+  [[nodiscard]] std::string resolved_method(const std::string& odometry_method) const {
+    return !method.empty() ? method : odometry_method == "planar" ? "planar" : "held-reference";
+  }
 };
 
 /// Adds --precipice-method, --patch-filter, --patch-ratio, --persistence-frames,

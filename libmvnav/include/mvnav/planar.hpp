@@ -247,4 +247,10 @@ class PlanarOdometry {
 [[nodiscard]] PlanarStep estimate_planar(const MotionField& field, const LookupTable& lut,
                                          const PlanarParams& params = {});
 
+/// The planar step as the common OdometryStep (rigid = true): forward, lateral and yaw as
+/// estimated, motion = the dominant class, valid_blocks = inliers. Status: kOk and
+/// kAtSearchLimit -> kOk; kIntraFrame -> kIntraFrame; kNoVectors -> kNoVectors; kTooFewVectors
+/// and kDegenerate -> kTooFewValid (motion STOP, zero step, as estimate_step() gives).
+[[nodiscard]] OdometryStep to_odometry_step(const PlanarStep& step) noexcept;
+
 }  // namespace mvnav

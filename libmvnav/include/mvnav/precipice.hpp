@@ -50,6 +50,30 @@
 ///    Chosen because it met the bench's target (bench_precipice.cpp; numbers in
 ///    tests/bench/results/precipice_full.txt) where the thesis rule misses the step and the
 ///    stairwell's textured lower floor, and the slope trigger adds nothing at 10 fps.
+///  - kPlanar: kHeldReference driven by a rigid odometry step (OdometryStep::rigid, the
+///    planar method's (v, w), to_odometry_step()), for any path with a forward component:
+///    1. each vector's value is 1 - (predicted - observed floor displacement) . d_c / |d_c|^2,
+///       times the step's forward_m, with the prediction q_prev = R(yaw) q_cur + t at its
+///       floor point and d_c the predicted motion of the camera's foot point. A floor H
+///       lower, seen from height h through the flat-floor table, shows exactly the predicted
+///       motion minus (1 - h/(h+H)) d_c whatever (v, w) is, so a patch reads h/(h+H) x
+///       forward_m there and forward_m on a flat floor, on straight runs, arcs and S-curves
+///       alike (on an arc of radius 1 m the outer patches move 20 % more than the inner
+///       ones, which the per-row LUT value of kHeldReference reads as an edge on one side,
+///       and the thesis classifier calls the frame LEFT/RIGHT and judges nothing);
+///    2. a frame is judged when the step's forward_m >= min_forward_step_m, whatever its
+///       class: turns in place and reversing are reported but are no fall risk ahead;
+///    3. while the reference is held, the prediction is the held motion (the median of the
+///       trusted frames' steps), not the frame's own: once the edge fills most of the view
+///       the frame's own fit follows the lower floor, or the still paper's zero vectors;
+///    4. loss of data after motion is danger, a stop is not: when a robot believed to move
+///       forward stops showing forward motion (too few vectors, or a step below
+///       min_forward_step_m), that is a stop only if the robot could have braked so fast
+///       (the last forward speed fell by at most max_decel_m_s2 x the time since) *and* no
+///       WATCHING/WARNING flag was raised (a view emptying from the far bands toward the
+///       near ones: paper, a dark void, glare). Otherwise it is PANIC (kViewLost), held
+///       until forward motion is measured again. A decelerating robot shrinks every band
+///       together and passes through small steps first, so it reads as a stop.
 ///  - kSlope (Chapter VIII alternative): the thesis rule, plus a band is also invalid when
 ///    the least-squares slope (Eq 6.1-6.2) of its last trend_frames values *relative to the
 ///    reference step* (band average / reference, per frame) is below
@@ -69,6 +93,7 @@
 #include "mvnav/camera.hpp"
 #include "mvnav/geometry.hpp"
 #include "mvnav/motion_field.hpp"
+#include "mvnav/pose2.hpp"
 #include "mvnav/vodometry.hpp"
 
 #include <array>
@@ -103,9 +128,12 @@ enum class DangerReason : std::uint8_t {
   kNoData,          ///< forward, but more than max_blind_frames frames in a row carried no vectors
   kMotionMismatch,  ///< commanded forward, but the field's motion has been BACKWARD/LEFT/RIGHT
                     ///< for more than max_mismatch_frames frames
+  kViewLost,        ///< kPlanar: believed forward, and the measured forward motion ended faster
+                    ///< than the robot can brake or while the far view was emptying
 };
 
-/// "none", "edge", "too few vectors", "stale frame", "frame gap", "no data", "motion mismatch".
+/// "none", "edge", "too few vectors", "stale frame", "frame gap", "no data", "motion mismatch",
+/// "view lost".
 [[nodiscard]] std::string_view to_string(DangerReason reason) noexcept;
 
 /// How the reference step is taken and bands are judged (see the file comment).
@@ -113,9 +141,10 @@ enum class PrecipiceMethod : std::uint8_t {
   kThesis,         ///< reference = this frame's PANIC band average
   kHeldReference,  ///< reference held while the edge is near (default; sees stair steps)
   kSlope,          ///< thesis rule plus the least-squares slope trigger (Chapter VIII)
+  kPlanar,         ///< held reference against a rigid (v, w) step's prediction (any path)
 };
 
-/// "thesis", "held-reference", "slope".
+/// "thesis", "held-reference", "slope", "planar".
 [[nodiscard]] std::string_view to_string(PrecipiceMethod method) noexcept;
 
 /// Parameters of the precipice detector. Defaults: the kHeldReference method (patch_ratio
@@ -187,8 +216,19 @@ struct PrecipiceParams {
   /// misclassified frames are common at 5 cm/s on low-texture floors.
   int max_mismatch_frames = 2;
 
+  /// kPlanar: a frame is judged when the rigid step's forward_m is at least this, m per
+  /// frame (> 0). 1 mm is the planar method's own stop threshold (PlanarParams).
+  double min_forward_step_m = 0.001;
+  /// kPlanar: the hardest deceleration a stop may show, m/s^2 (> 0). A forward speed that
+  /// falls to nothing faster than this is not braking but lost data (kViewLost). Above the
+  /// Pioneer's normal braking (300 mm/s^2 by default, 200-500 mm/s^2 in the bench), below
+  /// an abrupt loss: at 10 fps 1 m/s^2 lets a 10 cm/s step end in one frame.
+  double max_decel_m_s2 = 1.0;
+
   /// The thesis' settings: kThesis, mean filter, patch_ratio 0.5, 3/3 frames, 10 values.
   [[nodiscard]] static PrecipiceParams thesis();
+  /// kPlanar with the kHeldReference settings (ratio 0.85, median, baselines, upper bound).
+  [[nodiscard]] static PrecipiceParams planar();
   /// The thesis' rule plus the slope trigger of Chapter VIII.
   [[nodiscard]] static PrecipiceParams slope();
 
@@ -243,7 +283,8 @@ struct TrendLine {
 
 /// One band's evidence in one frame.
 struct BandEvidence {
-  /// Patch values: implied floor step, m per frame (0 when the patch has no vectors).
+  /// Patch values: implied floor step, m per frame (0 when the patch has no vectors). kPlanar:
+  /// the share of the predicted floor motion seen, times the prediction's forward step.
   std::array<double, kPatchesPerBand> patch_step_m{};
   /// Non-zero past-reference vectors used per patch.
   std::array<int, kPatchesPerBand> patch_vectors{};
@@ -299,6 +340,9 @@ struct PrecipiceReport {
   /// PrecipiceParams::speedup_ratio); reference_held is then false.
   bool reference_reanchored = false;
   double odometry_step_m = 0.0;  ///< the odometry's forward step of the same field, m
+  /// kPlanar: the motion the patches were judged against (the field's own step, or the
+  /// held one), T_prev_cur; zero when not judged.
+  Pose2 predicted_step{};
   std::array<BandEvidence, kPrecipiceBands> bands{};  ///< Band order
 
   [[nodiscard]] const BandEvidence& band(Band b) const noexcept { return bands[static_cast<std::size_t>(b)]; }
@@ -316,6 +360,8 @@ struct PrecipiceState {
   /// kHeldReference: the PANIC band averages of the last trusted frames (both WARNING and
   /// PANIC bands valid, WARNING not flagged); the held reference is their median.
   std::array<double, 5> trusted_reference_m{};
+  /// kPlanar: the rigid steps of the same trusted frames (the held motion is their median).
+  std::array<Pose2, 5> trusted_step{};
   int trusted_count = 0;
   int trusted_head = 0;
   /// kHeldReference: per band, the relative values of its last 16 trusted frames.
@@ -329,6 +375,11 @@ struct PrecipiceState {
   int history_count = 0;
   int history_head = 0;
   PrecipiceReport last{};             ///< the previous report (repeated over an I-frame)
+  /// kPlanar: the last frame whose own step showed forward motion: its forward step, m, and time, s.
+  double last_forward_step_m = 0.0;
+  double last_forward_time_s = 0.0;
+  /// kPlanar: forward motion is believed without being measured (kViewLost) until it is again.
+  bool view_lost = false;
 };
 
 /// The per-band evidence of one field, without the state machine: patch values, validity
@@ -336,11 +387,16 @@ struct PrecipiceState {
 /// p of band b is valid when it has vectors and
 /// patch_ratio * ref * baseline[b] <= value <= patch_upper_ratio * ref * baseline[b].
 /// Pure. `bands[].trend`, runs and flags are left default.
+/// @param predicted  with a value: each vector's value is the share of this step's predicted
+///   floor motion (T_prev_cur, x forward > 0) it shows along the camera's own motion, times
+///   predicted->x_m (kPlanar, see the file comment);
+///   without: the flat-floor LUT step Y(v_ref) - Y(v_cur).
 /// Throws ConfigError when the field's size differs from the lut's (an empty field is fine).
 [[nodiscard]] std::array<BandEvidence, kPrecipiceBands> evaluate_bands(
     const MotionField& field, const LookupTable& lut, const PrecipiceParams& params,
     double reference_step_m = std::numeric_limits<double>::quiet_NaN(),
-    const std::array<double, kPrecipiceBands>& baseline = {1.0, 1.0, 1.0});
+    const std::array<double, kPrecipiceBands>& baseline = {1.0, 1.0, 1.0},
+    const std::optional<Pose2>& predicted = std::nullopt);
 
 /// One step of the detector (pure apart from `state`): takes the field, the odometry step
 /// of the same field (estimate_step() / VOdometryEstimator) and the caller's context, and

@@ -251,13 +251,21 @@ struct StepScratch {
 };
 }  // namespace detail
 
-/// One frame's estimate.
+/// One frame's estimate: the step type both odometry methods give the precipice detector
+/// and the pipeline (the thesis method fills one motion, the planar one all of them; see
+/// to_odometry_step() in planar.hpp).
 struct OdometryStep {
   StepStatus status = StepStatus::kNoVectors;
   MotionClass motion = MotionClass::kStop;
-  int valid_blocks = 0;    ///< kept voters (after outlier rejection)
+  int valid_blocks = 0;    ///< kept voters (after outlier rejection); planar: inliers
   double forward_m = 0.0;  ///< signed translation of the rotation centre, forward positive, m
   double yaw_rad = 0.0;    ///< signed rotation, counter-clockwise (LEFT) positive, rad
+  /// Sideways translation of the rotation centre, left positive, m (0 from the thesis method).
+  double lateral_m = 0.0;
+  /// True when (forward_m, lateral_m, yaw_rad) is one rigid floor motion measured together
+  /// (the planar method: an arc is forward and yaw at once). False for the thesis method,
+  /// whose step is one motion class with the others zero.
+  bool rigid = false;
 
   friend bool operator==(const OdometryStep&, const OdometryStep&) = default;
 };

@@ -106,6 +106,7 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
   bool regular_file = false;  // EOF = normal end (if complete)
   bool reencode = false;
   bool arrival_stamped = false;  // a polled input: frame times are arrival times
+  bool lossless = false;         // every field is delivered (LiveOptions::lossless_files)
   std::string label;  // "camera '/dev/video0'" or "'file.mp4'"
 
   std::unique_ptr<PolledInput> polled;  // before `format`: it must outlive the context using it
@@ -216,6 +217,7 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
     if (demuxer.empty() && dev_path) demuxer = "v4l2";
     camera = dev_path || demuxer == "v4l2" || demuxer == "video4linux2";
     regular_file = !camera && fs::is_regular_file(input, ec);
+    lossless = regular_file && options.lossless_files && !options.realtime;
     label = camera ? fmt::format("camera '{}'", input) : fmt::format("'{}'", input);
     if (camera && !fs::exists(input, ec))
       throw IoError(fmt::format("{} does not exist: no such device; is the camera connected? (ls /dev/video*)", label));
@@ -527,7 +529,10 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
     }
     out.ready = LiveClock::now();
     captured.store(index + 1);
-    queue.push(out);
+    if (lossless)
+      queue.push_wait(out);  // false once stopped: the reader then ends at its next check
+    else
+      queue.push(out);
   }
 
   /// Doubles the raw-frame encoder's search range (re-opened before the next frame) when
@@ -657,6 +662,7 @@ const std::vector<std::string>& LiveSource::control_report() const noexcept { re
 bool LiveSource::is_camera() const noexcept { return impl_->camera; }
 bool LiveSource::reencodes() const noexcept { return impl_->reencode; }
 bool LiveSource::arrival_stamped() const noexcept { return impl_->arrival_stamped; }
+bool LiveSource::lossless() const noexcept { return impl_->lossless; }
 int LiveSource::width_px() const noexcept { return impl_->reencode ? impl_->width & ~1 : impl_->width; }
 int LiveSource::height_px() const noexcept { return impl_->reencode ? impl_->height & ~1 : impl_->height; }
 double LiveSource::frame_rate_hz() const noexcept { return impl_->frame_rate_hz; }

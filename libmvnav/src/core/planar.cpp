@@ -635,4 +635,25 @@ PlanarStep step_fraction(const PlanarStep& step, int frames) {
   return out;
 }
 
+OdometryStep to_odometry_step(const PlanarStep& step) noexcept {
+  OdometryStep out;
+  out.rigid = true;
+  out.valid_blocks = step.inliers;
+  switch (step.status) {
+    case PlanarStatus::kOk:
+    case PlanarStatus::kAtSearchLimit:
+      out.status = StepStatus::kOk;
+      out.motion = step.dominant;
+      out.forward_m = step.forward_m;
+      out.lateral_m = step.lateral_m;
+      out.yaw_rad = step.yaw_rad;
+      break;
+    case PlanarStatus::kIntraFrame: out.status = StepStatus::kIntraFrame; break;
+    case PlanarStatus::kNoVectors: out.status = StepStatus::kNoVectors; break;
+    case PlanarStatus::kTooFewVectors:
+    case PlanarStatus::kDegenerate: out.status = StepStatus::kTooFewValid; break;
+  }
+  return out;
+}
+
 }  // namespace mvnav

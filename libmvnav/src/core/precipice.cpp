@@ -56,8 +56,23 @@ constexpr std::size_t kPanicBand = static_cast<std::size_t>(Band::kPanic);
   return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-void push_trusted(PrecipiceState& s, double value) noexcept {
+/// Component-wise median of the trusted steps (kPlanar's held motion; zero when empty).
+[[nodiscard]] Pose2 held_step(const PrecipiceState& s) {
+  if (s.trusted_count <= 0) return {};
+  const auto med = [&](auto get) {
+    std::vector<double> v;
+    for (int i = 0; i < s.trusted_count; ++i) v.push_back(get(s.trusted_step[static_cast<std::size_t>(i)]));
+    std::sort(v.begin(), v.end());
+    const auto n = v.size();
+    return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+  };
+  return {med([](const Pose2& p) { return p.x_m; }), med([](const Pose2& p) { return p.y_m; }),
+          med([](const Pose2& p) { return p.yaw_rad; })};
+}
+
+void push_trusted(PrecipiceState& s, double value, const Pose2& step = {}) noexcept {
   const int cap = static_cast<int>(s.trusted_reference_m.size());
+  s.trusted_step[static_cast<std::size_t>(s.trusted_head)] = step;
   s.trusted_reference_m[static_cast<std::size_t>(s.trusted_head)] = value;
   s.trusted_head = (s.trusted_head + 1) % cap;
   s.trusted_count = std::min(cap, s.trusted_count + 1);
@@ -119,6 +134,7 @@ std::string_view to_string(DangerReason reason) noexcept {
     case DangerReason::kFrameGap: return "frame gap";
     case DangerReason::kNoData: return "no data";
     case DangerReason::kMotionMismatch: return "motion mismatch";
+    case DangerReason::kViewLost: return "view lost";
   }
   return "?";
 }
@@ -128,6 +144,7 @@ std::string_view to_string(PrecipiceMethod method) noexcept {
     case PrecipiceMethod::kThesis: return "thesis";
     case PrecipiceMethod::kHeldReference: return "held-reference";
     case PrecipiceMethod::kSlope: return "slope";
+    case PrecipiceMethod::kPlanar: return "planar";
   }
   return "?";
 }
@@ -145,6 +162,12 @@ PrecipiceParams PrecipiceParams::thesis() {
   return p;
 }
 
+PrecipiceParams PrecipiceParams::planar() {
+  PrecipiceParams p;
+  p.method = PrecipiceMethod::kPlanar;
+  return p;
+}
+
 PrecipiceParams PrecipiceParams::slope() {
   PrecipiceParams p = thesis();
   p.method = PrecipiceMethod::kSlope;
@@ -156,8 +179,8 @@ void PrecipiceParams::validate() const {
     throw ConfigError(fmt::format("precipice parameter {}: expected {}, got {}", field, expected, got));
   };
   if (method != PrecipiceMethod::kThesis && method != PrecipiceMethod::kHeldReference &&
-      method != PrecipiceMethod::kSlope)
-    fail("method", "thesis, held-reference or slope", std::to_string(static_cast<int>(method)));
+      method != PrecipiceMethod::kSlope && method != PrecipiceMethod::kPlanar)
+    fail("method", "thesis, held-reference, slope or planar", std::to_string(static_cast<int>(method)));
   if (filter != RobustFilter::kMean && filter != RobustFilter::kMedian)
     fail("filter", "mean or median", std::to_string(static_cast<int>(filter)));
   if (!(patch_ratio > 0.0 && patch_ratio <= 1.0)) fail("patch_ratio", "a value in (0, 1]", fmt::format("{}", patch_ratio));
@@ -181,6 +204,9 @@ void PrecipiceParams::validate() const {
   if (max_blind_frames < 0) fail("max_blind_frames", ">= 0", std::to_string(max_blind_frames));
   if (forward_hold_frames < 0) fail("forward_hold_frames", ">= 0", std::to_string(forward_hold_frames));
   if (max_mismatch_frames < 0) fail("max_mismatch_frames", ">= 0", std::to_string(max_mismatch_frames));
+  if (!(min_forward_step_m > 0.0) || !std::isfinite(min_forward_step_m))
+    fail("min_forward_step_m", "a finite value > 0 m", fmt::format("{}", min_forward_step_m));
+  if (!(max_decel_m_s2 > 0.0)) fail("max_decel_m_s2", "a value > 0 m/s^2", fmt::format("{}", max_decel_m_s2));
 }
 
 PrecipiceLayout PrecipiceLayout::for_frame(int width_px, int height_px) {
@@ -226,22 +252,46 @@ bool PrecipiceLayout::locate(int col, int row, int& band, int& patch) const noex
 
 std::array<BandEvidence, kPrecipiceBands> evaluate_bands(const MotionField& field, const LookupTable& lut,
                                                          const PrecipiceParams& params, double reference_step_m,
-                                                         const std::array<double, kPrecipiceBands>& baseline) {
+                                                         const std::array<double, kPrecipiceBands>& baseline,
+                                                         const std::optional<Pose2>& predicted) {
   if (!field.empty() && (field.width_px() != lut.width_px() || field.height_px() != lut.height_px()))
     throw ConfigError(fmt::format("precipice: field is {}x{} px but the camera setup is {}x{} px", field.width_px(),
                                   field.height_px(), lut.width_px(), lut.height_px()));
   const PrecipiceLayout layout = PrecipiceLayout::for_frame(lut.width_px(), lut.height_px());
   std::array<std::vector<double>, kBands * kPatches> values;
+  // kPlanar: q_prev = R(yaw) q_cur + t predicts where each floor point was (planar.hpp).
+  const double cy = predicted ? std::cos(predicted->yaw_rad) : 1.0;
+  const double sy = predicted ? std::sin(predicted->yaw_rad) : 0.0;
+  const auto predict = [&](const Eigen::Vector2d& q) {
+    return Eigen::Vector2d(cy * q.x() - sy * q.y() + predicted->x_m - q.x(), sy * q.x() + cy * q.y() + predicted->y_m - q.y());
+  };
+  // A floor H lower, seen from height h through the flat-floor table, shows the predicted
+  // motion minus (1 - h/(h+H)) x d_c, the motion of the camera's foot point, for any (v, w);
+  // so the share of d_c seen measures the floor's height and the rotation cancels.
+  Eigen::Vector2d d_c = Eigen::Vector2d::Zero();
+  if (predicted) d_c = predict(Eigen::Vector2d(lut.geometry().offset_m, 0.0));
+  const double d_c2 = d_c.squaredNorm();
   for (const BlockVector& bv : field.vectors()) {
     if (bv.direction() != RefDirection::kPast || bv.is_zero()) continue;
     const int col = std::clamp(static_cast<int>(bv.dst_x) / kMbSize, 0, layout.mb_cols - 1);
     const int row = std::clamp(static_cast<int>(bv.dst_y) / kMbSize, 0, layout.mb_rows - 1);
     int band = 0, patch = 0;
     if (!layout.locate(col, row, band, patch)) continue;
-    const auto y_cur = lut.distance_m(static_cast<double>(bv.dst_y));
-    const auto y_ref = lut.distance_m(bv.reference_px().y());
-    if (!y_cur || !y_ref) continue;
-    values[static_cast<std::size_t>(band) * kPatches + static_cast<std::size_t>(patch)].push_back(*y_ref - *y_cur);
+    auto& patch_values = values[static_cast<std::size_t>(band) * kPatches + static_cast<std::size_t>(patch)];
+    if (predicted) {
+      const auto q_cur = lut.floor_point_robot(Eigen::Vector2d(bv.dst_x, bv.dst_y));
+      const auto q_prev = lut.floor_point_robot(bv.reference_px());
+      if (!q_cur || !q_prev) continue;
+      if (!(d_c2 > 1e-12)) continue;  // the camera does not move: no evidence
+      const Eigen::Vector2d deficit = predict(*q_cur) - (*q_prev - *q_cur);
+      // In the step's forward metres, so that every patch of a flat floor reads forward_m.
+      patch_values.push_back((1.0 - deficit.dot(d_c) / d_c2) * predicted->x_m);
+    } else {
+      const auto y_cur = lut.distance_m(static_cast<double>(bv.dst_y));
+      const auto y_ref = lut.distance_m(bv.reference_px().y());
+      if (!y_cur || !y_ref) continue;
+      patch_values.push_back(*y_ref - *y_cur);
+    }
   }
   std::array<BandEvidence, kBands> out{};
   for (std::size_t b = 0; b < kBands; ++b) {
@@ -282,13 +332,32 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
   const PrecipiceReport& prev = state.last;
   const bool has_info = step.status != StepStatus::kIntraFrame && field.type() != PictureType::kI;
 
-  // Forward belief: commanded, classified FORWARD, or a recent FORWARD belief outliving a
-  // few STOP frames (a field that empties while driving forward is suspicious, not a stop).
+  const bool planar = params.method == PrecipiceMethod::kPlanar;
+  // The frame's own step shows forward motion: kPlanar any step with a forward component,
+  // else the FORWARD class.
+  const bool own_forward = planar ? has_info && step.status == StepStatus::kOk &&
+                                        step.forward_m >= params.min_forward_step_m
+                                  : step.motion == MotionClass::kForward;
+  // Forward belief: commanded, measured forward, or a recent forward belief outliving the
+  // measurement (a field that empties while driving forward is suspicious, not a stop).
   bool forward = false;
+  bool view_lost = false;  // kPlanar: believed forward, nothing measured
   if (!has_info) {
     forward = context.commanded_forward || (state.started && state.believed_forward);
-  } else if (context.commanded_forward || step.motion == MotionClass::kForward) {
+  } else if (context.commanded_forward || own_forward) {
     forward = true;
+  } else if (planar) {
+    if (state.started && state.believed_forward) {
+      // A stop if the robot could have braked so fast and the far view was not emptying.
+      double period = context.frame_period_s;
+      if (!(std::isfinite(period) && period > 0.0)) period = std::max(field.time_s() - state.last_time_s, 1e-3);
+      const double v_last = state.last_forward_step_m / period;
+      const double v_now = step.status == StepStatus::kOk ? std::max(step.forward_m, 0.0) / period : 0.0;
+      const double since_s = std::max(field.time_s() - state.last_forward_time_s, period);
+      const bool abrupt = v_last - v_now > params.max_decel_m_s2 * since_s;
+      const bool emptying = prev.watching || prev.warning;
+      if (state.view_lost || abrupt || emptying) forward = view_lost = true;
+    }
   } else if (step.motion == MotionClass::kStop && state.started && state.believed_forward &&
              state.stop_frames < params.forward_hold_frames) {
     forward = true;
@@ -329,39 +398,61 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
     r.forward = forward;
     r.odometry_step_m = step.forward_m;
     if (!forward) state.mismatch_frames = 0;
-    if (step.motion == MotionClass::kForward) {
+    if (own_forward) {
       state.stop_frames = 0;
     } else {
       ++state.stop_frames;
       if (!forward && state.stop_frames >= params.recovery_frames) forget_motion(state);
     }
     if (forward) {
-      const bool mismatch = context.commanded_forward && step.motion != MotionClass::kForward &&
-                            step.motion != MotionClass::kStop;
+      const bool mismatch = context.commanded_forward &&
+                            (planar ? step.status == StepStatus::kOk && !own_forward
+                                    : step.motion != MotionClass::kForward && step.motion != MotionClass::kStop);
       state.mismatch_frames = mismatch ? state.mismatch_frames + 1 : 0;
+      if (fail == DangerReason::kNone && view_lost) fail = DangerReason::kViewLost;
       if (fail == DangerReason::kNone && state.mismatch_frames > params.max_mismatch_frames)
         fail = DangerReason::kMotionMismatch;
       // Reference step.
-      bool hold = params.method == PrecipiceMethod::kHeldReference && state.trusted_count > 0 &&
-                  (prev.warning || prev.watching || !prev.bands[kWarn].valid);
+      const bool held_method = params.method == PrecipiceMethod::kHeldReference || planar;
+      bool hold = held_method && state.trusted_count > 0 &&
+                  (prev.warning || prev.watching || !prev.bands[kWarn].valid || (planar && !own_forward));
       const double ref_in = hold ? held_reference(state) : std::numeric_limits<double>::quiet_NaN();
       std::array<double, kBands> baseline{1.0, 1.0, 1.0};
-      if (params.method == PrecipiceMethod::kHeldReference)
+      if (held_method)
         for (const std::size_t b : {kWatch, kWarn}) baseline[b] = band_baseline(state, b, params.min_baseline_ratio);
-      auto ev = evaluate_bands(field, lut, params, ref_in, baseline);
+      // kPlanar: the motion the patches are judged against (the held one while holding).
+      std::optional<Pose2> own_motion;
+      std::optional<Pose2> predicted;
+      if (planar) {
+        if (own_forward) own_motion = Pose2{step.forward_m, step.lateral_m, step.yaw_rad};
+        if (hold) predicted = held_step(state);
+        else if (own_motion) predicted = own_motion;
+        else predicted = Pose2{std::max(state.last_forward_step_m, params.min_forward_step_m), 0.0, 0.0};
+        if (!(predicted->x_m > 0.0)) predicted->x_m = params.min_forward_step_m;  // a hold from a thesis step
+      }
+      auto ev = evaluate_bands(field, lut, params, ref_in, baseline, predicted);
       // Speed-up: an edge only shortens or removes the near bands' vectors, so a PANIC band
       // reading well above the held reference, with the WARNING and PANIC bands consistent
       // with this frame's own PANIC band, is the robot accelerating: drop the stale hold.
+      // kPlanar also drops it when every band agrees with the frame's own motion at no less
+      // than patch_ratio of the held speed: the path changed (an S-curve), not the floor; a
+      // lower floor or paper filling the view reads slower or empty.
       bool reanchored = false;
-      if (hold && ev[kPanicBand].mean_step_m > params.speedup_ratio * ref_in) {
-        auto now = evaluate_bands(field, lut, params, std::numeric_limits<double>::quiet_NaN(), baseline);
-        if (now[kWarn].valid && now[kPanicBand].valid) {
-          ev = now;
-          hold = false;
-          reanchored = true;
+      if (hold && (!planar || own_motion)) {
+        const bool faster = ev[kPanicBand].mean_step_m > params.speedup_ratio * ref_in;
+        const bool turned = planar && own_motion->x_m >= params.patch_ratio * predicted->x_m;
+        if (faster || turned) {
+          auto now = evaluate_bands(field, lut, params, std::numeric_limits<double>::quiet_NaN(), baseline, own_motion);
+          if (now[kWarn].valid && now[kPanicBand].valid && (faster || now[kWatch].valid)) {
+            ev = now;
+            hold = false;
+            reanchored = true;
+            predicted = own_motion;
+          }
         }
       }
       const double ref = hold ? ref_in : ev[kPanicBand].mean_step_m;
+      if (predicted) r.predicted_step = *predicted;
       r.reference_step_m = ref;
       r.reference_held = hold;
       r.reference_reanchored = reanchored;
@@ -415,11 +506,12 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
         r.panic = pan.flagged;
         r.judged = true;
         // Trusted reference for kHeldReference: both near bands valid, WARNING not raised.
-        if (warn.valid && pan.valid && !warn.flagged && pan.mean_step_m > 0.0) push_trusted(state, pan.mean_step_m);
+        if (warn.valid && pan.valid && !warn.flagged && pan.mean_step_m > 0.0)
+          push_trusted(state, pan.mean_step_m, own_motion ? *own_motion : r.predicted_step);
         // Baselines learn only on a quiet floor (no flag, both far bands valid) and only from
         // values close to the current baseline, so an edge's gradual drop is not learned.
         const bool quiet = !watch.flagged && !warn.flagged && watch.valid && warn.valid;
-        if (params.method == PrecipiceMethod::kHeldReference)
+        if (held_method)
           for (const std::size_t b : {kWatch, kWarn}) {
             const double rel = ev[b].relative_step;
             const double base = band_baseline(state, b, params.min_baseline_ratio);
@@ -454,6 +546,13 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
   }
   r.frame_index = field.frame_index();
   r.time_s = field.time_s();
+  if (planar && has_info) {
+    if (own_forward) {
+      state.last_forward_step_m = step.forward_m;
+      state.last_forward_time_s = field.time_s();
+    }
+    state.view_lost = view_lost;
+  }
   state.started = true;
   state.believed_forward = forward;
   state.last_frame_index = field.frame_index();

@@ -72,6 +72,21 @@ class LatestQueue {
     return true;
   }
 
+  /// Adds `value`, waiting while the queue is full (nothing is dropped): for a producer
+  /// that may be held back, e.g. a file read as fast as its consumer allows. Returns false
+  /// (and adds nothing) once close() was called, also while waiting.
+  bool push_wait(T value) {
+    {
+      std::unique_lock lock(mutex_);
+      space_.wait(lock, [&] { return closed_ || items_.size() < capacity_; });
+      if (closed_) return false;
+      items_.push_back(std::move(value));
+      ++pushed_;
+    }
+    ready_.notify_one();
+    return true;
+  }
+
   /// Waits up to `timeout` for the oldest queued item. Items queued before close() are
   /// still delivered; kClosed only once the queue is closed and empty.
   template <typename Rep, typename Period>
@@ -81,6 +96,8 @@ class LatestQueue {
     if (items_.empty()) return PopResult::kClosed;
     out = std::move(items_.front());
     items_.pop_front();
+    lock.unlock();
+    space_.notify_one();
     return PopResult::kItem;
   }
 
@@ -91,6 +108,7 @@ class LatestQueue {
       closed_ = true;
     }
     ready_.notify_all();
+    space_.notify_all();
   }
 
   [[nodiscard]] std::int64_t dropped() const {
@@ -110,6 +128,7 @@ class LatestQueue {
   std::size_t capacity_;
   mutable std::mutex mutex_;
   std::condition_variable ready_;
+  std::condition_variable space_;  // push_wait(): an item was taken or the queue closed
   std::deque<T> items_;
   std::int64_t dropped_ = 0;
   std::int64_t pushed_ = 0;
@@ -129,6 +148,11 @@ struct LiveOptions {
   std::string pixel_format{};
   /// Pace the input at its frame rate (a file then behaves like a camera).
   bool realtime = false;
+  /// A regular file read without `realtime` delivers every field: the reader waits for the
+  /// consumer instead of dropping the oldest, so a file is analysed frame by frame, as fast
+  /// as the consumer goes, and two runs see the same frames (LiveSource::lossless() tells
+  /// whether it applies). Cameras, URLs, FIFOs and paced files keep drop-oldest.
+  bool lossless_files = false;
   /// Switch a V4L2 camera's automatic exposure, gain and white balance off.
   bool lock_controls = true;
   /// Fields held for the consumer, 1..2; more would be stale.
@@ -251,6 +275,9 @@ class LiveSource {
   [[nodiscard]] bool reencodes() const noexcept;
   /// True when frame times are arrival times (FIFOs, pipes, raw character devices).
   [[nodiscard]] bool arrival_stamped() const noexcept;
+  /// True when every field is delivered (LiveOptions::lossless_files on a regular file read
+  /// without pacing): frame ages and gaps between deliveries then say nothing about the scene.
+  [[nodiscard]] bool lossless() const noexcept;
   [[nodiscard]] int width_px() const noexcept;
   [[nodiscard]] int height_px() const noexcept;
   [[nodiscard]] double frame_rate_hz() const noexcept;
