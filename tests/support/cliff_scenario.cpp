@@ -89,6 +89,19 @@ std::vector<sim::Segment> stop_segments(double v_m_s, double w_rad_s, double cru
   return out;
 }
 
+std::vector<sim::Segment> ramp_segments(double v_m_s, double w_rad_s, double accel_m_s2) {
+  std::vector<sim::Segment> out;
+  const double ramp_s = std::max(std::abs(v_m_s), 0.5 * std::abs(w_rad_s)) / accel_m_s2;
+  if (!(ramp_s > 0.0)) return out;
+  const int n = std::max(1, static_cast<int>(std::ceil(ramp_s / 0.01)));
+  const double dt = ramp_s / n;
+  for (int i = 0; i < n; ++i) {
+    const double k = (i + 0.5) / n;
+    out.push_back({v_m_s * k, w_rad_s * k, dt});
+  }
+  return out;
+}
+
 CliffResult run_cliff_scenario(const CliffScenario& sc) {
   CliffResult result;
   const Floor floor = make_floor(sc.surface);
@@ -105,8 +118,16 @@ CliffResult run_cliff_scenario(const CliffScenario& sc) {
   sim::Trajectory trajectory;
   if (sc.beyond != Beyond::kNone) {
     if (!(sc.v_m_s > 0.0)) throw std::invalid_argument("edge runs need v > 0");
-    const double t_cross = sc.cross_m / sc.v_m_s;
-    const Pose2 at = sim::integrate_arc({}, sc.v_m_s, sc.w_rad_s, t_cross);
+    std::vector<sim::Segment> segs;
+    double ramp_m = 0.0;
+    if (sc.accel_m_s2 > 0.0) {
+      segs = ramp_segments(sc.v_m_s, sc.w_rad_s, sc.accel_m_s2);
+      for (const auto& g : segs) ramp_m += g.v_m_s * g.duration_s;
+    }
+    if (ramp_m >= sc.cross_m) throw std::invalid_argument("the edge comes before the robot reaches its speed");
+    segs.push_back({sc.v_m_s, sc.w_rad_s, (sc.cross_m - ramp_m) / sc.v_m_s});
+    const sim::Trajectory path(segs, 0.0, 0.0);
+    const Pose2 at = path.pose_at(path.duration_s());
     const double offset = sp.scene.camera.offset_m;
     const Eigen::Vector2d foot = at.transform({offset, 0.0});
     const double a = at.yaw_rad + sc.incidence_rad;
@@ -123,9 +144,13 @@ CliffResult run_cliff_scenario(const CliffScenario& sc) {
       edge.lower_gain = sc.beyond == Beyond::kStairwell ? 0.6f : 0.9f;
     }
     sp.scene.edge = edge;
-    trajectory = sim::Trajectory({sim::Segment{sc.v_m_s, sc.w_rad_s, t_cross}}, kStillS, 0.0);
+    trajectory = sim::Trajectory(segs, kStillS, 0.0);
   } else {
-    trajectory = sim::Trajectory(sc.segments, kStillS, 0.0);
+    std::vector<sim::Segment> segs;
+    if (sc.accel_m_s2 > 0.0 && !sc.segments.empty())
+      segs = ramp_segments(sc.segments.front().v_m_s, sc.segments.front().w_rad_s, sc.accel_m_s2);
+    segs.insert(segs.end(), sc.segments.begin(), sc.segments.end());
+    trajectory = sim::Trajectory(segs, kStillS, 0.0);
   }
   sim::Simulator simulator(sp, trajectory, surface);
 

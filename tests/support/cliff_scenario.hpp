@@ -34,6 +34,10 @@ struct CliffScenario {
   double cross_m = 1.5;           ///< edge runs: arc length to the crossing, m
   double incidence_rad = 0.0;     ///< edge runs: edge normal minus heading at the crossing
   std::vector<sim::Segment> segments;  ///< edge-free runs: the path (after 0.3 s at rest)
+  /// The robot reaches the first (v, w) from rest at this acceleration, m/s^2 (w scaled
+  /// alike, so an arc keeps its radius; a turn in place reaches w when 0.5 m of lever would
+  /// reach v); 0: at once. 0.3 m/s^2 is the Pioneer's default.
+  double accel_m_s2 = 0.3;
   double fps = 10.0;
   std::uint64_t seed = 1;         ///< sensor noise and the start pose on the surface
   CliffMethod method = CliffMethod::kPlanar;
@@ -53,6 +57,10 @@ struct CliffResult {
 
 /// Runs one scenario. Throws mvnav::Error kinds for bad settings.
 [[nodiscard]] CliffResult run_cliff_scenario(const CliffScenario& scenario);
+
+/// From rest to (v, w) at acceleration a (m/s^2) in slices of at most 10 ms; w scaled with v
+/// (a turn in place: as if 0.5 m of lever reached v).
+[[nodiscard]] std::vector<sim::Segment> ramp_segments(double v_m_s, double w_rad_s, double accel_m_s2);
 
 /// A stop from v at a constant deceleration a (m/s^2), after `cruise_s` at v, as segments of
 /// at most 10 ms (the simulator's segments are constant-velocity).

@@ -224,6 +224,12 @@ struct PrecipiceParams {
   /// Pioneer's normal braking (300 mm/s^2 by default, 200-500 mm/s^2 in the bench), below
   /// an abrupt loss: at 10 fps 1 m/s^2 lets a 10 cm/s step end in one frame.
   double max_decel_m_s2 = 1.0;
+  /// kPlanar: a held reference is also dropped when every band is valid against the
+  /// frame's own step and that step's forward_m is at least this share of the held one: the
+  /// path changed (an S-curve), not the floor, (0, 1]. A 10 cm step filling the view reads
+  /// 0.85 of the held speed at 25 cm/s (the frame's own fit is a blend), so 0.93; the
+  /// planar step's own noise is 2-3 % (bench_cliff_paths traces).
+  double path_change_speed_ratio = 0.93;
 
   /// The thesis' settings: kThesis, mean filter, patch_ratio 0.5, 3/3 frames, 10 values.
   [[nodiscard]] static PrecipiceParams thesis();

@@ -20,6 +20,30 @@ constexpr std::size_t kWarn = static_cast<std::size_t>(Band::kWarning);
 constexpr std::size_t kPanicBand = static_cast<std::size_t>(Band::kPanic);
 
 
+/// Mean of the middle half of the values (sorted in place; all of them when fewer than 4).
+/// As robust as the median against the odd wild vector, but it does not stick to the
+/// quarter-pel levels of short vectors: a median of 12 far-band vectors at 5 cm/s reads one
+/// of two or three values, and a 24 % lower floor can land on the same one.
+[[nodiscard]] double interquartile_mean(std::vector<double>& v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  const std::size_t lo = n >= 4 ? n / 4 : 0, hi = n >= 4 ? n - n / 4 : n;
+  double sum = 0.0;
+  for (std::size_t i = lo; i < hi; ++i) sum += v[i];
+  return sum / static_cast<double>(hi - lo);
+}
+
+/// kPlanar's reference from one frame: the PANIC band's second-highest patch value. The near
+/// floor is the last the edge reaches, and an edge only shortens vectors, so the upper values
+/// are the floor's own. The band's mean sinks as soon as an edge met at an angle covers one
+/// or two of its patches (and with it the frame's own planar fit, a blend of both floors
+/// while the vectors differ by less than the fit's inlier threshold, e.g. at 5 cm/s).
+[[nodiscard]] double near_reference(const BandEvidence& panic_band) {
+  std::array<double, kPatchesPerBand> v = panic_band.patch_step_m;
+  std::sort(v.begin(), v.end());
+  return v[kPatchesPerBand - 2];
+}
+
 /// Least-squares line through (0, y0), (1, y1), ... (Eq 6.1-6.2).
 [[nodiscard]] TrendLine fit_line(const double* ys, int n) noexcept {
   TrendLine line;
@@ -207,6 +231,8 @@ void PrecipiceParams::validate() const {
   if (!(min_forward_step_m > 0.0) || !std::isfinite(min_forward_step_m))
     fail("min_forward_step_m", "a finite value > 0 m", fmt::format("{}", min_forward_step_m));
   if (!(max_decel_m_s2 > 0.0)) fail("max_decel_m_s2", "a value > 0 m/s^2", fmt::format("{}", max_decel_m_s2));
+  if (!(path_change_speed_ratio > 0.0 && path_change_speed_ratio <= 1.0))
+    fail("path_change_speed_ratio", "a value in (0, 1]", fmt::format("{}", path_change_speed_ratio));
 }
 
 PrecipiceLayout PrecipiceLayout::for_frame(int width_px, int height_px) {
@@ -299,13 +325,15 @@ std::array<BandEvidence, kPrecipiceBands> evaluate_bands(const MotionField& fiel
     for (std::size_t p = 0; p < kPatches; ++p) {
       auto& v = values[b * kPatches + p];
       out[b].patch_vectors[p] = static_cast<int>(v.size());
-      out[b].patch_step_m[p] = v.empty() ? 0.0 : detail::filter_in_place(v, params.filter);
+      out[b].patch_step_m[p] = v.empty() ? 0.0 : predicted && params.filter == RobustFilter::kMedian
+                                                        ? interquartile_mean(v)
+                                                        : detail::filter_in_place(v, params.filter);
       sum += out[b].patch_step_m[p];
     }
     out[b].mean_step_m = sum / static_cast<double>(kPatches);
   }
   double ref = reference_step_m;
-  if (!(ref > 0.0)) ref = out[kPanicBand].mean_step_m;
+  if (!(ref > 0.0)) ref = predicted ? near_reference(out[kPanicBand]) : out[kPanicBand].mean_step_m;
   for (std::size_t b = 0; b < kBands; ++b) {
     auto& band = out[b];
     band.baseline_ratio = baseline[b];
@@ -434,16 +462,19 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
       // Speed-up: an edge only shortens or removes the near bands' vectors, so a PANIC band
       // reading well above the held reference, with the WARNING and PANIC bands consistent
       // with this frame's own PANIC band, is the robot accelerating: drop the stale hold.
-      // kPlanar also drops it when every band agrees with the frame's own motion at no less
-      // than patch_ratio of the held speed: the path changed (an S-curve), not the floor; a
-      // lower floor or paper filling the view reads slower or empty.
+      // kPlanar also drops it when every band agrees with the frame's own motion at nearly
+      // the held speed: the path changed (an S-curve), not the floor. A lower floor filling
+      // the view reads slower (its own fit a blend, 0.85 of the held speed for a 10 cm step
+      // at 25 cm/s), paper empty.
       bool reanchored = false;
       if (hold && (!planar || own_motion)) {
-        const bool faster = ev[kPanicBand].mean_step_m > params.speedup_ratio * ref_in;
-        const bool turned = planar && own_motion->x_m >= params.patch_ratio * predicted->x_m;
+        const bool faster = (planar ? near_reference(ev[kPanicBand]) : ev[kPanicBand].mean_step_m) > params.speedup_ratio * ref_in;
+        const bool turned = planar && own_motion->x_m >= params.path_change_speed_ratio * predicted->x_m;
         if (faster || turned) {
           auto now = evaluate_bands(field, lut, params, std::numeric_limits<double>::quiet_NaN(), baseline, own_motion);
-          if (now[kWarn].valid && now[kPanicBand].valid && (faster || now[kWatch].valid)) {
+          int invalid = 0;  // a path change leaves at most one patch invalid, an edge more
+          for (const auto& b : now) invalid += kPatchesPerBand - b.valid_patches;
+          if (now[kWarn].valid && now[kPanicBand].valid && (faster || invalid <= 1)) {
             ev = now;
             hold = false;
             reanchored = true;
@@ -451,7 +482,7 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
           }
         }
       }
-      const double ref = hold ? ref_in : ev[kPanicBand].mean_step_m;
+      const double ref = hold ? ref_in : planar ? near_reference(ev[kPanicBand]) : ev[kPanicBand].mean_step_m;
       if (predicted) r.predicted_step = *predicted;
       r.reference_step_m = ref;
       r.reference_held = hold;
@@ -506,8 +537,9 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
         r.panic = pan.flagged;
         r.judged = true;
         // Trusted reference for kHeldReference: both near bands valid, WARNING not raised.
-        if (warn.valid && pan.valid && !warn.flagged && pan.mean_step_m > 0.0)
-          push_trusted(state, pan.mean_step_m, own_motion ? *own_motion : r.predicted_step);
+        const double trusted_value = planar ? near_reference(pan) : pan.mean_step_m;
+        if (warn.valid && pan.valid && !warn.flagged && trusted_value > 0.0)
+          push_trusted(state, trusted_value, own_motion ? *own_motion : r.predicted_step);
         // Baselines learn only on a quiet floor (no flag, both far bands valid) and only from
         // values close to the current baseline, so an edge's gradual drop is not learned.
         const bool quiet = !watch.flagged && !warn.flagged && watch.valid && warn.valid;
