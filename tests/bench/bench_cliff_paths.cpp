@@ -51,6 +51,12 @@ struct Job {
   std::string error;
 };
 
+std::uint64_t fnv1a(std::string_view s) {
+  std::uint64_t h = 14695981039346656037ull;
+  for (const char c : s) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
+  return h;
+}
+
 std::vector<double> split_numbers(std::string_view s) {
   std::vector<double> out;
   std::size_t start = 0;
@@ -90,6 +96,9 @@ int main(int argc, char** argv) {
   bool quick = false;
   std::string only, one;
   bool trace = false;
+  std::string filter;
+  mvnav::PrecipiceParams tuned = mvnav::PrecipiceParams::planar();
+  bool tuned_given = false;
   for (int i = 1; i < argc; ++i) {
     const std::string_view a = argv[i];
     auto value = [&]() -> std::string {
@@ -111,6 +120,20 @@ int main(int argc, char** argv) {
       one = value();
     } else if (a == "--trace") {
       trace = true;
+    } else if (a == "--filter") {  // only the runs whose "group label" contains this
+      filter = value();
+    } else if (a == "--set") {  // NAME=VALUE of a PrecipiceParams field (tuning experiments)
+      const std::string kv = value();
+      const auto eq = kv.find('=');
+      const std::string k = kv.substr(0, eq);
+      const double x = std::stod(kv.substr(eq + 1));
+      if (k == "smooth_floor_m") tuned.smooth_floor_m = x;
+      else if (k == "patch_ratio") tuned.patch_ratio = x;
+      else if (k == "max_decel_m_s2") tuned.max_decel_m_s2 = x;
+      else if (k == "path_change_speed_ratio") tuned.path_change_speed_ratio = x;
+      else if (k == "min_baseline_ratio") tuned.min_baseline_ratio = x;
+      else throw std::invalid_argument(fmt::format("--set: unknown '{}'", k));
+      tuned_given = true;
     } else {
       fmt::print(stderr, "usage: {} [--method planar|thesis] [--runs N] [--threads T] [--quick] [--only edges|free] "
                          "[--one KIND,V_CM_S,RADIUS_M,INCIDENCE_DEG,SEED]\n", argv[0]);
@@ -150,7 +173,7 @@ int main(int argc, char** argv) {
             CliffScenario sc;
             sc.surface = floor;
             sc.segments = std::move(segs);
-            sc.seed = seed + jobs.size();
+            sc.seed = seed + fnv1a(floor + group + label) % 100000;  // independent of which runs are selected
             sc.method = method;
             jobs.push_back({fmt::format("{} {}", floor, group), label, sc, {}, {}});
           };
@@ -168,6 +191,12 @@ int main(int argc, char** argv) {
             }
         }
     }
+  }
+  if (tuned_given)
+    for (auto& j : jobs) j.scenario.precipice = tuned;
+  if (!filter.empty()) {
+    std::erase_if(jobs, [&](const Job& j) { return (j.group + " " + j.label).find(filter) == std::string::npos; });
+    for (auto& j : jobs) j.scenario.trace = trace;
   }
   const auto t0 = std::chrono::steady_clock::now();
   std::atomic<std::size_t> next{0};

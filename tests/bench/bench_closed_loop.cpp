@@ -5,7 +5,16 @@
 //
 //   build/tests/bench/mvnav_bench_closed_loop [--runs N] [--speeds 5,10,...] [--edges LIST]
 //       [--threads T] [--latency-ms L] [--stop stop|estop|auto] [--start-cm D] [--seed S]
-//       [--out FILE|-] [--trace FILE]
+//       [--out FILE|-] [--trace FILE] [--method planar|thesis] [--radius-m R] [--observe-stop-s S]
+//
+// --method: the odometry and detector (planar = the planar estimate with
+// PrecipiceParams::planar(), mvnav-cliff's default; thesis = the thesis classifier with the
+// held-reference detector, this bench's results before 2026-12-18). --radius-m R (signed, CCW
+// positive; 0 = straight): the Pioneer is driven with v and w = v / R, and the edge is placed
+// perpendicular to the heading where the rotation centre has driven start_cm (+ run cm) along
+// that arc from rest (the same 300 mm/s^2 and 100 deg/s^2 ramps as the robot), so it is met
+// head on at the end of a curved approach. --observe-stop-s S: edge-free runs keep processing
+// frames through the normal stop until the robot has rested S s (every PANIC then is false).
 //
 // Per edge kind (default stairwell, paper, step18) and speed (default 5, 10, ..., 50 cm/s),
 // N runs (default 10): run r has its own seed (floor patch, sensor noise) and starts
@@ -64,7 +73,31 @@ struct Options {
   std::uint64_t seed = 1;
   std::string out;  ///< empty = results/closed_loop_<date>.txt, "-" = stdout only
   std::string trace;
+  bool planar = true;
+  double radius_m = 0.0;
+  double observe_stop_s = 0.0;
 };
+
+/// The edge of an arc approach: perpendicular to the heading where the rotation centre has
+/// driven `path_m` from rest at (v, w), v and w ramping at the robot's defaults (the same
+/// model as SimRobot: each toward its target at its own acceleration).
+void place_arc_edge(ClosedLoopConfig& c, double path_m) {
+  const mvnav::pioneer::SimRobotOptions robot{};
+  mvnav::Pose2 p{};
+  double v = 0.0, w = 0.0, travelled = 0.0;
+  constexpr double kDt = 0.001;
+  while (travelled < path_m) {
+    v = std::min(c.speed_m_s, v + robot.trans_accel_m_s2 * kDt);
+    w = c.turn_rad_s >= 0.0 ? std::min(c.turn_rad_s, w + robot.rot_accel_rad_s2 * kDt)
+                            : std::max(c.turn_rad_s, w - robot.rot_accel_rad_s2 * kDt);
+    p = mvnav::compose(p, mvnav::Pose2{v * kDt, 0.0, w * kDt});
+    travelled += v * kDt;
+  }
+  const double off = c.camera.offset_m;
+  const Eigen::Vector2d foot = p.transform({off, 0.0});
+  c.edge_angle_rad = p.yaw_rad;
+  c.edge_distance_m = std::cos(p.yaw_rad) * (foot.x() - off) + std::sin(p.yaw_rad) * foot.y();
+}
 
 struct Job {
   EdgeScenario edge = EdgeScenario::kStairwell;
@@ -155,6 +188,14 @@ std::optional<Options> parse(int argc, char** argv) {
       o.out = value();
     } else if (a == "--trace") {
       o.trace = value();
+    } else if (a == "--method") {
+      const std::string v = value();
+      if (v != "planar" && v != "thesis") throw std::invalid_argument("--method: expected planar or thesis");
+      o.planar = v == "planar";
+    } else if (a == "--radius-m") {
+      o.radius_m = std::stod(value());
+    } else if (a == "--observe-stop-s") {
+      o.observe_stop_s = std::stod(value());
     } else {
       throw std::invalid_argument(fmt::format("unknown argument '{}' (see --help)", a));
     }
@@ -249,6 +290,13 @@ int main(int argc, char** argv) {
       c.edge_free_distance_m = opt.start_m;
       c.latency_s = opt.latency_s;
       c.stop_command = opt.stop;
+      c.planar = opt.planar;
+      c.precipice = opt.planar ? mvnav::PrecipiceParams::planar() : mvnav::PrecipiceParams{};
+      c.observe_stop_s = opt.observe_stop_s;
+      if (opt.radius_m != 0.0) {
+        c.turn_rad_s = c.speed_m_s / opt.radius_m;
+        if (job.edge != EdgeScenario::kNone) place_arc_edge(c, opt.start_m + 0.01 * job.run);
+      }
       const std::uint64_t speed_key = static_cast<std::uint64_t>(job.speed_cm_s);
       const std::uint64_t run_key = static_cast<std::uint64_t>(job.run);
       const std::uint64_t edge_key = static_cast<std::uint64_t>(job.edge);
@@ -291,21 +339,30 @@ int main(int argc, char** argv) {
       "Closed-loop precipice detection by speed (Table 7.5 layout), simulated Pioneer 2AT\n"
       "Model: thesis camera 320x240 at 10 fps (h 31 cm, axis 100 cm, 35.5x27 deg, 34 cm ahead of the rotation\n"
       "centre), brick floor (a different patch per run), sensor noise 1.5 grey levels, mpeg4 quarter-pel,\n"
-      "VOdometryEstimator + PrecipiceDetector defaults (held reference). The robot (SimRobot, driven through\n"
+      "{}. The robot (SimRobot, driven through\n"
       "PioneerDriver over SimRobotPort: the full serial protocol) stands still 0.5 s, then ramps to the speed at\n"
-      "300 mm/s^2; each frame is rendered from its true pose. {} = the stop ({}) goes out {:.0f} ms after the\n"
+      "300 mm/s^2{}; each frame is rendered from its true pose. {} = the stop ({}) goes out {:.0f} ms after the\n"
       "PANIC frame's capture (one 100 ms frame period + 50 ms processing budget); braking at TransDecel\n"
       "300 mm/s^2 (SimRobotOptions default, P2OS firmware default; ARIA p2at.p leaves TransDecel 0 = use the\n"
       "robot's flash value){}. Start {:.0f} cm (+ run cm) from the edge; {} runs per cell.\n"
       "Distances: camera foot point to the edge line, cm (the thesis measured 'Stop at' from the robot's front).\n"
       "Front = nearer front corner of the body (p2at.p RobotLengthFront 313 mm), 2.7 cm behind the camera's foot\n"
-      "point. 'crossed' = runs in which the camera's foot point passed the edge.\n",
+      "point. 'crossed' = runs in which the camera's foot point passed the edge.{}{}\n",
+      opt.planar ? "PlanarEstimator + PrecipiceParams::planar() (mvnav-cliff's default)"
+                 : "VOdometryEstimator + PrecipiceDetector defaults (held reference)",
+      opt.radius_m == 0.0 ? std::string()
+                          : fmt::format(" on an arc of radius {:.1f} m (w = v / R, {}; 100 deg/s^2)", opt.radius_m,
+                                        opt.radius_m > 0 ? "left" : "right"),
       "Latency",
       opt.stop == mvnav::loop::StopCommand::kStop    ? "STOP"
       : opt.stop == mvnav::loop::StopCommand::kEStop ? "E_STOP"
                                                      : "auto: STOP, or E_STOP when STOP cannot stop within 42 cm",
       opt.latency_s * 1000.0,
-      opt.stop == mvnav::loop::StopCommand::kStop ? "" : "; E_STOP stops at once in the simulated robot (optimistic)", opt.start_m * 100.0, opt.runs));
+      opt.stop == mvnav::loop::StopCommand::kStop ? "" : "; E_STOP stops at once in the simulated robot (optimistic)", opt.start_m * 100.0, opt.runs,
+      opt.radius_m == 0.0 ? "" : "\nArc runs: the edge is perpendicular to the heading at the end of the arc path.",
+      opt.observe_stop_s > 0.0 ? fmt::format("\nEdge-free runs: frames are processed through the normal stop until the robot "
+                                             "has rested {:.1f} s.", opt.observe_stop_s)
+                               : std::string()));
   double proc_sum = 0.0, proc_max = 0.0;
   int proc_n = 0, failures = 0;
   for (const EdgeScenario e : opt.edges) {

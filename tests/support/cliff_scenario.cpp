@@ -163,7 +163,10 @@ CliffResult run_cliff_scenario(const CliffScenario& sc) {
   const LookupTable lut(sp.scene.camera);
   PlanarEstimator planar;
   VOdometryEstimator thesis(sp.scene.camera);
-  const PrecipiceParams params = sc.method == CliffMethod::kPlanar ? PrecipiceParams::planar() : PrecipiceParams{};
+  const PrecipiceParams params = sc.precipice ? *sc.precipice
+                                 : sc.method == CliffMethod::kPlanar ? PrecipiceParams::planar()
+                                                                     : PrecipiceParams{};
+  params.validate();
   PrecipiceState state{};
   PrecipiceContext ctx;
   ctx.frame_period_s = 1.0 / sc.fps;
@@ -187,7 +190,7 @@ CliffResult run_cliff_scenario(const CliffScenario& sc) {
         row += " ";
         for (std::size_t p = 0; p < b.patch_step_m.size(); ++p)
           row += fmt::format("{:5.1f}{}", b.patch_step_m[p] * 1000, b.patch_valid[p] ? ' ' : '*');
-        row += fmt::format("{}|", b.flagged ? "F" : " ");
+        row += fmt::format("{}b{:.2f}|", b.flagged ? "F" : " ", b.baseline_ratio);
       }
       fmt::print(stderr, "{} {} {}\n", row, to_string(r.state), to_string(r.reason));
     }

@@ -13,6 +13,7 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -42,6 +43,8 @@ struct CliffScenario {
   std::uint64_t seed = 1;         ///< sensor noise and the start pose on the surface
   CliffMethod method = CliffMethod::kPlanar;
   bool trace = false;             ///< one line per frame on stderr (debugging)
+  /// The detector's parameters; default: the method's (PrecipiceParams::planar() / {}).
+  std::optional<PrecipiceParams> precipice;
 };
 
 struct CliffResult {

@@ -5,6 +5,7 @@
 #include "mvnav/av/mv_encoder.hpp"
 #include "mvnav/error.hpp"
 #include "mvnav/image.hpp"
+#include "mvnav/planar.hpp"
 #include "mvnav/vodometry.hpp"
 
 #include <fmt/format.h>
@@ -86,6 +87,7 @@ void ClosedLoopConfig::validate() const {
   };
   need(std::isfinite(speed_m_s) && speed_m_s > 0.0 && speed_m_s <= 1.2, "speed_m_s", speed_m_s, "(0, 1.2] m/s");
   need(std::isfinite(edge_distance_m) && edge_distance_m > 0.0, "edge_distance_m", edge_distance_m, "> 0 m");
+  need(std::isfinite(turn_rad_s) && std::abs(turn_rad_s) <= 2.0, "turn_rad_s", turn_rad_s, "|w| <= 2 rad/s");
   need(std::isfinite(edge_angle_rad) && std::abs(edge_angle_rad) < std::numbers::pi / 2, "edge_angle_rad",
        edge_angle_rad, "|angle| < pi/2");
   need(std::isfinite(edge_free_distance_m) && edge_free_distance_m > 0.0, "edge_free_distance_m",
@@ -150,6 +152,7 @@ ClosedLoopResult run_closed_loop(const ClosedLoopConfig& config) {
   eo.frame_rate_hz = config.fps;
   av::MvEncoder encoder(eo);
   VOdometryEstimator odometry(config.camera);
+  PlanarEstimator planar_estimator;
   PrecipiceDetector detector(odometry.lut(), config.precipice);
 
   // The robot and the serial session.
@@ -201,12 +204,14 @@ ClosedLoopResult run_closed_loop(const ClosedLoopConfig& config) {
   GrayImage image;
   std::vector<float> reflectance;
   bool stop_sent = false;
+  bool observing_stop = false;  // an edge-free run's normal stop, watched (observe_stop_s)
+  double rest_since_s = kNaN;
 
   for (std::int64_t k = 0; !stop_sent; ++k) {
     const double t_k = t0 + static_cast<double>(k) * period;
     advance_to(t_k);
     if (k == still_frames) {
-      driver.set_velocity(config.speed_m_s, 0.0);
+      driver.set_velocity(config.speed_m_s, config.turn_rad_s);
       commanded = config.speed_m_s;
       drive_start_s = robot.time_s();
     }
@@ -219,7 +224,8 @@ ClosedLoopResult run_closed_loop(const ClosedLoopConfig& config) {
     // Processing (what the robot's computer does; timed on the wall clock).
     const auto w0 = WallClock::now();
     const MotionField& field = encoder.encode(image.view());
-    const OdometryStep step = odometry.estimate(field);
+    const OdometryStep step = config.planar ? to_odometry_step(planar_estimator.estimate(field, odometry.lut()))
+                                            : odometry.estimate(field);
     PrecipiceContext ctx;
     // Commanded forward once the wheels report at least half the commanded speed; during the
     // ramp from rest the odometry's FORWARD class decides (the first frames of a start carry
@@ -248,7 +254,16 @@ ClosedLoopResult run_closed_loop(const ClosedLoopConfig& config) {
       result.frames_log.push_back(f);
     }
 
-    if (report.panic) {
+    if (report.panic && observing_stop) {
+      ++result.false_panic_frames;  // the normal stop of an edge-free run: every PANIC is false
+      if (!result.panicked) {
+        result.panicked = true;
+        result.panic_reason = report.reason;
+        result.panic_frame = k;
+        result.panic_time_s = t_k;
+        result.panic_speed_m_s = true_vel;
+      }
+    } else if (report.panic) {
       if (!scene.edge) ++result.false_panic_frames;
       result.panicked = true;
       result.panic_reason = report.reason;
@@ -279,9 +294,16 @@ ClosedLoopResult run_closed_loop(const ClosedLoopConfig& config) {
     const bool edge_free_done = !scene.edge && robot.true_distance_m() >= config.edge_free_distance_m;
     const bool gave_up = driving && (robot.time_s() - drive_start_s > config.max_drive_s ||
                                      (scene.edge && probe.camera(robot.true_pose()) < -0.5));
-    if (edge_free_done || gave_up) {
+    if (observing_stop) {
+      // Watch the stop: until the robot is at rest and observe_stop_s longer.
+      if (robot.true_vel_m_s() != 0.0) rest_since_s = kNaN;
+      else if (!std::isfinite(rest_since_s)) rest_since_s = robot.time_s();
+      if (std::isfinite(rest_since_s) && robot.time_s() - rest_since_s >= config.observe_stop_s) stop_sent = true;
+      if (robot.time_s() - drive_start_s > config.max_drive_s + 10.0) stop_sent = true;
+    } else if (edge_free_done || gave_up) {
       driver.stop();  // the normal end of the run, not a PANIC
-      stop_sent = true;
+      if (edge_free_done && config.observe_stop_s > 0.0) observing_stop = true;
+      else stop_sent = true;
     }
   }
 

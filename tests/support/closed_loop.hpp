@@ -3,8 +3,8 @@
 /// (issue 5, part 5): a simulated Pioneer 2AT (mvnav::pioneer::SimRobot) driven through the
 /// full serial protocol (SimRobotPort + PioneerDriver), a camera rendered from the robot's
 /// TRUE pose each frame (mvnav::sim::FloorRenderer + Sensor), the live encode path
-/// (av::MvEncoder, mpeg4), the thesis odometry (VOdometryEstimator) and the precipice
-/// detector (PrecipiceDetector, its defaults). Detection, latency, the serial link and
+/// (av::MvEncoder, mpeg4), the odometry (the thesis' VOdometryEstimator, or the planar
+/// estimate with ClosedLoopConfig::planar) and the precipice detector (PrecipiceDetector). Detection, latency, the serial link and
 /// braking are exercised together. Test/bench support only (links sim, av and pioneer;
 /// mvnav::sim itself does not depend on mvnav::pioneer).
 ///
@@ -77,10 +77,20 @@ inline constexpr double kP2atHalfWidthM = 0.2525;
 /// sensor noise 1.5 grey levels, a stairwell 120 cm ahead of the camera's foot point, head on.
 struct ClosedLoopConfig {
   double speed_m_s = 0.30;            ///< commanded forward speed (0, 1.2]
+  /// Commanded turn rate sent with the speed (VEL and RVEL), rad/s, counter-clockwise
+  /// positive: an arc of radius speed / turn once both are reached (0: straight).
+  double turn_rad_s = 0.0;
+  /// The odometry that feeds the detector: the planar estimate (to_odometry_step; pair it
+  /// with PrecipiceParams::planar(), as mvnav-cliff does) or the thesis classifier.
+  bool planar = false;
   EdgeScenario edge = EdgeScenario::kStairwell;
   double edge_distance_m = 1.20;      ///< camera foot point to the edge line at the start, m (> 0)
   double edge_angle_rad = 0.0;        ///< edge normal from the start heading (0 = head on)
   double edge_free_distance_m = 1.2;  ///< kNone: true travel before the normal stop, m
+  /// kNone: keep processing frames through the normal stop (STOP at the robot's TransDecel)
+  /// until the robot has been at rest this long, s; every PANIC meanwhile is false. 0: the
+  /// run ends with the stop command.
+  double observe_stop_s = 0.0;
   double still_s = 0.5;               ///< standing still before VEL, s (>= 0)
   double latency_s = 0.150;           ///< capture of the PANIC frame -> stop command, s (>= 0)
   double frame_age_s = 0.100;         ///< frame age handed to the detector (capture + transfer), s

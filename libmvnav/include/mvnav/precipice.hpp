@@ -230,6 +230,10 @@ struct PrecipiceParams {
   /// 0.85 of the held speed at 25 cm/s (the frame's own fit is a blend), so 0.93; the
   /// planar step's own noise is 2-3 % (bench_cliff_paths traces).
   double path_change_speed_ratio = 0.93;
+  /// kPlanar: a patch's value is the mean of its values over the last frames in which the
+  /// floor moved at most this far (1 to 4 frames: 4 at 5 mm per frame, 1 from 20 mm), m (>= 0;
+  /// 0: no smoothing). Quarter-pel rounding of short vectors varies from frame to frame.
+  double smooth_floor_m = 0.02;
 
   /// The thesis' settings: kThesis, mean filter, patch_ratio 0.5, 3/3 frames, 10 values.
   [[nodiscard]] static PrecipiceParams thesis();
@@ -381,6 +385,11 @@ struct PrecipiceState {
   int history_count = 0;
   int history_head = 0;
   PrecipiceReport last{};             ///< the previous report (repeated over an I-frame)
+  /// kPlanar: per patch (band-major), its last 4 values and vector counts (smooth_floor_m).
+  std::array<std::array<double, 4>, kPrecipiceBands * kPatchesPerBand> patch_ring{};
+  std::array<std::array<int, 4>, kPrecipiceBands * kPatchesPerBand> patch_ring_n{};
+  int patch_ring_count = 0;
+  int patch_ring_head = 0;
   /// kPlanar: the last frame whose own step showed forward motion: its forward step, m, and time, s.
   double last_forward_step_m = 0.0;
   double last_forward_time_s = 0.0;

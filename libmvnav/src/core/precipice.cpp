@@ -44,6 +44,69 @@ constexpr std::size_t kPanicBand = static_cast<std::size_t>(Band::kPanic);
   return v[kPatchesPerBand - 2];
 }
 
+/// Quantises the patch values of `out` against the reference (<= 0 or NaN: from this frame's
+/// PANIC band) and each band's baseline; sets patch_valid, valid_patches, valid.
+void classify_patches(std::array<BandEvidence, kBands>& out, const PrecipiceParams& params, double reference_step_m,
+                      const std::array<double, kBands>& baseline, bool planar) {
+  double ref = reference_step_m;
+  if (!(ref > 0.0)) ref = planar ? near_reference(out[kPanicBand]) : out[kPanicBand].mean_step_m;
+  for (std::size_t b = 0; b < kBands; ++b) {
+    auto& band = out[b];
+    band.baseline_ratio = baseline[b];
+    const double expected = ref * baseline[b];
+    const double lo = params.patch_ratio * expected;
+    const double hi = params.patch_upper_ratio * expected;
+    band.valid_patches = 0;
+    for (std::size_t p = 0; p < kPatches; ++p) {
+      const double x = band.patch_step_m[p];
+      band.patch_valid[p] = band.patch_vectors[p] > 0 && x > 0.0 && x >= lo && (x <= hi || !(expected > 0.0));
+      if (band.patch_valid[p]) ++band.valid_patches;
+    }
+    band.valid = 2 * (kPatchesPerBand - band.valid_patches) <= kPatchesPerBand;
+  }
+}
+
+/// kPlanar: each patch's value becomes the mean of its last n values (frames in which it had
+/// vectors), n = floor(smooth_floor_m / step) in [1, 4]: at 5 cm/s and 10 fps a far patch's
+/// vectors are 0.6 px long and quarter-pel rounding alone spreads its value by +-20 %, about
+/// the 24 % a 10 cm step takes off; the rounding changes from frame to frame, the floor over
+/// 2 cm does not. At 20 cm/s and more n is 1. Bands' means follow.
+void smooth_patches(PrecipiceState& s, std::array<BandEvidence, kBands>& ev, double step_m, const PrecipiceParams& params) {
+  constexpr int kRing = static_cast<int>(std::tuple_size_v<decltype(s.patch_ring)::value_type>);
+  const int n = std::clamp(static_cast<int>(params.smooth_floor_m / std::max(step_m, 1e-6)), 1, kRing);
+  const auto head = static_cast<std::size_t>(s.patch_ring_head);
+  for (std::size_t b = 0; b < kBands; ++b)
+    for (std::size_t p = 0; p < kPatches; ++p) {
+      s.patch_ring[b * kPatches + p][head] = ev[b].patch_step_m[p];
+      s.patch_ring_n[b * kPatches + p][head] = ev[b].patch_vectors[p];
+    }
+  s.patch_ring_head = (s.patch_ring_head + 1) % kRing;
+  s.patch_ring_count = std::min(kRing, s.patch_ring_count + 1);
+  const int use = std::min(n, s.patch_ring_count);
+  for (std::size_t b = 0; b < kBands; ++b) {
+    double band_sum = 0.0;
+    for (std::size_t p = 0; p < kPatches; ++p) {
+      double sum = 0.0;
+      int frames = 0, vectors = 0;
+      for (int i = 1; i <= use; ++i) {
+        const auto k = static_cast<std::size_t>((s.patch_ring_head - i + kRing) % kRing);
+        const int nv = s.patch_ring_n[b * kPatches + p][k];
+        if (nv <= 0) continue;
+        sum += s.patch_ring[b * kPatches + p][k];
+        ++frames;
+        vectors += nv;
+      }
+      // A patch without vectors now stays empty: paper or a void must not be averaged away.
+      if (ev[b].patch_vectors[p] > 0 && frames > 0) {
+        ev[b].patch_step_m[p] = sum / frames;
+        ev[b].patch_vectors[p] = vectors;
+      }
+      band_sum += ev[b].patch_step_m[p];
+    }
+    ev[b].mean_step_m = band_sum / static_cast<double>(kPatches);
+  }
+}
+
 /// Least-squares line through (0, y0), (1, y1), ... (Eq 6.1-6.2).
 [[nodiscard]] TrendLine fit_line(const double* ys, int n) noexcept {
   TrendLine line;
@@ -121,6 +184,7 @@ void push_baseline(PrecipiceState& s, std::size_t b, double value) noexcept {
 }
 
 void forget_motion(PrecipiceState& s) noexcept {
+  s.patch_ring_count = 0;
   s.baseline_count = {};
   s.baseline_head = {};
   s.trusted_count = 0;
@@ -231,6 +295,8 @@ void PrecipiceParams::validate() const {
   if (!(min_forward_step_m > 0.0) || !std::isfinite(min_forward_step_m))
     fail("min_forward_step_m", "a finite value > 0 m", fmt::format("{}", min_forward_step_m));
   if (!(max_decel_m_s2 > 0.0)) fail("max_decel_m_s2", "a value > 0 m/s^2", fmt::format("{}", max_decel_m_s2));
+  if (!(smooth_floor_m >= 0.0) || !std::isfinite(smooth_floor_m))
+    fail("smooth_floor_m", "a finite value >= 0 m", fmt::format("{}", smooth_floor_m));
   if (!(path_change_speed_ratio > 0.0 && path_change_speed_ratio <= 1.0))
     fail("path_change_speed_ratio", "a value in (0, 1]", fmt::format("{}", path_change_speed_ratio));
 }
@@ -332,22 +398,7 @@ std::array<BandEvidence, kPrecipiceBands> evaluate_bands(const MotionField& fiel
     }
     out[b].mean_step_m = sum / static_cast<double>(kPatches);
   }
-  double ref = reference_step_m;
-  if (!(ref > 0.0)) ref = predicted ? near_reference(out[kPanicBand]) : out[kPanicBand].mean_step_m;
-  for (std::size_t b = 0; b < kBands; ++b) {
-    auto& band = out[b];
-    band.baseline_ratio = baseline[b];
-    const double expected = ref * baseline[b];
-    const double lo = params.patch_ratio * expected;
-    const double hi = params.patch_upper_ratio * expected;
-    band.valid_patches = 0;
-    for (std::size_t p = 0; p < kPatches; ++p) {
-      const double x = band.patch_step_m[p];
-      band.patch_valid[p] = band.patch_vectors[p] > 0 && x > 0.0 && x >= lo && (x <= hi || !(expected > 0.0));
-      if (band.patch_valid[p]) ++band.valid_patches;
-    }
-    band.valid = 2 * (kPatchesPerBand - band.valid_patches) <= kPatchesPerBand;
-  }
+  classify_patches(out, params, reference_step_m, baseline, predicted.has_value());
   return out;
 }
 
@@ -369,23 +420,30 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
   // Forward belief: commanded, measured forward, or a recent forward belief outliving the
   // measurement (a field that empties while driving forward is suspicious, not a stop).
   bool forward = false;
-  bool view_lost = false;  // kPlanar: believed forward, nothing measured
+  bool view_lost = false;  // kPlanar: believed forward, the measured motion not to be trusted
+  // kPlanar: the measured forward speed fell faster than the robot can brake (to nothing, or
+  // to a fraction: paper filling the view pulls the frame's own fit to zero within a frame).
+  bool abrupt = false;
+  if (planar && has_info && state.started && state.believed_forward) {
+    double period = context.frame_period_s;
+    if (!(std::isfinite(period) && period > 0.0)) period = std::max(field.time_s() - state.last_time_s, 1e-3);
+    const double v_last = state.last_forward_step_m / period;
+    const double v_now = step.status == StepStatus::kOk ? std::max(step.forward_m, 0.0) / period : 0.0;
+    const double since_s = std::max(field.time_s() - state.last_forward_time_s, period);
+    abrupt = v_last - v_now > params.max_decel_m_s2 * since_s;
+  }
   if (!has_info) {
     forward = context.commanded_forward || (state.started && state.believed_forward);
+  } else if (planar) {
+    // A stop only if the robot could have braked so fast and the far view was not emptying;
+    // once lost, the view is trusted again when it shows forward motion braking can explain.
+    const bool emptying = prev.watching || prev.warning;
+    if (state.started && state.believed_forward && (abrupt || (state.view_lost && !own_forward) ||
+                                                    (!own_forward && emptying)))
+      view_lost = true;
+    forward = context.commanded_forward || own_forward || view_lost;
   } else if (context.commanded_forward || own_forward) {
     forward = true;
-  } else if (planar) {
-    if (state.started && state.believed_forward) {
-      // A stop if the robot could have braked so fast and the far view was not emptying.
-      double period = context.frame_period_s;
-      if (!(std::isfinite(period) && period > 0.0)) period = std::max(field.time_s() - state.last_time_s, 1e-3);
-      const double v_last = state.last_forward_step_m / period;
-      const double v_now = step.status == StepStatus::kOk ? std::max(step.forward_m, 0.0) / period : 0.0;
-      const double since_s = std::max(field.time_s() - state.last_forward_time_s, period);
-      const bool abrupt = v_last - v_now > params.max_decel_m_s2 * since_s;
-      const bool emptying = prev.watching || prev.warning;
-      if (state.view_lost || abrupt || emptying) forward = view_lost = true;
-    }
   } else if (step.motion == MotionClass::kStop && state.started && state.believed_forward &&
              state.stop_frames < params.forward_hold_frames) {
     forward = true;
@@ -443,7 +501,7 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
       // Reference step.
       const bool held_method = params.method == PrecipiceMethod::kHeldReference || planar;
       bool hold = held_method && state.trusted_count > 0 &&
-                  (prev.warning || prev.watching || !prev.bands[kWarn].valid || (planar && !own_forward));
+                  (prev.warning || prev.watching || !prev.bands[kWarn].valid || (planar && (!own_forward || view_lost)));
       const double ref_in = hold ? held_reference(state) : std::numeric_limits<double>::quiet_NaN();
       std::array<double, kBands> baseline{1.0, 1.0, 1.0};
       if (held_method)
@@ -452,7 +510,7 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
       std::optional<Pose2> own_motion;
       std::optional<Pose2> predicted;
       if (planar) {
-        if (own_forward) own_motion = Pose2{step.forward_m, step.lateral_m, step.yaw_rad};
+        if (own_forward && !view_lost) own_motion = Pose2{step.forward_m, step.lateral_m, step.yaw_rad};
         if (hold) predicted = held_step(state);
         else if (own_motion) predicted = own_motion;
         else predicted = Pose2{std::max(state.last_forward_step_m, params.min_forward_step_m), 0.0, 0.0};
@@ -481,6 +539,10 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
             predicted = own_motion;
           }
         }
+      }
+      if (planar) {
+        smooth_patches(state, ev, predicted->x_m, params);
+        classify_patches(ev, params, hold ? ref_in : std::numeric_limits<double>::quiet_NaN(), baseline, true);
       }
       const double ref = hold ? ref_in : planar ? near_reference(ev[kPanicBand]) : ev[kPanicBand].mean_step_m;
       if (predicted) r.predicted_step = *predicted;
@@ -528,7 +590,12 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
         auto& pan = ev[kPanicBand];
         if (!watch.flagged && watch.invalid_run >= params.persistence_frames) watch.flagged = true;
         else if (watch.flagged && watch.valid_run >= params.recovery_frames) watch.flagged = false;
-        if (!warn.flagged && warn.invalid_run >= params.persistence_frames && watch.flagged) warn.flagged = true;
+        // kPlanar also raises WARNING on its own band after twice the persistence: the far band
+        // reads a small drop too little (a 10 cm step met at 40 deg at 5 cm/s: 0.9 there, where
+        // the near bands read 0.75), and a band this close invalid for 6 frames is no noise.
+        const bool warn_alone = planar && warn.invalid_run >= 2 * params.persistence_frames;
+        if (!warn.flagged && warn.invalid_run >= params.persistence_frames && (watch.flagged || warn_alone))
+          warn.flagged = true;
         else if (warn.flagged && warn.valid_run >= params.recovery_frames) warn.flagged = false;
         pan.flagged = warn.flagged && 2 * pan.valid_patches < kPatchesPerBand;
         r.bands = ev;
@@ -538,11 +605,18 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
         r.judged = true;
         // Trusted reference for kHeldReference: both near bands valid, WARNING not raised.
         const double trusted_value = planar ? near_reference(pan) : pan.mean_step_m;
-        if (warn.valid && pan.valid && !warn.flagged && trusted_value > 0.0)
+        // kPlanar trusts no frame judged against a held reference: while it holds, the edge is
+        // in view and the frame's own step already blends the lower floor (a 10 cm step at
+        // 50 cm/s put three such steps into the ring and the next frame re-anchored to them).
+        if (warn.valid && pan.valid && !warn.flagged && trusted_value > 0.0 && !(planar && hold))
           push_trusted(state, trusted_value, own_motion ? *own_motion : r.predicted_step);
         // Baselines learn only on a quiet floor (no flag, both far bands valid) and only from
         // values close to the current baseline, so an edge's gradual drop is not learned.
-        const bool quiet = !watch.flagged && !warn.flagged && watch.valid && warn.valid;
+        // kPlanar asks every patch of both far bands to be valid: an edge met slowly (5 cm/s)
+        // first costs one or two patches a few per cent, and a band-level test let the
+        // baselines learn that drop (0.95 -> 0.87 over 15 cm of a 10 cm step's approach).
+        const bool quiet = !watch.flagged && !warn.flagged && watch.valid && warn.valid &&
+                           (!planar || (watch.valid_patches == kPatchesPerBand && warn.valid_patches == kPatchesPerBand));
         if (held_method)
           for (const std::size_t b : {kWatch, kWarn}) {
             const double rel = ev[b].relative_step;
@@ -565,6 +639,7 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
       }
     } else {
       r.panic = false;  // PANIC only while forward; WATCHING/WARNING stay as they were
+      state.patch_ring_count = 0;  // smoothing spans consecutive judged frames only
       r.bands[kPanicBand].flagged = false;
     }
     r.state = state_of(r.watching, r.warning, r.panic);
@@ -579,7 +654,7 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
   r.frame_index = field.frame_index();
   r.time_s = field.time_s();
   if (planar && has_info) {
-    if (own_forward) {
+    if (own_forward && !view_lost) {
       state.last_forward_step_m = step.forward_m;
       state.last_forward_time_s = field.time_s();
     }
