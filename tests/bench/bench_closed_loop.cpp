@@ -78,26 +78,6 @@ struct Options {
   double observe_stop_s = 0.0;
 };
 
-/// The edge of an arc approach: perpendicular to the heading where the rotation centre has
-/// driven `path_m` from rest at (v, w), v and w ramping at the robot's defaults (the same
-/// model as SimRobot: each toward its target at its own acceleration).
-void place_arc_edge(ClosedLoopConfig& c, double path_m) {
-  const mvnav::pioneer::SimRobotOptions robot{};
-  mvnav::Pose2 p{};
-  double v = 0.0, w = 0.0, travelled = 0.0;
-  constexpr double kDt = 0.001;
-  while (travelled < path_m) {
-    v = std::min(c.speed_m_s, v + robot.trans_accel_m_s2 * kDt);
-    w = c.turn_rad_s >= 0.0 ? std::min(c.turn_rad_s, w + robot.rot_accel_rad_s2 * kDt)
-                            : std::max(c.turn_rad_s, w - robot.rot_accel_rad_s2 * kDt);
-    p = mvnav::compose(p, mvnav::Pose2{v * kDt, 0.0, w * kDt});
-    travelled += v * kDt;
-  }
-  const double off = c.camera.offset_m;
-  const Eigen::Vector2d foot = p.transform({off, 0.0});
-  c.edge_angle_rad = p.yaw_rad;
-  c.edge_distance_m = std::cos(p.yaw_rad) * (foot.x() - off) + std::sin(p.yaw_rad) * foot.y();
-}
 
 struct Job {
   EdgeScenario edge = EdgeScenario::kStairwell;
@@ -295,7 +275,7 @@ int main(int argc, char** argv) {
       c.observe_stop_s = opt.observe_stop_s;
       if (opt.radius_m != 0.0) {
         c.turn_rad_s = c.speed_m_s / opt.radius_m;
-        if (job.edge != EdgeScenario::kNone) place_arc_edge(c, opt.start_m + 0.01 * job.run);
+        if (job.edge != EdgeScenario::kNone) mvnav::loop::place_arc_edge(c, opt.start_m + 0.01 * job.run);
       }
       const std::uint64_t speed_key = static_cast<std::uint64_t>(job.speed_cm_s);
       const std::uint64_t run_key = static_cast<std::uint64_t>(job.run);

@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <tuple>
 
 using mvnav::loop::ClosedLoopConfig;
 using mvnav::loop::ClosedLoopResult;
@@ -151,4 +152,46 @@ TEST_CASE("closed loop: bad configurations are refused naming the field", "[loop
   c = ClosedLoopConfig{};
   c.sensor.exposure_fraction = 0.5;
   CHECK_THROWS_WITH(mvnav::loop::run_closed_loop(c), Catch::Contains("exposure_fraction"));
+}
+
+TEST_CASE("closed loop on arcs: the planar detector stops the robot before the edge, and a normal stop is no PANIC",
+          "[loop][arc]") {
+  // The Pioneer driven with v and w (radius 2 m left, 1.5 m right), the planar odometry and
+  // PrecipiceParams::planar() as mvnav-cliff uses them; the edge is perpendicular to the
+  // heading where the arc has run 1.5 m from rest.
+  SECTION("a stairwell and an 18 cm step met at the end of an arc") {
+    for (const auto& [edge, speed, radius] : {std::tuple{EdgeScenario::kStairwell, 30.0, 2.0},
+                                              std::tuple{EdgeScenario::kStep, 20.0, -1.5}}) {
+      ClosedLoopConfig c = approach(speed, 31);
+      c.edge = edge;
+      c.planar = true;
+      c.precipice = mvnav::PrecipiceParams::planar();
+      c.turn_rad_s = c.speed_m_s / radius;
+      mvnav::loop::place_arc_edge(c, 1.5);
+      const ClosedLoopResult r = mvnav::loop::run_closed_loop(c);
+      INFO(fmt::format("{} at {} cm/s, radius {} m: {}", mvnav::loop::to_string(edge), speed, radius, describe(r)));
+      REQUIRE(r.panicked);
+      CHECK(r.camera_edge_at_panic_m >= 0.15);
+      CHECK(r.camera_edge_at_panic_m < 1.2);
+      CHECK(r.stopped);
+      CHECK_FALSE(r.camera_crossed);
+      CHECK(r.camera_edge_at_standstill_m > 0.0);
+    }
+  }
+  SECTION("an edge-free arc watched through its normal stop (300 mm/s^2)") {
+    ClosedLoopConfig c = approach(30.0, 33);
+    c.edge = EdgeScenario::kNone;
+    c.planar = true;
+    c.precipice = mvnav::PrecipiceParams::planar();
+    c.turn_rad_s = 0.30 / 2.0;
+    c.edge_free_distance_m = 1.0;
+    c.observe_stop_s = 1.0;
+    const ClosedLoopResult r = mvnav::loop::run_closed_loop(c);
+    INFO(describe(r));
+    CHECK_FALSE(r.panicked);
+    CHECK(r.false_panic_frames == 0);
+    CHECK(r.stopped);
+    CHECK(r.distance_m >= 1.0);
+    CHECK(std::abs(r.final_pose.yaw_rad) > 0.4);  // it did drive an arc
+  }
 }

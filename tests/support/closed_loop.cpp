@@ -106,6 +106,24 @@ void ClosedLoopConfig::validate() const {
   robot.validate();
 }
 
+void place_arc_edge(ClosedLoopConfig& c, double path_m) {
+  const pioneer::SimRobotOptions robot{};
+  Pose2 p{};
+  double v = 0.0, w = 0.0, travelled = 0.0;
+  constexpr double kDt = 0.001;
+  while (travelled < path_m) {
+    v = std::min(c.speed_m_s, v + robot.trans_accel_m_s2 * kDt);
+    w = c.turn_rad_s >= 0.0 ? std::min(c.turn_rad_s, w + robot.rot_accel_rad_s2 * kDt)
+                            : std::max(c.turn_rad_s, w - robot.rot_accel_rad_s2 * kDt);
+    p = compose(p, Pose2{v * kDt, 0.0, w * kDt});
+    travelled += v * kDt;
+  }
+  const double off = c.camera.offset_m;
+  const Eigen::Vector2d foot = p.transform({off, 0.0});
+  c.edge_angle_rad = p.yaw_rad;
+  c.edge_distance_m = std::cos(p.yaw_rad) * (foot.x() - off) + std::sin(p.yaw_rad) * foot.y();
+}
+
 std::shared_ptr<const sim::Surface> brick_floor() {
   static std::mutex mutex;
   static std::shared_ptr<const sim::Surface> brick;

@@ -168,6 +168,11 @@ struct ClosedLoopResult {
 /// driver's errors (SerialError/TimeoutError) if the session fails.
 [[nodiscard]] ClosedLoopResult run_closed_loop(const ClosedLoopConfig& config);
 
+/// Puts the edge of an arc approach into `c`: perpendicular to the heading where the rotation
+/// centre has driven `path_m` from rest at (c.speed_m_s, c.turn_rad_s), each ramping at the
+/// robot's default acceleration (SimRobotOptions), so the arc meets it head on.
+void place_arc_edge(ClosedLoopConfig& c, double path_m);
+
 /// The brick floor of the benches (examples/data/brick.png, 2 mm texels), loaded once.
 [[nodiscard]] std::shared_ptr<const sim::Surface> brick_floor();
 

@@ -65,7 +65,12 @@
 ///       class: turns in place and reversing are reported but are no fall risk ahead;
 ///    3. while the reference is held, the prediction is the held motion (the median of the
 ///       trusted frames' steps), not the frame's own: once the edge fills most of the view
-///       the frame's own fit follows the lower floor, or the still paper's zero vectors;
+///       the frame's own fit follows the lower floor, or the still paper's zero vectors. The
+///       reference of a frame is the PANIC band's second-highest patch (an edge only shortens
+///       vectors), patch values are smoothed over smooth_floor_m of floor, baselines learn only
+///       while every far patch is valid, no frame judged against a held reference is trusted,
+///       WARNING may rise without WATCHING after 2 x persistence_frames, and a hold is dropped
+///       for a path change (path_change_speed_ratio) or a speed-up;
 ///    4. loss of data after motion is danger, a stop is not: when a robot believed to move
 ///       forward stops showing forward motion (too few vectors, or a step below
 ///       min_forward_step_m), that is a stop only if the robot could have braked so fast
@@ -416,6 +421,9 @@ struct PrecipiceState {
 /// One step of the detector (pure apart from `state`): takes the field, the odometry step
 /// of the same field (estimate_step() / VOdometryEstimator) and the caller's context, and
 /// returns the frame's report, updating `state`.
+///  - kPlanar: forward means the rigid step's forward_m >= min_forward_step_m (any class:
+///    arcs, S-curves), or a belief that outlives the measurement (kViewLost, see the file
+///    comment); turns in place and reversing are not forward.
 ///  - Not forward (odometry class not FORWARD, not commanded forward): nothing is judged,
 ///    the WATCHING/WARNING flags stay as they were, PANIC is false, the held reference and
 ///    trend history are dropped.
