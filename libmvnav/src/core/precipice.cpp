@@ -500,8 +500,12 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
         fail = DangerReason::kMotionMismatch;
       // Reference step.
       const bool held_method = params.method == PrecipiceMethod::kHeldReference || planar;
+      // kPlanar holds on a WARNING band invalid two frames running, not one: on tile with glare a
+      // single noisy frame during a normal stop held a stale, faster reference and the
+      // decelerating floor read as an edge (bench_cliff_paths, 1 of 408 edge-free runs).
+      const bool warn_invalid = planar ? prev.bands[kWarn].invalid_run >= 2 : !prev.bands[kWarn].valid;
       bool hold = held_method && state.trusted_count > 0 &&
-                  (prev.warning || prev.watching || !prev.bands[kWarn].valid || (planar && (!own_forward || view_lost)));
+                  (prev.warning || prev.watching || warn_invalid || (planar && (!own_forward || view_lost)));
       const double ref_in = hold ? held_reference(state) : std::numeric_limits<double>::quiet_NaN();
       std::array<double, kBands> baseline{1.0, 1.0, 1.0};
       if (held_method)
