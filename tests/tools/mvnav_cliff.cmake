@@ -16,9 +16,10 @@ set_tests_properties("tools: mvnav-cliff makes its clips" PROPERTIES FIXTURES_SE
 # cliff_check(name rc stderr-regex mode args...)
 function(cliff_check name rc regex mode)
   string(REPLACE ";" "|" args "${ARGN}")
+  string(MAKE_C_IDENTIFIER "${name}" csv_id)  # one CSV per test: tests run in parallel
   add_test(NAME "tools: mvnav-cliff ${name}"
     COMMAND ${CMAKE_COMMAND} -DCLIFF=${CLIFF} "-DARGS=${args}" -DRC=${rc} "-DREGEX=${regex}" -DMODE=${mode}
-            -DCSV=${CLIFF_TMP}/out_${mode}_${rc}.csv -DTRUTH=${CLIFF_TRUTH} -DMIN_EDGE_CM=15 -P ${CLIFF_SCRIPT})
+            -DCSV=${CLIFF_TMP}/out_${csv_id}.csv -DTRUTH=${CLIFF_TRUTH} -DMIN_EDGE_CM=15 -P ${CLIFF_SCRIPT})
   set_tests_properties("tools: mvnav-cliff ${name}" PROPERTIES FIXTURES_REQUIRED cliff_clips TIMEOUT 60)
 endfunction()
 
