@@ -20,6 +20,93 @@ constexpr std::size_t kWarn = static_cast<std::size_t>(Band::kWarning);
 constexpr std::size_t kPanicBand = static_cast<std::size_t>(Band::kPanic);
 
 
+/// Mean of the middle half of the values (sorted in place; all of them when fewer than 4).
+/// As robust as the median against the odd wild vector, but it does not stick to the
+/// quarter-pel levels of short vectors: a median of 12 far-band vectors at 5 cm/s reads one
+/// of two or three values, and a 24 % lower floor can land on the same one.
+[[nodiscard]] double interquartile_mean(std::vector<double>& v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  const std::size_t lo = n >= 4 ? n / 4 : 0, hi = n >= 4 ? n - n / 4 : n;
+  double sum = 0.0;
+  for (std::size_t i = lo; i < hi; ++i) sum += v[i];
+  return sum / static_cast<double>(hi - lo);
+}
+
+/// kPlanar's reference from one frame: the PANIC band's second-highest patch value. The near
+/// floor is the last the edge reaches, and an edge only shortens vectors, so the upper values
+/// are the floor's own. The band's mean sinks as soon as an edge met at an angle covers one
+/// or two of its patches (and with it the frame's own planar fit, a blend of both floors
+/// while the vectors differ by less than the fit's inlier threshold, e.g. at 5 cm/s).
+[[nodiscard]] double near_reference(const BandEvidence& panic_band) {
+  std::array<double, kPatchesPerBand> v = panic_band.patch_step_m;
+  std::sort(v.begin(), v.end());
+  return v[kPatchesPerBand - 2];
+}
+
+/// Quantises the patch values of `out` against the reference (<= 0 or NaN: from this frame's
+/// PANIC band) and each band's baseline; sets patch_valid, valid_patches, valid.
+void classify_patches(std::array<BandEvidence, kBands>& out, const PrecipiceParams& params, double reference_step_m,
+                      const std::array<double, kBands>& baseline, bool planar) {
+  double ref = reference_step_m;
+  if (!(ref > 0.0)) ref = planar ? near_reference(out[kPanicBand]) : out[kPanicBand].mean_step_m;
+  for (std::size_t b = 0; b < kBands; ++b) {
+    auto& band = out[b];
+    band.baseline_ratio = baseline[b];
+    const double expected = ref * baseline[b];
+    const double lo = params.patch_ratio * expected;
+    const double hi = params.patch_upper_ratio * expected;
+    band.valid_patches = 0;
+    for (std::size_t p = 0; p < kPatches; ++p) {
+      const double x = band.patch_step_m[p];
+      band.patch_valid[p] = band.patch_vectors[p] > 0 && x > 0.0 && x >= lo && (x <= hi || !(expected > 0.0));
+      if (band.patch_valid[p]) ++band.valid_patches;
+    }
+    band.valid = 2 * (kPatchesPerBand - band.valid_patches) <= kPatchesPerBand;
+  }
+}
+
+/// kPlanar: each patch's value becomes the mean of its last n values (frames in which it had
+/// vectors), n = floor(smooth_floor_m / step) in [1, 4]: at 5 cm/s and 10 fps a far patch's
+/// vectors are 0.6 px long and quarter-pel rounding alone spreads its value by +-20 %, about
+/// the 24 % a 10 cm step takes off; the rounding changes from frame to frame, the floor over
+/// 2 cm does not. At 20 cm/s and more n is 1. Bands' means follow.
+void smooth_patches(PrecipiceState& s, std::array<BandEvidence, kBands>& ev, double step_m, const PrecipiceParams& params) {
+  constexpr int kRing = static_cast<int>(std::tuple_size_v<decltype(s.patch_ring)::value_type>);
+  const int n = std::clamp(static_cast<int>(params.smooth_floor_m / std::max(step_m, 1e-6)), 1, kRing);
+  const auto head = static_cast<std::size_t>(s.patch_ring_head);
+  for (std::size_t b = 0; b < kBands; ++b)
+    for (std::size_t p = 0; p < kPatches; ++p) {
+      s.patch_ring[b * kPatches + p][head] = ev[b].patch_step_m[p];
+      s.patch_ring_n[b * kPatches + p][head] = ev[b].patch_vectors[p];
+    }
+  s.patch_ring_head = (s.patch_ring_head + 1) % kRing;
+  s.patch_ring_count = std::min(kRing, s.patch_ring_count + 1);
+  const int use = std::min(n, s.patch_ring_count);
+  for (std::size_t b = 0; b < kBands; ++b) {
+    double band_sum = 0.0;
+    for (std::size_t p = 0; p < kPatches; ++p) {
+      double sum = 0.0;
+      int frames = 0, vectors = 0;
+      for (int i = 1; i <= use; ++i) {
+        const auto k = static_cast<std::size_t>((s.patch_ring_head - i + kRing) % kRing);
+        const int nv = s.patch_ring_n[b * kPatches + p][k];
+        if (nv <= 0) continue;
+        sum += s.patch_ring[b * kPatches + p][k];
+        ++frames;
+        vectors += nv;
+      }
+      // A patch without vectors now stays empty: paper or a void must not be averaged away.
+      if (ev[b].patch_vectors[p] > 0 && frames > 0) {
+        ev[b].patch_step_m[p] = sum / frames;
+        ev[b].patch_vectors[p] = vectors;
+      }
+      band_sum += ev[b].patch_step_m[p];
+    }
+    ev[b].mean_step_m = band_sum / static_cast<double>(kPatches);
+  }
+}
+
 /// Least-squares line through (0, y0), (1, y1), ... (Eq 6.1-6.2).
 [[nodiscard]] TrendLine fit_line(const double* ys, int n) noexcept {
   TrendLine line;
@@ -56,8 +143,23 @@ constexpr std::size_t kPanicBand = static_cast<std::size_t>(Band::kPanic);
   return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-void push_trusted(PrecipiceState& s, double value) noexcept {
+/// Component-wise median of the trusted steps (kPlanar's held motion; zero when empty).
+[[nodiscard]] Pose2 held_step(const PrecipiceState& s) {
+  if (s.trusted_count <= 0) return {};
+  const auto med = [&](auto get) {
+    std::vector<double> v;
+    for (int i = 0; i < s.trusted_count; ++i) v.push_back(get(s.trusted_step[static_cast<std::size_t>(i)]));
+    std::sort(v.begin(), v.end());
+    const auto n = v.size();
+    return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+  };
+  return {med([](const Pose2& p) { return p.x_m; }), med([](const Pose2& p) { return p.y_m; }),
+          med([](const Pose2& p) { return p.yaw_rad; })};
+}
+
+void push_trusted(PrecipiceState& s, double value, const Pose2& step = {}) noexcept {
   const int cap = static_cast<int>(s.trusted_reference_m.size());
+  s.trusted_step[static_cast<std::size_t>(s.trusted_head)] = step;
   s.trusted_reference_m[static_cast<std::size_t>(s.trusted_head)] = value;
   s.trusted_head = (s.trusted_head + 1) % cap;
   s.trusted_count = std::min(cap, s.trusted_count + 1);
@@ -82,6 +184,7 @@ void push_baseline(PrecipiceState& s, std::size_t b, double value) noexcept {
 }
 
 void forget_motion(PrecipiceState& s) noexcept {
+  s.patch_ring_count = 0;
   s.baseline_count = {};
   s.baseline_head = {};
   s.trusted_count = 0;
@@ -119,6 +222,7 @@ std::string_view to_string(DangerReason reason) noexcept {
     case DangerReason::kFrameGap: return "frame gap";
     case DangerReason::kNoData: return "no data";
     case DangerReason::kMotionMismatch: return "motion mismatch";
+    case DangerReason::kViewLost: return "view lost";
   }
   return "?";
 }
@@ -128,6 +232,7 @@ std::string_view to_string(PrecipiceMethod method) noexcept {
     case PrecipiceMethod::kThesis: return "thesis";
     case PrecipiceMethod::kHeldReference: return "held-reference";
     case PrecipiceMethod::kSlope: return "slope";
+    case PrecipiceMethod::kPlanar: return "planar";
   }
   return "?";
 }
@@ -145,6 +250,12 @@ PrecipiceParams PrecipiceParams::thesis() {
   return p;
 }
 
+PrecipiceParams PrecipiceParams::planar() {
+  PrecipiceParams p;
+  p.method = PrecipiceMethod::kPlanar;
+  return p;
+}
+
 PrecipiceParams PrecipiceParams::slope() {
   PrecipiceParams p = thesis();
   p.method = PrecipiceMethod::kSlope;
@@ -156,8 +267,8 @@ void PrecipiceParams::validate() const {
     throw ConfigError(fmt::format("precipice parameter {}: expected {}, got {}", field, expected, got));
   };
   if (method != PrecipiceMethod::kThesis && method != PrecipiceMethod::kHeldReference &&
-      method != PrecipiceMethod::kSlope)
-    fail("method", "thesis, held-reference or slope", std::to_string(static_cast<int>(method)));
+      method != PrecipiceMethod::kSlope && method != PrecipiceMethod::kPlanar)
+    fail("method", "thesis, held-reference, slope or planar", std::to_string(static_cast<int>(method)));
   if (filter != RobustFilter::kMean && filter != RobustFilter::kMedian)
     fail("filter", "mean or median", std::to_string(static_cast<int>(filter)));
   if (!(patch_ratio > 0.0 && patch_ratio <= 1.0)) fail("patch_ratio", "a value in (0, 1]", fmt::format("{}", patch_ratio));
@@ -181,6 +292,13 @@ void PrecipiceParams::validate() const {
   if (max_blind_frames < 0) fail("max_blind_frames", ">= 0", std::to_string(max_blind_frames));
   if (forward_hold_frames < 0) fail("forward_hold_frames", ">= 0", std::to_string(forward_hold_frames));
   if (max_mismatch_frames < 0) fail("max_mismatch_frames", ">= 0", std::to_string(max_mismatch_frames));
+  if (!(min_forward_step_m > 0.0) || !std::isfinite(min_forward_step_m))
+    fail("min_forward_step_m", "a finite value > 0 m", fmt::format("{}", min_forward_step_m));
+  if (!(max_decel_m_s2 > 0.0)) fail("max_decel_m_s2", "a value > 0 m/s^2", fmt::format("{}", max_decel_m_s2));
+  if (!(smooth_floor_m >= 0.0) || !std::isfinite(smooth_floor_m))
+    fail("smooth_floor_m", "a finite value >= 0 m", fmt::format("{}", smooth_floor_m));
+  if (!(path_change_speed_ratio > 0.0 && path_change_speed_ratio <= 1.0))
+    fail("path_change_speed_ratio", "a value in (0, 1]", fmt::format("{}", path_change_speed_ratio));
 }
 
 PrecipiceLayout PrecipiceLayout::for_frame(int width_px, int height_px) {
@@ -226,22 +344,46 @@ bool PrecipiceLayout::locate(int col, int row, int& band, int& patch) const noex
 
 std::array<BandEvidence, kPrecipiceBands> evaluate_bands(const MotionField& field, const LookupTable& lut,
                                                          const PrecipiceParams& params, double reference_step_m,
-                                                         const std::array<double, kPrecipiceBands>& baseline) {
+                                                         const std::array<double, kPrecipiceBands>& baseline,
+                                                         const std::optional<Pose2>& predicted) {
   if (!field.empty() && (field.width_px() != lut.width_px() || field.height_px() != lut.height_px()))
     throw ConfigError(fmt::format("precipice: field is {}x{} px but the camera setup is {}x{} px", field.width_px(),
                                   field.height_px(), lut.width_px(), lut.height_px()));
   const PrecipiceLayout layout = PrecipiceLayout::for_frame(lut.width_px(), lut.height_px());
   std::array<std::vector<double>, kBands * kPatches> values;
+  // kPlanar: q_prev = R(yaw) q_cur + t predicts where each floor point was (planar.hpp).
+  const double cy = predicted ? std::cos(predicted->yaw_rad) : 1.0;
+  const double sy = predicted ? std::sin(predicted->yaw_rad) : 0.0;
+  const auto predict = [&](const Eigen::Vector2d& q) {
+    return Eigen::Vector2d(cy * q.x() - sy * q.y() + predicted->x_m - q.x(), sy * q.x() + cy * q.y() + predicted->y_m - q.y());
+  };
+  // A floor H lower, seen from height h through the flat-floor table, shows the predicted
+  // motion minus (1 - h/(h+H)) x d_c, the motion of the camera's foot point, for any (v, w);
+  // so the share of d_c seen measures the floor's height and the rotation cancels.
+  Eigen::Vector2d d_c = Eigen::Vector2d::Zero();
+  if (predicted) d_c = predict(Eigen::Vector2d(lut.geometry().offset_m, 0.0));
+  const double d_c2 = d_c.squaredNorm();
   for (const BlockVector& bv : field.vectors()) {
     if (bv.direction() != RefDirection::kPast || bv.is_zero()) continue;
     const int col = std::clamp(static_cast<int>(bv.dst_x) / kMbSize, 0, layout.mb_cols - 1);
     const int row = std::clamp(static_cast<int>(bv.dst_y) / kMbSize, 0, layout.mb_rows - 1);
     int band = 0, patch = 0;
     if (!layout.locate(col, row, band, patch)) continue;
-    const auto y_cur = lut.distance_m(static_cast<double>(bv.dst_y));
-    const auto y_ref = lut.distance_m(bv.reference_px().y());
-    if (!y_cur || !y_ref) continue;
-    values[static_cast<std::size_t>(band) * kPatches + static_cast<std::size_t>(patch)].push_back(*y_ref - *y_cur);
+    auto& patch_values = values[static_cast<std::size_t>(band) * kPatches + static_cast<std::size_t>(patch)];
+    if (predicted) {
+      const auto q_cur = lut.floor_point_robot(Eigen::Vector2d(bv.dst_x, bv.dst_y));
+      const auto q_prev = lut.floor_point_robot(bv.reference_px());
+      if (!q_cur || !q_prev) continue;
+      if (!(d_c2 > 1e-12)) continue;  // the camera does not move: no evidence
+      const Eigen::Vector2d deficit = predict(*q_cur) - (*q_prev - *q_cur);
+      // In the step's forward metres, so that every patch of a flat floor reads forward_m.
+      patch_values.push_back((1.0 - deficit.dot(d_c) / d_c2) * predicted->x_m);
+    } else {
+      const auto y_cur = lut.distance_m(static_cast<double>(bv.dst_y));
+      const auto y_ref = lut.distance_m(bv.reference_px().y());
+      if (!y_cur || !y_ref) continue;
+      patch_values.push_back(*y_ref - *y_cur);
+    }
   }
   std::array<BandEvidence, kBands> out{};
   for (std::size_t b = 0; b < kBands; ++b) {
@@ -249,27 +391,14 @@ std::array<BandEvidence, kPrecipiceBands> evaluate_bands(const MotionField& fiel
     for (std::size_t p = 0; p < kPatches; ++p) {
       auto& v = values[b * kPatches + p];
       out[b].patch_vectors[p] = static_cast<int>(v.size());
-      out[b].patch_step_m[p] = v.empty() ? 0.0 : detail::filter_in_place(v, params.filter);
+      out[b].patch_step_m[p] = v.empty() ? 0.0 : predicted && params.filter == RobustFilter::kMedian
+                                                        ? interquartile_mean(v)
+                                                        : detail::filter_in_place(v, params.filter);
       sum += out[b].patch_step_m[p];
     }
     out[b].mean_step_m = sum / static_cast<double>(kPatches);
   }
-  double ref = reference_step_m;
-  if (!(ref > 0.0)) ref = out[kPanicBand].mean_step_m;
-  for (std::size_t b = 0; b < kBands; ++b) {
-    auto& band = out[b];
-    band.baseline_ratio = baseline[b];
-    const double expected = ref * baseline[b];
-    const double lo = params.patch_ratio * expected;
-    const double hi = params.patch_upper_ratio * expected;
-    band.valid_patches = 0;
-    for (std::size_t p = 0; p < kPatches; ++p) {
-      const double x = band.patch_step_m[p];
-      band.patch_valid[p] = band.patch_vectors[p] > 0 && x > 0.0 && x >= lo && (x <= hi || !(expected > 0.0));
-      if (band.patch_valid[p]) ++band.valid_patches;
-    }
-    band.valid = 2 * (kPatchesPerBand - band.valid_patches) <= kPatchesPerBand;
-  }
+  classify_patches(out, params, reference_step_m, baseline, predicted.has_value());
   return out;
 }
 
@@ -282,12 +411,38 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
   const PrecipiceReport& prev = state.last;
   const bool has_info = step.status != StepStatus::kIntraFrame && field.type() != PictureType::kI;
 
-  // Forward belief: commanded, classified FORWARD, or a recent FORWARD belief outliving a
-  // few STOP frames (a field that empties while driving forward is suspicious, not a stop).
+  const bool planar = params.method == PrecipiceMethod::kPlanar;
+  // The frame's own step shows forward motion: kPlanar any step with a forward component,
+  // else the FORWARD class.
+  const bool own_forward = planar ? has_info && step.status == StepStatus::kOk &&
+                                        step.forward_m >= params.min_forward_step_m
+                                  : step.motion == MotionClass::kForward;
+  // Forward belief: commanded, measured forward, or a recent forward belief outliving the
+  // measurement (a field that empties while driving forward is suspicious, not a stop).
   bool forward = false;
+  bool view_lost = false;  // kPlanar: believed forward, the measured motion not to be trusted
+  // kPlanar: the measured forward speed fell faster than the robot can brake (to nothing, or
+  // to a fraction: paper filling the view pulls the frame's own fit to zero within a frame).
+  bool abrupt = false;
+  if (planar && has_info && state.started && state.believed_forward) {
+    double period = context.frame_period_s;
+    if (!(std::isfinite(period) && period > 0.0)) period = std::max(field.time_s() - state.last_time_s, 1e-3);
+    const double v_last = state.last_forward_step_m / period;
+    const double v_now = step.status == StepStatus::kOk ? std::max(step.forward_m, 0.0) / period : 0.0;
+    const double since_s = std::max(field.time_s() - state.last_forward_time_s, period);
+    abrupt = v_last - v_now > params.max_decel_m_s2 * since_s;
+  }
   if (!has_info) {
     forward = context.commanded_forward || (state.started && state.believed_forward);
-  } else if (context.commanded_forward || step.motion == MotionClass::kForward) {
+  } else if (planar) {
+    // A stop only if the robot could have braked so fast and the far view was not emptying;
+    // once lost, the view is trusted again when it shows forward motion braking can explain.
+    const bool emptying = prev.watching || prev.warning;
+    if (state.started && state.believed_forward && (abrupt || (state.view_lost && !own_forward) ||
+                                                    (!own_forward && emptying)))
+      view_lost = true;
+    forward = context.commanded_forward || own_forward || view_lost;
+  } else if (context.commanded_forward || own_forward) {
     forward = true;
   } else if (step.motion == MotionClass::kStop && state.started && state.believed_forward &&
              state.stop_frames < params.forward_hold_frames) {
@@ -329,39 +484,72 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
     r.forward = forward;
     r.odometry_step_m = step.forward_m;
     if (!forward) state.mismatch_frames = 0;
-    if (step.motion == MotionClass::kForward) {
+    if (own_forward) {
       state.stop_frames = 0;
     } else {
       ++state.stop_frames;
       if (!forward && state.stop_frames >= params.recovery_frames) forget_motion(state);
     }
     if (forward) {
-      const bool mismatch = context.commanded_forward && step.motion != MotionClass::kForward &&
-                            step.motion != MotionClass::kStop;
+      const bool mismatch = context.commanded_forward &&
+                            (planar ? step.status == StepStatus::kOk && !own_forward
+                                    : step.motion != MotionClass::kForward && step.motion != MotionClass::kStop);
       state.mismatch_frames = mismatch ? state.mismatch_frames + 1 : 0;
+      if (fail == DangerReason::kNone && view_lost) fail = DangerReason::kViewLost;
       if (fail == DangerReason::kNone && state.mismatch_frames > params.max_mismatch_frames)
         fail = DangerReason::kMotionMismatch;
       // Reference step.
-      bool hold = params.method == PrecipiceMethod::kHeldReference && state.trusted_count > 0 &&
-                  (prev.warning || prev.watching || !prev.bands[kWarn].valid);
+      const bool held_method = params.method == PrecipiceMethod::kHeldReference || planar;
+      // kPlanar holds on a WARNING band invalid two frames running, not one: on tile with glare a
+      // single noisy frame during a normal stop held a stale, faster reference and the
+      // decelerating floor read as an edge (bench_cliff_paths, 1 of 408 edge-free runs).
+      const bool warn_invalid = planar ? prev.bands[kWarn].invalid_run >= 2 : !prev.bands[kWarn].valid;
+      bool hold = held_method && state.trusted_count > 0 &&
+                  (prev.warning || prev.watching || warn_invalid || (planar && (!own_forward || view_lost)));
       const double ref_in = hold ? held_reference(state) : std::numeric_limits<double>::quiet_NaN();
       std::array<double, kBands> baseline{1.0, 1.0, 1.0};
-      if (params.method == PrecipiceMethod::kHeldReference)
+      if (held_method)
         for (const std::size_t b : {kWatch, kWarn}) baseline[b] = band_baseline(state, b, params.min_baseline_ratio);
-      auto ev = evaluate_bands(field, lut, params, ref_in, baseline);
+      // kPlanar: the motion the patches are judged against (the held one while holding).
+      std::optional<Pose2> own_motion;
+      std::optional<Pose2> predicted;
+      if (planar) {
+        if (own_forward && !view_lost) own_motion = Pose2{step.forward_m, step.lateral_m, step.yaw_rad};
+        if (hold) predicted = held_step(state);
+        else if (own_motion) predicted = own_motion;
+        else predicted = Pose2{std::max(state.last_forward_step_m, params.min_forward_step_m), 0.0, 0.0};
+        if (!(predicted->x_m > 0.0)) predicted->x_m = params.min_forward_step_m;  // a hold from a thesis step
+      }
+      auto ev = evaluate_bands(field, lut, params, ref_in, baseline, predicted);
       // Speed-up: an edge only shortens or removes the near bands' vectors, so a PANIC band
       // reading well above the held reference, with the WARNING and PANIC bands consistent
       // with this frame's own PANIC band, is the robot accelerating: drop the stale hold.
+      // kPlanar also drops it when every band agrees with the frame's own motion at nearly
+      // the held speed: the path changed (an S-curve), not the floor. A lower floor filling
+      // the view reads slower (its own fit a blend, 0.85 of the held speed for a 10 cm step
+      // at 25 cm/s), paper empty.
       bool reanchored = false;
-      if (hold && ev[kPanicBand].mean_step_m > params.speedup_ratio * ref_in) {
-        auto now = evaluate_bands(field, lut, params, std::numeric_limits<double>::quiet_NaN(), baseline);
-        if (now[kWarn].valid && now[kPanicBand].valid) {
-          ev = now;
-          hold = false;
-          reanchored = true;
+      if (hold && (!planar || own_motion)) {
+        const bool faster = (planar ? near_reference(ev[kPanicBand]) : ev[kPanicBand].mean_step_m) > params.speedup_ratio * ref_in;
+        const bool turned = planar && own_motion->x_m >= params.path_change_speed_ratio * predicted->x_m;
+        if (faster || turned) {
+          auto now = evaluate_bands(field, lut, params, std::numeric_limits<double>::quiet_NaN(), baseline, own_motion);
+          int invalid = 0;  // a path change leaves at most one patch invalid, an edge more
+          for (const auto& b : now) invalid += kPatchesPerBand - b.valid_patches;
+          if (now[kWarn].valid && now[kPanicBand].valid && (faster || invalid <= 1)) {
+            ev = now;
+            hold = false;
+            reanchored = true;
+            predicted = own_motion;
+          }
         }
       }
-      const double ref = hold ? ref_in : ev[kPanicBand].mean_step_m;
+      if (planar) {
+        smooth_patches(state, ev, predicted->x_m, params);
+        classify_patches(ev, params, hold ? ref_in : std::numeric_limits<double>::quiet_NaN(), baseline, true);
+      }
+      const double ref = hold ? ref_in : planar ? near_reference(ev[kPanicBand]) : ev[kPanicBand].mean_step_m;
+      if (predicted) r.predicted_step = *predicted;
       r.reference_step_m = ref;
       r.reference_held = hold;
       r.reference_reanchored = reanchored;
@@ -406,7 +594,12 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
         auto& pan = ev[kPanicBand];
         if (!watch.flagged && watch.invalid_run >= params.persistence_frames) watch.flagged = true;
         else if (watch.flagged && watch.valid_run >= params.recovery_frames) watch.flagged = false;
-        if (!warn.flagged && warn.invalid_run >= params.persistence_frames && watch.flagged) warn.flagged = true;
+        // kPlanar also raises WARNING on its own band after twice the persistence: the far band
+        // reads a small drop too little (a 10 cm step met at 40 deg at 5 cm/s: 0.9 there, where
+        // the near bands read 0.75), and a band this close invalid for 6 frames is no noise.
+        const bool warn_alone = planar && warn.invalid_run >= 2 * params.persistence_frames;
+        if (!warn.flagged && warn.invalid_run >= params.persistence_frames && (watch.flagged || warn_alone))
+          warn.flagged = true;
         else if (warn.flagged && warn.valid_run >= params.recovery_frames) warn.flagged = false;
         pan.flagged = warn.flagged && 2 * pan.valid_patches < kPatchesPerBand;
         r.bands = ev;
@@ -415,11 +608,20 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
         r.panic = pan.flagged;
         r.judged = true;
         // Trusted reference for kHeldReference: both near bands valid, WARNING not raised.
-        if (warn.valid && pan.valid && !warn.flagged && pan.mean_step_m > 0.0) push_trusted(state, pan.mean_step_m);
+        const double trusted_value = planar ? near_reference(pan) : pan.mean_step_m;
+        // kPlanar trusts no frame judged against a held reference: while it holds, the edge is
+        // in view and the frame's own step already blends the lower floor (a 10 cm step at
+        // 50 cm/s put three such steps into the ring and the next frame re-anchored to them).
+        if (warn.valid && pan.valid && !warn.flagged && trusted_value > 0.0 && !(planar && hold))
+          push_trusted(state, trusted_value, own_motion ? *own_motion : r.predicted_step);
         // Baselines learn only on a quiet floor (no flag, both far bands valid) and only from
         // values close to the current baseline, so an edge's gradual drop is not learned.
-        const bool quiet = !watch.flagged && !warn.flagged && watch.valid && warn.valid;
-        if (params.method == PrecipiceMethod::kHeldReference)
+        // kPlanar asks every patch of both far bands to be valid: an edge met slowly (5 cm/s)
+        // first costs one or two patches a few per cent, and a band-level test let the
+        // baselines learn that drop (0.95 -> 0.87 over 15 cm of a 10 cm step's approach).
+        const bool quiet = !watch.flagged && !warn.flagged && watch.valid && warn.valid &&
+                           (!planar || (watch.valid_patches == kPatchesPerBand && warn.valid_patches == kPatchesPerBand));
+        if (held_method)
           for (const std::size_t b : {kWatch, kWarn}) {
             const double rel = ev[b].relative_step;
             const double base = band_baseline(state, b, params.min_baseline_ratio);
@@ -441,6 +643,7 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
       }
     } else {
       r.panic = false;  // PANIC only while forward; WATCHING/WARNING stay as they were
+      state.patch_ring_count = 0;  // smoothing spans consecutive judged frames only
       r.bands[kPanicBand].flagged = false;
     }
     r.state = state_of(r.watching, r.warning, r.panic);
@@ -454,6 +657,13 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
   }
   r.frame_index = field.frame_index();
   r.time_s = field.time_s();
+  if (planar && has_info) {
+    if (own_forward && !view_lost) {
+      state.last_forward_step_m = step.forward_m;
+      state.last_forward_time_s = field.time_s();
+    }
+    state.view_lost = view_lost;
+  }
   state.started = true;
   state.believed_forward = forward;
   state.last_frame_index = field.frame_index();
