@@ -16,7 +16,7 @@ endif()
 # The thesis' precipice experiments (Tables 7.5-7.7) in simulation; see bench_precipice.cpp.
 if(TARGET mvnav::sim AND TARGET mvnav::av)
   add_executable(mvnav_bench_precipice bench_precipice.cpp bench_charts.cpp)
-  target_link_libraries(mvnav_bench_precipice PRIVATE mvnav::io mvnav::sim mvnav::av mvnav::viz fmt::fmt)
+  target_link_libraries(mvnav_bench_precipice PRIVATE mvnav::io mvnav::sim mvnav::av mvnav::viz mvnav_cliff_scenario fmt::fmt)
   target_compile_definitions(mvnav_bench_precipice PRIVATE MVNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   mvnav_enable_warnings(mvnav_bench_precipice)
 endif()

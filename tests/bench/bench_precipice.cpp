@@ -41,6 +41,7 @@
 // standstill; the edge-free table (false PANIC runs and frames per surface and speed, with
 // the fail-safe reasons); the wall time.
 #include "bench_charts.hpp"
+#include "cliff_scenario.hpp"
 
 #include "mvnav/av/ffmpeg_log.hpp"
 #include "mvnav/error.hpp"
@@ -107,29 +108,8 @@ struct SurfaceSpec {
 
 /// The odometry bench's surfaces (bench_odometry.cpp), same seeds and looks.
 SurfaceSpec make_surface(const std::string& name) {
-  using namespace mvnav::sim;
-  SurfaceSpec s;
-  s.name = name;
-  s.sensor.noise_sigma_levels = 1.5;
-  if (name == "brick") {
-    s.surface = make_image_surface(
-        mvnav::av::read_image_gray(std::string(MVNAV_SOURCE_DIR) + "/examples/data/brick.png"), 0.002);
-  } else if (name == "carpet") {
-    s.surface = make_procedural_surface(SurfaceKind::kCarpet, 101);
-  } else if (name == "tile") {
-    s.surface = make_procedural_surface(SurfaceKind::kTiles, 102);
-    GlareSpot g;
-    g.u_px = 230.0;
-    g.v_px = 140.0;
-    g.radius_px = 22.0;
-    g.strength_levels = 40.0;
-    s.sensor.glare = g;
-  } else if (name == "corridor") {
-    s.surface = make_procedural_surface(SurfaceKind::kGlossy, 103);
-  } else {
-    throw std::invalid_argument(fmt::format("unknown surface '{}' (brick, carpet, tile, corridor)", name));
-  }
-  return s;
+  const mvnav::testing::BenchFloor f = mvnav::testing::make_bench_floor(name);
+  return {name, f.surface, f.sensor};
 }
 
 enum class Beyond : std::uint8_t { kNone, kPaper, kStairwell, kStep };

@@ -23,19 +23,11 @@
 
 namespace mvnav::testing {
 
-namespace {
-
-struct Floor {
-  std::shared_ptr<const sim::Surface> surface;
-  sim::SensorParams sensor;
-};
-
-/// The odometry bench's floors (bench_odometry.cpp), same seeds and looks.
-Floor make_floor(const std::string& name) {
+BenchFloor make_bench_floor(const std::string& name) {
   using namespace mvnav::sim;
   static std::mutex mutex;
   static std::shared_ptr<const Surface> brick;  // decoded once: runs share it read-only
-  Floor f;
+  BenchFloor f;
   f.sensor.noise_sigma_levels = 1.5;
   if (name == "brick") {
     const std::lock_guard lock(mutex);
@@ -59,8 +51,6 @@ Floor make_floor(const std::string& name) {
   }
   return f;
 }
-
-}  // namespace
 
 const char* to_string(Beyond b) noexcept {
   switch (b) {
@@ -104,7 +94,7 @@ std::vector<sim::Segment> ramp_segments(double v_m_s, double w_rad_s, double acc
 
 CliffResult run_cliff_scenario(const CliffScenario& sc) {
   CliffResult result;
-  const Floor floor = make_floor(sc.surface);
+  const BenchFloor floor = make_bench_floor(sc.surface);
   std::mt19937_64 rng(sc.seed * 7919 + 17);
   std::uniform_real_distribution<double> pos(0.0, 4.0), ang(-std::numbers::pi, std::numbers::pi);
   const double x0 = pos(rng), y0 = pos(rng), yaw0 = ang(rng);

@@ -9,15 +9,26 @@
 /// heading there (0: head on at the crossing). The run ends when the foot point reaches the
 /// line. Edge-free runs: any list of segments (arcs, S-curves, turns in place, stops).
 #include "mvnav/precipice.hpp"
+#include "mvnav/sim/sensor.hpp"
+#include "mvnav/sim/surface.hpp"
 #include "mvnav/sim/trajectory.hpp"
 
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 namespace mvnav::testing {
+
+/// The benches' floors ("brick", "carpet", "tile" with a glare spot, "corridor"): the
+/// odometry bench's seeds and looks. Throws std::invalid_argument for another name.
+struct BenchFloor {
+  std::shared_ptr<const sim::Surface> surface;
+  sim::SensorParams sensor;
+};
+[[nodiscard]] BenchFloor make_bench_floor(const std::string& name);
 
 /// What lies beyond the edge.
 enum class Beyond : std::uint8_t { kNone, kPaper, kStairwell, kStep18, kStep10, kVoid };
