@@ -12,10 +12,10 @@
 #include "mvnav/av/interval_encoder.hpp"
 #include "mvnav/error.hpp"
 #include "mvnav/mv_log.hpp"
+#include "mvnav/long_baseline.hpp"
 #include "mvnav/planar.hpp"
 #include "mvnav/reference_interval.hpp"
 #include "mvnav/texture_centroid.hpp"
-#include "mvnav/long_baseline.hpp"
 #include "mvnav/vector_refine.hpp"
 #include "mvnav/version.hpp"
 #include "mvnav/vodometry.hpp"
@@ -426,8 +426,8 @@ int main(int argc, char** argv) {
   app.add_option("--max-baseline", opt.max_baseline,
                  "motion under 8 px a frame on the image is measured against the picture up to this many "
                  "frames back (for about 8 px of motion), each frame keeping its own step: rounding and noise "
-                 "then count once per baseline, not per frame (planar method, video input; 0 = every frame "
-                 "against the previous one)")
+                 "then count once per baseline, not per frame (planar method, video input; 0 or 1 = every "
+                 "frame against the previous one)")
       ->check(CLI::Range(0, 15))
       ->capture_default_str();
   app.add_option("--threads", opt.threads, "decoder slice threads (1 = single-threaded)")
