@@ -3,8 +3,12 @@
 
 #include "mvnav/camera.hpp"
 #include "mvnav/error.hpp"
+#include "mvnav/planar.hpp"
+#include "mvnav/precipice.hpp"
+#include "mvnav/vodometry.hpp"
 
 #include <cmath>
+#include <numbers>
 
 using mvnav::deg_to_rad;
 using mvnav::rad_to_deg;
@@ -81,6 +85,38 @@ TEST_CASE("camera setup validation names the field", "[core][camera]") {
   s.width_px = 0;
   CHECK_THROWS_AS(s.validate(), mvnav::ConfigError);
   s = {};
-  s.axis_distance_m = 0.05;  // looks so steeply down that the bottom row sees behind the camera
-  CHECK_THROWS_WITH(s.validate(), Catch::Contains("behind the camera"));
+  s.axis_distance_m = -0.05;
+  CHECK_THROWS_WITH(s.validate(), Catch::Contains("axis distance"));
+  s = {};
+  s.yaw_rad = deg_to_rad(50.0);
+  CHECK_THROWS_WITH(s.validate(), Catch::Contains("mount yaw"));
+  s = {};
+  s.roll_rad = -deg_to_rad(50.0);
+  CHECK_THROWS_WITH(s.validate(), Catch::Contains("roll"));
+  s = {};
+  s.lateral_offset_m = std::nan("");
+  CHECK_THROWS_WITH(s.validate(), Catch::Contains("lateral offset"));
+}
+
+TEST_CASE("a camera looking steeply or straight down is a valid setup; the thesis method refuses it",
+          "[core][camera]") {
+  mvnav::CameraSetup s;
+  s.axis_distance_m = 0.05;  // the bottom row sees the floor behind the camera's foot point
+  CHECK_NOTHROW(s.validate());
+  CHECK_THROWS_WITH(mvnav::VOdometryEstimator(s), Catch::Contains("behind the camera"));
+  CHECK_THROWS_WITH(mvnav::PrecipiceDetector(s), Catch::Contains("behind the camera"));
+  s.set_pitch_rad(deg_to_rad(90.0));
+  CHECK(s.axis_distance_m == 0.0);
+  CHECK(s.pitch_rad() == Approx(std::numbers::pi / 2));
+  const mvnav::CameraModel cam(s);
+  // Straight down: the image centre sees the foot point, the top of the image looks ahead.
+  const auto centre = cam.floor_point_robot({160.0, 120.0});
+  REQUIRE(centre);
+  CHECK(centre->x() == Approx(s.offset_m).margin(1e-12));
+  CHECK(centre->y() == Approx(0.0).margin(1e-12));
+  const auto top = cam.floor_point_robot({160.0, 0.0});
+  REQUIRE(top);
+  CHECK(top->x() - s.offset_m == Approx(s.height_m * 120.0 / cam.fy_px()).epsilon(1e-12));
+  CHECK_NOTHROW(mvnav::PlanarOdometry(s));
+  CHECK_THROWS_WITH(s.set_pitch_rad(deg_to_rad(95.0)), Catch::Contains("pitch"));
 }

@@ -25,6 +25,7 @@
 #include "mvnav/geometry.hpp"
 #include "mvnav/motion_field.hpp"
 #include "mvnav/pose2.hpp"
+#include "mvnav/rectify.hpp"
 #include "mvnav/vodometry.hpp"
 
 #include <Eigen/Core>
@@ -81,6 +82,10 @@ struct PlanarParams {
   /// Compare each vector with the motion at its block's texture centroid
   /// (texture_centroid.hpp) when the field has centroids; else at the block centre.
   bool use_texture_centroids = true;
+  /// Use each measured point (centre + centroid) as it is instead of rounding it to the
+  /// quarter-pel row cache: slower (the LUT's formulas per vector), for rectified fields,
+  /// whose points carry the lens mapping (PlanarOdometry sets it for a non-ideal camera).
+  bool exact_positions = false;
   /// Most 2-point MSAC samples for the start (>= 0; 0: start from the prior-weighted fit); the
   /// sampling stops earlier once the inlier share seen makes a miss unlikely (0.1 %). 32
   /// samples miss an all-inlier pair with 40 % outliers with probability 0.64^32 = 6e-7.
@@ -204,7 +209,8 @@ class PlanarEstimator {
 /// Not thread-safe.
 class PlanarOdometry {
  public:
-  /// Builds the LUT of `setup`; throws ConfigError for invalid setup or params.
+  /// Builds the LUT of setup.ideal(); a field of a non-ideal camera (lens, mount) is
+  /// rectified before estimation. Throws ConfigError for invalid setup or params.
   explicit PlanarOdometry(const CameraSetup& setup, const PlanarParams& params = {});
   /// Feeds the next frame (display order); returns the step applied. Same as
   /// apply(measure(field)).
@@ -224,9 +230,11 @@ class PlanarOdometry {
   /// Pose of the rotation centre in the start frame.
   [[nodiscard]] const Pose2& pose() const noexcept { return pose_; }
   [[nodiscard]] std::int64_t frames() const noexcept { return frames_; }
+  /// The ideal camera's table (fields are rectified into it first, rectify.hpp).
   [[nodiscard]] const LookupTable& lut() const noexcept { return lut_; }
 
  private:
+  FieldRectifier rectifier_;
   LookupTable lut_;
   PlanarEstimator estimator_;
   PlanarStep last_{};

@@ -99,6 +99,7 @@
 #include "mvnav/geometry.hpp"
 #include "mvnav/motion_field.hpp"
 #include "mvnav/pose2.hpp"
+#include "mvnav/rectify.hpp"
 #include "mvnav/vodometry.hpp"
 
 #include <array>
@@ -463,8 +464,10 @@ class PrecipiceDetector {
  public:
   /// Builds the lookup table; validates setup and params (ConfigError naming the field).
   explicit PrecipiceDetector(const CameraSetup& setup, const PrecipiceParams& params = {});
-  /// Uses a copy of an existing lookup table; validates params.
+  /// Uses a copy of an existing (ideal camera's) lookup table; validates params.
   explicit PrecipiceDetector(const LookupTable& lut, const PrecipiceParams& params = {});
+  /// A real camera `setup` (fields rectified first, rectify.hpp) with the table of setup.ideal().
+  PrecipiceDetector(const CameraSetup& setup, const LookupTable& lut, const PrecipiceParams& params = {});
 
   /// Feeds the next field (display order) with its odometry step; returns the report
   /// (valid until the next update()).
@@ -489,6 +492,7 @@ class PrecipiceDetector {
   [[nodiscard]] const PrecipiceLayout& layout() const noexcept { return layout_; }
 
  private:
+  FieldRectifier rectifier_;
   LookupTable lut_;
   PrecipiceParams params_;
   PrecipiceLayout layout_;

@@ -22,6 +22,7 @@
 #include "mvnav/geometry.hpp"
 #include "mvnav/motion_field.hpp"
 #include "mvnav/pose2.hpp"
+#include "mvnav/rectify.hpp"
 
 #include <array>
 #include <cstddef>
@@ -296,15 +297,18 @@ class VOdometryEstimator {
   /// Validates setup and params (ConfigError naming the field).
   explicit VOdometryEstimator(const CameraSetup& setup, const VOdometryParams& params = {});
 
-  /// Same contract and results as estimate_step(field, lut(), params(), debug).
+  /// Same contract and results as estimate_step(field, lut(), params(), debug), on the field
+  /// rectified into setup.ideal() when the camera is not ideal (rectify.hpp).
   [[nodiscard]] OdometryStep estimate(const MotionField& field, StepDebug* debug = nullptr);
 
+  /// The ideal camera's table.
   [[nodiscard]] const LookupTable& lut() const noexcept { return lut_; }
   [[nodiscard]] const VOdometryParams& params() const noexcept { return params_; }
   /// The last frame's classification (valid until the next estimate()).
   [[nodiscard]] const Classification& last_classification() const noexcept { return classification_; }
 
  private:
+  FieldRectifier rectifier_;
   LookupTable lut_;
   VOdometryParams params_;
   Classification classification_;

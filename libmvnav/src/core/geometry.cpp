@@ -1,5 +1,7 @@
 #include "mvnav/geometry.hpp"
 
+#include "mvnav/error.hpp"
+
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -18,6 +20,10 @@ constexpr double kMinDescent = 1e-12;
 
 CameraGeometry derive_geometry(const CameraSetup& setup) {
   setup.validate();
+  if (!setup.is_ideal())
+    throw ConfigError(
+        "camera geometry: the setup has a lens model or mount errors; derive it from setup.ideal() and map the "
+        "vectors into that camera with FieldRectifier (rectify.hpp)");
   CameraGeometry g;
   const double h = setup.height_m;
   const double d = setup.axis_distance_m;
@@ -28,7 +34,7 @@ CameraGeometry derive_geometry(const CameraSetup& setup) {
   g.tilt_rad = std::atan(d / h);        // Eq 4.1
   g.depression_rad = std::atan(h / d);  // Eq 4.2
   const double omega = g.tilt_rad - half_lambda;
-  g.bottom_distance_m = h * std::tan(omega);  // Eq 4.3 (validate() guarantees omega > 0)
+  g.bottom_distance_m = h * std::tan(omega);  // Eq 4.3; negative when the bottom row looks behind the foot point
   const double top_angle = g.tilt_rad + half_lambda;
   // Eq 4.4; a top edge at or above the horizon sees no floor line: infinitely far.
   g.top_distance_m = top_angle < std::numbers::pi / 2 ? h * std::tan(top_angle) : kInf;

@@ -227,8 +227,8 @@ PlanarStep PlanarEstimator::estimate_impl(const MotionField& field, const Lookup
     double ox = 0.0, oy = 0.0;
     if (centroids) {
       const BlockOffset& o = field.centroids()[vi];
-      ox = round_to_grid(o.dx_px);
-      oy = round_to_grid(o.dy_px);
+      ox = p.exact_positions ? static_cast<double>(o.dx_px) : round_to_grid(o.dx_px);
+      oy = p.exact_positions ? static_cast<double>(o.dy_px) : round_to_grid(o.dy_px);
     }
     if (!floor_of(bv.dst_x + ox, bv.dst_y + oy, pt.cur, nullptr) || !floor_of(ref_x + ox, ref_y + oy, pt.prev, &scale2))
       continue;
@@ -579,14 +579,23 @@ PlanarStep PlanarEstimator::estimate_impl(const MotionField& field, const Lookup
   return step;
 }
 
+namespace {
+PlanarParams for_rectifier(PlanarParams p, const FieldRectifier& r) {
+  if (!r.is_identity()) p.exact_positions = true;
+  return p;
+}
+}  // namespace
+
 PlanarOdometry::PlanarOdometry(const CameraSetup& setup, const PlanarParams& params)
-    : lut_(setup), estimator_(params) {
+    : rectifier_(setup), lut_(rectifier_.ideal_setup()), estimator_(for_rectifier(params, rectifier_)) {
   last_.dominant = MotionClass::kStop;
 }
 
 const PlanarStep& PlanarOdometry::update(const MotionField& field) { return apply(measure(field)); }
 
-PlanarStep PlanarOdometry::measure(const MotionField& field) { return estimator_.estimate(field, lut_); }
+PlanarStep PlanarOdometry::measure(const MotionField& field) {
+  return estimator_.estimate(rectifier_.apply(field), lut_);
+}
 
 const PlanarStep& PlanarOdometry::apply(PlanarStep s) {
   if (s.status == PlanarStatus::kIntraFrame) {

@@ -693,16 +693,27 @@ std::optional<PrecipiceReport> precipice_overdue(const PrecipiceState& state, do
 }
 
 PrecipiceDetector::PrecipiceDetector(const CameraSetup& setup, const PrecipiceParams& params)
-    : PrecipiceDetector(LookupTable(setup), params) {}
+    : PrecipiceDetector(setup, LookupTable(setup.ideal()), params) {}
 
 PrecipiceDetector::PrecipiceDetector(const LookupTable& lut, const PrecipiceParams& params)
-    : lut_(lut), params_(params), layout_(PrecipiceLayout::for_frame(lut.width_px(), lut.height_px())) {
+    : PrecipiceDetector(lut.setup(), lut, params) {}
+
+PrecipiceDetector::PrecipiceDetector(const CameraSetup& setup, const LookupTable& lut, const PrecipiceParams& params)
+    : rectifier_(setup), lut_(lut), params_(params),
+      layout_(PrecipiceLayout::for_frame(lut.width_px(), lut.height_px())) {
   params_.validate();
+  if (!(setup.ideal() == lut.setup()))
+    throw ConfigError("precipice detection: the lookup table is not the one of the camera setup's ideal camera");
+  // An edge must be seen ahead before the robot reaches it.
+  if (!(lut_.geometry().bottom_distance_m > 0.0))
+    throw ConfigError(
+        "precipice detection: the bottom image row looks behind the camera (a camera looking straight down sees an "
+        "edge only once the robot is over it); mount the camera looking ahead");
 }
 
 const PrecipiceReport& PrecipiceDetector::update(const MotionField& field, const OdometryStep& step,
                                                  const PrecipiceContext& context) {
-  report_ = precipice_step(state_, field, step, lut_, params_, context);
+  report_ = precipice_step(state_, rectifier_.apply(field), step, lut_, params_, context);
   return report_;
 }
 

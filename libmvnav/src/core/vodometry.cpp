@@ -254,6 +254,12 @@ void VOdometryParams::validate() const {
 
 void VOdometryParams::validate_for(const CameraGeometry& geometry) const {
   validate();
+  // The thesis' classifier reads motion toward a vanishing point ahead of the camera.
+  if (!(geometry.bottom_distance_m > 0.0))
+    throw ConfigError(fmt::format(
+        "visual odometry (thesis method): the bottom image row looks behind the camera (tilt {:.2f} deg <= half "
+        "the vertical view angle); the thesis classifier needs a camera looking ahead: use the planar method",
+        geometry.tilt_rad * 180.0 / std::numbers::pi));
   const double v_top = eval_top_fraction * geometry.height_px;
   const int mb_rows = (geometry.height_px + kMbSize - 1) / kMbSize;
   const int mb_cols = (geometry.width_px + kMbSize - 1) / kMbSize;
@@ -392,12 +398,12 @@ OdometryStep estimate_step(const MotionField& field, const LookupTable& lut, con
 }
 
 VOdometryEstimator::VOdometryEstimator(const CameraSetup& setup, const VOdometryParams& params)
-    : lut_(setup), params_(params) {
+    : rectifier_(setup), lut_(rectifier_.ideal_setup()), params_(params) {
   params_.validate_for(lut_.geometry());
 }
 
 OdometryStep VOdometryEstimator::estimate(const MotionField& field, StepDebug* debug) {
-  const OdometryStep step = estimate_into(field, lut_, params_, classification_, scratch_);
+  const OdometryStep step = estimate_into(rectifier_.apply(field), lut_, params_, classification_, scratch_);
   if (debug != nullptr) debug->classification = classification_;
   return step;
 }

@@ -27,7 +27,18 @@ bool floor_jacobian(const CameraModel& cam, const Eigen::Vector2d& px, double pl
                     Eigen::Vector2d& du, Eigen::Vector2d& dv) {
   const auto hit = cam.intersect_plane_robot(px, plane_z);
   if (!hit) return false;
-  const Eigen::Vector3d d = cam.ray_robot(px);
+  if (cam.distorts()) {  // central differences over half a pixel: the footprint needs no more
+    const auto u0 = cam.intersect_plane_robot(px - Eigen::Vector2d(0.25, 0.0), plane_z);
+    const auto u1 = cam.intersect_plane_robot(px + Eigen::Vector2d(0.25, 0.0), plane_z);
+    const auto v0 = cam.intersect_plane_robot(px - Eigen::Vector2d(0.0, 0.25), plane_z);
+    const auto v1 = cam.intersect_plane_robot(px + Eigen::Vector2d(0.0, 0.25), plane_z);
+    if (!u0 || !u1 || !v0 || !v1) return false;
+    p = hit->head<2>();
+    du = 2.0 * (*u1 - *u0).head<2>();
+    dv = 2.0 * (*v1 - *v0).head<2>();
+    return true;
+  }
+  const Eigen::Vector3d d = *cam.ray_robot(px);
   const double t = (plane_z - cam.position_robot_m().z()) / d.z();
   const Eigen::Vector3d d_u = cam.R_robot_camera().col(0) / cam.fx_px();
   const Eigen::Vector3d d_v = cam.R_robot_camera().col(1) / cam.fy_px();
