@@ -4,6 +4,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+
 namespace mvnav::tools {
 
 CameraSetup CameraFlags::to_setup(int width_px, int height_px) const {
@@ -11,13 +13,21 @@ CameraSetup CameraFlags::to_setup(int width_px, int height_px) const {
     if (!(v > lo && v < hi)) throw ConfigError(fmt::format("{} {}: expected {}", flag, v, expected));
   };
   check(height_cm, 0.0, 1e5, "--height-cm", "a positive height in cm");
-  check(axis_distance_cm, 0.0, 1e6, "--axis-distance-cm", "a positive distance in cm");
+  check(axis_distance_cm, -1e-12, 1e6, "--axis-distance-cm", "a non-negative distance in cm");
   check(hfov_deg, 0.0, 180.0, "--hfov-deg", "a view angle in (0, 180) degrees");
   check(vfov_deg, 0.0, 180.0, "--vfov-deg", "a view angle in (0, 180) degrees");
   check(offset_cm, -1e5, 1e5, "--offset-cm", "a finite offset in cm");
+  check(lateral_offset_cm, -1e5, 1e5, "--lateral-offset-cm", "a finite offset in cm");
+  check(yaw_deg, -45.000001, 45.000001, "--yaw-deg", "a mount yaw within +-45 degrees");
+  check(roll_deg, -45.000001, 45.000001, "--roll-deg", "a roll within +-45 degrees");
+  if (pitch_deg) check(*pitch_deg, 0.0, 90.000001, "--pitch-deg", "a depression in (0, 90] degrees below the horizontal");
   CameraSetup s;
   s.height_m = height_cm / 100.0;
   s.axis_distance_m = axis_distance_cm / 100.0;
+  if (pitch_deg) s.set_pitch_rad(deg_to_rad(std::min(*pitch_deg, 90.0)));
+  s.lateral_offset_m = lateral_offset_cm / 100.0;
+  s.yaw_rad = deg_to_rad(yaw_deg);
+  s.roll_rad = deg_to_rad(roll_deg);
   s.hfov_rad = deg_to_rad(hfov_deg);
   s.vfov_rad = deg_to_rad(vfov_deg);
   s.offset_m = offset_cm / 100.0;
@@ -31,12 +41,23 @@ void add_camera_flags(CLI::App& app, CameraFlags& f) {
   const char* group = "Camera setup";
   app.add_option("--height-cm", f.height_cm, "camera lens height above the floor, cm")
       ->group(group)->capture_default_str();
-  app.add_option("--axis-distance-cm", f.axis_distance_cm,
-                 "floor distance from the camera's foot point to where the optical axis meets the floor, cm")
-      ->group(group)->capture_default_str();
+  auto* axis = app.add_option("--axis-distance-cm", f.axis_distance_cm,
+                               "floor distance from the camera's foot point to where the optical axis meets the "
+                               "floor, cm (0 = straight down)")
+                   ->group(group)->capture_default_str();
+  app.add_option("--pitch-deg", f.pitch_deg,
+                 "instead of --axis-distance-cm: depression of the optical axis below the horizontal, degrees "
+                 "(90 = straight down)")
+      ->group(group)->excludes(axis);
   app.add_option("--hfov-deg", f.hfov_deg, "horizontal view angle, degrees")->group(group)->capture_default_str();
   app.add_option("--vfov-deg", f.vfov_deg, "vertical view angle, degrees")->group(group)->capture_default_str();
   app.add_option("--offset-cm", f.offset_cm, "camera ahead of the robot's rotation centre, cm")
+      ->group(group)->capture_default_str();
+  app.add_option("--lateral-offset-cm", f.lateral_offset_cm, "camera left (+) of the robot's centreline, cm")
+      ->group(group)->capture_default_str();
+  app.add_option("--yaw-deg", f.yaw_deg, "mount yaw of the camera, degrees (+ = turned left)")
+      ->group(group)->capture_default_str();
+  app.add_option("--roll-deg", f.roll_deg, "camera roll about its optical axis, degrees (+ = image right side down)")
       ->group(group)->capture_default_str();
 }
 

@@ -102,6 +102,7 @@ class CliffRun {
   std::unique_ptr<mvnav::tools::CliffPictures> pictures_;
   std::unique_ptr<mvnav::tools::OutputFile> out_;
   std::unique_ptr<mvnav::av::LiveSource> live_;
+  std::unique_ptr<mvnav::FieldRectifier> rectifier_;
   std::unique_ptr<mvnav::VOdometryEstimator> vo_;
   mvnav::PlanarEstimator planar_estimator_;
   std::unique_ptr<mvnav::PrecipiceDetector> detector_;
@@ -132,8 +133,14 @@ void CliffRun::open() {
   mvnav::tools::print_live_setup("mvnav-cliff", *live_);
   lossless_ = live_->lossless();
   planar_ = opt_.odometry.method == "planar";
-  vo_ = std::make_unique<mvnav::VOdometryEstimator>(opt_.camera.to_setup(live_->width_px(), live_->height_px()),
-                                                    vparams_);
+  // Vectors of a real lens or mount are analysed in the ideal camera (rectify.hpp).
+  rectifier_ = std::make_unique<mvnav::FieldRectifier>(opt_.camera.to_setup(live_->width_px(), live_->height_px()));
+  if (!rectifier_->is_identity()) {
+    mvnav::PlanarParams pp = planar_estimator_.params();
+    pp.exact_positions = true;
+    planar_estimator_ = mvnav::PlanarEstimator(pp);
+  }
+  vo_ = std::make_unique<mvnav::VOdometryEstimator>(rectifier_->ideal_setup(), vparams_);
   detector_ = std::make_unique<mvnav::PrecipiceDetector>(vo_->lut(), pparams_);
   near_view_m_ = vo_->lut().geometry().bottom_distance_m;
   visual_ = std::make_unique<mvnav::VOdometry>(vo_->lut().setup(), vparams_);
@@ -245,12 +252,13 @@ std::optional<int> CliffRun::on_timeout() {
 }
 
 std::optional<int> CliffRun::on_frame() {
-  const mvnav::OdometryStep step = estimate(frame_.field);
+  const mvnav::MotionField& field = rectifier_->apply(frame_.field);
+  const mvnav::OdometryStep step = estimate(field);
   if (robot_) robot_->service();  // keep-alive, wheel odometry; throws if the link is lost
   mvnav::PrecipiceContext ctx = context();
   // A file read frame by frame has no capture clock: its frames' ages say nothing.
   ctx.frame_age_s = lossless_ ? std::numeric_limits<double>::quiet_NaN() : frame_.latency_ms() / 1000.0;
-  const mvnav::PrecipiceReport& r = detector_->update(frame_.field, step, ctx);
+  const mvnav::PrecipiceReport& r = detector_->update(field, step, ctx);
   decided(r);
   if (robot_ && frames_ == 0 && r.state != mvnav::CliffState::kPanic) robot_->start_driving();
   const double latency_ms = frame_.latency_ms();  // capture -> decision

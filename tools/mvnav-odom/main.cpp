@@ -102,6 +102,10 @@ int run(const Options& opt) {
   mvnav::tools::TrajectoryWriter writer(out.stream(), opt.format == "tum" ? mvnav::tools::TrajectoryFormat::kTum
                                                                           : mvnav::tools::TrajectoryFormat::kCsv);
   std::optional<mvnav::VOdometry> vo;
+  // The camera as mounted, and the ideal camera its vectors are analysed in (rectify.hpp).
+  std::optional<mvnav::CameraSetup> setup;
+  std::optional<mvnav::FieldRectifier> rectifier;
+  std::optional<mvnav::LookupTable> ideal_lut;
   const bool planar = opt.odometry.method == "planar";
   mvnav::PlanarParams planar_params;
   // The planar fit uses more of the image by default (0.4); an explicit --eval-top-fraction wins.
@@ -149,16 +153,20 @@ int run(const Options& opt) {
   std::optional<mvnav::PlanarStep> pending_step;
   std::optional<mvnav::PlanarStep> pending_meter;
   auto check_size = [&](const mvnav::MotionField& field) {
-    if (!vo) {
-      vo.emplace(opt.camera.to_setup(field.width_px(), field.height_px()), params);
-    } else if (field.width_px() != vo->estimator().lut().setup().width_px ||
-               field.height_px() != vo->estimator().lut().setup().height_px) {
+    if (!setup) {
+      setup = opt.camera.to_setup(field.width_px(), field.height_px());
+      rectifier.emplace(*setup);
+      ideal_lut.emplace(rectifier->ideal_setup());
+      planar_params.exact_positions = !rectifier->is_identity();
+      if (planar)
+        po.emplace(*setup, planar_params);
+      else
+        vo.emplace(*setup, params);
+    } else if (field.width_px() != setup->width_px || field.height_px() != setup->height_px) {
       throw mvnav::FormatError(fmt::format("'{}': frame {} is {}x{}, earlier frames were {}x{}", opt.input,
-                                           field.frame_index(), field.width_px(), field.height_px(),
-                                           vo->estimator().lut().setup().width_px,
-                                           vo->estimator().lut().setup().height_px));
+                                           field.frame_index(), field.width_px(), field.height_px(), setup->width_px,
+                                           setup->height_px));
     }
-    if (planar && !po) po.emplace(vo->estimator().lut().setup(), planar_params);
   };
   // The planar fit of a re-encoded step before it is used, so that a failed long step can be
   // re-measured frame by frame instead.
@@ -166,7 +174,7 @@ int run(const Options& opt) {
     check_size(field);
     if (planar) return *(pending_step = po->measure(field));
     if (!step_meter) step_meter.emplace(planar_params);
-    return *(pending_meter = step_meter->estimate(field, vo->estimator().lut()));
+    return *(pending_meter = step_meter->estimate(rectifier->apply(field), *ideal_lut));
   };
   // Analyses one field (the input's, or a re-encoded one with `picture` its luma); returns the
   // planar fit of the step for the reference-interval controller (model_motion_px NaN:
@@ -194,7 +202,11 @@ int run(const Options& opt) {
         // only when a picture is drawn.
         if (pictures.wants_frames()) {
           if (!uses_meter) uses_meter.emplace(planar_params);
-          (void)uses_meter->estimate(field, po->lut(), planar_uses);
+          // A rectified field's vectors are not the picture's: no per-vector colours then.
+          if (rectifier->is_identity())
+            (void)uses_meter->estimate(field, po->lut(), planar_uses);
+          else
+            planar_uses.clear();
         } else {
           planar_uses.clear();
         }
@@ -202,7 +214,7 @@ int run(const Options& opt) {
                       mvnav::tools::overlay_text(field, mvnav::StepStatus::kOk, st.dominant, st.inliers, st.forward_m,
                                                  st.yaw_rad, po->distance_m(), po->turn_rad(), po->pose()),
                       &planar_uses, st.dominant},
-                     vo->estimator().lut().setup(), planar_params.eval_top_fraction, input.frame_rate_hz());
+                     ideal_lut->setup(), planar_params.eval_top_fraction, input.frame_rate_hz());
       }
       // A P field without vectors: every block intra-coded (FFmpeg exports skipped blocks as
       // zero vectors), typically a motion too large to match: unknown, never "still".
@@ -223,7 +235,7 @@ int run(const Options& opt) {
         pictures.add({&field, &picture, &debug.classification,
                       mvnav::tools::overlay_text(field, step.status, step.motion, step.valid_blocks, step.forward_m,
                                                  step.yaw_rad, vo->distance_m(), vo->turn_rad(), vo->pose())},
-                     vo->estimator().lut().setup(), params.eval_top_fraction, input.frame_rate_hz());
+                     ideal_lut->setup(), params.eval_top_fraction, input.frame_rate_hz());
       if (!intra) {
         const double raw_median = mvnav::median_motion_px(raw);  // NaN without vectors: all intra, unknown
         limit_monitor.add(raw_median, mvnav::search_limit_share(raw, file_range_px, params.eval_top_fraction) >
@@ -233,7 +245,7 @@ int run(const Options& opt) {
         // the interval as if the robot were still.
         if (reencode) {
           if (!step_meter) step_meter.emplace(planar_params);
-          fit = pending_meter ? *pending_meter : step_meter->estimate(field, vo->estimator().lut());
+          fit = pending_meter ? *pending_meter : step_meter->estimate(rectifier->apply(field), *ideal_lut);
         }
       }
     }
@@ -341,7 +353,7 @@ int run(const Options& opt) {
     }
   }
   progress.finish();
-  if (!vo) throw mvnav::FormatError(fmt::format("'{}' holds no frames", opt.input));
+  if (!setup) throw mvnav::FormatError(fmt::format("'{}' holds no frames", opt.input));
   pictures.finish();
   out.commit();
   dump.commit();
@@ -392,7 +404,7 @@ int run(const Options& opt) {
   if (!warning.empty()) fmt::print(stderr, "mvnav-odom: {}\n", warning);
   if (planar && (opt.calibrate_distance_cm || opt.calibrate_angle_deg))
     throw mvnav::ConfigError("--calibrate-* applies to --method thesis (the planar method takes no biases)");
-  print_calibration(opt, *vo);
+  if (vo) print_calibration(opt, *vo);
   return mvnav::tools::kExitOk;
 }
 
