@@ -95,7 +95,8 @@ set_tests_properties("tools: mvnav-odom --height-cm overrides the setup file" PR
 odom_refuses("a negative height" "--height-cm -5: expected a positive height" ${MEDIA}/good.mp4 --height-cm -5)
 odom_refuses("a zero view angle" "--hfov-deg 0: expected a view angle in \\(0, 180\\)" ${MEDIA}/good.mp4 --hfov-deg 0)
 odom_refuses("a 180 degree view angle" "--vfov-deg 180" ${MEDIA}/good.mp4 --vfov-deg 180)
-odom_refuses("an axis above the horizon" "behind the camera|horizon" ${MEDIA}/good.mp4 --axis-distance-cm 3)
+# A camera looking (nearly) straight down is fine for the planar method; the thesis' classifier needs one looking ahead.
+odom_refuses("an axis above the horizon" "behind the camera|horizon" ${MEDIA}/good.mp4 --axis-distance-cm 3 --method thesis)
 odom_refuses("an unknown method" "--method: .*planarx" ${MEDIA}/good.mp4 --method planarx)
 odom_refuses("an unknown format" "--format" ${MEDIA}/good.mp4 --format xml)
 file(WRITE ${MVNAV_TOOL_TMP}/truncated_line.csv
@@ -122,8 +123,10 @@ add_test(NAME "tools: mvnav-odom --format tum"
          COMMAND ${ODOM} ${MEDIA}/good.mp4 --format tum)
 set_tests_properties("tools: mvnav-odom --format tum" PROPERTIES FIXTURES_REQUIRED tool_media
   PASS_REGULAR_EXPRESSION "# timestamp tx ty tz qx qy qz qw.*\n0\\.000000 0\\.000000 0\\.000000 0 0 0 0\\.000000000 1\\.000000000")
-odom_refuses("a frame too small for the evaluated area" "evaluated area .* fewer than min_valid_blocks"
-             ${MEDIA}/good.mp4 --eval-top-fraction 0.9)
+odom_refuses("a frame too small for the evaluated area" "evaluated area .* fewer than min_vectors"
+             ${MEDIA}/good.mp4 --eval-top-fraction 0.95)
+odom_refuses("a frame too small for the thesis' evaluated area" "evaluated area .* fewer than min_valid_blocks"
+             ${MEDIA}/good.mp4 --eval-top-fraction 0.9 --method thesis)
 
 # The README sample: the simulated 100 cm are reported within 1 %, and --calibrate prints
 # the bias that would have made the run exact.

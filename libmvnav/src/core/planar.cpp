@@ -589,6 +589,17 @@ PlanarParams for_rectifier(PlanarParams p, const FieldRectifier& r) {
 PlanarOdometry::PlanarOdometry(const CameraSetup& setup, const PlanarParams& params)
     : rectifier_(setup), lut_(rectifier_.ideal_setup()), estimator_(for_rectifier(params, rectifier_)) {
   last_.dominant = MotionClass::kStop;
+  // A frame whose evaluated area cannot hold min_vectors macroblocks never gets an estimate.
+  const int mb = 16;
+  const int cols = (setup.width_px + mb - 1) / mb;
+  int rows = 0;
+  for (int r = 0; r * mb < setup.height_px; ++r)
+    if (r * mb + mb / 2 >= params.eval_top_fraction * setup.height_px) ++rows;
+  if (rows * cols < params.min_vectors)
+    throw ConfigError(fmt::format("planar odometry: the evaluated area (eval_top_fraction {}) of a {}x{} frame "
+                                  "holds {} macroblocks, fewer than min_vectors = {}: the frame is too small",
+                                  params.eval_top_fraction, setup.width_px, setup.height_px, rows * cols,
+                                  params.min_vectors));
 }
 
 const PlanarStep& PlanarOdometry::update(const MotionField& field) { return apply(measure(field)); }

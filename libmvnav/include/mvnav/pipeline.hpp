@@ -1,0 +1,113 @@
+#pragma once
+/// @file pipeline.hpp  The default odometry path of one stream, one call per decoded frame:
+/// decoded vectors -> one displayed frame of motion each, measured on the pictures
+/// (vector_refine.hpp) -> the ideal camera (rectify.hpp) -> the planar (or thesis) step ->
+/// pose; slow frames measured over a longer baseline (long_baseline.hpp). What `mvnav-odom
+/// FILE` runs; pure (the caller decodes), one object per stream, not thread-safe.
+#include "mvnav/camera.hpp"
+#include "mvnav/image.hpp"
+#include "mvnav/long_baseline.hpp"
+#include "mvnav/motion_field.hpp"
+#include "mvnav/planar.hpp"
+#include "mvnav/pose2.hpp"
+#include "mvnav/vector_refine.hpp"
+#include "mvnav/vodometry.hpp"
+
+#include <cstdint>
+#include <optional>
+
+namespace mvnav {
+
+enum class OdometryMethod : std::uint8_t {
+  kPlanar,  ///< robust rigid fit of the floor-projected vectors (planar.hpp)
+  kThesis,  ///< the thesis' majority-vote classifier and lookup table (vodometry.hpp)
+};
+
+/// Which path a frame's step took.
+enum class StepPath : std::uint8_t {
+  kDecoded,       ///< the decoded vectors, divided by their reference distance (no pictures)
+  kRefined,       ///< vectors measured on the decoded pictures
+  kLongBaseline,  ///< a slow frame measured against a picture several frames back
+};
+[[nodiscard]] const char* to_string(StepPath path) noexcept;
+
+struct OdometryPipelineParams {
+  OdometryMethod method = OdometryMethod::kPlanar;
+  PlanarParams planar{};
+  VOdometryParams thesis{};
+  /// refine.iterations 0: the decoded vectors alone, exactly as a log of them is analysed.
+  RefineParams refine{};
+  /// Longest baseline of a slow frame, frames (planar method, with pictures); 0 or 1: off.
+  int max_baseline_frames = 12;
+  /// Thesis method: keep each frame's classification and per-vector records (PipelineFrame::debug).
+  bool thesis_debug = false;
+  /// Throws ConfigError naming the field.
+  void validate() const;
+};
+
+/// One frame's result; pointers valid until the next push().
+struct PipelineFrame {
+  std::int64_t frame_index = 0;
+  double time_s = 0.0;
+  PictureType type = PictureType::kUnknown;
+  OdometryStep step{};     ///< the step applied, either method (an intra frame repeats the last)
+  PlanarStep planar{};     ///< the planar fit applied (planar method)
+  Pose2 pose{};            ///< of the rotation centre in the start frame
+  double distance_m = 0.0; ///< accumulated signed forward travel
+  double turn_rad = 0.0;   ///< accumulated turn, counter-clockwise positive, not wrapped
+  StepPath path = StepPath::kDecoded;
+  RefineStats refine{};    ///< how this field's vectors were normalised
+  /// The field analysed: one frame of motion per vector, in the real camera's pixels.
+  const MotionField* field = nullptr;
+  /// The thesis classifier's records (with OdometryPipelineParams::thesis_debug), else nullptr.
+  const StepDebug* debug = nullptr;
+};
+
+class OdometryPipeline {
+ public:
+  /// `setup` is the camera as mounted (any lens and mount). Throws ConfigError for an
+  /// invalid setup or params.
+  OdometryPipeline(const CameraSetup& setup, const OdometryPipelineParams& params = {});
+
+  /// The next decoded frame in display order: its vectors and, when at hand, its luma
+  /// (nullptr for a motion-vector log). Throws FormatError when the frame size changes,
+  /// ConfigError when it differs from the setup's.
+  const PipelineFrame& push(const MotionField& raw, const GrayImage* picture);
+
+  [[nodiscard]] const PipelineFrame& last() const noexcept { return frame_; }
+  [[nodiscard]] std::int64_t frames() const noexcept { return frames_; }
+  /// Frames whose step came from a longer baseline.
+  [[nodiscard]] std::int64_t long_steps() const noexcept { return long_steps_; }
+  /// Vector normalisation summed over the stream.
+  [[nodiscard]] const RefineStats& refine_totals() const noexcept { return normaliser_.totals(); }
+  [[nodiscard]] std::int64_t refined_fields() const noexcept { return normaliser_.fields(); }
+  [[nodiscard]] const CameraSetup& setup() const noexcept { return setup_; }
+  [[nodiscard]] const OdometryPipelineParams& params() const noexcept { return params_; }
+  /// The ideal camera's lookup table (what the estimators and pictures use).
+  [[nodiscard]] const LookupTable& ideal_lut() const noexcept { return ideal_lut_; }
+
+ private:
+  [[nodiscard]] bool usable_picture(const MotionField& raw, const GrayImage* picture) const noexcept;
+  [[nodiscard]] std::optional<Pose2> last_planar_step() const;
+  /// Planar, with pictures: the one-frame fit, replaced by a longer baseline's when slow.
+  [[nodiscard]] PlanarStep measure_planar(const GrayImage& picture, int top_px);
+  void apply_planar(const PlanarStep& step);
+  void apply_thesis(const MotionField& field);
+
+  CameraSetup setup_;
+  OdometryPipelineParams params_;
+  LookupTable ideal_lut_;
+  MotionNormaliser normaliser_;
+  std::optional<PlanarOdometry> planar_;
+  std::optional<VOdometry> thesis_;
+  std::optional<LongBaseline> long_baseline_;
+  MotionField field_;
+  MotionField long_field_;
+  StepDebug debug_;
+  PipelineFrame frame_;
+  std::int64_t frames_ = 0;
+  std::int64_t long_steps_ = 0;
+  std::int64_t frames_with_pictures_ = 0;
+};
+
+}  // namespace mvnav

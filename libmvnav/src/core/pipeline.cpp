@@ -1,0 +1,127 @@
+#include "mvnav/pipeline.hpp"
+
+#include "mvnav/error.hpp"
+#include "mvnav/texture_centroid.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+
+namespace mvnav {
+
+const char* to_string(StepPath path) noexcept {
+  switch (path) {
+    case StepPath::kDecoded: return "decoded";
+    case StepPath::kRefined: return "refined";
+    case StepPath::kLongBaseline: return "long-baseline";
+  }
+  return "?";
+}
+
+void OdometryPipelineParams::validate() const {
+  if (method != OdometryMethod::kPlanar && method != OdometryMethod::kThesis)
+    throw ConfigError(fmt::format("odometry pipeline: unknown method {}", static_cast<int>(method)));
+  planar.validate();
+  thesis.validate();
+  refine.validate();
+  if (max_baseline_frames < 0 || max_baseline_frames > LongBaselineParams{}.max_frames + 3)
+    throw ConfigError(fmt::format("odometry pipeline: max_baseline_frames must be 0..15, got {}", max_baseline_frames));
+}
+
+OdometryPipeline::OdometryPipeline(const CameraSetup& setup, const OdometryPipelineParams& params)
+    : setup_(setup), params_(params), ideal_lut_(setup.ideal()), normaliser_(params.refine) {
+  params_.validate();
+  if (params_.method == OdometryMethod::kPlanar) {
+    planar_.emplace(setup_, params_.planar);
+    if (params_.max_baseline_frames >= 2) {
+      LongBaselineParams lp;
+      lp.max_frames = params_.max_baseline_frames;
+      long_baseline_.emplace(lp);
+    }
+  } else {
+    thesis_.emplace(setup_, params_.thesis);
+  }
+}
+
+bool OdometryPipeline::usable_picture(const MotionField& raw, const GrayImage* picture) const noexcept {
+  return picture != nullptr && params_.refine.iterations > 0 && picture->width_px == raw.width_px() &&
+         picture->height_px == raw.height_px();
+}
+
+std::optional<Pose2> OdometryPipeline::last_planar_step() const {
+  if (!planar_ || planar_->last_step().status != PlanarStatus::kOk) return std::nullopt;
+  const PlanarStep& ls = planar_->last_step();
+  return Pose2{ls.forward_m, ls.lateral_m, ls.yaw_rad};
+}
+
+PlanarStep OdometryPipeline::measure_planar(const GrayImage& picture, int top_px) {
+  const PlanarStep one = planar_->measure(field_);
+  const int d = long_baseline_->baseline(one);
+  if (d < 2 || !normaliser_.measure_back(d, long_baseline_->predicted(d, one), long_field_, top_px)) return one;
+  if (params_.planar.use_texture_centroids) compute_texture_centroids(picture.view(), long_field_, top_px);
+  PlanarStep st;
+  if (!long_baseline_->step(d, planar_->measure(long_field_), one, st)) return one;
+  ++long_steps_;
+  frame_.path = StepPath::kLongBaseline;
+  return st;
+}
+
+void OdometryPipeline::apply_planar(const PlanarStep& step) {
+  const PlanarStep& st = planar_->apply(step);
+  frame_.planar = st;
+  frame_.step = to_odometry_step(st);
+  frame_.pose = planar_->pose();
+  frame_.distance_m = planar_->distance_m();
+  frame_.turn_rad = planar_->turn_rad();
+  if (long_baseline_) long_baseline_->record(planar_->pose(), st.model_motion_px);
+}
+
+void OdometryPipeline::apply_thesis(const MotionField& field) {
+  frame_.step = thesis_->update(field, params_.thesis_debug ? &debug_ : nullptr);
+  frame_.debug = params_.thesis_debug ? &debug_ : nullptr;
+  frame_.pose = thesis_->pose();
+  frame_.distance_m = thesis_->distance_m();
+  frame_.turn_rad = thesis_->turn_rad();
+}
+
+const PipelineFrame& OdometryPipeline::push(const MotionField& raw, const GrayImage* picture) {
+  if (raw.width_px() != setup_.width_px || raw.height_px() != setup_.height_px)
+    throw FormatError(fmt::format("odometry pipeline: frame {} is {}x{}, the camera setup's frames are {}x{}",
+                                  raw.frame_index(), raw.width_px(), raw.height_px(), setup_.width_px,
+                                  setup_.height_px));
+  const bool planar = planar_.has_value();
+  const bool pic = usable_picture(raw, picture);
+  const double top_fraction = planar ? params_.planar.eval_top_fraction : params_.thesis.eval_top_fraction;
+  const int top_px = static_cast<int>(top_fraction * raw.height_px());
+  // The second seed of each block: the flow the last planar step predicts.
+  const std::optional<Pose2> last = last_planar_step();
+  if (pic && frames_with_pictures_++ == 0) normaliser_.set_camera(setup_);
+  // Slow by the last step: the long measurement carries the step, this field only chooses,
+  // seeds and checks it, from every other block.
+  const bool slow = long_baseline_ && pic && long_baseline_->baseline(planar_->last_step()) >= 2;
+  frame_ = PipelineFrame{};
+  frame_.frame_index = raw.frame_index();
+  frame_.time_s = raw.time_s();
+  frame_.type = raw.type();
+  frame_.refine = normaliser_.process(raw, pic ? picture : nullptr, field_, top_px, last ? &*last : nullptr, slow ? 2 : 1);
+  frame_.path = pic ? StepPath::kRefined : StepPath::kDecoded;
+  frame_.field = &field_;
+  ++frames_;
+  if (!planar) {
+    apply_thesis(field_);
+    return frame_;
+  }
+  if (params_.planar.use_texture_centroids && pic) compute_texture_centroids(picture->view(), field_, top_px);
+  if (!pic) {
+    // No pictures: the fit of the whole span the vectors cover, then one frame's share of it.
+    frame_.field = &raw;
+    apply_planar(step_fraction(planar_->measure(raw), std::max(1, frame_.refine.typical_distance())));
+  } else if (long_baseline_) {
+    apply_planar(measure_planar(*picture, top_px));
+  } else {
+    apply_planar(planar_->measure(field_));
+  }
+  return frame_;
+}
+
+}  // namespace mvnav
