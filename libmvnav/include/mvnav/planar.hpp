@@ -32,6 +32,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <vector>
 
 namespace mvnav {
@@ -151,11 +152,20 @@ enum class PlanarVectorUse : std::uint8_t {
   kOutlier,  ///< used, with a larger residual (down-weighted by the robust loss)
 };
 
+namespace detail {
+struct PlanarScratch;
+}  // namespace detail
+
 /// Allocation-free (after warm-up) planar estimator. Not thread-safe; one per thread.
 class PlanarEstimator {
  public:
   /// Throws ConfigError for invalid params.
   explicit PlanarEstimator(const PlanarParams& params = {});
+  ~PlanarEstimator();
+  PlanarEstimator(const PlanarEstimator& other);
+  PlanarEstimator& operator=(const PlanarEstimator& other);
+  PlanarEstimator(PlanarEstimator&&) noexcept;
+  PlanarEstimator& operator=(PlanarEstimator&&) noexcept;
   [[nodiscard]] const PlanarParams& params() const noexcept { return params_; }
   /// Same result as estimate_planar(field, lut, params()). Throws ConfigError when the
   /// field's frame size differs from the LUT's.
@@ -165,42 +175,9 @@ class PlanarEstimator {
                                     std::vector<PlanarVectorUse>& uses);
 
  private:
-  struct Point {
-    Eigen::Vector2d cur;   ///< q_cur, m
-    Eigen::Vector2d prev;  ///< q_prev, m
-    double prior_w = 1.0;  ///< 1 / scale^2, scale = floor m per px at the reference
-    double w = 1.0;        ///< current IRLS weight (prior * robust)
-    double e2 = 0.0;       ///< current squared pixel-equivalent residual, px^2
-    std::uint32_t index = 0;  ///< into the field's vectors
-  };
   PlanarStep estimate_impl(const MotionField& field, const LookupTable& lut, std::vector<PlanarVectorUse>* uses);
-  /// Per quarter-pel table row of the LUT: floor x (m, robot frame), lateral m/px, and the
-  /// squared steps to the row 1 px below (for the floor scale).
-  struct RowEntry {
-    double x_m = 0.0;
-    double g_m = 0.0;
-    double dy2_m2 = 0.0;
-    double dg2_m2 = 0.0;
-    bool valid = false;
-  };
-  /// A used vector whose reference lies near the frame edge: what the model check of
-  /// drop_leaving_by_model needs to map a floor residual back to the image.
-  struct EdgePoint {
-    std::size_t index;    ///< into points_
-    double ref_x, ref_y;  ///< reference block centre, px
-    double half_w, half_h;
-    double inv_dy;        ///< 1 / (floor x step per px down), px/m
-    double inv_g;         ///< 1 / (lateral m per px), px/m
-    double du_dg;         ///< (u_ref - cu) * (step of lateral m/px per px down), m/px
-  };
-  const std::vector<RowEntry>& rows_for(const LookupTable& lut);
   PlanarParams params_;
-  std::vector<RowEntry> rows_;
-  CameraSetup rows_setup_{};
-  std::vector<Point> points_;
-  std::vector<double> scratch_;
-  std::vector<double> motion_len_;
-  std::vector<EdgePoint> edge_;
+  std::unique_ptr<detail::PlanarScratch> s_;  // points, per-row cache, buffers (planar.cpp)
 };
 
 /// Accumulates planar steps into distance, turn and the pose of the rotation centre (the
