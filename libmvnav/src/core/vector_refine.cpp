@@ -465,191 +465,242 @@ using PicturesByDistance = std::array<const ImageView*, RefineStats::kMaxDistanc
 /// One measuring pass over the field: every past vector from the better of its decoded
 /// motion and the seed flow, then the blocks without a vector from the seed flow alone.
 /// snap_px > 0: the seed flow is coarse, each block first finds its best whole pixel within it.
-RefineStats refine_pass(const MotionField& raw, const ImageView& current, const PicturesByDistance& by_d,
-                        int guess_distance, const RefineParams& params, MotionField& out, int top_v_px,
-                        const CellFlow& flow, int snap_px) {
-  const ImageView* prev = by_d[1];
-  RefineStats st;
-  st.vectors_in = static_cast<int>(raw.size());
-  start_output(raw, out);
-  BlockLk lk;
-  MotionField kept;  // decoded vectors not measured, but matching where they point
-  kept.reset(raw.frame_index(), raw.time_s(), raw.type(), raw.width_px(), raw.height_px());
-  // Measures one block's motion from the previous picture, from the better of two seeds.
-  auto sad_at = [&](const Rect& r, const Eigen::Vector2d& m) {
-    return block_sad(current, *prev, r, static_cast<int>(std::floor(m.x() + 0.5)),
-                     static_cast<int>(std::floor(m.y() + 0.5)));
+class RefinePass {
+ public:
+  RefinePass(const MotionField& raw, const ImageView& current, const PicturesByDistance& by_d, int guess_distance,
+             const RefineParams& params, MotionField& out, int top_v_px, const CellFlow& flow, int snap_px)
+      : raw_(raw), current_(current), by_d_(by_d), prev_(by_d[1]), guess_(guess_distance), params_(params),
+        out_(out), top_(top_v_px), flow_(flow), snap_(snap_px),
+        covered_(static_cast<std::size_t>(raw.mb_cols() * raw.mb_rows()), 0) {
+    st_.vectors_in = static_cast<int>(raw.size());
+    start_output(raw, out);
+    kept_.reset(raw.frame_index(), raw.time_s(), raw.type(), raw.width_px(), raw.height_px());
+  }
+
+  RefineStats run() {
+    const auto vs = raw_.vectors();
+    for (std::size_t i = 0; i < vs.size(); ++i) decoded_vector(i);
+    if (prev_ != nullptr) uncovered_blocks();
+    finish_kept();
+    return st_;
+  }
+
+ private:
+  static constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+
+  static Eigen::Vector2i pel(const Eigen::Vector2d& m) {
+    return {static_cast<int>(std::floor(m.x() + 0.5)), static_cast<int>(std::floor(m.y() + 0.5))};
+  }
+  [[nodiscard]] std::uint32_t sad_at(const Rect& r, const Eigen::Vector2d& m) const {
+    const Eigen::Vector2i p = pel(m);
+    return block_sad(current_, *prev_, r, p.x(), p.y());
+  }
+  /// The best whole pixel within `radius` px of `centre`, stepping `step` px.
+  Eigen::Vector2i best_pixel(const Rect& r, Eigen::Vector2i centre, int radius, int step, std::uint32_t& best) const {
+    Eigen::Vector2i at = centre;
+    for (int oy = -radius; oy <= radius; oy += step)
+      for (int ox = -radius; ox <= radius; ox += step)
+        if (const std::uint32_t sd = block_sad(current_, *prev_, r, centre.x() + ox, centre.y() + oy); sd < best)
+          best = sd, at = {centre.x() + ox, centre.y() + oy};
+    return at;
+  }
+
+  /// In the pass from the whole-picture search, where neither seed holds: a SAD search around
+  /// the better one (2 px grid, then the whole pixels around its best), then LK from there. (In
+  /// the first pass it cost 4x the SADs of everything else for a handful of blocks.)
+  bool rescue(const Rect& r, const Eigen::Vector2d& centre, double& dx, double& dy) {
+    std::uint32_t best = kNone;
+    const Eigen::Vector2i grid = best_pixel(r, pel(centre), params_.rescue_radius_px, 2, best);
+    const Eigen::Vector2i b = best_pixel(r, grid, 1, 1, best);
+    dx = b.x(), dy = b.y();
+    return lk_.refine(*prev_, params_, dx, dy);
+  }
+
+  struct Measured {
+    bool ok = false, from_b = false, rescued = false;
+    double dx = 0.0, dy = 0.0;
   };
-  std::vector<int> kept_d;  // their reference distances
-  auto measure = [&](BlockVector o, const Eigen::Vector2d* seed_a, const Eigen::Vector2d* seed_b,
-                     std::size_t centroid_of, int d, std::uint32_t known_sad_a) {
-    const Rect r = block_rect(o);
-    Eigen::Vector2d snapped;
-    if (seed_b != nullptr && snap_px > 0) {
-      // A coarse seed (about 2 px): the best whole pixel near it first, where LK converges.
-      const int cx = static_cast<int>(std::floor(seed_b->x() + 0.5)), cy = static_cast<int>(std::floor(seed_b->y() + 0.5));
-      std::uint32_t best = std::numeric_limits<std::uint32_t>::max();
-      for (int oy = -snap_px; oy <= snap_px; ++oy)
-        for (int ox = -snap_px; ox <= snap_px; ++ox)
-          if (const std::uint32_t sd = block_sad(current, *prev, r, cx + ox, cy + oy); sd < best)
-            best = sd, snapped = {double(cx + ox), double(cy + oy)};
-      seed_b = &snapped;
-    }
-    constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
-    auto pel = [](const Eigen::Vector2d& m) { return Eigen::Vector2i(int(std::floor(m.x() + 0.5)), int(std::floor(m.y() + 0.5))); };
-    const std::uint32_t sad_a = seed_a == nullptr ? kNone : known_sad_a != kNone ? known_sad_a : sad_at(r, *seed_a);
-    const std::uint32_t sad_b = seed_b == nullptr                                   ? kNone
-                                : seed_a != nullptr && pel(*seed_a) == pel(*seed_b) ? sad_a
-                                                                                    : sad_at(r, *seed_b);
-    // Seeds in order of how well the block matches there.
+
+  /// LK from the seeds in order of how well the block matches there; the rescue search when
+  /// both fail; the prediction where both it and the decoded vector lead to matches.
+  Measured lk_from_seeds(const Rect& r, const Eigen::Vector2d* seed_a, const Eigen::Vector2d* seed_b,
+                         std::uint32_t sad_a, std::uint32_t sad_b) {
+    Measured m;
     const Eigen::Vector2d* seeds[2] = {seed_a, seed_b};
     if (sad_b < sad_a) std::swap(seeds[0], seeds[1]);
-    bool ok = false, from_b = false, rescued = false;
-    double dx = 0, dy = 0;
-    if (params.iterations > 0 && lk.prepare(current, r, params)) {
-      ++st.textured;
+    if (params_.iterations > 0 && lk_.prepare(current_, r, params_)) {
+      ++st_.textured;
       for (const Eigen::Vector2d* sd : seeds) {
         if (sd == nullptr) continue;
-        dx = sd->x(), dy = sd->y();
-        if ((ok = lk.refine(*prev, params, dx, dy))) {
-          from_b = sd == seed_b;
+        m.dx = sd->x(), m.dy = sd->y();
+        if ((m.ok = lk_.refine(*prev_, params_, m.dx, m.dy))) {
+          m.from_b = sd == seed_b;
           break;
         }
       }
-      if (!ok && params.rescue_radius_px > 0 && snap_px > 0) {
-        // In the pass from the whole-picture search, where neither seed holds: a SAD search
-        // around the better one, then LK from there. (In the first pass it cost 4x the SADs
-        // of everything else for a handful of blocks; the whole-picture search does better.)
-        const Eigen::Vector2d c = *seeds[0];
-        const int cx = static_cast<int>(std::floor(c.x() + 0.5)), cy = static_cast<int>(std::floor(c.y() + 0.5));
-        const int R = params.rescue_radius_px;
-        std::uint32_t best = std::numeric_limits<std::uint32_t>::max();
-        int bx = cx, by = cy;
-        for (int oy = -R; oy <= R; oy += 2)
-          for (int ox = -R; ox <= R; ox += 2)
-            if (const std::uint32_t sd = block_sad(current, *prev, r, cx + ox, cy + oy); sd < best)
-              best = sd, bx = cx + ox, by = cy + oy;
-        const int gx = bx, gy = by;  // then the whole pixels around the best of the 2 px grid
-        for (int oy = -1; oy <= 1; ++oy)
-          for (int ox = -1; ox <= 1; ++ox)
-            if (const std::uint32_t sd = block_sad(current, *prev, r, gx + ox, gy + oy); sd < best)
-              best = sd, bx = gx + ox, by = gy + oy;
-        dx = bx, dy = by;
-        rescued = ok = lk.refine(*prev, params, dx, dy);
-      }
+      if (!m.ok && params_.rescue_radius_px > 0 && snap_ > 0) m.rescued = m.ok = rescue(r, *seeds[0], m.dx, m.dy);
     }
-    if (ok && !from_b && seed_b != nullptr && std::hypot(seed_b->x() - dx, seed_b->y() - dy) > 0.5) {
+    if (m.ok && !m.from_b && seed_b != nullptr && std::hypot(seed_b->x() - m.dx, seed_b->y() - m.dy) > 0.5) {
       // The decoded vector led to a match, but the predicted motion is elsewhere: where that
       // leads to a match too, it is taken. Two matches this far apart are a block copied
       // from a wrong place (an encoder that missed a fast turn keeps whole rows at a zero
       // vector) or a repeating texture; constant velocity is the better tie-breaker.
       double bx = seed_b->x(), by = seed_b->y();
-      if (lk.refine(*prev, params, bx, by) && std::hypot(bx - dx, by - dy) > 0.5) dx = bx, dy = by, from_b = true;
+      if (lk_.refine(*prev_, params_, bx, by) && std::hypot(bx - m.dx, by - m.dy) > 0.5)
+        m.dx = bx, m.dy = by, m.from_b = true;
     }
     // A match mostly in the codec's border extension (smeared edge pixels) is not the motion.
-    if (ok && overlap_share(r, dx, dy, current.width_px, current.height_px) < 0.75) ok = false;
-    if (!ok) {
+    if (m.ok && overlap_share(r, m.dx, m.dy, current_.width_px, current_.height_px) < 0.75) m.ok = false;
+    return m;
+  }
+
+  /// Measures one block's motion from the previous picture, from the better of two seeds;
+  /// false when it is neither measured nor kept.
+  bool measure(BlockVector o, const Eigen::Vector2d* seed_a, const Eigen::Vector2d* seed_b, std::size_t centroid_of,
+               int d, std::uint32_t known_sad_a) {
+    const Rect r = block_rect(o);
+    Eigen::Vector2d snapped;
+    if (seed_b != nullptr && snap_ > 0) {
+      // A coarse seed (about 2 px): the best whole pixel near it first, where LK converges.
+      std::uint32_t best = kNone;
+      snapped = best_pixel(r, pel(*seed_b), snap_, 1, best).cast<double>();
+      seed_b = &snapped;
+    }
+    const std::uint32_t sad_a = seed_a == nullptr ? kNone : known_sad_a != kNone ? known_sad_a : sad_at(r, *seed_a);
+    const std::uint32_t sad_b = seed_b == nullptr                                   ? kNone
+                                : seed_a != nullptr && pel(*seed_a) == pel(*seed_b) ? sad_a
+                                                                                    : sad_at(r, *seed_b);
+    const Measured m = lk_from_seeds(r, seed_a, seed_b, sad_a, sad_b);
+    if (!m.ok) {
       // Unmeasured: the decoded vector stays when its block matches there, else it goes.
-      if (seed_a == nullptr || static_cast<double>(sad_a) > params.match_sad_per_px * r.w * r.h) return false;
+      if (seed_a == nullptr || static_cast<double>(sad_a) > params_.match_sad_per_px * r.w * r.h) return false;
     } else {
-      o.motion_x = to_fixed(dx);
-      o.motion_y = to_fixed(dy);
+      o.motion_x = to_fixed(m.dx);
+      o.motion_y = to_fixed(m.dy);
       o.motion_scale = kRefinedScale;
-      ++st.refined;
-      if (from_b) ++st.predicted;
-      if (rescued) ++st.rescued;
+      ++st_.refined;
+      if (m.from_b) ++st_.predicted;
+      if (m.rescued) ++st_.rescued;
     }
-    MotionField& to = ok ? out : kept;
-    if (!ok) kept_d.push_back(d);
-    ++st.by_distance[static_cast<std::size_t>(d)];
+    MotionField& to = m.ok ? out_ : kept_;
+    if (!m.ok) kept_d_.push_back(d);
+    ++st_.by_distance[static_cast<std::size_t>(d)];
     to.add(o);
-    if (raw.has_centroids()) to.mutable_centroids().push_back(centroid_of < raw.size() ? raw.centroids()[centroid_of]
-                                                                                       : BlockOffset{});
-    ++st.used;
+    if (raw_.has_centroids())
+      to.mutable_centroids().push_back(centroid_of < raw_.size() ? raw_.centroids()[centroid_of] : BlockOffset{});
+    ++st_.used;
     return true;
-  };
-  std::vector<char> covered(static_cast<std::size_t>(raw.mb_cols() * raw.mb_rows()), 0);
-  const auto vs = raw.vectors();
-  for (std::size_t i = 0; i < vs.size(); ++i) {
-    const BlockVector& v = vs[i];
-    if (v.direction() == RefDirection::kFuture) {
-      ++st.future_dropped;
-      continue;
-    }
-    if (params.block_stride > 1 && (v.dst_x / 16 + v.dst_y / 16) % params.block_stride != 0) continue;
-    if (v.dst_y < top_v_px || prev == nullptr) {
-      push(raw, i, divided(v, guess_distance), out);
-      ++st.used;
-      ++st.by_distance[static_cast<std::size_t>(guess_distance)];
-      continue;
-    }
-    const Rect r = block_rect(v);
-    const Eigen::Vector2d m = v.motion_px();
-    const int ox = static_cast<int>(std::floor(m.x() + 0.5)), oy = static_cast<int>(std::floor(m.y() + 0.5));
-    // The reference: the structural guess when the block matches there (the usual case),
-    // else the recent picture it matches best at the vector's whole-pixel position.
+  }
+
+  /// The reference of a decoded vector: the structural guess when the block matches there
+  /// (the usual case), else the recent picture it matches best at the vector's whole-pixel
+  /// position; 0 when none is kept. `best_sad`: the match there.
+  int reference_distance(const Rect& r, const Eigen::Vector2i& at, std::uint32_t& best_sad) const {
     int best = 0;
-    std::uint32_t best_sad = std::numeric_limits<std::uint32_t>::max(), guess_sad = best_sad;
-    if (by_d[static_cast<std::size_t>(guess_distance)] != nullptr) {
-      guess_sad = block_sad(current, *by_d[static_cast<std::size_t>(guess_distance)], r, ox, oy);
-      best = guess_distance, best_sad = guess_sad;
+    best_sad = kNone;
+    std::uint32_t guess_sad = kNone;
+    if (by_d_[static_cast<std::size_t>(guess_)] != nullptr) {
+      guess_sad = block_sad(current_, *by_d_[static_cast<std::size_t>(guess_)], r, at.x(), at.y());
+      best = guess_, best_sad = guess_sad;
     }
-    if (best == 0 || guess_sad > params.match_sad_per_px * r.w * r.h) {
-      for (int d = 1; d <= RefineStats::kMaxDistance; ++d) {
-        if (d == guess_distance || by_d[static_cast<std::size_t>(d)] == nullptr) continue;
-        const std::uint32_t sad = block_sad(current, *by_d[static_cast<std::size_t>(d)], r, ox, oy);
-        if (static_cast<double>(sad) < params.switch_ratio * static_cast<double>(best_sad)) best_sad = sad, best = d;
-      }
+    if (best != 0 && guess_sad <= params_.match_sad_per_px * r.w * r.h) return best;
+    for (int d = 1; d <= RefineStats::kMaxDistance; ++d) {
+      if (d == guess_ || by_d_[static_cast<std::size_t>(d)] == nullptr) continue;
+      const std::uint32_t sad = block_sad(current_, *by_d_[static_cast<std::size_t>(d)], r, at.x(), at.y());
+      if (static_cast<double>(sad) < params_.switch_ratio * static_cast<double>(best_sad)) best_sad = sad, best = d;
     }
+    return best;
+  }
+
+  void decoded_vector(std::size_t i) {
+    const BlockVector& v = raw_.vectors()[i];
+    if (v.direction() == RefDirection::kFuture) {
+      ++st_.future_dropped;
+      return;
+    }
+    if (params_.block_stride > 1 && (v.dst_x / 16 + v.dst_y / 16) % params_.block_stride != 0) return;
+    if (v.dst_y < top_ || prev_ == nullptr) {
+      push(raw_, i, divided(v, guess_), out_);
+      ++st_.used;
+      ++st_.by_distance[static_cast<std::size_t>(guess_)];
+      return;
+    }
+    const Eigen::Vector2d m = v.motion_px();
+    std::uint32_t best_sad = kNone;
+    const int best = reference_distance(block_rect(v), pel(m), best_sad);
     if (best == 0) {
-      ++st.no_reference;
-      continue;
+      ++st_.no_reference;
+      return;
     }
     const Eigen::Vector2d seed_a = m / best;
     Eigen::Vector2d seed_b;
-    const bool has_b = flow.get(v.dst_x, v.dst_y, seed_b);
-    BlockVector o = divided(v, best);
+    const bool has_b = flow_.get(v.dst_x, v.dst_y, seed_b);
     // (at distance 1 the match at the vector is the seed's: its SAD is known)
-    if (measure(o, &seed_a, has_b ? &seed_b : nullptr, i, best,
-                best == 1 ? best_sad : std::numeric_limits<std::uint32_t>::max())) covered[flow_cell(raw, v.dst_x, v.dst_y)] = 1;
+    if (measure(divided(v, best), &seed_a, has_b ? &seed_b : nullptr, i, best, best == 1 ? best_sad : kNone))
+      covered_[flow_cell(raw_, v.dst_x, v.dst_y)] = 1;
   }
-  // Blocks without a usable vector: measured from the previous frame's motion alone.
-  if (prev != nullptr) {
-    for (int row = 0; row < raw.mb_rows(); ++row)
-      for (int col = 0; col < raw.mb_cols(); ++col) {
-        const std::size_t c = static_cast<std::size_t>(row * raw.mb_cols() + col);
-        if (covered[c] || (params.block_stride > 1 && (col + row) % params.block_stride != 0)) continue;
+
+  /// Blocks without a usable vector: measured from the previous frame's motion alone.
+  void uncovered_blocks() {
+    for (int row = 0; row < raw_.mb_rows(); ++row)
+      for (int col = 0; col < raw_.mb_cols(); ++col) {
+        const std::size_t c = static_cast<std::size_t>(row * raw_.mb_cols() + col);
+        if (covered_[c] || (params_.block_stride > 1 && (col + row) % params_.block_stride != 0)) continue;
         BlockVector o;
-        o.w = static_cast<std::uint8_t>(std::min(16, raw.width_px() - col * 16));
-        o.h = static_cast<std::uint8_t>(std::min(16, raw.height_px() - row * 16));
+        o.w = static_cast<std::uint8_t>(std::min(16, raw_.width_px() - col * 16));
+        o.h = static_cast<std::uint8_t>(std::min(16, raw_.height_px() - row * 16));
         o.dst_x = static_cast<std::int16_t>(col * 16 + o.w / 2);
         o.dst_y = static_cast<std::int16_t>(row * 16 + o.h / 2);
-        if (o.dst_y < top_v_px) continue;
+        if (o.dst_y < top_) continue;
         Eigen::Vector2d seed_b;
-        if (!flow.get(o.dst_x, o.dst_y, seed_b)) {
+        if (!flow_.get(o.dst_x, o.dst_y, seed_b)) {
           // No seed at all: counted as textured (or not) so that the caller can tell a
           // field that could be measured from one that cannot.
-          if (params.iterations > 0 && lk.prepare(current, block_rect(o), params)) ++st.textured;
+          if (params_.iterations > 0 && lk_.prepare(current_, block_rect(o), params_)) ++st_.textured;
           continue;
         }
-        (void)measure(o, nullptr, &seed_b, raw.size(), 1, std::numeric_limits<std::uint32_t>::max());
+        (void)measure(o, nullptr, &seed_b, raw_.size(), 1, kNone);
       }
   }
-  // Where most textured blocks fail to match but enough do, the decoded vectors that failed
-  // are worse than none (low-rate B-frames: vectors of a motion the encoder missed). In a
-  // field that measures well they stay: flat blocks' vectors still count for the classifier.
-  if (st.refined >= params.unmeasured_kept_below && st.refined * 2 < st.textured) {
-    st.used -= static_cast<int>(kept.size());
-    st.unmeasured_dropped = static_cast<int>(kept.size());
-    for (const int d : kept_d) --st.by_distance[static_cast<std::size_t>(d)];
-  } else {
-    const bool centroids = raw.has_centroids();
-    for (std::size_t k = 0; k < kept.size(); ++k) {
-      out.add(kept.vectors()[k]);
-      if (centroids) out.mutable_centroids().push_back(kept.centroids()[k]);
+
+  /// Where most textured blocks fail to match but enough do, the decoded vectors that failed
+  /// are worse than none (low-rate B-frames: vectors of a motion the encoder missed). In a
+  /// field that measures well they stay: flat blocks' vectors still count for the classifier.
+  void finish_kept() {
+    if (st_.refined >= params_.unmeasured_kept_below && st_.refined * 2 < st_.textured) {
+      st_.used -= static_cast<int>(kept_.size());
+      st_.unmeasured_dropped = static_cast<int>(kept_.size());
+      for (const int d : kept_d_) --st_.by_distance[static_cast<std::size_t>(d)];
+      return;
+    }
+    const bool centroids = raw_.has_centroids();
+    for (std::size_t k = 0; k < kept_.size(); ++k) {
+      out_.add(kept_.vectors()[k]);
+      if (centroids) out_.mutable_centroids().push_back(kept_.centroids()[k]);
     }
   }
-  return st;
+
+  const MotionField& raw_;
+  const ImageView& current_;
+  const PicturesByDistance& by_d_;
+  const ImageView* prev_;
+  int guess_;
+  const RefineParams& params_;
+  MotionField& out_;
+  int top_;
+  const CellFlow& flow_;
+  int snap_;
+  RefineStats st_;
+  BlockLk lk_;
+  MotionField kept_;         // decoded vectors not measured, but matching where they point
+  std::vector<int> kept_d_;  // their reference distances
+  std::vector<char> covered_;
+};
+
+RefineStats refine_pass(const MotionField& raw, const ImageView& current, const PicturesByDistance& by_d,
+                        int guess_distance, const RefineParams& params, MotionField& out, int top_v_px,
+                        const CellFlow& flow, int snap_px) {
+  return RefinePass(raw, current, by_d, guess_distance, params, out, top_v_px, flow, snap_px).run();
 }
 
 }  // namespace
