@@ -163,14 +163,9 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-int run(const Options& opt) {
-  using Clock = std::chrono::steady_clock;
-  // Everything the command line can get wrong is checked before any output is started.
-  std::vector<mvnav::sim::Segment> segments;
-  for (const std::string& s : opt.segments) segments.push_back(parse_segment(s));
-  for (const auto& [flag, v] : {std::pair{"--still-before-s", opt.still_before_s}, {"--still-after-s", opt.still_after_s}})
-    if (!(v >= 0.0 && v <= 1e5)) throw ConfigError(fmt::format("{} {}: expected a time >= 0 s", flag, v));
-  const auto [width, height] = parse_frame_size(opt.size);
+/// The simulation from the flags; everything the command line can get wrong is checked
+/// before any output is started.
+mvnav::sim::SimParams make_sim_params(const Options& opt, int width, int height) {
   if (!(opt.fps > 0.0 && opt.fps <= 1000.0)) throw ConfigError(fmt::format("--fps {}: expected (0, 1000] Hz", opt.fps));
   mvnav::sim::SimParams params;
   params.frame_rate_hz = opt.fps;
@@ -200,11 +195,10 @@ int run(const Options& opt) {
   params.sensor.flicker_amplitude = opt.flicker;
   if (!opt.glare.empty()) params.sensor.glare = parse_glare(opt.glare);
   params.validate();
-  const mvnav::sim::Trajectory trajectory(std::move(segments), opt.still_before_s, opt.still_after_s);
-  const std::int64_t frames = trajectory.frame_count(opt.fps);
-  if (frames > 1'000'000)
-    throw ConfigError(fmt::format("the run would take {} frames ({:.0f} s at {} fps); at most 1000000", frames,
-                                  trajectory.duration_s(), opt.fps));
+  return params;
+}
+
+void check_outputs(const Options& opt) {
   if (opt.output == "-") throw ConfigError("--output -: the video cannot go to stdout; give a file name");
   if (opt.truth == "-" && opt.mv_log == "-")
     throw ConfigError("--truth - and --mv-log - both on stdout: give one of them a file");
@@ -216,61 +210,62 @@ int run(const Options& opt) {
     if (!fs::is_directory(opt.frames_dir, ec))
       throw mvnav::IoError(fmt::format("--frames-dir '{}': not an existing directory", opt.frames_dir));
   }
+}
 
-  // Outputs (mvnav::io::OutputTarget: regular files appear under their names when complete).
+/// The encoder of --output / --mv-log (none without either); its errors name the flags.
+std::optional<mvnav::av::MvEncoder> make_encoder(const Options& opt, int width, int height) {
   std::optional<mvnav::av::MvEncoder> encoder;
-  if (!opt.output.empty() || !opt.mv_log.empty()) {
-    mvnav::av::EncoderOptions eo;
-    eo.codec = opt.codec;
-    eo.width_px = width;
-    eo.height_px = height;
-    eo.frame_rate_hz = opt.fps;
-    eo.quality = opt.quality;
-    eo.gop_frames = opt.gop;
-    eo.output_path = opt.output;
-    // Encoder errors name the flags.
-    auto reword = [&](const std::string& m) {
-      return fmt::format("--codec {} --quality {} --gop {} --size {}{}: {}", opt.codec, opt.quality, opt.gop, opt.size,
-                         opt.output.empty() ? "" : " --output '" + opt.output + "'", m);
-    };
-    try {
-      encoder.emplace(eo);
-    } catch (const ConfigError& e) {
-      throw ConfigError(reword(e.what()));
-    } catch (const mvnav::Error& e) {
-      throw mvnav::IoError(reword(e.what()));
-    }
+  if (opt.output.empty() && opt.mv_log.empty()) return encoder;
+  mvnav::av::EncoderOptions eo;
+  eo.codec = opt.codec;
+  eo.width_px = width;
+  eo.height_px = height;
+  eo.frame_rate_hz = opt.fps;
+  eo.quality = opt.quality;
+  eo.gop_frames = opt.gop;
+  eo.output_path = opt.output;
+  auto reword = [&](const std::string& m) {
+    return fmt::format("--codec {} --quality {} --gop {} --size {}{}: {}", opt.codec, opt.quality, opt.gop, opt.size,
+                       opt.output.empty() ? "" : " --output '" + opt.output + "'", m);
+  };
+  try {
+    encoder.emplace(eo);
+  } catch (const ConfigError& e) {
+    throw ConfigError(reword(e.what()));
+  } catch (const mvnav::Error& e) {
+    throw mvnav::IoError(reword(e.what()));
   }
-  // The floor and the simulator (after the outputs: encoder settings fail fast).
-  const auto t_setup = Clock::now();
-  const auto surface = make_surface(opt);
-  const double surface_ms = ms_since(t_setup);
-  const auto t_tables = Clock::now();
-  mvnav::sim::Simulator sim(params, trajectory, surface);
-  const double tables_ms = ms_since(t_tables);
+  return encoder;
+}
 
+/// Wall-clock and CPU milliseconds of a run, for the summary.
+struct Timings {
+  double surface_ms = 0.0, tables_ms = 0.0, render_ms = 0.0, render_cpu_ms = 0.0, encode_ms = 0.0, total_ms = 0.0;
+};
+
+/// Renders, encodes and writes every frame.
+void simulate(const Options& opt, mvnav::sim::Simulator& sim, std::int64_t frames, bool with_edge,
+              std::optional<mvnav::av::MvEncoder>& encoder, Timings& t) {
+  using Clock = std::chrono::steady_clock;
   mvnav::tools::OutputFile truth_file(opt.truth);
   mvnav::tools::OutputFile mv_file(opt.mv_log);
   std::optional<mvnav::MvLogWriter> mv_writer;
   if (mv_file.active()) mv_writer.emplace(mv_file.stream());
-  const bool with_edge = params.scene.edge.has_value();
   if (truth_file.active()) truth_file.stream() << mvnav::sim::truth_csv_header(with_edge) << '\n';
-
   mvnav::tools::ProgressLine progress(!opt.quiet && mvnav::tools::stderr_is_terminal());
   mvnav::GrayImage frame;
   mvnav::MotionField field;
-  double render_ms = 0.0, encode_ms = 0.0, render_cpu_ms = 0.0;
   const auto t_run = Clock::now();
   for (std::int64_t i = 0; i < frames; ++i) {
     const auto t0 = Clock::now();
     const std::clock_t c0 = std::clock();
     sim.render(i, frame);
-    render_cpu_ms += 1000.0 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
-    render_ms += ms_since(t0);
+    t.render_cpu_ms += 1000.0 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+    t.render_ms += ms_since(t0);
     if (encoder) {
       const auto t1 = Clock::now();
       encoder->encode(frame.view(), field);
-      encode_ms += ms_since(t1);
+      t.encode_ms += ms_since(t1);
       if (mv_writer) mv_writer->write(field);
     }
     if (truth_file.active()) truth_file.stream() << mvnav::sim::format_truth_row(sim.truth(i), with_edge) << '\n';
@@ -281,50 +276,63 @@ int run(const Options& opt) {
   if (encoder) {
     const auto t1 = Clock::now();
     encoder->finish();
-    encode_ms += ms_since(t1);
+    t.encode_ms += ms_since(t1);
   }
   progress.finish();
-  const double total_ms = ms_since(t_run);
+  t.total_ms = ms_since(t_run);
   truth_file.commit();
   mv_file.commit();
+}
 
-  if (!opt.quiet) {
-    const double n = static_cast<double>(frames);
-    fmt::print(stderr,
-               "mvnav-sim: {} frames {}x{} at {} fps, {:.2f} s of driving; floor {} ({:.0f} ms to build), "
-               "{:.1f} samples/px ({:.0f} ms tables)\n",
-               frames, width, height, opt.fps, trajectory.duration_s(),
-               opt.texture.empty() ? opt.surface : "'" + opt.texture + "'", surface_ms,
-               static_cast<double>(sim.renderer().sample_count()) / (static_cast<double>(width) * height), tables_ms);
-    // Wall-clock times; the render's CPU time too, which a busy machine does not inflate.
-    fmt::print(stderr, "mvnav-sim: render {:.2f} ms/frame ({:.0f} frames/s; CPU {:.2f} ms/frame)", render_ms / n,
-               1000.0 * n / render_ms, render_cpu_ms / n);
-    if (encoder)
-      fmt::print(stderr, ", encode+decode ({}) {:.2f} ms/frame, {:.1f} kB", encoder->encoder_name(), encode_ms / n,
-                 static_cast<double>(encoder->bytes_encoded()) / 1000.0);
-    fmt::print(stderr, "; overall {:.0f} frames/s\n", 1000.0 * n / total_ms);
-  }
+void print_summary(const Options& opt, mvnav::sim::Simulator& sim, const mvnav::sim::Trajectory& trajectory,
+                   std::int64_t frames, int width, int height, const std::optional<mvnav::av::MvEncoder>& encoder,
+                   const Timings& t) {
+  const double n = static_cast<double>(frames);
+  fmt::print(stderr,
+             "mvnav-sim: {} frames {}x{} at {} fps, {:.2f} s of driving; floor {} ({:.0f} ms to build), "
+             "{:.1f} samples/px ({:.0f} ms tables)\n",
+             frames, width, height, opt.fps, trajectory.duration_s(),
+             opt.texture.empty() ? opt.surface : "'" + opt.texture + "'", t.surface_ms,
+             static_cast<double>(sim.renderer().sample_count()) / (static_cast<double>(width) * height), t.tables_ms);
+  // Wall-clock times; the render's CPU time too, which a busy machine does not inflate.
+  fmt::print(stderr, "mvnav-sim: render {:.2f} ms/frame ({:.0f} frames/s; CPU {:.2f} ms/frame)", t.render_ms / n,
+             1000.0 * n / t.render_ms, t.render_cpu_ms / n);
+  if (encoder)
+    fmt::print(stderr, ", encode+decode ({}) {:.2f} ms/frame, {:.1f} kB", encoder->encoder_name(), t.encode_ms / n,
+               static_cast<double>(encoder->bytes_encoded()) / 1000.0);
+  fmt::print(stderr, "; overall {:.0f} frames/s\n", 1000.0 * n / t.total_ms);
+}
+
+int run(const Options& opt) {
+  using Clock = std::chrono::steady_clock;
+  std::vector<mvnav::sim::Segment> segments;
+  for (const std::string& s : opt.segments) segments.push_back(parse_segment(s));
+  for (const auto& [flag, v] : {std::pair{"--still-before-s", opt.still_before_s}, {"--still-after-s", opt.still_after_s}})
+    if (!(v >= 0.0 && v <= 1e5)) throw ConfigError(fmt::format("{} {}: expected a time >= 0 s", flag, v));
+  const auto [width, height] = parse_frame_size(opt.size);
+  const mvnav::sim::SimParams params = make_sim_params(opt, width, height);
+  const mvnav::sim::Trajectory trajectory(std::move(segments), opt.still_before_s, opt.still_after_s);
+  const std::int64_t frames = trajectory.frame_count(opt.fps);
+  if (frames > 1'000'000)
+    throw ConfigError(fmt::format("the run would take {} frames ({:.0f} s at {} fps); at most 1000000", frames,
+                                  trajectory.duration_s(), opt.fps));
+  check_outputs(opt);
+  // Outputs (mvnav::io::OutputTarget: regular files appear under their names when complete).
+  std::optional<mvnav::av::MvEncoder> encoder = make_encoder(opt, width, height);
+  // The floor and the simulator (after the outputs: encoder settings fail fast).
+  Timings t;
+  const auto t_setup = Clock::now();
+  const auto surface = make_surface(opt);
+  t.surface_ms = ms_since(t_setup);
+  const auto t_tables = Clock::now();
+  mvnav::sim::Simulator sim(params, trajectory, surface);
+  t.tables_ms = ms_since(t_tables);
+  simulate(opt, sim, frames, params.scene.edge.has_value(), encoder, t);
+  if (!opt.quiet) print_summary(opt, sim, trajectory, frames, width, height, encoder, t);
   return mvnav::tools::kExitOk;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  mvnav::av::set_ffmpeg_log_quiet(true);
-  CLI::App app{
-      "mvnav-sim: renders what the thesis camera sees of a flat textured floor while the robot drives, encodes it "
-      "and writes the exact ground truth.\n"
-      "The robot stands still for --still-before-s, drives each --segment in order (constant velocity, exact "
-      "circular arcs), then stands still for --still-after-s. Frame i is taken at i / fps.\n"
-      "Rendering is exact ray-plane intersection per sample, box-filtered pixels with filtered (mip-mapped) "
-      "texture; see mvnav/sim/renderer.hpp. A summary (frames, render and encode ms/frame, frames/s) goes to "
-      "stderr at the end.\n"
-      "Example: mvnav-sim --segment 10,0,10 --output run.mp4 --truth run.csv",
-      "mvnav-sim"};
-  app.set_version_flag("--version", MVNAV_VERSION_STRING);
-  mvnav::tools::add_config_flag(app, "setup file (TOML: key = value per flag, e.g. height-cm = 31)");
-  Options opt;
-
+void add_trajectory_flags(CLI::App& app, Options& opt) {
   const char* traj = "Trajectory";
   app.add_option("--segment", opt.segments,
                  "drive at V_CM_S (forward cm/s, negative = backward) and W_DEG_S (turn rate, degrees/s, "
@@ -338,7 +346,9 @@ int main(int argc, char** argv) {
   app.add_option("--still-after-s", opt.still_after_s, "standing still after the last segment, s (>= 0)")
       ->capture_default_str()
       ->group(traj);
+}
 
+void add_output_flags(CLI::App& app, Options& opt) {
   const char* out = "Output";
   app.add_option("-o,--output", opt.output,
                  "encoded video, written through the encoder (container from the extension: .mp4, .mkv, .avi, "
@@ -366,7 +376,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 100000))
       ->capture_default_str()
       ->group(out);
+}
 
+void add_camera_and_floor_flags(CLI::App& app, Options& opt) {
   const char* cam = "Camera setup";
   app.add_option("--size", opt.size, "frame size, pixels")->type_name("WxH")->capture_default_str()->group(cam);
   app.add_option("--fps", opt.fps, "frame rate, frames per second")->capture_default_str()->group(cam);
@@ -428,7 +440,9 @@ int main(int argc, char** argv) {
                  "the drop)")
       ->capture_default_str()
       ->group(floor);
+}
 
+void add_sensor_flags(CLI::App& app, Options& opt) {
   const char* sensor = "Sensor";
   app.add_option("--noise-sigma", opt.noise_sigma, "Gaussian sensor noise, standard deviation in grey levels (0..64)")
       ->capture_default_str()
@@ -451,6 +465,29 @@ int main(int argc, char** argv) {
       ->group(sensor);
   app.add_option("--seed", opt.seed, "random seed (procedural floor, noise, flicker)")->capture_default_str();
   app.add_flag("-q,--quiet", opt.quiet, "no summary on stderr");
+}
 
+}  // namespace
+
+int main(int argc, char** argv) {
+  mvnav::av::set_ffmpeg_log_quiet(true);
+  CLI::App app{
+      "mvnav-sim: renders what the thesis camera sees of a flat textured floor while the robot drives, encodes it "
+      "and writes the exact ground truth.\n"
+      "The robot stands still for --still-before-s, drives each --segment in order (constant velocity, exact "
+      "circular arcs), then stands still for --still-after-s. Frame i is taken at i / fps.\n"
+      "Rendering is exact ray-plane intersection per sample, box-filtered pixels with filtered (mip-mapped) "
+      "texture; see mvnav/sim/renderer.hpp. A summary (frames, render and encode ms/frame, frames/s) goes to "
+      "stderr at the end.\n"
+      "Example: mvnav-sim --segment 10,0,10 --output run.mp4 --truth run.csv",
+      "mvnav-sim"};
+  app.set_version_flag("--version", MVNAV_VERSION_STRING);
+  mvnav::tools::add_config_flag(app, "setup file (TOML: key = value per flag, e.g. height-cm = 31)");
+  Options opt;
+
+  add_trajectory_flags(app, opt);
+  add_output_flags(app, opt);
+  add_camera_and_floor_flags(app, opt);
+  add_sensor_flags(app, opt);
   return mvnav::tools::run_tool(app, argc, argv, [&] { return run(opt); });
 }
