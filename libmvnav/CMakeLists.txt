@@ -21,9 +21,10 @@ target_link_libraries(mvnav_core PUBLIC Eigen3::Eigen PRIVATE fmt::fmt)
 set(exported mvnav_core)
 
 # Output files (atomic ".part" commits, FIFOs and devices written in place): POSIX, no FFmpeg.
-add_library(mvnav_io src/io/output_target.cpp)
+# Calibration files (ROS camera_info, OpenCV YAML): yaml-cpp, private to the library.
+add_library(mvnav_io src/io/output_target.cpp src/io/camera_info.cpp)
 mvnav_setup_library(mvnav_io io)
-target_link_libraries(mvnav_io PUBLIC mvnav_core PRIVATE fmt::fmt)
+target_link_libraries(mvnav_io PUBLIC mvnav_core PRIVATE fmt::fmt ${MVNAV_YAML_CPP_TARGET})
 list(APPEND exported mvnav_io)
 
 # Floor simulator: pure rendering (no FFmpeg); encoding goes through mvnav::av.
