@@ -2,10 +2,12 @@
 /// @file camera_options.hpp  Camera-mounting flags shared by the tools, with units in
 /// their names; settable on the command line or in the --config setup file.
 #include "mvnav/camera.hpp"
+#include "mvnav/io/camera_info.hpp"
 
 #include <CLI/CLI.hpp>
 
 #include <optional>
+#include <string>
 
 namespace mvnav::tools {
 
@@ -20,13 +22,28 @@ struct CameraFlags {
   double roll_deg = 0.0;
   double yaw_deg = 0.0;
   double lateral_offset_cm = 0.0;
+  /// A ROS camera_info or OpenCV calibration YAML (mvnav/io/camera_info.hpp); when set, its
+  /// lens replaces hfov_deg and vfov_deg, and the video must have its frame size.
+  std::string camera_info;
 
-  /// SI setup for a frame of the given size (the size comes from the input).
+  /// SI setup for a frame of the given size (the size comes from the input). Throws
+  /// ConfigError naming the flag; with camera_info, also for a frame size other than the
+  /// calibrated one, and the reader's errors (prefixed with --camera-info).
   [[nodiscard]] CameraSetup to_setup(int width_px, int height_px) const;
+  /// Checks the flags and reads camera_info before the input's size is known: the setup of
+  /// a 320x240 frame, or of the calibrated size with camera_info. Throws as to_setup.
+  void validate() const;
+  /// The calibration camera_info names, read once (later calls return the cached one);
+  /// nullptr without camera_info. Not thread-safe.
+  [[nodiscard]] const io::CameraInfo* lens() const;
+
+ private:
+  mutable std::optional<io::CameraInfo> lens_{};  ///< camera_info as read (lens())
 };
 
 /// Adds --height-cm, --axis-distance-cm | --pitch-deg, --hfov-deg, --vfov-deg, --offset-cm,
-/// --lateral-offset-cm, --yaw-deg, --roll-deg to `app` (group "Camera setup").
+/// --lateral-offset-cm, --yaw-deg, --roll-deg and --camera-info (which excludes the view
+/// angles) to `app` (group "Camera setup").
 void add_camera_flags(CLI::App& app, CameraFlags& flags);
 
 }  // namespace mvnav::tools

@@ -66,7 +66,7 @@ class CliffRun {
       throw mvnav::ConfigError(fmt::format("--method {}: expected planar or thesis", opt.odometry.method));
     vparams_ = opt.odometry.to_params();
     pparams_ = opt.precipice.to_params(opt.odometry.method);
-    (void)opt.camera.to_setup(320, 240);  // flag errors before anything is opened
+    opt.camera.validate();  // flag errors before anything is opened
     if (!opt.robot.enabled() && (opt.robot.drive_cm_s > 0.0 || !opt.robot.wheel_log.empty()))
       throw mvnav::ConfigError("--drive-cm-s and --wheel-log need --pioneer DEV");
     open();

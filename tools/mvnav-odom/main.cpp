@@ -78,7 +78,7 @@ void print_calibration(const Options& opt, const mvnav::VOdometry& vo) {
 
 int run(const Options& opt) {
   const mvnav::VOdometryParams params = opt.odometry.to_params();
-  (void)opt.camera.to_setup(320, 240);  // flag errors before any output is written
+  opt.camera.validate();  // flag errors before any output is written
   const bool reencode = opt.interval.reencodes();
   const int fixed_interval = opt.interval.fixed_interval();  // flag errors before any output
   mvnav::ReferenceIntervalParams interval_params{.max_interval = opt.interval.max_interval};
