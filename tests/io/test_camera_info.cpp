@@ -35,7 +35,8 @@ std::string ros_with(const std::string& from, const std::string& to) {
 
 }  // namespace
 
-TEST_CASE("a ROS plumb_bob camera_info is read exactly, principal point shifted by half a pixel", "[camera_info]") {
+TEST_CASE("camera info: a ROS plumb_bob file is read exactly, principal point shifted by half a pixel",
+          "[camera_info]") {
   const auto info = read_camera_info(kDir + "ros_plumb_bob_320x240.yaml");
   CHECK(info.format == "ros camera_info");
   CHECK(info.width_px == 320);
@@ -49,7 +50,7 @@ TEST_CASE("a ROS plumb_bob camera_info is read exactly, principal point shifted 
   CHECK(in.coeffs == std::array<double, 5>{-0.2, 0.05, 0.001, -0.0005, 0.0});
 }
 
-TEST_CASE("a ROS equidistant camera_info gives the fisheye model's four coefficients", "[camera_info]") {
+TEST_CASE("camera info: a ROS equidistant camera_info gives the fisheye model's four coefficients", "[camera_info]") {
   const auto info = read_camera_info(kDir + "ros_equidistant_320x240.yaml");
   CHECK(info.format == "ros camera_info");
   CHECK(info.intrinsics.model == DistortionModel::kEquidistant);
@@ -59,7 +60,8 @@ TEST_CASE("a ROS equidistant camera_info gives the fisheye model's four coeffici
   CHECK(info.intrinsics.coeffs == std::array<double, 5>{0.041, -0.012, 0.0031, -0.0007, 0.0});
 }
 
-TEST_CASE("an OpenCV FileStorage YAML (%YAML:1.0, !!opencv-matrix) is read as plumb_bob", "[camera_info]") {
+TEST_CASE("camera info: an OpenCV FileStorage YAML (%YAML:1.0, !!opencv-matrix) is read as plumb_bob",
+          "[camera_info]") {
   const auto info = read_camera_info(kDir + "opencv_plumb_bob_640x480.yaml");
   CHECK(info.format == "opencv");
   CHECK(info.width_px == 640);
@@ -72,7 +74,7 @@ TEST_CASE("an OpenCV FileStorage YAML (%YAML:1.0, !!opencv-matrix) is read as pl
   CHECK(info.intrinsics.coeffs == std::array<double, 5>{-0.1842, 0.0412, 0.0006, -0.00031, -0.0027});
 }
 
-TEST_CASE("an OpenCV YAML marked fisheye is equidistant", "[camera_info]") {
+TEST_CASE("camera info: an OpenCV YAML marked fisheye is equidistant", "[camera_info]") {
   const auto info = read_camera_info(kDir + "opencv_fisheye_640x480.yaml");
   CHECK(info.format == "opencv");
   CHECK(info.intrinsics.model == DistortionModel::kEquidistant);
@@ -81,26 +83,26 @@ TEST_CASE("an OpenCV YAML marked fisheye is equidistant", "[camera_info]") {
   CHECK(info.intrinsics.coeffs == std::array<double, 5>{0.0321, -0.0087, 0.0019, -0.0003, 0.0});
 }
 
-TEST_CASE("OpenCV's 4-coefficient plumb_bob and trailing zeros are accepted", "[camera_info]") {
+TEST_CASE("camera info: OpenCV's 4-coefficient plumb_bob and trailing zeros are accepted", "[camera_info]") {
   const std::string opencv =
       "%YAML:1.0\n---\nimage_width: 320\nimage_height: 240\n"
-      "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 300., 0., 159.5, 0., 300., 119.5, 0., 0., 1. ]\n"
+      "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+      "   data: [ 300., 0., 159.5, 0., 300., 119.5, 0., 0., 1. ]\n"
       "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 4\n   dt: d\n   data: [ -0.1, 0.01, 0., 0. ]\n";
   const auto four = parse_camera_info(opencv, "four.yaml");
   CHECK(four.format == "opencv");
   CHECK(four.intrinsics.model == DistortionModel::kPlumbBob);
   CHECK(four.intrinsics.coeffs == std::array<double, 5>{-0.1, 0.01, 0.0, 0.0, 0.0});
   CHECK(four.intrinsics.cx_px == 160.0);
-  const auto eight = parse_camera_info(
-      ros_with("cols: 5\n  data: [-0.2, 0.05, 0.001, -0.0005, 0]", "cols: 8\n  data: [-0.2, 0.05, 0.001, -0.0005, 0, 0, 0, 0]"),
-      "eight.yaml");
+  const std::string five = "cols: 5\n  data: [-0.2, 0.05, 0.001, -0.0005, 0]";
+  const auto eight =
+      parse_camera_info(ros_with(five, "cols: 8\n  data: [-0.2, 0.05, 0.001, -0.0005, 0, 0, 0, 0]"), "eight.yaml");
   CHECK(eight.intrinsics.coeffs == std::array<double, 5>{-0.2, 0.05, 0.001, -0.0005, 0.0});
-  const auto none = parse_camera_info(ros_with("cols: 5\n  data: [-0.2, 0.05, 0.001, -0.0005, 0]", "cols: 0\n  data: []"),
-                                      "none.yaml");
+  const auto none = parse_camera_info(ros_with(five, "cols: 0\n  data: []"), "none.yaml");
   CHECK(none.intrinsics.model == DistortionModel::kNone);
 }
 
-TEST_CASE("bad calibration files are refused naming the file and the field", "[camera_info]") {
+TEST_CASE("camera info: bad calibration files are refused naming the file and the field", "[camera_info]") {
   using mvnav::FormatError;
   auto read = [](const std::string& name) { return read_camera_info(kDir + name); };
   CHECK_THROWS_AS(read("bad_missing_image_width.yaml"), FormatError);
@@ -110,13 +112,15 @@ TEST_CASE("bad calibration files are refused naming the file and the field", "[c
   CHECK_THROWS_WITH(read("bad_camera_matrix_6_numbers.yaml"),
                     Contains("bad_camera_matrix_6_numbers.yaml': camera_matrix.data: expected 9 numbers") &&
                         Contains("got 6"));
-  CHECK_THROWS_WITH(read("bad_skew.yaml"), Contains("bad_skew.yaml': camera_matrix.data[1] (skew): expected 0, got 0.8"));
+  CHECK_THROWS_WITH(read("bad_skew.yaml"),
+                    Contains("bad_skew.yaml': camera_matrix.data[1] (skew): expected 0, got 0.8"));
   CHECK_THROWS_WITH(read("bad_unknown_model.yaml"),
                     Contains("bad_unknown_model.yaml': distortion_model: unknown model 'unified'"));
   CHECK_THROWS_WITH(read("bad_rational_polynomial.yaml"),
                     Contains("distortion_model: 'rational_polynomial' (k1..k6) is not supported"));
   CHECK_THROWS_WITH(read("bad_opencv_rational.yaml"),
-                    Contains("bad_opencv_rational.yaml': distortion_coefficients.data: coefficient 6 of 8 is 0.113, not 0"));
+                    Contains("bad_opencv_rational.yaml': distortion_coefficients.data: coefficient 6 of 8 is "
+                             "0.113, not 0"));
   CHECK_THROWS_WITH(read("bad_non_numeric.yaml"),
                     Contains("bad_non_numeric.yaml': camera_matrix.data[4]: expected a number, got 'n/a'"));
   CHECK_THROWS_AS(read("bad_garbage.yaml"), FormatError);
@@ -127,7 +131,7 @@ TEST_CASE("bad calibration files are refused naming the file and the field", "[c
                     Contains("bad_distortion_too_strong.yaml': camera intrinsics: the distortion cannot be inverted"));
 }
 
-TEST_CASE("the camera matrix must be a positive, unskewed pinhole", "[camera_info]") {
+TEST_CASE("camera info: the camera matrix must be a positive, unskewed pinhole", "[camera_info]") {
   const std::string k = "data: [277.1, 0, 161.3, 0, 277.4, 118.2, 0, 0, 1]";
   auto with_k = [&](const std::string& data) { return parse_camera_info(ros_with(k, data), "cam.yaml"); };
   CHECK_THROWS_WITH(with_k("data: [0, 0, 161.3, 0, 277.4, 118.2, 0, 0, 1]"),
@@ -149,7 +153,7 @@ TEST_CASE("the camera matrix must be a positive, unskewed pinhole", "[camera_inf
                     Contains("'cam.yaml': camera_matrix: missing"));
 }
 
-TEST_CASE("frame size, model and coefficient counts are checked", "[camera_info]") {
+TEST_CASE("camera info: frame size, model and coefficient counts are checked", "[camera_info]") {
   CHECK_THROWS_WITH(parse_camera_info(ros_with("image_width: 320", "image_width: 0"), "cam.yaml"),
                     Contains("'cam.yaml': image_width: expected a whole number in [1, 65535], got '0'"));
   CHECK_THROWS_WITH(parse_camera_info(ros_with("image_height: 240", "image_height: 240.5"), "cam.yaml"),
@@ -173,14 +177,15 @@ TEST_CASE("frame size, model and coefficient counts are checked", "[camera_info]
                     Contains("distortion_coefficients.data: got 3 coefficients: plumb_bob has 4 or 5"));
   CHECK_THROWS_WITH(parse_camera_info(ros_with(d, "data: [-0.2, 0.05, 0.001, -0.0005]"), "cam.yaml"),
                     Contains("distortion_coefficients.data: expected 5 numbers (rows 1 x cols 5), got 4"));
-  CHECK_THROWS_WITH(parse_camera_info(ros_with("distortion_model: plumb_bob", "distortion_model: [plumb_bob]"), "cam.yaml"),
+  CHECK_THROWS_WITH(parse_camera_info(ros_with("model: plumb_bob", "model: [plumb_bob]"), "cam.yaml"),
                     Contains("distortion_model: unknown model a list"));
 }
 
-TEST_CASE("empty, XML and non-mapping files are refused", "[camera_info]") {
+TEST_CASE("camera info: empty, XML and non-mapping files are refused", "[camera_info]") {
   CHECK_THROWS_WITH(parse_camera_info("", "cam.yaml"), Contains("'cam.yaml': the file is empty"));
   CHECK_THROWS_WITH(parse_camera_info("  \n\n", "cam.yaml"), Contains("the file is empty"));
-  CHECK_THROWS_WITH(parse_camera_info("# only a comment\n", "cam.yaml"), Contains("expected a mapping") && Contains("got nothing"));
+  CHECK_THROWS_WITH(parse_camera_info("# only a comment\n", "cam.yaml"),
+                    Contains("expected a mapping") && Contains("got nothing"));
   CHECK_THROWS_WITH(parse_camera_info("<?xml version=\"1.0\"?>\n<opencv_storage>\n", "cam.xml"),
                     Contains("'cam.xml': OpenCV XML is not read"));
   CHECK_THROWS_WITH(parse_camera_info("just some words\n", "cam.yaml"),
@@ -188,9 +193,12 @@ TEST_CASE("empty, XML and non-mapping files are refused", "[camera_info]") {
   CHECK_THROWS_WITH(parse_camera_info("- 1\n- 2\n", "cam.yaml"), Contains("got a list"));
 }
 
-TEST_CASE("a file that cannot be read is an IoError naming it", "[camera_info]") {
+TEST_CASE("camera info: a file that cannot be read is an IoError naming it", "[camera_info]") {
   CHECK_THROWS_AS(read_camera_info(kDir + "no_such_file.yaml"), mvnav::IoError);
   CHECK_THROWS_WITH(read_camera_info(kDir + "no_such_file.yaml"),
                     Contains("no_such_file.yaml': cannot open: No such file or directory"));
   CHECK_THROWS_WITH(read_camera_info(kDir), Contains("is a directory"));
+  // Not a calibration, and never read whole.
+  CHECK_THROWS_AS(read_camera_info("/dev/zero"), mvnav::FormatError);
+  CHECK_THROWS_WITH(read_camera_info("/dev/zero"), Contains("'/dev/zero': larger than 1048576 bytes"));
 }

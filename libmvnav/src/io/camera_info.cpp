@@ -11,6 +11,7 @@
 #include <cstring>
 #include <fstream>
 #include <system_error>
+#include <utility>
 #include <vector>
 
 namespace mvnav::io {
@@ -106,8 +107,9 @@ CameraIntrinsics pinhole(const Matrix& k, int width_px, int height_px, const Con
   if (k.data.size() != 9)
     cx.fail("camera_matrix.data", fmt::format("expected 9 numbers (3x3, row-major), got {}", k.data.size()));
   const std::vector<double>& K = k.data;
-  if (!(K[0] > 0.0)) cx.fail("camera_matrix.data[0] (fx)", fmt::format("expected a positive focal length in px, got {}", K[0]));
-  if (!(K[4] > 0.0)) cx.fail("camera_matrix.data[4] (fy)", fmt::format("expected a positive focal length in px, got {}", K[4]));
+  for (const auto& [i, name] :
+       {std::pair{std::size_t{0}, "camera_matrix.data[0] (fx)"}, {std::size_t{4}, "camera_matrix.data[4] (fy)"}})
+    if (!(K[i] > 0.0)) cx.fail(name, fmt::format("expected a positive focal length in px, got {}", K[i]));
   // Numerically zero is zero; real skew would need a model libmvnav does not have.
   if (std::abs(K[1]) > 1e-9 * K[0])
     cx.fail("camera_matrix.data[1] (skew)", fmt::format("expected 0, got {}: skewed pixels are not modelled", K[1]));
@@ -135,7 +137,8 @@ DistortionModel model_named(const YAML::Node& n, const Context& cx) {
   if (name == "rational_polynomial")
     cx.fail("distortion_model", "'rational_polynomial' (k1..k6) is not supported: expected plumb_bob or equidistant "
                                 "(calibrate without the rational model)");
-  cx.fail("distortion_model", fmt::format("unknown model {}: expected plumb_bob or equidistant (fisheye)", describe(n)));
+  cx.fail("distortion_model",
+          fmt::format("unknown model {}: expected plumb_bob or equidistant (fisheye)", describe(n)));
 }
 
 /// The model's coefficients; more are accepted only as trailing zeros. None = no distortion.
@@ -152,7 +155,8 @@ void set_coefficients(const std::vector<double>& d, DistortionModel model, Camer
   }
   if (d.size() < 4) cx.fail(field, fmt::format("got {} coefficients: {}", d.size(), expected));
   for (std::size_t i = count; i < d.size(); ++i)
-    if (d[i] != 0.0) cx.fail(field, fmt::format("coefficient {} of {} is {}, not 0: {}", i + 1, d.size(), d[i], expected));
+    if (d[i] != 0.0)
+      cx.fail(field, fmt::format("coefficient {} of {} is {}, not 0: {}", i + 1, d.size(), d[i], expected));
   in.model = model;
   for (std::size_t i = 0; i < count && i < d.size(); ++i) in.coeffs[i] = d[i];
 }
