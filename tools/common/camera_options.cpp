@@ -10,38 +10,6 @@ namespace mvnav::tools {
 
 namespace {
 
-/// The mounting flags as SI, for a frame of the given size; `lens` replaces the view angles.
-CameraSetup make_setup(const CameraFlags& f, int width_px, int height_px, const io::CameraInfo* lens) {
-  auto check = [](double v, double lo, double hi, const char* flag, const char* expected) {
-    if (!(v > lo && v < hi)) throw ConfigError(fmt::format("{} {}: expected {}", flag, v, expected));
-  };
-  check(f.height_cm, 0.0, 1e5, "--height-cm", "a positive height in cm");
-  check(f.axis_distance_cm, -1e-12, 1e6, "--axis-distance-cm", "a non-negative distance in cm");
-  check(f.hfov_deg, 0.0, 180.0, "--hfov-deg", "a view angle in (0, 180) degrees");
-  check(f.vfov_deg, 0.0, 180.0, "--vfov-deg", "a view angle in (0, 180) degrees");
-  check(f.offset_cm, -1e5, 1e5, "--offset-cm", "a finite offset in cm");
-  check(f.lateral_offset_cm, -1e5, 1e5, "--lateral-offset-cm", "a finite offset in cm");
-  check(f.yaw_deg, -45.000001, 45.000001, "--yaw-deg", "a mount yaw within +-45 degrees");
-  check(f.roll_deg, -45.000001, 45.000001, "--roll-deg", "a roll within +-45 degrees");
-  if (f.pitch_deg)
-    check(*f.pitch_deg, 0.0, 90.000001, "--pitch-deg", "a depression in (0, 90] degrees below the horizontal");
-  CameraSetup s;
-  s.height_m = f.height_cm / 100.0;
-  s.axis_distance_m = f.axis_distance_cm / 100.0;
-  if (f.pitch_deg) s.set_pitch_rad(deg_to_rad(std::min(*f.pitch_deg, 90.0)));
-  s.lateral_offset_m = f.lateral_offset_cm / 100.0;
-  s.yaw_rad = deg_to_rad(f.yaw_deg);
-  s.roll_rad = deg_to_rad(f.roll_deg);
-  s.hfov_rad = deg_to_rad(f.hfov_deg);
-  s.vfov_rad = deg_to_rad(f.vfov_deg);
-  s.offset_m = f.offset_cm / 100.0;
-  s.width_px = width_px;
-  s.height_px = height_px;
-  if (lens) s.intrinsics = lens->intrinsics;
-  s.validate();
-  return s;
-}
-
 /// Rethrows a reader's error as the same kind, starting with the flag (so that
 /// with_setup_origin can add the setup file's line).
 template <typename E>
@@ -50,6 +18,36 @@ template <typename E>
 }
 
 }  // namespace
+
+CameraSetup CameraFlags::setup_for(int width_px, int height_px, const io::CameraInfo* info) const {
+  auto check = [](double v, double lo, double hi, const char* flag, const char* expected) {
+    if (!(v > lo && v < hi)) throw ConfigError(fmt::format("{} {}: expected {}", flag, v, expected));
+  };
+  check(height_cm, 0.0, 1e5, "--height-cm", "a positive height in cm");
+  check(axis_distance_cm, -1e-12, 1e6, "--axis-distance-cm", "a non-negative distance in cm");
+  check(hfov_deg, 0.0, 180.0, "--hfov-deg", "a view angle in (0, 180) degrees");
+  check(vfov_deg, 0.0, 180.0, "--vfov-deg", "a view angle in (0, 180) degrees");
+  check(offset_cm, -1e5, 1e5, "--offset-cm", "a finite offset in cm");
+  check(lateral_offset_cm, -1e5, 1e5, "--lateral-offset-cm", "a finite offset in cm");
+  check(yaw_deg, -45.000001, 45.000001, "--yaw-deg", "a mount yaw within +-45 degrees");
+  check(roll_deg, -45.000001, 45.000001, "--roll-deg", "a roll within +-45 degrees");
+  if (pitch_deg) check(*pitch_deg, 0.0, 90.000001, "--pitch-deg", "a depression in (0, 90] degrees below the horizontal");
+  CameraSetup s;
+  s.height_m = height_cm / 100.0;
+  s.axis_distance_m = axis_distance_cm / 100.0;
+  if (pitch_deg) s.set_pitch_rad(deg_to_rad(std::min(*pitch_deg, 90.0)));
+  s.lateral_offset_m = lateral_offset_cm / 100.0;
+  s.yaw_rad = deg_to_rad(yaw_deg);
+  s.roll_rad = deg_to_rad(roll_deg);
+  s.hfov_rad = deg_to_rad(hfov_deg);
+  s.vfov_rad = deg_to_rad(vfov_deg);
+  s.offset_m = offset_cm / 100.0;
+  s.width_px = width_px;
+  s.height_px = height_px;
+  if (info) s.intrinsics = info->intrinsics;  // the lens replaces the view angles
+  s.validate();
+  return s;
+}
 
 const io::CameraInfo* CameraFlags::lens() const {
   if (camera_info.empty()) return nullptr;
@@ -72,12 +70,12 @@ CameraSetup CameraFlags::to_setup(int width_px, int height_px) const {
   if (info && (info->width_px != width_px || info->height_px != height_px))
     throw ConfigError(fmt::format("--camera-info '{}' is calibrated for {}x{}, the video is {}x{}", camera_info,
                                   info->width_px, info->height_px, width_px, height_px));
-  return make_setup(*this, width_px, height_px, info);
+  return setup_for(width_px, height_px, info);
 }
 
 void CameraFlags::validate() const {
   const io::CameraInfo* info = lens();
-  (void)make_setup(*this, info ? info->width_px : 320, info ? info->height_px : 240, info);
+  (void)setup_for(info ? info->width_px : 320, info ? info->height_px : 240, info);
 }
 
 void add_camera_flags(CLI::App& app, CameraFlags& f) {
@@ -92,16 +90,18 @@ void add_camera_flags(CLI::App& app, CameraFlags& f) {
                  "instead of --axis-distance-cm: depression of the optical axis below the horizontal, degrees "
                  "(90 = straight down)")
       ->group(group)->excludes(axis);
-  auto* hfov = app.add_option("--hfov-deg", f.hfov_deg, "horizontal view angle, degrees (not with --camera-info)")
+  auto* hfov = app.add_option("--hfov-deg", f.hfov_deg,
+                              "horizontal view angle, degrees (not with --camera-info: its focal length replaces it)")
                    ->group(group)->capture_default_str();
-  auto* vfov = app.add_option("--vfov-deg", f.vfov_deg, "vertical view angle, degrees (not with --camera-info)")
+  auto* vfov = app.add_option("--vfov-deg", f.vfov_deg,
+                              "vertical view angle, degrees (not with --camera-info: its focal length replaces it)")
                    ->group(group)->capture_default_str();
   app.add_option("--camera-info", f.camera_info,
-                 "calibrated lens: a ROS camera_info YAML (plumb_bob or equidistant) or an OpenCV calibration YAML "
-                 "(4 or 5 coefficients = plumb_bob; a key distortion_model: fisheye marks fisheye); replaces "
-                 "--hfov-deg and --vfov-deg (the two exclude each other; the focal lengths give the view angles). "
-                 "The video must have the calibrated frame size")
-      ->group(group)->excludes(hfov)->excludes(vfov);
+                 "calibrated lens: a ROS camera_info YAML (plumb_bob or equidistant) or an OpenCV calibration "
+                 "YAML (4 or 5 coefficients = plumb_bob; a key distortion_model: fisheye marks fisheye). Its focal "
+                 "lengths replace the view angles, so giving --hfov-deg or --vfov-deg too is an error; the video "
+                 "must have the calibrated frame size")
+      ->type_name("FILE")->group(group)->excludes(hfov)->excludes(vfov);
   app.add_option("--offset-cm", f.offset_cm, "camera ahead of the robot's rotation centre, cm")
       ->group(group)->capture_default_str();
   app.add_option("--lateral-offset-cm", f.lateral_offset_cm, "camera left (+) of the robot's centreline, cm")

@@ -38,6 +38,8 @@ struct CameraFlags {
   [[nodiscard]] const io::CameraInfo* lens() const;
 
  private:
+  /// The flags as SI for a frame of the given size; `info`'s lens replaces the view angles.
+  [[nodiscard]] CameraSetup setup_for(int width_px, int height_px, const io::CameraInfo* info) const;
   mutable std::optional<io::CameraInfo> lens_{};  ///< camera_info as read (lens())
 };
 
