@@ -1,6 +1,6 @@
-# A downstream project: finds the installed (or build-tree) package and links both targets.
+# A downstream project: finds the installed (or build-tree) package and links its targets.
 cmake_minimum_required(VERSION 3.20)
 project(mvnav_consumer LANGUAGES CXX)
 find_package(mvnav 0.1 REQUIRED)
 add_executable(consumer main.cpp)
-target_link_libraries(consumer PRIVATE mvnav::core mvnav::av)
+target_link_libraries(consumer PRIVATE mvnav::core mvnav::io mvnav::av)
