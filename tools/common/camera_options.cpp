@@ -8,7 +8,18 @@
 
 namespace mvnav::tools {
 
-CameraSetup CameraFlags::to_setup(int width_px, int height_px) const {
+namespace {
+
+/// Rethrows a reader's error as the same kind, starting with the flag (so that
+/// with_setup_origin can add the setup file's line).
+template <typename E>
+[[noreturn]] void rethrow_for_flag(const E& e) {
+  throw E(fmt::format("--camera-info {}", e.what()));
+}
+
+}  // namespace
+
+CameraSetup CameraFlags::setup_for(int width_px, int height_px, const io::CameraInfo* info) const {
   auto check = [](double v, double lo, double hi, const char* flag, const char* expected) {
     if (!(v > lo && v < hi)) throw ConfigError(fmt::format("{} {}: expected {}", flag, v, expected));
   };
@@ -33,8 +44,38 @@ CameraSetup CameraFlags::to_setup(int width_px, int height_px) const {
   s.offset_m = offset_cm / 100.0;
   s.width_px = width_px;
   s.height_px = height_px;
+  if (info) s.intrinsics = info->intrinsics;  // the lens replaces the view angles
   s.validate();
   return s;
+}
+
+const io::CameraInfo* CameraFlags::lens() const {
+  if (camera_info.empty()) return nullptr;
+  if (!lens_) {
+    try {
+      lens_ = io::read_camera_info(camera_info);
+    } catch (const ConfigError& e) {
+      rethrow_for_flag(e);
+    } catch (const FormatError& e) {
+      rethrow_for_flag(e);
+    } catch (const IoError& e) {
+      rethrow_for_flag(e);
+    }
+  }
+  return &*lens_;
+}
+
+CameraSetup CameraFlags::to_setup(int width_px, int height_px) const {
+  const io::CameraInfo* info = lens();
+  if (info && (info->width_px != width_px || info->height_px != height_px))
+    throw ConfigError(fmt::format("--camera-info '{}' is calibrated for {}x{}, the video is {}x{}", camera_info,
+                                  info->width_px, info->height_px, width_px, height_px));
+  return setup_for(width_px, height_px, info);
+}
+
+void CameraFlags::validate() const {
+  const io::CameraInfo* info = lens();
+  (void)setup_for(info ? info->width_px : 320, info ? info->height_px : 240, info);
 }
 
 void add_camera_flags(CLI::App& app, CameraFlags& f) {
@@ -49,8 +90,18 @@ void add_camera_flags(CLI::App& app, CameraFlags& f) {
                  "instead of --axis-distance-cm: depression of the optical axis below the horizontal, degrees "
                  "(90 = straight down)")
       ->group(group)->excludes(axis);
-  app.add_option("--hfov-deg", f.hfov_deg, "horizontal view angle, degrees")->group(group)->capture_default_str();
-  app.add_option("--vfov-deg", f.vfov_deg, "vertical view angle, degrees")->group(group)->capture_default_str();
+  auto* hfov = app.add_option("--hfov-deg", f.hfov_deg,
+                              "horizontal view angle, degrees (not with --camera-info: its focal length replaces it)")
+                   ->group(group)->capture_default_str();
+  auto* vfov = app.add_option("--vfov-deg", f.vfov_deg,
+                              "vertical view angle, degrees (not with --camera-info: its focal length replaces it)")
+                   ->group(group)->capture_default_str();
+  app.add_option("--camera-info", f.camera_info,
+                 "calibrated lens: a ROS camera_info YAML (plumb_bob or equidistant) or an OpenCV calibration "
+                 "YAML (4 or 5 coefficients = plumb_bob; a key distortion_model: fisheye marks fisheye). Its focal "
+                 "lengths replace the view angles, so giving --hfov-deg or --vfov-deg too is an error; the video "
+                 "must have the calibrated frame size")
+      ->type_name("FILE")->group(group)->excludes(hfov)->excludes(vfov);
   app.add_option("--offset-cm", f.offset_cm, "camera ahead of the robot's rotation centre, cm")
       ->group(group)->capture_default_str();
   app.add_option("--lateral-offset-cm", f.lateral_offset_cm, "camera left (+) of the robot's centreline, cm")

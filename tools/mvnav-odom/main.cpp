@@ -99,7 +99,7 @@ std::string refine_summary(const mvnav::RefineStats& rs, std::int64_t long_steps
 
 /// Flag errors before any input is opened or output written.
 void validate_flags(const Options& opt) {
-  (void)opt.camera.to_setup(320, 240);
+  opt.camera.validate();
   (void)opt.interval.fixed_interval();
   if (opt.interval.automatic()) mvnav::ReferenceIntervalParams{.max_interval = opt.interval.max_interval}.validate();
 }
