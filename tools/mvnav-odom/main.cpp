@@ -193,6 +193,8 @@ bool OdomRun::checked_input() const {
                                              ? "--reference-interval " + opt_.interval.reference_interval
                                              : std::string("--me-range-px"),
                                          opt_.input));
+  // A lens file for another frame size is refused before any output is started.
+  if (input_.width_px() > 0 && input_.height_px() > 0) (void)opt_.camera.to_setup(input_.width_px(), input_.height_px());
   return input_.is_video();
 }
 

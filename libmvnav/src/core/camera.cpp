@@ -73,7 +73,7 @@ void CameraIntrinsics::validate(int width_px, int height_px) const {
   constexpr int kSteps = 32;
   for (int i = 0; i <= kSteps; ++i) {
     const double f = static_cast<double>(i) / kSteps;
-    for (const Eigen::Vector2d px : {Eigen::Vector2d(f * width_px, 0.0), Eigen::Vector2d(f * width_px, height_px),
+    for (const Eigen::Vector2d& px : {Eigen::Vector2d(f * width_px, 0.0), Eigen::Vector2d(f * width_px, height_px),
                                      Eigen::Vector2d(0.0, f * height_px), Eigen::Vector2d(width_px, f * height_px)}) {
       const auto n = probe.undistort(px);
       if (!n || (probe.distort(*n) - px).norm() > 1e-6)
