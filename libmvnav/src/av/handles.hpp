@@ -1,5 +1,7 @@
 #pragma once
 // Private: RAII owners for FFmpeg handles, and error helpers. Never installed.
+#include "mvnav/motion_field.hpp"
+
 extern "C" {
 #include <libavcodec/avcodec.h>
 #include <libavformat/avformat.h>
@@ -94,5 +96,10 @@ FramePtr make_frame();
 PacketPtr make_packet();
 /// Registers libavdevice's input devices once per process (idempotent, thread-safe).
 void init_ffmpeg() noexcept;
+
+/// libmvnav's picture type of an FFmpeg one: SI counts as I, SP and S (GMC) as P, BI as B.
+PictureType picture_type(AVPictureType t) noexcept;
+/// The frame's exported motion vectors into `out` (replacing its vectors; none without side data).
+void copy_motion_vectors(const AVFrame* f, MotionField& out);
 
 }  // namespace mvnav::av::detail

@@ -51,32 +51,6 @@ void LiveOptions::validate() const {
 
 namespace {
 
-PictureType picture_type(AVPictureType t) noexcept {
-  switch (t) {
-    case AV_PICTURE_TYPE_I:
-    case AV_PICTURE_TYPE_SI: return PictureType::kI;
-    case AV_PICTURE_TYPE_P:
-    case AV_PICTURE_TYPE_SP:
-    case AV_PICTURE_TYPE_S: return PictureType::kP;
-    case AV_PICTURE_TYPE_B:
-    case AV_PICTURE_TYPE_BI: return PictureType::kB;
-    default: return PictureType::kUnknown;
-  }
-}
-
-void copy_vectors(const AVFrame* f, MotionField& out) {
-  const AVFrameSideData* sd = av_frame_get_side_data(f, AV_FRAME_DATA_MOTION_VECTORS);
-  if (sd == nullptr) return;
-  const auto* mvs = reinterpret_cast<const AVMotionVector*>(sd->data);
-  const std::size_t n = sd->size / sizeof(AVMotionVector);
-  auto& vs = out.mutable_vectors();
-  vs.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const AVMotionVector& m = mvs[i];
-    vs[i] = BlockVector{m.source, m.w, m.h, m.src_x, m.src_y, m.dst_x, m.dst_y, m.motion_x, m.motion_y, m.motion_scale};
-  }
-}
-
 /// Copies an 8-bit plane into `out` (storage reused).
 void copy_plane(const std::uint8_t* data, int stride, int w, int h, GrayImage& out) {
   out.width_px = w;
@@ -519,7 +493,7 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
       if (options.copy_luma) copy_plane(view.data[0], view.stride[0], view.width_px, view.height_px, out.luma);
     } else {
       out.field.reset(index, t, picture_type(f->pict_type), f->width, f->height);
-      copy_vectors(f, out.field);
+      copy_motion_vectors(f, out.field);
       if (options.copy_luma) {
         if (has_luma_plane(static_cast<AVPixelFormat>(f->format)))
           copy_plane(f->data[0], f->linesize[0], f->width, f->height, out.luma);

@@ -286,25 +286,9 @@ struct MvEncoder::Impl {
                                     frames));
     if (rc < 0) throw DecodeError(fmt::format("decoding frame {} failed: {}", frames, codec_error_string(rc)), rc);
     const AVFrame* f = out_frame.get();
-    PictureType type = PictureType::kUnknown;
-    switch (f->pict_type) {
-      case AV_PICTURE_TYPE_I: type = PictureType::kI; break;
-      case AV_PICTURE_TYPE_P: type = PictureType::kP; break;
-      case AV_PICTURE_TYPE_B: type = PictureType::kB; break;
-      default: break;
-    }
-    out.reset(frames, static_cast<double>(frames) / options.frame_rate_hz, type, f->width, f->height);
-    if (const AVFrameSideData* sd = av_frame_get_side_data(f, AV_FRAME_DATA_MOTION_VECTORS)) {
-      const auto* mvs = reinterpret_cast<const AVMotionVector*>(sd->data);
-      const std::size_t n = sd->size / sizeof(AVMotionVector);
-      auto& vs = out.mutable_vectors();
-      vs.resize(n);
-      for (std::size_t i = 0; i < n; ++i) {
-        const AVMotionVector& m = mvs[i];
-        vs[i] = BlockVector{m.source, m.w, m.h, m.src_x, m.src_y, m.dst_x, m.dst_y, m.motion_x, m.motion_y,
-                            m.motion_scale};
-      }
-    }
+    out.reset(frames, static_cast<double>(frames) / options.frame_rate_hz, picture_type(f->pict_type), f->width,
+              f->height);
+    copy_motion_vectors(f, out);
     av_frame_unref(out_frame.get());
   }
 

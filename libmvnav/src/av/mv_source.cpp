@@ -30,19 +30,6 @@ bool codec_exports_motion_vectors(std::string_view codec_name) noexcept {
 
 namespace {
 
-PictureType to_picture_type(AVPictureType t) noexcept {
-  switch (t) {
-    case AV_PICTURE_TYPE_I:
-    case AV_PICTURE_TYPE_SI: return PictureType::kI;
-    case AV_PICTURE_TYPE_P:
-    case AV_PICTURE_TYPE_SP:
-    case AV_PICTURE_TYPE_S: return PictureType::kP;
-    case AV_PICTURE_TYPE_B:
-    case AV_PICTURE_TYPE_BI: return PictureType::kB;
-    default: return PictureType::kUnknown;
-  }
-}
-
 // The bytes behind MvSource::open_memory(), read and seeked by libavformat.
 struct MemoryInput {
   std::span<const std::uint8_t> data;
@@ -120,27 +107,8 @@ struct MvSource::Impl {
       }
       t = static_cast<double>(ts - start_pts) * av_q2d(time_base);
     }
-    out.reset(frames_done, t, to_picture_type(f->pict_type), f->width, f->height);
-    if (const AVFrameSideData* sd = av_frame_get_side_data(f, AV_FRAME_DATA_MOTION_VECTORS)) {
-      const auto* mvs = reinterpret_cast<const AVMotionVector*>(sd->data);
-      const std::size_t n = sd->size / sizeof(AVMotionVector);
-      auto& vs = out.mutable_vectors();
-      vs.resize(n);
-      for (std::size_t i = 0; i < n; ++i) {
-        const AVMotionVector& m = mvs[i];
-        BlockVector& v = vs[i];
-        v.source = m.source;
-        v.w = m.w;
-        v.h = m.h;
-        v.src_x = m.src_x;
-        v.src_y = m.src_y;
-        v.dst_x = m.dst_x;
-        v.dst_y = m.dst_y;
-        v.motion_x = m.motion_x;
-        v.motion_y = m.motion_y;
-        v.motion_scale = m.motion_scale;
-      }
-    }
+    out.reset(frames_done, t, picture_type(f->pict_type), f->width, f->height);
+    copy_motion_vectors(f, out);
     if (luma != nullptr) {
       luma->width_px = f->width;
       luma->height_px = f->height;
