@@ -67,15 +67,9 @@ void EncoderOptions::validate() const {
     throw ConfigError(fmt::format("encoder motion_search must be kSad or kSatd, got {}", static_cast<int>(motion_search)));
 }
 
-/// Default qscale of the mpegvideo family. The motion search minimises SAD + lambda * (vector
+/// Default qscale of the mpegvideo family: the motion search minimises SAD + lambda * (vector
 /// bits), lambda proportional to qscale, so a coarse quantiser pulls vectors towards their
-/// predictor on low-texture floors. Measured with tests/bench/bench_planar_tuning.cpp (planar
-/// odometry, 72 short runs on the four bench floors, MAE of the end result): qscale 4: tile
-/// 10-45 % (rotations 20 %), brick 0.6-6.9 %; qscale 2: tile 0.03-4.2 %, brick 0.1-3.8 %;
-/// qscale 2 with dia_size 2 and last_pred 2: tile 0.1-4.5 %, brick 0.4-1.9 %, mean 1.25 %
-/// (0.64 % with the planar defaults). mepre 2 (a pre-pass over the whole frame) was added
-/// for runs that start fast: without it, 50 cm/s arcs from rest lost their first frames to
-/// intra blocks. The price is a bigger stream (the README sample: 310 -> 635 kB).
+/// predictor on low-texture floors (docs/decisions.md, "Encoder settings").
 constexpr int kMotionQscale = 2;
 
 struct MvEncoder::Impl {
@@ -101,11 +95,29 @@ struct MvEncoder::Impl {
     if (enc == nullptr) throw DecodeError(fmt::format("encoder '{}' is not available in this FFmpeg", encoder_name));
     encoder.reset(avcodec_alloc_context3(enc));
     if (!encoder) throw std::bad_alloc();
+    const AVRational rate = av_d2q(options.frame_rate_hz, 100000);
+    configure_encoder(rate);
+    DictPtr opts;  // freed on every path, the throws included
+    if (is_mpegvideo_family(encoder_name))
+      mpegvideo_options(opts);
+    else
+      x264_options(opts);
+    add_codec_options(opts);
+    if (!options.output_path.empty()) create_muxer();
+    open_encoder(enc, opts);
+    open_decoder();
+    in_frame->format = AV_PIX_FMT_YUV420P;
+    in_frame->width = encoder->width;
+    in_frame->height = encoder->height;
+    if (av_frame_get_buffer(in_frame.get(), 0) < 0) throw std::bad_alloc();
+    if (muxer) start_output(rate);
+  }
+
+  void configure_encoder(AVRational rate) {
     AVCodecContext* e = encoder.get();
     e->width = options.width_px;
     e->height = options.height_px;
     e->pix_fmt = AV_PIX_FMT_YUV420P;
-    const AVRational rate = av_d2q(options.frame_rate_hz, 100000);
     e->time_base = av_inv_q(rate);
     e->framerate = rate;
     e->max_b_frames = 0;
@@ -118,84 +130,79 @@ struct MvEncoder::Impl {
     // (motion_est.c get_limits(): full-pel range = me_range >> (1 + qpel)), in pixels for libx264.
     if (options.me_range_px > 0)
       e->me_range = options.me_range_px * (!is_mpegvideo_family(encoder_name) ? 1 : encoder_name == "mpeg4" ? 4 : 2);
-    DictPtr opts;  // freed on every path, the throws included
-    if (is_mpegvideo_family(encoder_name)) {
-      // Experimental compliance lifts mpegvideo's 600-frame GOP cap and allows the
-      // unofficial MPEG-1/2 frame rates (5, 10, 12, 15 Hz) the thesis rig uses.
-      e->strict_std_compliance = FF_COMPLIANCE_EXPERIMENTAL;
-      if (encoder_name == "mpeg4") e->flags |= AV_CODEC_FLAG_QPEL;
-      if (encoder_name == "mpeg2video") e->flags |= AV_CODEC_FLAG_LOW_DELAY;  // no reorder delay
-      e->flags |= AV_CODEC_FLAG_QSCALE;
-      e->global_quality = FF_QP2LAMBDA * (options.quality == 0 ? kMotionQscale : options.quality);
-      e->mb_decision = FF_MB_DECISION_SIMPLE;
-      opts.set("sc_threshold", "1000000000");
-      opts.set("mpv_flags", "+strict_gop");
-      // subq: how many quarter-pel candidates around the full-pel minimum are compared (ranked
-      // by a quadratic fit of the full-pel costs); 8 is FFmpeg's default and its maximum.
-      opts.set("subq", "8");
-      // A wider diamond and the last frame's vectors as extra predictors: fewer blocks stuck in
-      // a local minimum of low-texture floors (see kMotionQscale for the numbers).
-      // MotionSearch::kSatd: SATD (the Hadamard-transformed difference) for the full- and the
-      // quarter-pel search, with a diamond of 4. On the tuning bench the mean of the case
-      // errors goes 1.39 -> 0.50 % (mostly fewer wrong matches when a run starts at once at
-      // 50 cm/s: brick 29.5 -> 0.55 %); on the full odometry bench (planar, its IntervalEncoder)
-      // the worst cell 1.10 -> 0.82 %, rotation MAE 0.16 -> 0.10 %, slow runs 0.54 -> 0.38 %
-      // (tests/bench/results/odometry_planar_vs_thesis_2026-12-16_satd_interval.txt), for +13-17 %
-      // encoder CPU. cmp and subcmp must be equal: with qpel FFmpeg scores the quarter-pel
-      // candidates with cmp. (mbd=rd made carpet at 50 cm/s all intra; +mv4 gave noisier
-      // vectors.) Not the default: with it the precipice bench had a false PANIC (1 of 400
-      // edge-free runs, tile at 5 cm/s, 29 frames), none with kSad.
-      if (options.motion_search == MotionSearch::kSatd) {
-        opts.set("cmp", "satd");
-        opts.set("subcmp", "satd");
-        opts.set("dia_size", "4");
-      } else {
-        opts.set("dia_size", "2");
-      }
-      opts.set("last_pred", "2");
-      opts.set("mepre", "2");
+  }
+
+  /// The mpegvideo family tuned for motion vectors (docs/decisions.md has the measurements).
+  void mpegvideo_options(DictPtr& opts) {
+    AVCodecContext* e = encoder.get();
+    // Experimental compliance lifts mpegvideo's 600-frame GOP cap and allows the
+    // unofficial MPEG-1/2 frame rates (5, 10, 12, 15 Hz) the thesis rig uses.
+    e->strict_std_compliance = FF_COMPLIANCE_EXPERIMENTAL;
+    if (encoder_name == "mpeg4") e->flags |= AV_CODEC_FLAG_QPEL;
+    if (encoder_name == "mpeg2video") e->flags |= AV_CODEC_FLAG_LOW_DELAY;  // no reorder delay
+    e->flags |= AV_CODEC_FLAG_QSCALE;
+    e->global_quality = FF_QP2LAMBDA * (options.quality == 0 ? kMotionQscale : options.quality);
+    e->mb_decision = FF_MB_DECISION_SIMPLE;
+    opts.set("sc_threshold", "1000000000");
+    opts.set("mpv_flags", "+strict_gop");
+    // subq: quarter-pel candidates compared around the full-pel minimum; 8 is the maximum.
+    opts.set("subq", "8");
+    // A wider diamond and the last frame's vectors as extra predictors: fewer blocks stuck in
+    // a local minimum of low-texture floors. SATD needs cmp == subcmp (qpel scores with cmp).
+    if (options.motion_search == MotionSearch::kSatd) {
+      opts.set("cmp", "satd");
+      opts.set("subcmp", "satd");
+      opts.set("dia_size", "4");
     } else {
-      opts.set("preset", "medium");
-      opts.set("tune", "zerolatency");
-      opts.set("crf", fmt::format("{}", options.quality == 0 ? 23 : options.quality));
-      opts.set("x264-params", "scenecut=0:bframes=0:ref=1:rc-lookahead=0:sync-lookahead=0");
-      if (options.threads == 1) opts.set("threads", "1");
+      opts.set("dia_size", "2");
     }
+    opts.set("last_pred", "2");
+    opts.set("mepre", "2");
+  }
 
-    if (!options.codec_options.empty()) {
-      DictPtr extra;
-      if (av_dict_parse_string(extra.out(), options.codec_options.c_str(), "=", ":", 0) < 0) {
-        throw ConfigError(fmt::format("codec options '{}': expected key=value pairs separated by ':'",
-                                      options.codec_options));
-      }
-      // FFmpeg 5.1's mpegvideo encoders index a table of 8 quarter-pel candidates with subq
-      // unchecked (subq 9 crashes the process).
-      if (const AVDictionaryEntry* sq = av_dict_get(extra.get(), "subq", nullptr, 0); sq != nullptr) {
-        char* end = nullptr;
-        const long v = std::strtol(sq->value, &end, 10);
-        if (end == sq->value || *end != '\0' || v < 0 || v > 8) {
-          throw ConfigError(fmt::format("codec options '{}': subq must be 0..8, got '{}'", options.codec_options,
-                                        sq->value));
-        }
-      }
-      if (av_dict_copy(opts.out(), extra.get(), 0) < 0) throw std::bad_alloc();
+  void x264_options(DictPtr& opts) const {
+    opts.set("preset", "medium");
+    opts.set("tune", "zerolatency");
+    opts.set("crf", fmt::format("{}", options.quality == 0 ? 23 : options.quality));
+    opts.set("x264-params", "scenecut=0:bframes=0:ref=1:rc-lookahead=0:sync-lookahead=0");
+    if (options.threads == 1) opts.set("threads", "1");
+  }
+
+  /// EncoderOptions::codec_options (key=value:...) on top of ours.
+  void add_codec_options(DictPtr& opts) const {
+    if (options.codec_options.empty()) return;
+    DictPtr extra;
+    if (av_dict_parse_string(extra.out(), options.codec_options.c_str(), "=", ":", 0) < 0)
+      throw ConfigError(fmt::format("codec options '{}': expected key=value pairs separated by ':'",
+                                    options.codec_options));
+    // FFmpeg 5.1's mpegvideo encoders index a table of 8 quarter-pel candidates with subq
+    // unchecked (subq 9 crashes the process).
+    if (const AVDictionaryEntry* sq = av_dict_get(extra.get(), "subq", nullptr, 0); sq != nullptr) {
+      char* end = nullptr;
+      const long v = std::strtol(sq->value, &end, 10);
+      if (end == sq->value || *end != '\0' || v < 0 || v > 8)
+        throw ConfigError(fmt::format("codec options '{}': subq must be 0..8, got '{}'", options.codec_options,
+                                      sq->value));
     }
+    if (av_dict_copy(opts.out(), extra.get(), 0) < 0) throw std::bad_alloc();
+  }
 
-    if (!options.output_path.empty()) {
-      const AVOutputFormat* of = av_guess_format(nullptr, options.output_path.c_str(), nullptr);
-      if (of == nullptr)
-        throw ConfigError(fmt::format("cannot tell the container of '{}' from its extension (use .mp4, .avi, .mkv, "
-                                      ".264, .m4v, .mpg)",
-                                      options.output_path));
-      AVFormatContext* oc = nullptr;
-      int rc = avformat_alloc_output_context2(&oc, of, nullptr, options.output_path.c_str());
-      if (rc < 0 || oc == nullptr)
-        throw IoError(fmt::format("cannot create '{}': {}", options.output_path, error_string(rc)));
-      muxer.reset(oc);
-      if (oc->oformat->flags & AVFMT_GLOBALHEADER) e->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
-    }
+  void create_muxer() {
+    const AVOutputFormat* of = av_guess_format(nullptr, options.output_path.c_str(), nullptr);
+    if (of == nullptr)
+      throw ConfigError(fmt::format("cannot tell the container of '{}' from its extension (use .mp4, .avi, .mkv, "
+                                    ".264, .m4v, .mpg)",
+                                    options.output_path));
+    AVFormatContext* oc = nullptr;
+    const int rc = avformat_alloc_output_context2(&oc, of, nullptr, options.output_path.c_str());
+    if (rc < 0 || oc == nullptr)
+      throw IoError(fmt::format("cannot create '{}': {}", options.output_path, error_string(rc)));
+    muxer.reset(oc);
+    if (oc->oformat->flags & AVFMT_GLOBALHEADER) encoder->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
+  }
 
-    int rc = avcodec_open2(e, enc, opts.out());
+  void open_encoder(const AVCodec* enc, DictPtr& opts) {
+    const int rc = avcodec_open2(encoder.get(), enc, opts.out());
     if (rc >= 0 && av_dict_count(opts.get()) > 0) {
       const AVDictionaryEntry* unknown = av_dict_get(opts.get(), "", nullptr, AV_DICT_IGNORE_SUFFIX);
       throw ConfigError(fmt::format("the {} encoder has no option '{}' (codec options '{}')", encoder_name,
@@ -209,7 +216,11 @@ struct MvEncoder::Impl {
       if (rc == AVERROR(EINVAL)) throw ConfigError(what);
       throw DecodeError(what, rc);
     }
+  }
 
+  /// The decoder of our own packets, exporting their motion vectors.
+  void open_decoder() {
+    const AVCodecContext* e = encoder.get();
     const AVCodec* dec = avcodec_find_decoder(e->codec_id);
     if (dec == nullptr) throw DecodeError(fmt::format("no decoder for {}", encoder_name));
     decoder.reset(avcodec_alloc_context3(dec));
@@ -220,38 +231,34 @@ struct MvEncoder::Impl {
     d->thread_count = 1;
     d->flags |= AV_CODEC_FLAG_LOW_DELAY;
     if (e->extradata_size > 0) {
-      d->extradata = static_cast<std::uint8_t*>(av_mallocz(static_cast<std::size_t>(e->extradata_size) + AV_INPUT_BUFFER_PADDING_SIZE));
+      d->extradata = static_cast<std::uint8_t*>(
+          av_mallocz(static_cast<std::size_t>(e->extradata_size) + AV_INPUT_BUFFER_PADDING_SIZE));
       if (d->extradata == nullptr) throw std::bad_alloc();
       std::memcpy(d->extradata, e->extradata, static_cast<std::size_t>(e->extradata_size));
       d->extradata_size = e->extradata_size;
     }
     DictPtr dopts;
     dopts.set("flags2", "+export_mvs");
-    rc = avcodec_open2(d, dec, dopts.out());
+    const int rc = avcodec_open2(d, dec, dopts.out());
     if (rc < 0)
       throw DecodeError(fmt::format("cannot open the decoder for {}: {}", encoder_name, codec_error_string(rc)), rc);
+  }
 
-    in_frame->format = AV_PIX_FMT_YUV420P;
-    in_frame->width = e->width;
-    in_frame->height = e->height;
-    rc = av_frame_get_buffer(in_frame.get(), 0);
-    if (rc < 0) throw std::bad_alloc();
-
-    if (muxer) {
-      out_stream = avformat_new_stream(muxer.get(), nullptr);
-      if (out_stream == nullptr) throw std::bad_alloc();
-      rc = avcodec_parameters_from_context(out_stream->codecpar, e);
-      if (rc < 0) throw DecodeError(fmt::format("'{}': {}", options.output_path, error_string(rc)), rc);
-      out_stream->time_base = e->time_base;
-      out_stream->avg_frame_rate = rate;
-      target = mvnav::io::OutputTarget(options.output_path);
-      if (!(muxer->oformat->flags & AVFMT_NOFILE)) {
-        rc = avio_open(&muxer->pb, target.write_path().c_str(), AVIO_FLAG_WRITE);
-        if (rc < 0) throw OutputError(fmt::format("cannot write '{}': {}", options.output_path, error_string(rc)));
-      }
-      rc = avformat_write_header(muxer.get(), nullptr);
-      if (rc < 0) throw IoError(fmt::format("cannot write the header of '{}': {}", options.output_path, error_string(rc)));
+  /// The output stream, its file (under a temporary name until finished) and its header.
+  void start_output(AVRational rate) {
+    out_stream = avformat_new_stream(muxer.get(), nullptr);
+    if (out_stream == nullptr) throw std::bad_alloc();
+    int rc = avcodec_parameters_from_context(out_stream->codecpar, encoder.get());
+    if (rc < 0) throw DecodeError(fmt::format("'{}': {}", options.output_path, error_string(rc)), rc);
+    out_stream->time_base = encoder->time_base;
+    out_stream->avg_frame_rate = rate;
+    target = mvnav::io::OutputTarget(options.output_path);
+    if (!(muxer->oformat->flags & AVFMT_NOFILE)) {
+      rc = avio_open(&muxer->pb, target.write_path().c_str(), AVIO_FLAG_WRITE);
+      if (rc < 0) throw OutputError(fmt::format("cannot write '{}': {}", options.output_path, error_string(rc)));
     }
+    rc = avformat_write_header(muxer.get(), nullptr);
+    if (rc < 0) throw IoError(fmt::format("cannot write the header of '{}': {}", options.output_path, error_string(rc)));
   }
 
   void copy_frame(const ImageView& img) {
