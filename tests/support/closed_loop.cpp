@@ -3,6 +3,7 @@
 
 #include "mvnav/av/image_io.hpp"
 #include "mvnav/av/mv_encoder.hpp"
+#include "mvnav/pioneer/braking.hpp"
 #include "mvnav/error.hpp"
 #include "mvnav/image.hpp"
 #include "mvnav/planar.hpp"
@@ -291,18 +292,15 @@ ClosedLoopResult run_closed_loop(const ClosedLoopConfig& config) {
       result.camera_edge_at_panic_m = probe.camera(pose);
       // The decision reaches the serial line latency_s after the capture.
       advance_to(t_k + config.latency_s);
-      bool estop = config.stop_command == StopCommand::kEStop;
-      if (config.stop_command == StopCommand::kAuto) {
-        const double v = std::max(0.0, driver.state().vel_m_s);
-        const double braking_m = v * config.latency_s + v * v / (2.0 * config.robot.trans_decel_m_s2);
-        estop = braking_m > near_view_m - config.auto_margin_m;
-      }
-      result.estop_sent = estop;
-      if (estop) {
-        driver.emergency_stop();
-      } else {
-        driver.stop();
-      }
+      // The library's braking rule (mvnav-cliff --pioneer uses the same).
+      pioneer::BrakingParams b;
+      b.mode = config.stop_command == StopCommand::kEStop  ? pioneer::PanicStop::kEStop
+               : config.stop_command == StopCommand::kStop ? pioneer::PanicStop::kStop
+                                                           : pioneer::PanicStop::kAuto;
+      b.latency_s = config.latency_s;
+      b.decel_m_s2 = config.robot.trans_decel_m_s2;
+      b.margin_m = config.auto_margin_m;
+      result.estop_sent = pioneer::panic_stop(driver, b, near_view_m);
       stop_sent = true;
       result.stop_sent_time_s = robot.time_s();
       result.camera_edge_at_stop_sent_m = probe.camera(robot.true_pose());

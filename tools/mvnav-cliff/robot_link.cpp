@@ -1,6 +1,7 @@
 #include "robot_link.hpp"
 
 #include "mvnav/error.hpp"
+#include "mvnav/pioneer/braking.hpp"
 
 #include <fmt/format.h>
 
@@ -79,16 +80,14 @@ void RobotLink::service() { driver_->poll(std::chrono::milliseconds(0)); }
 
 bool RobotLink::panic_stop(double near_view_m, double margin_m) {
   if (stops_sent_ > 0 && !driving_) return false;
-  bool estop = flags_.panic_stop == "estop";
-  if (flags_.panic_stop == "auto") {
-    const double v = std::max(0.0, driver_->state().vel_m_s);
-    const double braking_m = v * flags_.latency_s + v * v / (2.0 * flags_.decel_mm_s2 / 1000.0);
-    estop = braking_m > near_view_m - margin_m;
-  }
-  if (estop)
-    driver_->emergency_stop();
-  else
-    driver_->stop();
+  mvnav::pioneer::BrakingParams b;
+  b.mode = flags_.panic_stop == "estop" ? mvnav::pioneer::PanicStop::kEStop
+           : flags_.panic_stop == "stop" ? mvnav::pioneer::PanicStop::kStop
+                                         : mvnav::pioneer::PanicStop::kAuto;
+  b.latency_s = flags_.latency_s;
+  b.decel_m_s2 = flags_.decel_mm_s2 / 1000.0;
+  b.margin_m = margin_m;
+  const bool estop = mvnav::pioneer::panic_stop(*driver_, b, near_view_m);
   driving_ = false;
   ++stops_sent_;
   return estop;
