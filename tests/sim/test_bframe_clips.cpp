@@ -1,4 +1,4 @@
-// The default file path (vector_refine.hpp's MotionNormaliser, then the planar fit) on clips
+// The default file path (OdometryPipeline: vector_refine.hpp's MotionNormaliser, then the planar fit) on clips
 // encoded by FFmpeg's own encoders with and without B-frames: each within 1 % of the
 // simulator's truth, and a B-frame encode within 0.3 % of its P-only twin.
 #include "catch.hpp"
@@ -6,6 +6,7 @@
 
 #include "mvnav/av/ffmpeg_log.hpp"
 #include "mvnav/av/mv_source.hpp"
+#include "mvnav/pipeline.hpp"
 #include "mvnav/planar.hpp"
 #include "mvnav/sim/procedural.hpp"
 #include "mvnav/sim/simulator.hpp"
@@ -53,25 +54,20 @@ Clip render(double v_m_s, double w_deg_s, double seconds) {
   return c;
 }
 
-/// The default analysis of a file: every field normalised on its pictures, then the planar fit.
+/// The default analysis of a file: the library's odometry pipeline, what `mvnav-odom FILE` runs.
 Pose2 analyse(const std::string& path, int& frames, int& b_frames) {
   auto src = av::MvSource::open(path);
-  MotionNormaliser norm;
-  std::optional<PlanarOdometry> odo;
-  MotionField raw, field;
+  std::optional<OdometryPipeline> odo;
+  MotionField raw;
   GrayImage luma;
   frames = b_frames = 0;
-  const PlanarParams pp{};
   while (src.next(raw, &luma)) {
     if (!odo) odo.emplace(CameraSetup{});
-    const int top = static_cast<int>(pp.eval_top_fraction * raw.height_px());
-    (void)norm.process(raw, &luma, field, top);
-    compute_texture_centroids(luma.view(), field, top);
-    (void)odo->apply(odo->measure(field));
+    (void)odo->push(raw, &luma);
     ++frames;
     if (raw.type() == PictureType::kB) ++b_frames;
   }
-  return odo->pose();
+  return odo->last().pose;
 }
 
 }  // namespace
