@@ -24,6 +24,7 @@ endfunction()
 
 mvnav_add_tool(mvnav-odom LIBS mvnav::av mvnav::viz)
 mvnav_add_tool(mvnav-capture LIBS mvnav::av)
+mvnav_add_tool(mvnav-calibrate LIBS mvnav::av)
 if(TARGET mvnav_sim)
   mvnav_add_tool(mvnav-sim LIBS mvnav::sim mvnav::av)
 endif()

@@ -59,6 +59,11 @@ struct Observations {
   return f.type() != PictureType::kI && !(f.empty() && f.type() == PictureType::kUnknown);
 }
 
+/// True when the vector's block touches the frame's left, right or bottom edge.
+[[nodiscard]] bool on_border(const BlockVector& v, int width_px, int height_px) noexcept {
+  return v.dst_x - v.w / 2 <= 0 || v.dst_x + v.w / 2 >= width_px || v.dst_y + v.h / 2 >= height_px;
+}
+
 /// True when the vector's reference block stays within the frame (encoders clip the others).
 [[nodiscard]] bool reference_inside(const BlockVector& v, int width_px, int height_px, double tol_px) noexcept {
   const Eigen::Vector2d r = v.reference_px();
@@ -85,6 +90,7 @@ Observations collect(std::span<const MotionField> fields, const CameraSetup& set
       const BlockVector& v = vectors[i];
       if (v.direction() != RefDirection::kPast || v.dst_y < top_px) continue;
       if (!reference_inside(v, f.width_px(), f.height_px(), p.leaving_tolerance_px)) continue;
+      if (!p.use_border_blocks && on_border(v, f.width_px(), f.height_px())) continue;
       Eigen::Vector2d cur = v.center_px();
       if (centroids) cur += Eigen::Vector2d(f.centroids()[i].dx_px, f.centroids()[i].dy_px);
       frame.push_back({cur, cur + v.motion_px(), out.frames()});
