@@ -147,9 +147,9 @@ struct CentreEstimate {
   std::string detail{};  ///< why, with the numbers, unless kOk
   /// The mount given with offset_m and lateral_offset_m estimated (unchanged unless estimated).
   CameraSetup setup{};
-  double offset_sigma_m = 0.0;
+  double offset_sigma_m = 0.0;          ///< the fit's, and the mount's share when given
   double lateral_offset_sigma_m = 0.0;
-  Eigen::Matrix2d covariance = Eigen::Matrix2d::Zero();  ///< of (offset, lateral offset), m^2
+  Eigen::Matrix2d covariance = Eigen::Matrix2d::Zero();  ///< of (offset, lateral offset), m^2, likewise
   double turn_rad = 0.0;          ///< the turn measured, counter-clockwise +, rad
   double centre_drift_m = 0.0;    ///< farthest the rotation centre moved from its start, m
   double rms_px = 0.0;            ///< RMS residual of the inliers, px
@@ -172,9 +172,12 @@ struct CentreEstimate {
 
 /// The rotation centre (offset_m, lateral_offset_m) from a turn in place, for a camera whose
 /// height, pitch, roll, yaw and lens `mount` gives (e.g. calibrate_mount_straight()'s setup);
-/// its offsets are the starting guess. Throws as calibrate_mount_straight().
+/// its offsets are the starting guess. `mount_sigma` (optional): the mount's uncertainty,
+/// carried into the offsets' (the fit again with each mount value one sigma off: a height
+/// error scales the centre, an angle error moves it). Throws as calibrate_mount_straight().
 [[nodiscard]] CentreEstimate calibrate_rotation_centre(std::span<const MotionField> fields, const CameraSetup& mount,
-                                                       const MountCalibrationParams& params = {});
+                                                       const MountCalibrationParams& params = {},
+                                                       const MountSigma* mount_sigma = nullptr);
 
 /// Both drives together: the straight drive's mount, the turn's rotation centre, then each
 /// again with the other's result (the straight fit's curvature uses the centre as its lever
@@ -190,8 +193,8 @@ struct MountCalibration {
   }
 };
 
-/// calibrate_mount_straight() and, when `turn` is not empty, calibrate_rotation_centre(),
-/// alternated as MountCalibration says. Stops at the first refusal. Throws as they do.
+/// calibrate_mount_straight() and, when `turn` is not empty, calibrate_rotation_centre() (with
+/// the mount's uncertainty), alternated as MountCalibration says. Stops at the first refusal. Throws as they do.
 [[nodiscard]] MountCalibration calibrate_mount(std::span<const MotionField> straight, std::span<const MotionField> turn,
                                                const CameraSetup& initial, double distance_m,
                                                const MountCalibrationParams& params = {}, int rounds = 2);

@@ -926,10 +926,46 @@ double centre_drift_m(std::span<const RigidStep> steps, const Eigen::Vector2d& c
   return drift;
 }
 
+Fit solve_turn(const Observations& ob, const CameraSetup& mount, const Eigen::VectorXd& c0, const Eigen::VectorXd& q0,
+               const MountCalibrationParams& p) {
+  const CameraModel cam(foot_setup(mount));
+  TurnModel model(ob, cam);
+  Solver solver(model, ob, p, Eigen::VectorXd::Constant(2, kLengthEps), kAngleEps);
+  return solver.solve(c0, q0);
+}
+
+/// The mount's share of the centre's covariance: the fit again with the height, pitch, roll
+/// and yaw each one sigma off (independently), the centre's shifts summed as outer products.
+Eigen::Matrix2d mount_share(const Observations& ob, const CameraSetup& mount, const MountSigma& sigma, const Fit& fit,
+                            const MountCalibrationParams& p) {
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  const double pitch = mount.pitch_rad();
+  for (int j = 0; j < 4; ++j) {
+    CameraSetup m = mount;
+    double d = 0.0;
+    switch (j) {
+      case 0: d = sigma.height_m, m.height_m += d, m.set_pitch_rad(pitch); break;
+      case 1: d = pitch + sigma.pitch_rad <= kHalfPi ? sigma.pitch_rad : -sigma.pitch_rad, m.set_pitch_rad(pitch + d); break;
+      case 2: d = sigma.roll_rad, m.roll_rad += d; break;
+      default: d = sigma.yaw_rad, m.yaw_rad += d; break;
+    }
+    if (!(d != 0.0) || !std::isfinite(d)) continue;
+    try {
+      m.validate();
+    } catch (const ConfigError&) {
+      continue;  // one sigma off leaves the valid mounts: no share from it
+    }
+    const Fit moved = solve_turn(ob, m, fit.g, fit.q, p);
+    const Eigen::Vector2d shift = moved.g.head<2>() - fit.g.head<2>();
+    cov.noalias() += shift * shift.transpose();
+  }
+  return cov;
+}
+
 }  // namespace
 
 CentreEstimate calibrate_rotation_centre(std::span<const MotionField> fields, const CameraSetup& mount,
-                                         const MountCalibrationParams& p) {
+                                         const MountCalibrationParams& p, const MountSigma* mount_sigma) {
   p.validate();
   mount.validate();
   CentreEstimate est;
@@ -962,9 +998,7 @@ CentreEstimate calibrate_rotation_centre(std::span<const MotionField> fields, co
   const auto c0 = centre_from_steps(steps);
   if (!c0)
     return refuse(est, CalibrationStatus::kDegenerate, "the frames' rotations do not determine a rotation centre");
-  TurnModel model(ob, cam);
-  Solver solver(model, ob, p, Eigen::VectorXd::Constant(2, kLengthEps), kAngleEps);
-  const Fit fit = solver.solve(*c0, q0);
+  const Fit fit = solve_turn(ob, mount, *c0, q0, p);
   est.iterations = fit.iterations;
   std::tie(est.rms_px, est.inliers) = inlier_rms(ob, fit, p.inlier_sigma);
   est.turn_rad = total_step(ob, fit.q, weights, interpolated);
@@ -973,6 +1007,7 @@ CentreEstimate calibrate_rotation_centre(std::span<const MotionField> fields, co
                   fmt::format("the fit did not converge in {} iterations", fit.iterations));
   const Eigen::Vector2d c = fit.g.head<2>();
   est.covariance = fit.cov_g.topLeftCorner<2, 2>();
+  if (mount_sigma != nullptr) est.covariance += mount_share(ob, mount, *mount_sigma, fit, p);
   est.offset_sigma_m = std::sqrt(std::max(0.0, est.covariance(0, 0)));
   est.lateral_offset_sigma_m = std::sqrt(std::max(0.0, est.covariance(1, 1)));
   est.setup.offset_m = c.x();
@@ -1004,7 +1039,7 @@ MountCalibration calibrate_mount(std::span<const MotionField> straight, std::spa
     out.mount = calibrate_mount_straight(straight, guess, distance_m, params);
     out.setup = out.mount.setup;
     if (out.mount.status != CalibrationStatus::kOk || turn.empty()) break;
-    out.centre = calibrate_rotation_centre(turn, out.mount.setup, params);
+    out.centre = calibrate_rotation_centre(turn, out.mount.setup, params, &out.mount.sigma);
     if (out.centre->status != CalibrationStatus::kOk) break;
     out.setup = out.centre->setup;
     // The next round starts from this one's result; the straight fit keeps the lens as given.
