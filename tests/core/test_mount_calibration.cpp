@@ -158,12 +158,19 @@ TEST_CASE("mount calibration recovers the mount and centre through a plumb_bob l
   truth.intrinsics = plumb_bob_lens();
   const auto est = mvnav::calibrate_mount_straight(run(truth, straight(50, 0.02)), start_for(truth), 1.0);
   check_mount(est, truth, kTolRad, kTolM);
-  const auto centre = mvnav::calibrate_rotation_centre(run(truth, std::vector<Pose2>(60, arc(0.0, deg_to_rad(3.0)))),
-                                                       est.setup);
+  const auto turn_run = run(truth, std::vector<Pose2>(60, arc(0.0, deg_to_rad(3.0))));
+  const auto centre = mvnav::calibrate_rotation_centre(turn_run, est.setup);
   INFO(centre.detail);
   REQUIRE(centre.status == CalibrationStatus::kOk);
   CHECK(std::abs(centre.setup.offset_m - truth.offset_m) < kTolM);
   CHECK(std::abs(centre.setup.lateral_offset_m - truth.lateral_offset_m) < kTolM);
+  // Both drives in one fit, through the lens as well.
+  const auto cal = mvnav::calibrate_mount(run(truth, straight(50, 0.02)), turn_run, start_for(truth), 1.0);
+  REQUIRE(cal.ok());
+  check_mount(cal.mount, truth, kTolRad, kTolM);
+  CHECK(std::abs(cal.setup.offset_m - truth.offset_m) < kTolM);
+  CHECK(std::abs(cal.setup.lateral_offset_m - truth.lateral_offset_m) < kTolM);
+  CHECK(cal.setup.intrinsics == truth.intrinsics);
 }
 
 TEST_CASE("mount calibration finds the rotation centre from an exact turn in place", "[mount_calibration]") {
@@ -194,14 +201,24 @@ TEST_CASE("mount calibration of a slightly curved drive with a turn: the curvatu
   // 1 deg of heading change over 1 m: without the curvature fit the yaw is 0.9 deg off.
   const auto straight_run = run(truth, std::vector<Pose2>(50, arc(0.02, deg_to_rad(1.0 / 50))));
   const auto turn_run = run(truth, std::vector<Pose2>(60, arc(0.0, deg_to_rad(-3.0))));
-  const auto cal = mvnav::calibrate_mount(straight_run, turn_run, nominal(), 1.0, {}, 3);
-  REQUIRE(cal.ok());
-  REQUIRE(cal.centre);
-  check_mount(cal.mount, truth, kTolRad, kTolM);
-  CHECK(std::abs(cal.mount.heading_change_rad - deg_to_rad(1.0)) < 1e-6);
-  CHECK(std::abs(cal.setup.offset_m - truth.offset_m) < kTolM);
-  CHECK(std::abs(cal.setup.lateral_offset_m - truth.lateral_offset_m) < kTolM);
-  CHECK(cal.setup.yaw_rad == cal.mount.setup.yaw_rad);
+  for (const bool joint : {true, false}) {
+    INFO("joint fit " << joint);
+    const auto cal = mvnav::calibrate_mount(straight_run, turn_run, nominal(), 1.0, {.joint_fit = joint}, 3);
+    REQUIRE(cal.ok());
+    REQUIRE(cal.centre);
+    check_mount(cal.mount, truth, kTolRad, kTolM);
+    CHECK(std::abs(cal.mount.heading_change_rad - deg_to_rad(1.0)) < 1e-6);
+    CHECK(std::abs(cal.mount.curvature_per_m - deg_to_rad(1.0)) < 1e-6);
+    CHECK(std::abs(cal.setup.offset_m - truth.offset_m) < kTolM);
+    CHECK(std::abs(cal.setup.lateral_offset_m - truth.lateral_offset_m) < kTolM);
+    CHECK(std::abs(cal.centre->turn_rad - deg_to_rad(-180.0)) < 1e-6);
+    CHECK(cal.setup.yaw_rad == cal.mount.setup.yaw_rad);
+    CHECK(cal.setup.height_m == cal.mount.setup.height_m);
+    CHECK(cal.centre->offset_sigma_m > 0.0);
+    CHECK(cal.centre->lateral_offset_sigma_m > 0.0);
+    CHECK(cal.mount.sigma.roll_rad > 0.0);
+    CHECK(cal.mount.sigma.height_m > 0.0);
+  }
   // Without a turn: the mount alone, offsets as given.
   const auto alone = mvnav::calibrate_mount(straight_run, {}, nominal(), 1.0);
   CHECK(alone.ok());

@@ -32,7 +32,10 @@ struct Options {
   std::string output;
   double distance_cm = 0.0;
   int threads = 1;
-  int refine_iterations = mvnav::RefineParams{}.iterations;
+  /// More Lucas-Kanade steps than mvnav-odom's default: from a few px off (a turn seeded by the
+  /// guessed rotation centre) 2 steps leave the measurement pulled toward the seed (a 6 cm
+  /// wrong centre: the centre found 2.8 mm off, the turn 0.45 deg short); 8 converge.
+  int refine_iterations = 8;
   mvnav::tools::CameraFlags camera;
 };
 
@@ -45,7 +48,9 @@ struct Drive {
   std::vector<mvnav::MotionField> fields;
 };
 
-Drive read_drive(const std::string& path, const Options& opt) {
+/// `seeds`: the camera whose predictions seed the measurement (the last step's flow; a good
+/// guess matters for a turn's large motions); nullptr: the flags' setup.
+Drive read_drive(const std::string& path, const Options& opt, const mvnav::CameraSetup* seeds = nullptr) {
   mvnav::tools::FieldInput input(path, opt.threads);
   Drive drive{path, {}, {}};
   const mvnav::MountCalibrationParams cal;
@@ -61,6 +66,8 @@ Drive read_drive(const std::string& path, const Options& opt) {
   while (input.next(raw, input.is_video() ? &luma : nullptr)) {
     if (!setup) {
       setup = opt.camera.to_setup(raw.width_px(), raw.height_px());
+      if (seeds != nullptr && seeds->width_px == setup->width_px && seeds->height_px == setup->height_px)
+        setup = *seeds;
       normaliser.set_camera(*setup);
       mvnav::PlanarParams pp;
       pp.exact_positions = !setup->is_ideal();
@@ -167,17 +174,21 @@ int run(const CLI::App& app, const Options& opt) {
   // Opened first so that an unwritable path fails at once; written only once calibrated.
   mvnav::tools::OutputFile out(opt.output);
   const Drive straight = read_drive(opt.straight, opt);
-  std::optional<Drive> turn;
-  if (!opt.turn.empty()) turn = read_drive(opt.turn, opt);
   const mvnav::MotionField& first = straight.fields.front();
-  if (turn && (turn->fields.front().width_px() != first.width_px() ||
-               turn->fields.front().height_px() != first.height_px()))
-    throw mvnav::FormatError(fmt::format("'{}' is {}, the straight drive '{}' {}: the same camera must film both",
-                                         turn->path, turn->description, straight.path, straight.description));
   const mvnav::CameraSetup initial = opt.camera.to_setup(first.width_px(), first.height_px());
+  const double distance_m = opt.distance_cm / 100.0;
+  std::optional<Drive> turn;
+  if (!opt.turn.empty()) {
+    // The turn is measured with the straight drive's mount (when it has one) seeding the flow.
+    const mvnav::MountEstimate mount = mvnav::calibrate_mount_straight(straight.fields, initial, distance_m);
+    turn = read_drive(opt.turn, opt, mount.status == mvnav::CalibrationStatus::kOk ? &mount.setup : nullptr);
+    if (turn->fields.front().width_px() != first.width_px() || turn->fields.front().height_px() != first.height_px())
+      throw mvnav::FormatError(fmt::format("'{}' is {}, the straight drive '{}' {}: the same camera must film both",
+                                           turn->path, turn->description, straight.path, straight.description));
+  }
   const std::vector<mvnav::MotionField> none;
   const mvnav::MountCalibration cal =
-      mvnav::calibrate_mount(straight.fields, turn ? turn->fields : none, initial, opt.distance_cm / 100.0);
+      mvnav::calibrate_mount(straight.fields, turn ? turn->fields : none, initial, distance_m);
   print_mount(straight, cal.mount);
   if (cal.mount.status != mvnav::CalibrationStatus::kOk)
     throw mvnav::FormatError(
@@ -220,7 +231,8 @@ int main(int argc, char** argv) {
   app.add_option("-o,--output", opt.output,
                  "setup file to write ('-' = stdout); written only when the calibration succeeds");
   app.add_option("--refine-iterations", opt.refine_iterations,
-                 "Lucas-Kanade steps measuring each block's motion on the decoded pictures (0 = the vectors alone)")
+                 "Lucas-Kanade steps measuring each block's motion on the decoded pictures (0 = the vectors "
+                 "alone; more than mvnav-odom's default, so the measurement converges whatever the starting guess)")
       ->check(CLI::Range(0, 10))
       ->capture_default_str();
   app.add_option("--threads", opt.threads, "decoder slice threads (1 = single-threaded)")

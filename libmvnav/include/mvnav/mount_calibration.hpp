@@ -98,6 +98,9 @@ struct MountCalibrationParams {
   /// A drive on an arc of constant radius r is indistinguishable from a turn about a point r
   /// to the side; this catches it unless the setup's guess is as far off.
   double max_centre_shift_m = 0.15;
+  /// calibrate_mount() with a turn: end with one fit of both drives together (mount, centre,
+  /// curvature, every frame's step or rotation); the turn adds its own view of pitch and roll.
+  bool joint_fit = true;
   int max_iterations = 60;           ///< Levenberg-Marquardt iterations (>= 1)
   double cauchy_c = 2.3849;          ///< Cauchy constant in robust sigmas (> 0; 95 % Gaussian efficiency)
   /// Floor of each frame's robust residual sigma, px (> 0): exact fields stay weighted evenly.

@@ -171,10 +171,16 @@ class StraightModel final : public Model {
       : ob_(ob), base_(base), centre_(centre_unit) {}
   /// The curvature used while g has no fourth entry (the split-half fits keep the full fit's).
   void fix_curvature(double curvature_per_unit) { fixed_curvature_ = curvature_per_unit; }
+  /// The joint fit of both drives: frames from `first` on are a turn in place (q = their
+  /// rotation about the centre), and g = (pitch, roll, yaw, centre x, centre y[, curvature]),
+  /// the centre in unit heights.
+  void turn_from(int first) { turn_from_ = first; }
 
   [[nodiscard]] bool admissible(const Eigen::VectorXd& g) const override {
-    return g(0) >= kMinPitchRad && g(0) <= kHalfPi && std::abs(g(1)) <= kMaxMountAngleRad &&
-           std::abs(g(2)) <= kMaxMountAngleRad && (g.size() < 4 || std::abs(g(3)) < 1.0);
+    const bool angles = g(0) >= kMinPitchRad && g(0) <= kHalfPi && std::abs(g(1)) <= kMaxMountAngleRad &&
+                        std::abs(g(2)) <= kMaxMountAngleRad;
+    if (joint()) return angles && g.segment<2>(3).norm() < 30.0 && (g.size() < 6 || std::abs(g(5)) < 1.0);
+    return angles && (g.size() < 4 || std::abs(g(3)) < 1.0);
   }
 
   void predict(const Eigen::VectorXd& g, const Eigen::VectorXd& q, std::vector<Eigen::Vector2d>& pred,
@@ -184,11 +190,14 @@ class StraightModel final : public Model {
     pred.resize(n);
     ok.assign(n, 0);
     if (!camera_) return;
-    const double curvature = g.size() > 3 ? g(3) : fixed_curvature_;
+    const Eigen::Index ci = joint() ? 5 : 3;  // where the curvature is, when fitted
+    const double curvature = g.size() > ci ? g(ci) : fixed_curvature_;
+    const Eigen::Vector2d c = joint() ? Eigen::Vector2d(g.segment<2>(3)) : centre_;
     for (std::size_t i = 0; i < n; ++i) {
       if (!floor_[i]) continue;
-      const double s = q(ob_.obs[i].frame);
-      const Eigen::Vector2d prev = arc_prev(*floor_[i] + centre_, s, curvature * s) - centre_;
+      const int k = ob_.obs[i].frame;
+      const Eigen::Vector2d prev = k >= turn_from_ ? Eigen::Vector2d(rotate(q(k), *floor_[i] + c) - c)
+                                                   : Eigen::Vector2d(arc_prev(*floor_[i] + c, q(k), curvature * q(k)) - c);
       const auto px = camera_->project_robot({prev.x(), prev.y(), 0.0});
       if (!px) continue;
       pred[i] = *px;
@@ -197,6 +206,7 @@ class StraightModel final : public Model {
   }
 
  private:
+  [[nodiscard]] bool joint() const noexcept { return turn_from_ != std::numeric_limits<int>::max(); }
   /// The floor points of the measured points for mount g (kept while g stays the same).
   void place(const Eigen::VectorXd& g) {
     const Eigen::Vector3d angles = g.head<3>();
@@ -217,6 +227,7 @@ class StraightModel final : public Model {
   CameraSetup base_;
   Eigen::Vector2d centre_;
   double fixed_curvature_ = 0.0;
+  int turn_from_ = std::numeric_limits<int>::max();
   bool placed_ = false;
   Eigen::Vector3d angles_ = Eigen::Vector3d::Zero();
   std::optional<CameraModel> camera_;
@@ -492,11 +503,12 @@ class Solver {
   return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(corr).eigenvalues().minCoeff();
 }
 
-/// RMS residual of the inliers and their count.
-std::pair<double, int> inlier_rms(const Observations& ob, const Fit& fit, double inlier_sigma) {
+/// RMS residual of the inliers and their count (among observations [first, last)).
+std::pair<double, int> inlier_rms(const Observations& ob, const Fit& fit, double inlier_sigma, std::size_t first = 0,
+                                  std::size_t last = std::numeric_limits<std::size_t>::max()) {
   double sum = 0.0;
   int n = 0;
-  for (std::size_t i = 0; i < ob.obs.size(); ++i) {
+  for (std::size_t i = first; i < std::min(last, ob.obs.size()); ++i) {
     if (!fit.ok[i]) continue;
     const double e2 = (ob.obs[i].ref_px - fit.pred[i]).squaredNorm();
     const double s = fit.sigma_px[static_cast<std::size_t>(ob.obs[i].frame)] * inlier_sigma;
@@ -815,8 +827,17 @@ void straight_sigmas(MountEstimate& est, const Observations& ob, const Fit& fit,
 
 }  // namespace
 
-MountEstimate calibrate_mount_straight(std::span<const MotionField> fields, const CameraSetup& initial,
-                                       double distance_m, const MountCalibrationParams& p) {
+namespace {
+
+/// What the joint fit starts from: a stage's observations and fit.
+struct StageState {
+  Observations ob;
+  Fit fit;
+  Eigen::Vector3d spread = Eigen::Vector3d::Zero();  ///< straight: the split-half spread of the angles
+};
+
+MountEstimate straight_stage(std::span<const MotionField> fields, const CameraSetup& initial, double distance_m,
+                             const MountCalibrationParams& p, StageState* state) {
   p.validate();
   initial.validate();
   if (!(distance_m > 0.0) || !std::isfinite(distance_m))
@@ -874,7 +895,8 @@ MountEstimate calibrate_mount_straight(std::span<const MotionField> fields, cons
   s.roll_rad = fit.g(1);
   s.yaw_rad = fit.g(2);
   const Eigen::Vector2d centre_unit = centre_m / height_m;
-  straight_sigmas(est, ob, fit, half_spread(ob, fit, initial, centre_unit, moving, p), sum, weights, height_m);
+  const Eigen::Vector3d spread = half_spread(ob, fit, initial, centre_unit, moving, p);
+  straight_sigmas(est, ob, fit, spread, sum, weights, height_m);
   std::tie(est.heading_change_rad, est.lateral_deviation_m) = path_shape(ob, fit, s, height_m, p);
   if (std::abs(est.heading_change_rad) > p.max_heading_change_rad)
     return refuse(est, CalibrationStatus::kNotStraight,
@@ -887,7 +909,15 @@ MountEstimate calibrate_mount_straight(std::span<const MotionField> fields, cons
                               est.lateral_deviation_m * 100, p.max_lateral_deviation * distance_m * 100,
                               distance_m * 100));
   est.status = CalibrationStatus::kOk;
+  if (state != nullptr) *state = StageState{ob, fit, spread};
   return est;
+}
+
+}  // namespace
+
+MountEstimate calibrate_mount_straight(std::span<const MotionField> fields, const CameraSetup& initial,
+                                       double distance_m, const MountCalibrationParams& p) {
+  return straight_stage(fields, initial, distance_m, p, nullptr);
 }
 
 namespace {
@@ -962,10 +992,8 @@ Eigen::Matrix2d mount_share(const Observations& ob, const CameraSetup& mount, co
   return cov;
 }
 
-}  // namespace
-
-CentreEstimate calibrate_rotation_centre(std::span<const MotionField> fields, const CameraSetup& mount,
-                                         const MountCalibrationParams& p, const MountSigma* mount_sigma) {
+CentreEstimate turn_stage(std::span<const MotionField> fields, const CameraSetup& mount,
+                          const MountCalibrationParams& p, const MountSigma* mount_sigma, StageState* state) {
   p.validate();
   mount.validate();
   CentreEstimate est;
@@ -1026,8 +1054,107 @@ CentreEstimate calibrate_rotation_centre(std::span<const MotionField> fields, co
                               "like a turn about a point off to the side",
                               shift * 100, c.x() * 100, c.y() * 100, p.max_centre_shift_m * 100));
   est.status = CalibrationStatus::kOk;
+  if (state != nullptr) *state = StageState{ob, fit, Eigen::Vector3d::Zero()};
   return est;
 }
+
+}  // namespace
+
+CentreEstimate calibrate_rotation_centre(std::span<const MotionField> fields, const CameraSetup& mount,
+                                         const MountCalibrationParams& p, const MountSigma* mount_sigma) {
+  return turn_stage(fields, mount, p, mount_sigma, nullptr);
+}
+
+namespace {
+
+/// The two drives' observations as one problem: the turn's frames after the straight's.
+Observations merge(const Observations& a, const Observations& b) {
+  Observations out = a;
+  for (Obs o : b.obs) {
+    o.frame += a.frames();
+    out.obs.push_back(o);
+  }
+  for (int k = 0; k < b.frames(); ++k) {
+    out.field_of.push_back(b.field_of[static_cast<std::size_t>(k)]);
+    out.begin.push_back(out.begin.back() + b.frame(k).size());
+  }
+  return out;
+}
+
+/// Covariance of the centre (entries 3, 4) once the angles' (0..2) is widened from the fit's:
+/// the centre follows the angles by its regression on them, C_ca C_aa^-1.
+Eigen::Matrix2d widened_centre_cov(const Eigen::MatrixXd& fit_cov, const Eigen::Matrix3d& widened_angles) {
+  const Eigen::Matrix3d caa = fit_cov.topLeftCorner<3, 3>();
+  const Eigen::Matrix<double, 2, 3> cca = fit_cov.block<2, 3>(3, 0);
+  const Eigen::FullPivLU<Eigen::Matrix3d> lu(caa);
+  Eigen::Matrix2d c = fit_cov.block<2, 2>(3, 3);
+  if (!lu.isInvertible()) return c;
+  const Eigen::Matrix<double, 2, 3> reg = cca * lu.inverse();
+  return c + reg * (widened_angles - caa) * reg.transpose();
+}
+
+/// Both drives in one fit (MountCalibrationParams::joint_fit), from the separate fits: the
+/// turn adds its view of the pitch and roll, and the centre moves with them. Refines `cal`;
+/// false (cal untouched) when the fit does not converge.
+bool joint_refine(const StageState& st, const StageState& tu, const CameraSetup& initial, double distance_m,
+                  const MountCalibrationParams& p, MountCalibration& cal) {
+  const Observations both = merge(st.ob, tu.ob);
+  const int k1 = st.ob.frames();
+  const Eigen::Index G = p.fit_curvature ? 6 : 5;
+  Eigen::VectorXd g0(G);
+  g0.head<3>() = st.fit.g.head<3>();
+  g0.segment<2>(3) = Eigen::Vector2d(cal.setup.offset_m, cal.setup.lateral_offset_m) / cal.mount.setup.height_m;
+  if (G == 6) g0(5) = st.fit.g(3);
+  Eigen::VectorXd q0(both.frames());
+  q0 << st.fit.q, tu.fit.q;
+  StraightModel model(both, initial, Eigen::Vector2d::Zero());
+  model.turn_from(k1);
+  Solver solver(model, both, p, Eigen::VectorXd::Constant(G, kAngleEps), kLengthEps);
+  const Fit fit = solver.solve(g0, q0);
+  Eigen::VectorXd a;
+  int interpolated = 0;
+  const double sum = total_step(st.ob, fit.q.head(k1), a, interpolated);
+  if (!fit.converged || !(std::abs(sum) > 0.0) || !fit.cov_g.allFinite()) return false;
+  const double h = distance_m / std::abs(sum);
+  MountEstimate& m = cal.mount;
+  m.setup.height_m = h;
+  m.setup.set_pitch_rad(std::min(fit.g(0), kHalfPi));
+  m.setup.roll_rad = fit.g(1);
+  m.setup.yaw_rad = fit.g(2);
+  m.curvature_per_m = G == 6 ? fit.g(5) / h : 0.0;
+  m.iterations = fit.iterations;
+  std::tie(m.rms_px, m.inliers) = inlier_rms(both, fit, p.inlier_sigma, 0, st.ob.obs.size());
+  // The fit's covariance, its angles widened to the straight drive's split-half spread.
+  Eigen::VectorXd widen = Eigen::VectorXd::Ones(G);
+  for (int j = 0; j < 3; ++j)
+    if (const double sd = std::sqrt(std::max(0.0, fit.cov_g(j, j))); sd > 0.0 && st.spread(j) > sd)
+      widen(j) = st.spread(j) / sd;
+  const Eigen::MatrixXd cov = widen.asDiagonal() * fit.cov_g * widen.asDiagonal();
+  m.covariance = fit.cov_g.topLeftCorner<3, 3>();
+  m.sigma.pitch_rad = std::sqrt(std::max(0.0, cov(0, 0)));
+  m.sigma.roll_rad = std::sqrt(std::max(0.0, cov(1, 1)));
+  m.sigma.yaw_rad = std::sqrt(std::max(0.0, cov(2, 2)));
+  Eigen::VectorXd weights = Eigen::VectorXd::Zero(both.frames());
+  weights.head(k1) = a;
+  m.sigma.height_m = h * std::sqrt(std::max(0.0, linear_variance(fit.normal, cov, weights))) / std::abs(sum);
+  // The centre in metres: c = c_unit h; its covariance from both factors (taken independent).
+  const Eigen::Vector2d cu = fit.g.segment<2>(3);
+  CentreEstimate& ce = *cal.centre;
+  ce.covariance = h * h * widened_centre_cov(fit.cov_g, cov.topLeftCorner<3, 3>()) +
+                  cu * cu.transpose() * (m.sigma.height_m * m.sigma.height_m);
+  ce.offset_sigma_m = std::sqrt(std::max(0.0, ce.covariance(0, 0)));
+  ce.lateral_offset_sigma_m = std::sqrt(std::max(0.0, ce.covariance(1, 1)));
+  ce.turn_rad = total_step(tu.ob, fit.q.tail(tu.ob.frames()), a, interpolated);
+  ce.iterations = fit.iterations;
+  std::tie(ce.rms_px, ce.inliers) = inlier_rms(both, fit, p.inlier_sigma, st.ob.obs.size());
+  ce.setup = m.setup;
+  ce.setup.offset_m = cu.x() * h;
+  ce.setup.lateral_offset_m = cu.y() * h;
+  cal.setup = ce.setup;
+  return true;
+}
+
+}  // namespace
 
 MountCalibration calibrate_mount(std::span<const MotionField> straight, std::span<const MotionField> turn,
                                  const CameraSetup& initial, double distance_m, const MountCalibrationParams& params,
@@ -1035,16 +1162,18 @@ MountCalibration calibrate_mount(std::span<const MotionField> straight, std::spa
   if (rounds < 1) throw ConfigError(fmt::format("mount calibration: rounds must be at least 1, got {}", rounds));
   MountCalibration out;
   CameraSetup guess = initial;
+  StageState st, tu;
   for (int r = 0; r < rounds; ++r) {
-    out.mount = calibrate_mount_straight(straight, guess, distance_m, params);
+    out.mount = straight_stage(straight, guess, distance_m, params, &st);
     out.setup = out.mount.setup;
     if (out.mount.status != CalibrationStatus::kOk || turn.empty()) break;
-    out.centre = calibrate_rotation_centre(turn, out.mount.setup, params, &out.mount.sigma);
+    out.centre = turn_stage(turn, out.mount.setup, params, &out.mount.sigma, &tu);
     if (out.centre->status != CalibrationStatus::kOk) break;
     out.setup = out.centre->setup;
     // The next round starts from this one's result; the straight fit keeps the lens as given.
     guess = out.setup;
   }
+  if (out.ok() && out.centre && params.joint_fit) (void)joint_refine(st, tu, initial, distance_m, params, out);
   return out;
 }
 
