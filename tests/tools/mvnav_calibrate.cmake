@@ -169,6 +169,7 @@ if(TARGET mvnav-sim)
   cal_render(straight 20,0,5)        # 1 m
   cal_render(turn 0,30,6)            # 180 deg in place
   cal_render(curved 20,10,5)         # 1 m turning 50 deg: not straight
+  cal_render(turn_driving 0,30,3 10,30,3)  # half the turn in place, half on an arc
   cal_render(lpath 20,0,5 0,30,3 20,0,5)
   cal_render(square 20,0,5 0,30,3 20,0,5 0,30,3 20,0,5 0,30,3 20,0,5 0,30,3)
 
@@ -218,6 +219,10 @@ if(TARGET mvnav-sim)
   cal_refuses("a straight drive as the turn" 3
     "error: '.*straight.mp4': cannot find the rotation centre from this turn: the turn measured -?[0-9.]+ deg; at least 30.0"
     cal_straight "--straight|${CAL_TMP}/straight.mp4|--distance-cm|100|--turn|${CAL_TMP}/straight.mp4")
+  cal_refuses("a turn that drives half the time" 3
+    "error: '.*turn_driving.mp4': cannot find the rotation centre from this turn: not a turn in place: the rotation centre moved [0-9.]+ cm"
+    "cal_straight;cal_turn_driving"
+    "--straight|${CAL_TMP}/straight.mp4|--distance-cm|100|--turn|${CAL_TMP}/turn_driving.mp4")
   cal_refuses("a distance too short to calibrate" 3 "cannot calibrate the mount from this drive: a straight drive of 10.0 cm is too short"
     cal_straight "--straight|${CAL_TMP}/straight.mp4|--distance-cm|10")
 endif()
