@@ -26,6 +26,16 @@
 /// The centre's own motion, from free per-frame rigid fits, must stay below
 /// max_centre_drift_m (else: turning while driving).
 ///
+/// Both drives (calibrate_mount()): the two fits alternate (the straight fit's curvature
+/// needs the centre, the turn needs the mount), then one fit of both at unit height refines
+/// everything (joint_fit): the turn's flow sees pitch and roll too. In simulation (mpeg4
+/// 320x240, four mounts) that took the roll from up to 0.1 deg and the lateral offset from
+/// up to 3 mm off to 0.01 deg and 0.4 mm.
+///
+/// The frame's border blocks are left out by default (use_border_blocks), and the caller
+/// should measure the vectors to convergence: mvnav-calibrate refines them with 8
+/// Lucas-Kanade steps, as a turn's vectors otherwise lean toward the seed's guessed centre.
+///
 /// Input fields hold one displayed frame of motion per vector (MotionNormaliser,
 /// vector_refine.hpp); only past vectors are used, each at its measured point (block centre
 /// plus texture centroid when the field has them). I-frames, fields with an unknown type and

@@ -118,7 +118,7 @@ Observations subset(const Observations& all, std::span<const int> frames) {
 }
 
 /// Where a point of the current robot frame lies in the previous one after a constant (v, w)
-/// step of arc length s turning by w (T_prev_cur: the chord, rotated by w).
+/// step of arc length s turning by w: T_prev_cur p = R(w) p + chord(s, w).
 [[nodiscard]] Eigen::Vector2d arc_prev(const Eigen::Vector2d& p, double s, double w) noexcept {
   const double c = std::cos(w);
   const double sn = std::sin(w);
