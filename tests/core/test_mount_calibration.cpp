@@ -111,7 +111,14 @@ Pose2 arc(double s_m, double w_rad) {
   return {r * std::sin(w_rad), r * (1.0 - std::cos(w_rad)), w_rad};
 }
 
-std::vector<Pose2> straight(int frames, double step_m) { return std::vector<Pose2>(static_cast<std::size_t>(frames), arc(step_m, 0.0)); }
+std::vector<Pose2> straight(int frames, double step_m) {
+  return std::vector<Pose2>(static_cast<std::size_t>(frames), arc(step_m, 0.0));
+}
+
+/// `frames` equal steps of a turn in place (or an arc, with step_m > 0).
+std::vector<Pose2> turning(int frames, double w_deg, double step_m = 0.0) {
+  return std::vector<Pose2>(static_cast<std::size_t>(frames), arc(step_m, deg_to_rad(w_deg)));
+}
 
 /// The nominal setup with `truth`'s lens.
 CameraSetup start_for(const CameraSetup& truth) {
@@ -310,7 +317,7 @@ TEST_CASE("mount calibration refuses turns that cannot determine the rotation ce
   mount.offset_m = nominal().offset_m;
   mount.lateral_offset_m = 0.0;
   SECTION("a turn too small") {
-    const auto est = mvnav::calibrate_rotation_centre(run(truth, std::vector<Pose2>(10, arc(0.0, deg_to_rad(1.0)))), mount);
+    const auto est = mvnav::calibrate_rotation_centre(run(truth, turning(10, 1.0)), mount);
     CHECK(est.status == CalibrationStatus::kTurnTooSmall);
     CHECK_THAT(est.detail, Catch::Contains("the turn measured 10.0 deg"));
   }
@@ -322,7 +329,7 @@ TEST_CASE("mount calibration refuses turns that cannot determine the rotation ce
     CHECK_THAT(est.detail, Catch::Contains("rotation centre moved"));
   }
   SECTION("an arc all the way: a turn about a point off to the side") {
-    const auto est = mvnav::calibrate_rotation_centre(run(truth, std::vector<Pose2>(60, arc(0.02, deg_to_rad(3.0)))), mount);
+    const auto est = mvnav::calibrate_rotation_centre(run(truth, turning(60, 3.0, 0.02)), mount);
     CHECK(est.status == CalibrationStatus::kNotInPlace);
     CHECK_THAT(est.detail, Catch::Contains("from the configured one"));
   }

@@ -196,8 +196,9 @@ class StraightModel final : public Model {
     for (std::size_t i = 0; i < n; ++i) {
       if (!floor_[i]) continue;
       const int k = ob_.obs[i].frame;
-      const Eigen::Vector2d prev = k >= turn_from_ ? Eigen::Vector2d(rotate(q(k), *floor_[i] + c) - c)
-                                                   : Eigen::Vector2d(arc_prev(*floor_[i] + c, q(k), curvature * q(k)) - c);
+      const Eigen::Vector2d p = *floor_[i] + c;
+      const Eigen::Vector2d prev =
+          (k >= turn_from_ ? Eigen::Vector2d(rotate(q(k), p)) : arc_prev(p, q(k), curvature * q(k))) - c;
       const auto px = camera_->project_robot({prev.x(), prev.y(), 0.0});
       if (!px) continue;
       pred[i] = *px;
@@ -482,7 +483,8 @@ class Solver {
     for (Eigen::Index k = 0; k < n.D.size(); ++k)
       if (n.D(k) > 0.0) S.noalias() -= n.B.col(k) * n.B.col(k).transpose() / n.D(k);
     const Eigen::FullPivLU<Eigen::MatrixXd> lu(S);
-    if (!lu.isInvertible()) return Eigen::MatrixXd::Constant(S.rows(), S.cols(), std::numeric_limits<double>::infinity());
+    if (!lu.isInvertible())
+      return Eigen::MatrixXd::Constant(S.rows(), S.cols(), std::numeric_limits<double>::infinity());
     return lu.inverse();
   }
 
@@ -655,9 +657,11 @@ void MountCalibrationParams::validate() const {
   if (min_vectors < 3)
     throw ConfigError(fmt::format("mount calibration: min_vectors must be at least 3, got {}", min_vectors));
   if (!(leaving_tolerance_px >= 0.0) || !std::isfinite(leaving_tolerance_px))
-    throw ConfigError(fmt::format("mount calibration: leaving_tolerance_px must be >= 0, got {}", leaving_tolerance_px));
+    throw ConfigError(
+        fmt::format("mount calibration: leaving_tolerance_px must be >= 0, got {}", leaving_tolerance_px));
   if (min_moving_frames < 2)
-    throw ConfigError(fmt::format("mount calibration: min_moving_frames must be at least 2, got {}", min_moving_frames));
+    throw ConfigError(
+        fmt::format("mount calibration: min_moving_frames must be at least 2, got {}", min_moving_frames));
   if (max_iterations < 1)
     throw ConfigError(fmt::format("mount calibration: max_iterations must be at least 1, got {}", max_iterations));
   positive("min_motion_px", min_motion_px);
@@ -970,17 +974,24 @@ Eigen::Matrix2d mount_share(const Observations& ob, const CameraSetup& mount, co
                             const MountCalibrationParams& p) {
   Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
   const double pitch = mount.pitch_rad();
+  // One sigma toward the horizon for the pitch when one sigma down would pass the nadir.
+  const double pitch_step = pitch + sigma.pitch_rad <= kHalfPi ? sigma.pitch_rad : -sigma.pitch_rad;
+  const double steps[4] = {sigma.height_m, pitch_step, sigma.roll_rad, sigma.yaw_rad};
   for (int j = 0; j < 4; ++j) {
-    CameraSetup m = mount;
-    double d = 0.0;
-    switch (j) {
-      case 0: d = sigma.height_m, m.height_m += d, m.set_pitch_rad(pitch); break;
-      case 1: d = pitch + sigma.pitch_rad <= kHalfPi ? sigma.pitch_rad : -sigma.pitch_rad, m.set_pitch_rad(pitch + d); break;
-      case 2: d = sigma.roll_rad, m.roll_rad += d; break;
-      default: d = sigma.yaw_rad, m.yaw_rad += d; break;
-    }
+    const double d = steps[j];
     if (!(d != 0.0) || !std::isfinite(d)) continue;
+    CameraSetup m = mount;
     try {
+      if (j == 0) {
+        m.height_m += d;
+        m.set_pitch_rad(pitch);
+      } else if (j == 1) {
+        m.set_pitch_rad(pitch + d);
+      } else if (j == 2) {
+        m.roll_rad += d;
+      } else {
+        m.yaw_rad += d;
+      }
       m.validate();
     } catch (const ConfigError&) {
       continue;  // one sigma off leaves the valid mounts: no share from it
