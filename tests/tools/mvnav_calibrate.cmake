@@ -4,7 +4,9 @@
 # This file is two things. Included by tests/tools/CMakeLists.txt it adds the tests. Run as a
 # script (cmake -DMODE=... -P mvnav_calibrate.cmake) it runs one check:
 #   MODE=mount  -DTOOL=exe -DARGS=a|b -DOUT=setup.toml -DEXPECT=key=value|... -DTOL=key=value|...
-#               calibrates, then checks each key of the written setup file within its tolerance;
+#               [-DHAS=regex] [-DLACKS=regex]
+#               calibrates, then checks each key of the written setup file within its tolerance
+#               (and that the file matches HAS and does not match LACKS);
 #   MODE=odom   -DTOOL=mvnav-odom -DARGS=a|b -DTRUTH=truth.csv -DPATH_CM=n -DSHARE_PERMILLE=n -DYAW_TOL_DEG=x
 #               runs mvnav-odom, checks its end pose against the truth CSV's last row: the
 #               position within SHARE_PERMILLE/1000 of the path, the heading within YAW_TOL_DEG;
@@ -62,6 +64,12 @@ if(CMAKE_SCRIPT_MODE_FILE)
   if(MODE STREQUAL "mount")
     file(READ ${OUT} setup)
     message(STATUS "${OUT}:\n${setup}")
+    if(HAS AND NOT setup MATCHES "${HAS}")
+      message(FATAL_ERROR "${OUT} does not match '${HAS}'")
+    endif()
+    if(LACKS AND setup MATCHES "${LACKS}")
+      message(FATAL_ERROR "${OUT} matches '${LACKS}'")
+    endif()
     string(REPLACE "|" ";" expect "${EXPECT}")
     string(REPLACE "|" ";" tolerances "${TOL}")
     foreach(pair IN LISTS expect)
@@ -184,6 +192,28 @@ if(TARGET mvnav-sim)
   set_tests_properties("tools: mvnav-calibrate recovers a misaligned mount" PROPERTIES
     FIXTURES_REQUIRED "cal_straight;cal_turn" FIXTURES_SETUP cal_setup
     PASS_REGULAR_EXPRESSION "height [0-9.]+ ± [0-9.]+ cm, pitch [0-9.]+ ± [0-9.]+ deg, roll .*residual [0-9.]+ px RMS")
+
+  # Through a calibrated lens (plumb_bob, 60 deg wide): the file names the lens, not view angles
+  # (--camera-info excludes them).
+  set(CAL_LENS ${MVNAV_TESTDATA_DIR}/camera_info/ros_plumb_bob_320x240.yaml)
+  foreach(drive straight:20,0,5 turn:0,30,6)
+    string(REPLACE ":" ";" dp ${drive})
+    list(GET dp 0 name)
+    list(GET dp 1 segment)
+    add_test(NAME "tools: mvnav-calibrate renders the ${name} drive through a lens"
+             COMMAND ${CAL_SIM} --camera-info ${CAL_LENS} --segment ${segment} -o ${CAL_TMP}/lens_${name}.mp4)
+    set_tests_properties("tools: mvnav-calibrate renders the ${name} drive through a lens" PROPERTIES
+      FIXTURES_SETUP cal_lens_${name})
+  endforeach()
+  add_test(NAME "tools: mvnav-calibrate recovers a misaligned mount through a calibrated lens"
+           COMMAND ${CMAKE_COMMAND} -DMODE=mount -DTOOL=${CALIBRATE}
+                   "-DARGS=--camera-info|${CAL_LENS}|--straight|${CAL_TMP}/lens_straight.mp4|--distance-cm|100|--turn|${CAL_TMP}/lens_turn.mp4|-o|${CAL_TMP}/lens.toml"
+                   -DOUT=${CAL_TMP}/lens.toml
+                   "-DEXPECT=height-cm=33|pitch-deg=19.156|roll-deg=1.5|yaw-deg=2|offset-cm=34|lateral-offset-cm=3"
+                   "-DTOL=height-cm=0.3|pitch-deg=0.2|roll-deg=0.2|yaw-deg=0.2|offset-cm=0.3|lateral-offset-cm=0.3"
+                   "-DHAS=\ncamera-info = '[^']*/ros_plumb_bob_320x240.yaml'\n" "-DLACKS=fov-deg" -P ${CAL_SCRIPT})
+  set_tests_properties("tools: mvnav-calibrate recovers a misaligned mount through a calibrated lens" PROPERTIES
+    FIXTURES_REQUIRED "cal_lens_straight;cal_lens_turn")
 
   # The setup file it wrote, read by mvnav-odom: the true mount's drives end within 0.5 % of
   # the path and 0.3 deg of heading.

@@ -17,6 +17,7 @@
 
 #include <fmt/format.h>
 
+#include <filesystem>
 #include <optional>
 #include <ostream>
 #include <string>
@@ -162,15 +163,19 @@ void write_setup(std::ostream& os, const CLI::App& app, const Options& opt, cons
   os << fmt::format("yaw-deg = {:.4f}\n", rad_to_deg(s.yaw_rad));
   os << fmt::format("offset-cm = {:.4f}\n", s.offset_m * 100);
   os << fmt::format("lateral-offset-cm = {:.4f}\n", s.lateral_offset_m * 100);
-  os << fmt::format("hfov-deg = {}\n", opt.camera.hfov_deg);
-  os << fmt::format("vfov-deg = {}\n", opt.camera.vfov_deg);
-  // A calibrated lens, when the camera flags have one (--camera-info): copied as given.
-  if (const CLI::Option* info = app.get_option_no_throw("--camera-info"); info != nullptr && !info->results().empty())
-    os << fmt::format("camera-info = {}\n", toml_string(info->results().back()));
+  // The lens as it was given: a calibration file (which excludes the view angles), else the angles.
+  if (!opt.camera.camera_info.empty()) {
+    // Absolute, so that the file works from any directory.
+    os << fmt::format("camera-info = {}\n",
+                      toml_string(std::filesystem::absolute(opt.camera.camera_info).lexically_normal().string()));
+  } else {
+    os << fmt::format("hfov-deg = {}\n", opt.camera.hfov_deg);
+    os << fmt::format("vfov-deg = {}\n", opt.camera.vfov_deg);
+  }
 }
 
 int run(const CLI::App& app, const Options& opt) {
-  (void)opt.camera.to_setup(320, 240);  // flag errors before any input is read
+  opt.camera.validate();  // flag and lens-file errors before any input is read
   // Opened first so that an unwritable path fails at once; written only once calibrated.
   mvnav::tools::OutputFile out(opt.output);
   const Drive straight = read_drive(opt.straight, opt);
