@@ -16,6 +16,8 @@ if(TARGET mvnav::av)
 endif()
 
 if(TARGET mvnav::av)
+  add_executable(mvnav_example_quick_odometry quick_odometry.cpp)  # the README's example
+  target_link_libraries(mvnav_example_quick_odometry PRIVATE mvnav::av)
   add_executable(mvnav_example_robot_loop robot_loop.cpp)
   target_link_libraries(mvnav_example_robot_loop PRIVATE mvnav::av)
   if(TARGET mvnav::pioneer)

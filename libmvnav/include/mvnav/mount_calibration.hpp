@@ -85,9 +85,8 @@ struct MountCalibrationParams {
   /// encoders clip them (ALGORITHMS.md §6).
   double leaving_tolerance_px = 2.0;
   /// Also use the blocks on the frame's border (first and last column, last row). Off by
-  /// default: their vectors carry a bias the fit turns into a mount error (simulated carpet,
-  /// mpeg4, 320x240: the bottom row reads its motion 0.8 % short, and with the border the
-  /// height comes out 2.4 mm and the pitch 0.07 deg off, without it 0.6 mm and 0.015 deg).
+  /// default: their vectors read the motion short and the fit turns that into a mount error
+  /// (docs/decisions.md).
   bool use_border_blocks = false;
   /// A frame "moves" when the fitted motion displaces its points by at least this RMS, px (> 0).
   double min_motion_px = 0.5;

@@ -179,8 +179,8 @@ struct PrecipiceParams {
   /// kHeldReference: the WATCHING and WARNING bands are judged against
   /// reference x baseline, the median of the band's relative value (band average /
   /// reference) over its last 16 trusted frames, clamped to [min_baseline_ratio, 1]. On a
-  /// flat floor the encoder reads the farther bands up to ~20 % short at 5 cm/s (short
-  /// vectors are pulled toward the predictor); the baseline takes that out. A frame is
+  /// flat floor the encoder reads the farther bands short at low speed (short vectors are
+  /// pulled toward the predictor); the baseline takes that out. A frame is
   /// trusted for a band when its relative value is >= min_baseline_ratio and either the
   /// band has fewer than 3 trusted frames (warm-up) or no flag is raised, both far bands
   /// are valid and the value lies within 0.06 of the current baseline (so the gradual drop
@@ -232,9 +232,8 @@ struct PrecipiceParams {
   double max_decel_m_s2 = 1.0;
   /// kPlanar: a held reference is also dropped when every band is valid against the
   /// frame's own step and that step's forward_m is at least this share of the held one: the
-  /// path changed (an S-curve), not the floor, (0, 1]. A 10 cm step filling the view reads
-  /// 0.85 of the held speed at 25 cm/s (the frame's own fit is a blend), so 0.93; the
-  /// planar step's own noise is 2-3 % (bench_cliff_paths traces).
+  /// path changed (an S-curve), not the floor, (0, 1]. Above what a lower floor filling the
+  /// view reads (the frame's own fit is a blend), below the step's own noise (docs/decisions.md).
   double path_change_speed_ratio = 0.93;
   /// kPlanar: a patch's value is the mean of its values over the last frames in which the
   /// floor moved at most this far (1 to 4 frames: 4 at 5 mm per frame, 1 from 20 mm), m (>= 0;

@@ -20,10 +20,8 @@
 ///    at most max_interval; no division by zero. But a step without visible motion
 ///    (m < still_motion_px: every vector rounded to zero) lengthens k only up to
 ///    still_max_interval: a robot at rest gains nothing from a long interval, and the first
-///    step after it drives off must stay small enough to match (measured in the odometry
-///    bench: with a still robot allowed to reach 60 frames, runs that start from rest lost
-///    30-100 % of their distance at 30-50 cm/s; a 1 cm/s robot at 30 fps shows 0.25 px
-///    medians from k = 4 on and then grows on);
+///    step after it drives off must stay small enough to match (docs/decisions.md), while a
+///    very slow robot still shows motion from k = 4 on and then grows on;
 ///  - the decisions use the motion the next step is heading for: r = m / k px per camera
 ///    frame, extrapolated one step when it grew (r' = 2 r - r_last, else r' = r; measured in
 ///    the odometry bench: a robot accelerating at 300 mm/s^2 from rest at interval 4 moved

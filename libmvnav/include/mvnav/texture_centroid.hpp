@@ -11,17 +11,9 @@
 /// v-gradients. compute_texture_centroids() gives each vector that offset from its block's
 /// centre, from the current picture (the one whose blocks were matched), so that an estimator
 /// can compare the vector with the motion predicted at that point instead of at the centre.
-///
-/// Measured (bench_planar_tuning `bm`, 12 runs of a forward step of ~6-18 px on each bench
-/// floor, mpeg4 SATD vectors against the exact per-pixel motion): the mean error along the
-/// motion falls from 0.433 to 0.338 px on brick, 0.418 -> 0.380 on tile, 0.296 -> 0.283 on
-/// the corridor floor and 0.154 -> 0.145 on carpet; the bias of brick from -0.55 to -0.34 %
-/// of the motion (a block's texture is finer, so weighs more, on its far side, where the
-/// motion is smaller). Weighting |gradient| instead of its square helped less (0.353 px).
-///
-/// Cost (bench_planar_tuning `cost`, the README sample, 320x240, the 180 blocks of the
-/// evaluated area): ~11-14 us per frame, ~5.5 % of decoding it; integer sums, 16 columns at a
-/// time with SSE2 or AVX2 on x86-64 (a portable loop elsewhere, same sums).
+/// A block's texture is finer, so weighs more, on its far side, where the motion is smaller:
+/// the centroid moves there. Integer sums, 16 columns at a time with SSE2 or AVX2 on x86-64
+/// (a portable loop elsewhere, same sums). Accuracy and cost: docs/decisions.md.
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
 

@@ -87,24 +87,22 @@ struct VOdometryParams {
   /// relative errors. Ignored by the median filter.
   RowWeighting row_weighting = RowWeighting::kEqual;
   /// Drop vectors whose reference block (w x h around the reference position) extends past
-  /// the frame: encoders clip such vectors, which shortens turns by ~2 % (ALGORITHMS.md §6).
+  /// the frame: encoders clip such vectors, which shortens turns (ALGORITHMS.md §6).
   /// False gives the thesis' behaviour (every vector in the area is used).
   bool drop_leaving_blocks = true;
   /// With drop_leaving_blocks: a reference block may overhang the frame by up to this many
   /// px and still count (>= 0). The encoder matches an overhanging block against its edge
   /// padding, which pulls the vector short in proportion to the overhang; a small overhang
   /// costs little, while dropping the whole bottom row (slow backward driving, vectors of
-  /// ~2 px) loses one of the eight rows that average the sub-pel rounding. Bench, carpet,
-  /// 100 cm backward at 5 cm/s: +1.75 % with 0 px, +0.86 % with 2 px (every other cell within
-  /// 0.2 % of its 0 px value: rotations and faster runs overhang by more than 2 px anyway).
+  /// ~2 px) loses one of the eight rows that average the sub-pel rounding (docs/decisions.md).
   /// 0 drops every overhanging block.
   double leaving_tolerance_px = 2.0;
   /// Beyond the thesis: after the heading gate, a kept vector whose own estimate (step or
   /// yaw) lies more than value_gate_sigma robust standard deviations from the frame's
   /// median is dropped before filtering. The robust sigma is 1.4826 * MAD, at least 5 % of
   /// |median| and at least 2 mm / 0.1 deg (quarter-pel rounding alone spreads the values). The heading gate looks only at
-  /// directions, so a block matched one texture period off (a brick length on a brick floor:
-  /// 40-56 px vectors where the motion is 8 px) passed it and moved a mean by 15-60 %.
+  /// directions, so a block matched one texture period off (a brick length on a brick floor)
+  /// passed it and moved the mean.
   /// 0 disables (the thesis' behaviour).
   double value_gate_sigma = 3.0;
 
@@ -216,19 +214,10 @@ int reject_outliers(Classification& classification, const VOdometryParams& param
 /// px to z_c in cm; the sound form divides by (1 + z_c cos phi / D) with D and z_c both in
 /// metres. For the thesis rig D = 0.55..1.3 m, a factor 0.62..0.79: the "~40 %" inflation.
 ///
-/// Why the exact form (yaw error on exact fields of the thesis rig, quarter-pel rounded,
-/// lower half, mean filter, 0.7 deg/frame; 2 and 5 deg alike):
-///   thesis linear 0.1109375 deg/px, no correction ...... +36.3 % (thesis turn_bias 0.75 ~ 1/1.363)
-///   linear + D/(D + z_c) ................................ -8.5 %
-///   column-bearing LUT + D/(D + z_c cos phi) ............ -8.0 % (the pitch: a column's floor
-///                                                         bearing grows toward the bottom rows)
-///   exact floor bearings + first-order correction ....... -0.36 %
-///   exact back-projection, x component only ............. +0.51 % (a pure turn also moves
-///                                                         points vertically in the image)
-///   exact back-projection of both positions (this) ...... -0.03 % (2 deg: -0.004 %, 5 deg: -0.01 %)
-/// With 0.5 px Gaussian noise on both components the spread is the same for all forms
-/// (0.50 % sd at 0.7 deg), so using the reference row costs no robustness.
-/// So no turn_bias is needed with a correct camera model.
+/// Why the exact form: the linear and first-order forms leave a bias that the thesis' turn_bias
+/// absorbed (a column's floor bearing grows toward the bottom rows; a pure turn also moves
+/// points vertically); back-projecting both positions leaves none, at the same noise, so no
+/// turn_bias is needed with a correct camera model (the comparison: docs/decisions.md).
 ///
 /// Per-vector values are filtered per MB row and then over rows, times turn_bias; stored in
 /// classification.vectors[i].value.

@@ -12,9 +12,7 @@ namespace mvnav::detail {
 /// The k-th smallest value of a range (k < size), as std::nth_element would put at position
 /// k; reorders the range. Quickselect with a median-of-three pivot and a branch-free
 /// partition (every element is swapped, the boundary moves by the comparison), so its cost
-/// does not depend on how well the branches predict: on the planar estimator's ~170 residuals
-/// a frame it took ~40 % of std::nth_element's time (profile of the README sample; the
-/// estimate went 17.1 -> 14.4 us a frame).
+/// does not depend on how well the branches predict (timing: docs/decisions.md).
 /// Values must be comparable (no NaN).
 [[nodiscard]] inline double select_kth(std::span<double> xs, std::size_t k) noexcept {
   std::size_t lo = 0, hi = xs.size();  // the k-th lies in [lo, hi)

@@ -145,9 +145,8 @@ using EdgePoint = detail::PlanarScratch::EdgePoint;
 /// Floor point and floor scale (m per px at that pixel) of a pixel, from the per-row cache on
 /// its quarter-pel grid, else the LUT's formulas.
 /// Scale: the floor displacement of one pixel down the column and one pixel along the row,
-/// RMS, at the reference (where the sub-pel error sits). Measured with the thesis rig
-/// (docs/decisions.md): the same quarter-pel error is ~3.4x larger on the floor at the top of
-/// the area than at the bottom, and 1/scale^2 weighs the bottom rows ~11x more.
+/// RMS, at the reference (where the sub-pel error sits): the same quarter-pel error is larger
+/// on the floor at the top of the area than at the bottom (docs/decisions.md).
 class FloorMap {
  public:
   FloorMap(const std::vector<RowEntry>& rows, const LookupTable& lut)

@@ -22,8 +22,7 @@ constexpr std::size_t kPanicBand = static_cast<std::size_t>(Band::kPanic);
 
 /// Mean of the middle half of the values (sorted in place; all of them when fewer than 4).
 /// As robust as the median against the odd wild vector, but it does not stick to the
-/// quarter-pel levels of short vectors: a median of 12 far-band vectors at 5 cm/s reads one
-/// of two or three values, and a 24 % lower floor can land on the same one.
+/// quarter-pel levels of short vectors, where a lower floor can land on the same level.
 [[nodiscard]] double interquartile_mean(std::vector<double>& v) {
   std::sort(v.begin(), v.end());
   const std::size_t n = v.size();
@@ -67,10 +66,9 @@ void classify_patches(std::array<BandEvidence, kBands>& out, const PrecipicePara
 }
 
 /// kPlanar: each patch's value becomes the mean of its last n values (frames in which it had
-/// vectors), n = floor(smooth_floor_m / step) in [1, 4]: at 5 cm/s and 10 fps a far patch's
-/// vectors are 0.6 px long and quarter-pel rounding alone spreads its value by +-20 %, about
-/// the 24 % a 10 cm step takes off; the rounding changes from frame to frame, the floor over
-/// 2 cm does not. At 20 cm/s and more n is 1. Bands' means follow.
+/// vectors), n = floor(smooth_floor_m / step) in [1, 4]: at low speed quarter-pel rounding
+/// alone spreads a far patch's value by about what a small step takes off; the rounding
+/// changes from frame to frame, the floor over 2 cm does not. Bands' means follow.
 void smooth_patches(PrecipiceState& s, std::array<BandEvidence, kBands>& ev, double step_m, const PrecipiceParams& params) {
   constexpr int kRing = static_cast<int>(std::tuple_size_v<decltype(s.patch_ring)::value_type>);
   const int n = std::clamp(static_cast<int>(params.smooth_floor_m / std::max(step_m, 1e-6)), 1, kRing);
@@ -402,254 +400,330 @@ std::array<BandEvidence, kPrecipiceBands> evaluate_bands(const MotionField& fiel
   return out;
 }
 
+namespace {
+
+/// What a frame says about forward motion (the belief the detector judges under).
+struct ForwardBelief {
+  bool has_info = false;     ///< the field carries motion (not an I-frame, not empty)
+  bool own_forward = false;  ///< the frame's own step shows forward motion
+  bool forward = false;      ///< judged as forward (commanded, measured or believed)
+  bool view_lost = false;    ///< kPlanar: believed forward, the measured motion not to be trusted
+};
+
+/// kPlanar: the measured forward speed fell faster than the robot can brake (to nothing, or
+/// to a fraction: paper filling the view pulls the frame's own fit to zero within a frame).
+[[nodiscard]] bool abrupt_slowdown(const PrecipiceState& state, const MotionField& field, const OdometryStep& step,
+                                   const PrecipiceParams& params, const PrecipiceContext& context) {
+  double period = context.frame_period_s;
+  if (!(std::isfinite(period) && period > 0.0)) period = std::max(field.time_s() - state.last_time_s, 1e-3);
+  const double v_last = state.last_forward_step_m / period;
+  const double v_now = step.status == StepStatus::kOk ? std::max(step.forward_m, 0.0) / period : 0.0;
+  const double since_s = std::max(field.time_s() - state.last_forward_time_s, period);
+  return v_last - v_now > params.max_decel_m_s2 * since_s;
+}
+
+/// Forward belief: commanded, measured forward, or a recent forward belief outliving the
+/// measurement (a field that empties while driving forward is suspicious, not a stop).
+[[nodiscard]] ForwardBelief forward_belief(const PrecipiceState& state, const MotionField& field,
+                                           const OdometryStep& step, const PrecipiceParams& params,
+                                           const PrecipiceContext& context) {
+  const PrecipiceReport& prev = state.last;
+  const bool planar = params.method == PrecipiceMethod::kPlanar;
+  ForwardBelief b;
+  b.has_info = step.status != StepStatus::kIntraFrame && field.type() != PictureType::kI;
+  // kPlanar: any step with a forward component; else the FORWARD class.
+  b.own_forward = planar ? b.has_info && step.status == StepStatus::kOk && step.forward_m >= params.min_forward_step_m
+                         : step.motion == MotionClass::kForward;
+  const bool was_forward = state.started && state.believed_forward;
+  if (!b.has_info) {
+    b.forward = context.commanded_forward || was_forward;
+  } else if (planar) {
+    // A stop only if the robot could have braked so fast and the far view was not emptying;
+    // once lost, the view is trusted again when it shows forward motion braking can explain.
+    const bool abrupt = was_forward && abrupt_slowdown(state, field, step, params, context);
+    const bool emptying = prev.watching || prev.warning;
+    b.view_lost = was_forward && (abrupt || (state.view_lost && !b.own_forward) || (!b.own_forward && emptying));
+    b.forward = context.commanded_forward || b.own_forward || b.view_lost;
+  } else {
+    b.forward = context.commanded_forward || b.own_forward ||
+                (step.motion == MotionClass::kStop && was_forward && state.stop_frames < params.forward_hold_frames);
+  }
+  return b;
+}
+
+/// Fail-safe checks that do not need the field's content: a stale frame or a gap while forward.
+[[nodiscard]] DangerReason timing_failure(const PrecipiceState& state, const MotionField& field,
+                                          const PrecipiceParams& params, const PrecipiceContext& context) {
+  if (std::isfinite(context.frame_age_s) && context.frame_age_s > params.max_frame_age_s) return DangerReason::kStaleFrame;
+  if (state.started) {
+    const std::int64_t skipped = field.frame_index() - state.last_frame_index - 1;
+    const double dt = field.time_s() - state.last_time_s;
+    if (skipped > params.max_skipped_frames || skipped < 0 || dt > max_gap_s(params, context))
+      return DangerReason::kFrameGap;
+  }
+  return DangerReason::kNone;
+}
+
+/// An I-frame or an empty field: repeat the previous judgement (Chapter VI).
+[[nodiscard]] PrecipiceReport repeat_blind(PrecipiceState& state, const PrecipiceParams& params, bool forward,
+                                           DangerReason& fail) {
+  ++state.blind_frames;
+  PrecipiceReport r = state.last;
+  r.judged = false;
+  r.forward = forward;
+  if (!forward) r.panic = false;
+  if (forward && fail == DangerReason::kNone && state.blind_frames > params.max_blind_frames) fail = DangerReason::kNoData;
+  if (fail == DangerReason::kNone && !r.panic) {
+    r.state = state_of(r.watching, r.warning, false);
+    r.reason = r.state == CliffState::kClear ? DangerReason::kNone : DangerReason::kEdge;
+  }
+  return r;
+}
+
+/// The bands of one forward frame, measured against the reference it is judged by.
+struct Measurement {
+  std::array<BandEvidence, kBands> ev{};
+  std::array<double, kBands> baseline{1.0, 1.0, 1.0};
+  double ref = 0.0;                ///< the reference step the bands are relative to
+  bool hold = false;               ///< judged against the held reference
+  bool reanchored = false;         ///< a hold dropped for this frame's own motion
+  std::optional<Pose2> own_motion; ///< kPlanar: this frame's rigid step, when trusted
+  std::optional<Pose2> predicted;  ///< kPlanar: the motion the patches are judged against
+};
+
+/// Whether to judge against the held reference rather than this frame's own PANIC band.
+[[nodiscard]] bool hold_reference(const PrecipiceState& state, const PrecipiceParams& params,
+                                  const ForwardBelief& belief) {
+  const PrecipiceReport& prev = state.last;
+  const bool planar = params.method == PrecipiceMethod::kPlanar;
+  if (!(params.method == PrecipiceMethod::kHeldReference || planar) || state.trusted_count <= 0) return false;
+  // kPlanar holds on a WARNING band invalid two frames running, not one: a single noisy frame
+  // during a normal stop on glare held a stale, faster reference (docs/decisions.md).
+  const bool warn_invalid = planar ? prev.bands[kWarn].invalid_run >= 2 : !prev.bands[kWarn].valid;
+  return prev.warning || prev.watching || warn_invalid || (planar && (!belief.own_forward || belief.view_lost));
+}
+
+/// Speed-up or path change: an edge only shortens or removes the near bands' vectors, so a
+/// PANIC band well above the held reference (the robot accelerating), or kPlanar bands all
+/// agreeing with the frame's own motion at nearly the held speed (an S-curve), drop the hold.
+void reanchor(Measurement& m, const MotionField& field, const LookupTable& lut, const PrecipiceParams& params) {
+  const bool planar = params.method == PrecipiceMethod::kPlanar;
+  if (!m.hold || (planar && !m.own_motion)) return;
+  const double ref_in = m.ref;
+  const bool faster =
+      (planar ? near_reference(m.ev[kPanicBand]) : m.ev[kPanicBand].mean_step_m) > params.speedup_ratio * ref_in;
+  const bool turned = planar && m.own_motion->x_m >= params.path_change_speed_ratio * m.predicted->x_m;
+  if (!faster && !turned) return;
+  auto now = evaluate_bands(field, lut, params, std::numeric_limits<double>::quiet_NaN(), m.baseline, m.own_motion);
+  int invalid = 0;  // a path change leaves at most one patch invalid, an edge more
+  for (const auto& b : now) invalid += kPatchesPerBand - b.valid_patches;
+  if (now[kWarn].valid && now[kPanicBand].valid && (faster || invalid <= 1)) {
+    m.ev = now;
+    m.hold = false;
+    m.reanchored = true;
+    m.predicted = m.own_motion;
+  }
+}
+
+/// Evaluates the bands of a forward frame against the held or its own reference.
+[[nodiscard]] Measurement measure(PrecipiceState& state, const MotionField& field, const OdometryStep& step,
+                                  const LookupTable& lut, const PrecipiceParams& params, const ForwardBelief& belief) {
+  const bool planar = params.method == PrecipiceMethod::kPlanar;
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  Measurement m;
+  m.hold = hold_reference(state, params, belief);
+  m.ref = m.hold ? held_reference(state) : kNaN;
+  if (params.method == PrecipiceMethod::kHeldReference || planar)
+    for (const std::size_t b : {kWatch, kWarn}) m.baseline[b] = band_baseline(state, b, params.min_baseline_ratio);
+  if (planar) {
+    if (belief.own_forward && !belief.view_lost) m.own_motion = Pose2{step.forward_m, step.lateral_m, step.yaw_rad};
+    if (m.hold) m.predicted = held_step(state);
+    else if (m.own_motion) m.predicted = m.own_motion;
+    else m.predicted = Pose2{std::max(state.last_forward_step_m, params.min_forward_step_m), 0.0, 0.0};
+    if (!(m.predicted->x_m > 0.0)) m.predicted->x_m = params.min_forward_step_m;  // a hold from a thesis step
+  }
+  m.ev = evaluate_bands(field, lut, params, m.ref, m.baseline, m.predicted);
+  reanchor(m, field, lut, params);
+  if (planar) {
+    smooth_patches(state, m.ev, m.predicted->x_m, params);
+    classify_patches(m.ev, params, m.hold ? m.ref : kNaN, m.baseline, true);
+  }
+  if (!m.hold) m.ref = planar ? near_reference(m.ev[kPanicBand]) : m.ev[kPanicBand].mean_step_m;
+  return m;
+}
+
+/// Trend history (Eq 6.1-6.2) over the judged frames; kSlope invalidates falling bands.
+void update_trends(PrecipiceState& state, std::array<BandEvidence, kBands>& ev, double ref,
+                   const PrecipiceParams& params) {
+  const int cap = params.trend_frames;
+  if (state.history_count > cap) state.history_count = cap;
+  for (std::size_t b = 0; b < kBands; ++b) {
+    ev[b].relative_step = ref > 0.0 ? ev[b].mean_step_m / ref : 0.0;
+    state.history[b][static_cast<std::size_t>(state.history_head % 64)] = ev[b].mean_step_m;
+    state.relative_history[b][static_cast<std::size_t>(state.history_head % 64)] = ev[b].relative_step;
+  }
+  state.history_head = (state.history_head + 1) % 64;
+  state.history_count = std::min(cap, state.history_count + 1);
+  for (std::size_t b = 0; b < kBands; ++b) {
+    std::array<double, 64> ys{};
+    std::array<double, 64> rs{};
+    for (int i = 0; i < state.history_count; ++i) {
+      const auto k = static_cast<std::size_t>(((state.history_head - state.history_count + i) % 64 + 64) % 64);
+      ys[static_cast<std::size_t>(i)] = state.history[b][k];
+      rs[static_cast<std::size_t>(i)] = state.relative_history[b][k];
+    }
+    ev[b].trend = fit_line(ys.data(), state.history_count);
+    ev[b].relative_slope_per_frame = fit_line(rs.data(), state.history_count).slope_m_per_frame;
+    if (params.method == PrecipiceMethod::kSlope && ev[b].trend.count >= cap &&
+        ev[b].relative_slope_per_frame < -params.slope_threshold_per_frame)
+      ev[b].valid = false;
+  }
+}
+
+/// State machine (§5): runs, flags and recovery; PANIC every frame while WARNING holds and
+/// the PANIC band is mostly invalid.
+void advance_flags(const PrecipiceReport& prev, std::array<BandEvidence, kBands>& ev, const PrecipiceParams& params) {
+  for (std::size_t b = 0; b < kBands; ++b) {
+    ev[b].invalid_run = ev[b].valid ? 0 : prev.bands[b].invalid_run + 1;
+    ev[b].valid_run = ev[b].valid ? prev.bands[b].valid_run + 1 : 0;
+    ev[b].flagged = prev.bands[b].flagged;
+  }
+  auto& watch = ev[kWatch];
+  auto& warn = ev[kWarn];
+  auto& pan = ev[kPanicBand];
+  if (!watch.flagged && watch.invalid_run >= params.persistence_frames) watch.flagged = true;
+  else if (watch.flagged && watch.valid_run >= params.recovery_frames) watch.flagged = false;
+  // kPlanar also raises WARNING on its own band after twice the persistence: the far band
+  // reads a small drop too little at shallow incidence, and a band this close invalid for
+  // 6 frames is no noise.
+  const bool warn_alone = params.method == PrecipiceMethod::kPlanar && warn.invalid_run >= 2 * params.persistence_frames;
+  if (!warn.flagged && warn.invalid_run >= params.persistence_frames && (watch.flagged || warn_alone))
+    warn.flagged = true;
+  else if (warn.flagged && warn.valid_run >= params.recovery_frames) warn.flagged = false;
+  pan.flagged = warn.flagged && 2 * pan.valid_patches < kPatchesPerBand;
+}
+
+/// Learns the trusted reference and the band baselines from a judged frame.
+void learn_references(PrecipiceState& state, const Measurement& m, const Pose2& predicted_step,
+                      const PrecipiceParams& params) {
+  const bool planar = params.method == PrecipiceMethod::kPlanar;
+  const auto& watch = m.ev[kWatch];
+  const auto& warn = m.ev[kWarn];
+  const auto& pan = m.ev[kPanicBand];
+  // Trusted reference: both near bands valid, WARNING not raised. kPlanar trusts no frame
+  // judged against a held reference: the edge is in view and the frame's own step already
+  // blends the lower floor, and the next frame would re-anchor to it.
+  const double trusted_value = planar ? near_reference(pan) : pan.mean_step_m;
+  if (warn.valid && pan.valid && !warn.flagged && trusted_value > 0.0 && !(planar && m.hold))
+    push_trusted(state, trusted_value, m.own_motion ? *m.own_motion : predicted_step);
+  if (!(params.method == PrecipiceMethod::kHeldReference || planar)) return;
+  // Baselines learn only on a quiet floor (no flag, both far bands valid) and only from values
+  // close to the current baseline, so an edge's gradual drop is not learned. kPlanar asks every
+  // patch of both far bands to be valid: an edge met slowly first costs one or two patches.
+  const bool quiet = !watch.flagged && !warn.flagged && watch.valid && warn.valid &&
+                     (!planar || (watch.valid_patches == kPatchesPerBand && warn.valid_patches == kPatchesPerBand));
+  for (const std::size_t b : {kWatch, kWarn}) {
+    const double rel = m.ev[b].relative_step;
+    const double base = band_baseline(state, b, params.min_baseline_ratio);
+    const bool warmup = state.baseline_count[b] < 3;
+    if (rel >= params.min_baseline_ratio && (warmup || (quiet && std::abs(rel - base) <= 0.06)))
+      push_baseline(state, b, rel);
+  }
+}
+
+/// Evidence only: the state machine does not advance on a frame it cannot judge.
+void carry_state(const PrecipiceReport& prev, std::array<BandEvidence, kBands>& ev) {
+  for (std::size_t b = 0; b < kBands; ++b) {
+    ev[b].trend = prev.bands[b].trend;
+    ev[b].relative_slope_per_frame = prev.bands[b].relative_slope_per_frame;
+    ev[b].invalid_run = prev.bands[b].invalid_run;
+    ev[b].valid_run = prev.bands[b].valid_run;
+    ev[b].flagged = prev.bands[b].flagged;
+  }
+}
+
+/// Judges a forward frame with content: measures the bands, then advances the state machine
+/// unless a fail-safe reason already decides the frame.
+void judge_forward(PrecipiceState& state, PrecipiceReport& r, const MotionField& field, const OdometryStep& step,
+                   const LookupTable& lut, const PrecipiceParams& params, const PrecipiceContext& context,
+                   const ForwardBelief& belief, DangerReason& fail) {
+  const PrecipiceReport& prev = state.last;
+  const bool planar = params.method == PrecipiceMethod::kPlanar;
+  const bool mismatch = context.commanded_forward &&
+                        (planar ? step.status == StepStatus::kOk && !belief.own_forward
+                                : step.motion != MotionClass::kForward && step.motion != MotionClass::kStop);
+  state.mismatch_frames = mismatch ? state.mismatch_frames + 1 : 0;
+  if (fail == DangerReason::kNone && belief.view_lost) fail = DangerReason::kViewLost;
+  if (fail == DangerReason::kNone && state.mismatch_frames > params.max_mismatch_frames)
+    fail = DangerReason::kMotionMismatch;
+  Measurement m = measure(state, field, step, lut, params, belief);
+  if (m.predicted) r.predicted_step = *m.predicted;
+  r.reference_step_m = m.ref;
+  r.reference_held = m.hold;
+  r.reference_reanchored = m.reanchored;
+  r.band_vectors = 0;
+  for (const auto& b : m.ev)
+    for (const int n : b.patch_vectors) r.band_vectors += n;
+  if (fail == DangerReason::kNone && r.band_vectors < params.min_vectors) fail = DangerReason::kTooFewVectors;
+  if (fail != DangerReason::kNone) {
+    carry_state(prev, m.ev);
+    r.bands = m.ev;
+    r.panic = false;
+    return;
+  }
+  update_trends(state, m.ev, m.ref, params);
+  advance_flags(prev, m.ev, params);
+  r.bands = m.ev;
+  r.watching = m.ev[kWatch].flagged;
+  r.warning = m.ev[kWarn].flagged;
+  r.panic = m.ev[kPanicBand].flagged;
+  r.judged = true;
+  learn_references(state, m, r.predicted_step, params);
+}
+
+/// A frame with content: judged when forward, else reported with PANIC off.
+[[nodiscard]] PrecipiceReport judge(PrecipiceState& state, const MotionField& field, const OdometryStep& step,
+                                    const LookupTable& lut, const PrecipiceParams& params,
+                                    const PrecipiceContext& context, const ForwardBelief& belief, DangerReason& fail) {
+  const PrecipiceReport& prev = state.last;
+  state.blind_frames = 0;
+  PrecipiceReport r;
+  r.bands = prev.bands;  // runs and flags carry over
+  r.watching = prev.watching;
+  r.warning = prev.warning;
+  r.forward = belief.forward;
+  r.odometry_step_m = step.forward_m;
+  if (!belief.forward) state.mismatch_frames = 0;
+  if (belief.own_forward) {
+    state.stop_frames = 0;
+  } else {
+    ++state.stop_frames;
+    if (!belief.forward && state.stop_frames >= params.recovery_frames) forget_motion(state);
+  }
+  if (belief.forward) {
+    judge_forward(state, r, field, step, lut, params, context, belief, fail);
+  } else {
+    r.panic = false;  // PANIC only while forward; WATCHING/WARNING stay as they were
+    state.patch_ring_count = 0;  // smoothing spans consecutive judged frames only
+    r.bands[kPanicBand].flagged = false;
+  }
+  r.state = state_of(r.watching, r.warning, r.panic);
+  r.reason = r.state == CliffState::kClear ? DangerReason::kNone : DangerReason::kEdge;
+  return r;
+}
+
+}  // namespace
+
 PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, const OdometryStep& step,
                                const LookupTable& lut, const PrecipiceParams& params,
                                const PrecipiceContext& context) {
   if (!field.empty() && (field.width_px() != lut.width_px() || field.height_px() != lut.height_px()))
     throw ConfigError(fmt::format("precipice: field is {}x{} px but the camera setup is {}x{} px", field.width_px(),
                                   field.height_px(), lut.width_px(), lut.height_px()));
-  const PrecipiceReport& prev = state.last;
-  const bool has_info = step.status != StepStatus::kIntraFrame && field.type() != PictureType::kI;
-
-  const bool planar = params.method == PrecipiceMethod::kPlanar;
-  // The frame's own step shows forward motion: kPlanar any step with a forward component,
-  // else the FORWARD class.
-  const bool own_forward = planar ? has_info && step.status == StepStatus::kOk &&
-                                        step.forward_m >= params.min_forward_step_m
-                                  : step.motion == MotionClass::kForward;
-  // Forward belief: commanded, measured forward, or a recent forward belief outliving the
-  // measurement (a field that empties while driving forward is suspicious, not a stop).
-  bool forward = false;
-  bool view_lost = false;  // kPlanar: believed forward, the measured motion not to be trusted
-  // kPlanar: the measured forward speed fell faster than the robot can brake (to nothing, or
-  // to a fraction: paper filling the view pulls the frame's own fit to zero within a frame).
-  bool abrupt = false;
-  if (planar && has_info && state.started && state.believed_forward) {
-    double period = context.frame_period_s;
-    if (!(std::isfinite(period) && period > 0.0)) period = std::max(field.time_s() - state.last_time_s, 1e-3);
-    const double v_last = state.last_forward_step_m / period;
-    const double v_now = step.status == StepStatus::kOk ? std::max(step.forward_m, 0.0) / period : 0.0;
-    const double since_s = std::max(field.time_s() - state.last_forward_time_s, period);
-    abrupt = v_last - v_now > params.max_decel_m_s2 * since_s;
-  }
-  if (!has_info) {
-    forward = context.commanded_forward || (state.started && state.believed_forward);
-  } else if (planar) {
-    // A stop only if the robot could have braked so fast and the far view was not emptying;
-    // once lost, the view is trusted again when it shows forward motion braking can explain.
-    const bool emptying = prev.watching || prev.warning;
-    if (state.started && state.believed_forward && (abrupt || (state.view_lost && !own_forward) ||
-                                                    (!own_forward && emptying)))
-      view_lost = true;
-    forward = context.commanded_forward || own_forward || view_lost;
-  } else if (context.commanded_forward || own_forward) {
-    forward = true;
-  } else if (step.motion == MotionClass::kStop && state.started && state.believed_forward &&
-             state.stop_frames < params.forward_hold_frames) {
-    forward = true;
-  }
-
-  // Fail-safe checks that do not need the field's content.
-  DangerReason fail = DangerReason::kNone;
-  if (forward) {
-    if (std::isfinite(context.frame_age_s) && context.frame_age_s > params.max_frame_age_s) {
-      fail = DangerReason::kStaleFrame;
-    } else if (state.started) {
-      const std::int64_t skipped = field.frame_index() - state.last_frame_index - 1;
-      const double dt = field.time_s() - state.last_time_s;
-      if (skipped > params.max_skipped_frames || skipped < 0 || dt > max_gap_s(params, context))
-        fail = DangerReason::kFrameGap;
-    }
-  }
-
-  PrecipiceReport r;
-  if (!has_info) {
-    // An I-frame or an empty field: repeat the previous judgement (Chapter VI).
-    ++state.blind_frames;
-    r = prev;
-    r.judged = false;
-    r.forward = forward;
-    if (!forward) r.panic = false;
-    if (forward && fail == DangerReason::kNone && state.blind_frames > params.max_blind_frames)
-      fail = DangerReason::kNoData;
-    if (fail == DangerReason::kNone && !r.panic) {
-      r.state = state_of(r.watching, r.warning, false);
-      r.reason = r.state == CliffState::kClear ? DangerReason::kNone : DangerReason::kEdge;
-    }
-  } else {
-    state.blind_frames = 0;
-    r.bands = prev.bands;  // runs and flags carry over
-    r.watching = prev.watching;
-    r.warning = prev.warning;
-    r.forward = forward;
-    r.odometry_step_m = step.forward_m;
-    if (!forward) state.mismatch_frames = 0;
-    if (own_forward) {
-      state.stop_frames = 0;
-    } else {
-      ++state.stop_frames;
-      if (!forward && state.stop_frames >= params.recovery_frames) forget_motion(state);
-    }
-    if (forward) {
-      const bool mismatch = context.commanded_forward &&
-                            (planar ? step.status == StepStatus::kOk && !own_forward
-                                    : step.motion != MotionClass::kForward && step.motion != MotionClass::kStop);
-      state.mismatch_frames = mismatch ? state.mismatch_frames + 1 : 0;
-      if (fail == DangerReason::kNone && view_lost) fail = DangerReason::kViewLost;
-      if (fail == DangerReason::kNone && state.mismatch_frames > params.max_mismatch_frames)
-        fail = DangerReason::kMotionMismatch;
-      // Reference step.
-      const bool held_method = params.method == PrecipiceMethod::kHeldReference || planar;
-      // kPlanar holds on a WARNING band invalid two frames running, not one: on tile with glare a
-      // single noisy frame during a normal stop held a stale, faster reference and the
-      // decelerating floor read as an edge (bench_cliff_paths, 1 of 408 edge-free runs).
-      const bool warn_invalid = planar ? prev.bands[kWarn].invalid_run >= 2 : !prev.bands[kWarn].valid;
-      bool hold = held_method && state.trusted_count > 0 &&
-                  (prev.warning || prev.watching || warn_invalid || (planar && (!own_forward || view_lost)));
-      const double ref_in = hold ? held_reference(state) : std::numeric_limits<double>::quiet_NaN();
-      std::array<double, kBands> baseline{1.0, 1.0, 1.0};
-      if (held_method)
-        for (const std::size_t b : {kWatch, kWarn}) baseline[b] = band_baseline(state, b, params.min_baseline_ratio);
-      // kPlanar: the motion the patches are judged against (the held one while holding).
-      std::optional<Pose2> own_motion;
-      std::optional<Pose2> predicted;
-      if (planar) {
-        if (own_forward && !view_lost) own_motion = Pose2{step.forward_m, step.lateral_m, step.yaw_rad};
-        if (hold) predicted = held_step(state);
-        else if (own_motion) predicted = own_motion;
-        else predicted = Pose2{std::max(state.last_forward_step_m, params.min_forward_step_m), 0.0, 0.0};
-        if (!(predicted->x_m > 0.0)) predicted->x_m = params.min_forward_step_m;  // a hold from a thesis step
-      }
-      auto ev = evaluate_bands(field, lut, params, ref_in, baseline, predicted);
-      // Speed-up: an edge only shortens or removes the near bands' vectors, so a PANIC band
-      // reading well above the held reference, with the WARNING and PANIC bands consistent
-      // with this frame's own PANIC band, is the robot accelerating: drop the stale hold.
-      // kPlanar also drops it when every band agrees with the frame's own motion at nearly
-      // the held speed: the path changed (an S-curve), not the floor. A lower floor filling
-      // the view reads slower (its own fit a blend, 0.85 of the held speed for a 10 cm step
-      // at 25 cm/s), paper empty.
-      bool reanchored = false;
-      if (hold && (!planar || own_motion)) {
-        const bool faster = (planar ? near_reference(ev[kPanicBand]) : ev[kPanicBand].mean_step_m) > params.speedup_ratio * ref_in;
-        const bool turned = planar && own_motion->x_m >= params.path_change_speed_ratio * predicted->x_m;
-        if (faster || turned) {
-          auto now = evaluate_bands(field, lut, params, std::numeric_limits<double>::quiet_NaN(), baseline, own_motion);
-          int invalid = 0;  // a path change leaves at most one patch invalid, an edge more
-          for (const auto& b : now) invalid += kPatchesPerBand - b.valid_patches;
-          if (now[kWarn].valid && now[kPanicBand].valid && (faster || invalid <= 1)) {
-            ev = now;
-            hold = false;
-            reanchored = true;
-            predicted = own_motion;
-          }
-        }
-      }
-      if (planar) {
-        smooth_patches(state, ev, predicted->x_m, params);
-        classify_patches(ev, params, hold ? ref_in : std::numeric_limits<double>::quiet_NaN(), baseline, true);
-      }
-      const double ref = hold ? ref_in : planar ? near_reference(ev[kPanicBand]) : ev[kPanicBand].mean_step_m;
-      if (predicted) r.predicted_step = *predicted;
-      r.reference_step_m = ref;
-      r.reference_held = hold;
-      r.reference_reanchored = reanchored;
-      r.band_vectors = 0;
-      for (const auto& b : ev)
-        for (const int n : b.patch_vectors) r.band_vectors += n;
-      if (fail == DangerReason::kNone && r.band_vectors < params.min_vectors) fail = DangerReason::kTooFewVectors;
-
-      if (fail == DangerReason::kNone) {
-        // Trend history (Eq 6.1-6.2) over the judged frames.
-        const int cap = params.trend_frames;
-        if (state.history_count > cap) state.history_count = cap;
-        for (std::size_t b = 0; b < kBands; ++b) {
-          ev[b].relative_step = ref > 0.0 ? ev[b].mean_step_m / ref : 0.0;
-          state.history[b][static_cast<std::size_t>(state.history_head % 64)] = ev[b].mean_step_m;
-          state.relative_history[b][static_cast<std::size_t>(state.history_head % 64)] = ev[b].relative_step;
-        }
-        state.history_head = (state.history_head + 1) % 64;
-        state.history_count = std::min(cap, state.history_count + 1);
-        for (std::size_t b = 0; b < kBands; ++b) {
-          std::array<double, 64> ys{};
-          std::array<double, 64> rs{};
-          for (int i = 0; i < state.history_count; ++i) {
-            const auto k = static_cast<std::size_t>(((state.history_head - state.history_count + i) % 64 + 64) % 64);
-            ys[static_cast<std::size_t>(i)] = state.history[b][k];
-            rs[static_cast<std::size_t>(i)] = state.relative_history[b][k];
-          }
-          ev[b].trend = fit_line(ys.data(), state.history_count);
-          ev[b].relative_slope_per_frame = fit_line(rs.data(), state.history_count).slope_m_per_frame;
-          if (params.method == PrecipiceMethod::kSlope && ev[b].trend.count >= cap &&
-              ev[b].relative_slope_per_frame < -params.slope_threshold_per_frame)
-            ev[b].valid = false;
-        }
-        // State machine (§5): runs, flags, recovery, PANIC every frame.
-        for (std::size_t b = 0; b < kBands; ++b) {
-          ev[b].invalid_run = ev[b].valid ? 0 : prev.bands[b].invalid_run + 1;
-          ev[b].valid_run = ev[b].valid ? prev.bands[b].valid_run + 1 : 0;
-          ev[b].flagged = prev.bands[b].flagged;
-        }
-        auto& watch = ev[kWatch];
-        auto& warn = ev[kWarn];
-        auto& pan = ev[kPanicBand];
-        if (!watch.flagged && watch.invalid_run >= params.persistence_frames) watch.flagged = true;
-        else if (watch.flagged && watch.valid_run >= params.recovery_frames) watch.flagged = false;
-        // kPlanar also raises WARNING on its own band after twice the persistence: the far band
-        // reads a small drop too little (a 10 cm step met at 40 deg at 5 cm/s: 0.9 there, where
-        // the near bands read 0.75), and a band this close invalid for 6 frames is no noise.
-        const bool warn_alone = planar && warn.invalid_run >= 2 * params.persistence_frames;
-        if (!warn.flagged && warn.invalid_run >= params.persistence_frames && (watch.flagged || warn_alone))
-          warn.flagged = true;
-        else if (warn.flagged && warn.valid_run >= params.recovery_frames) warn.flagged = false;
-        pan.flagged = warn.flagged && 2 * pan.valid_patches < kPatchesPerBand;
-        r.bands = ev;
-        r.watching = watch.flagged;
-        r.warning = warn.flagged;
-        r.panic = pan.flagged;
-        r.judged = true;
-        // Trusted reference for kHeldReference: both near bands valid, WARNING not raised.
-        const double trusted_value = planar ? near_reference(pan) : pan.mean_step_m;
-        // kPlanar trusts no frame judged against a held reference: while it holds, the edge is
-        // in view and the frame's own step already blends the lower floor (a 10 cm step at
-        // 50 cm/s put three such steps into the ring and the next frame re-anchored to them).
-        if (warn.valid && pan.valid && !warn.flagged && trusted_value > 0.0 && !(planar && hold))
-          push_trusted(state, trusted_value, own_motion ? *own_motion : r.predicted_step);
-        // Baselines learn only on a quiet floor (no flag, both far bands valid) and only from
-        // values close to the current baseline, so an edge's gradual drop is not learned.
-        // kPlanar asks every patch of both far bands to be valid: an edge met slowly (5 cm/s)
-        // first costs one or two patches a few per cent, and a band-level test let the
-        // baselines learn that drop (0.95 -> 0.87 over 15 cm of a 10 cm step's approach).
-        const bool quiet = !watch.flagged && !warn.flagged && watch.valid && warn.valid &&
-                           (!planar || (watch.valid_patches == kPatchesPerBand && warn.valid_patches == kPatchesPerBand));
-        if (held_method)
-          for (const std::size_t b : {kWatch, kWarn}) {
-            const double rel = ev[b].relative_step;
-            const double base = band_baseline(state, b, params.min_baseline_ratio);
-            const bool warmup = state.baseline_count[b] < 3;
-            if (rel >= params.min_baseline_ratio && (warmup || (quiet && std::abs(rel - base) <= 0.06)))
-              push_baseline(state, b, rel);
-          }
-      } else {
-        // Evidence only; the state machine does not advance on a frame it cannot judge.
-        for (std::size_t b = 0; b < kBands; ++b) {
-          ev[b].trend = prev.bands[b].trend;
-          ev[b].relative_slope_per_frame = prev.bands[b].relative_slope_per_frame;
-          ev[b].invalid_run = prev.bands[b].invalid_run;
-          ev[b].valid_run = prev.bands[b].valid_run;
-          ev[b].flagged = prev.bands[b].flagged;
-        }
-        r.bands = ev;
-        r.panic = false;
-      }
-    } else {
-      r.panic = false;  // PANIC only while forward; WATCHING/WARNING stay as they were
-      state.patch_ring_count = 0;  // smoothing spans consecutive judged frames only
-      r.bands[kPanicBand].flagged = false;
-    }
-    r.state = state_of(r.watching, r.warning, r.panic);
-    r.reason = r.state == CliffState::kClear ? DangerReason::kNone : DangerReason::kEdge;
-  }
-
+  const ForwardBelief belief = forward_belief(state, field, step, params, context);
+  DangerReason fail = belief.forward ? timing_failure(state, field, params, context) : DangerReason::kNone;
+  PrecipiceReport r = belief.has_info ? judge(state, field, step, lut, params, context, belief, fail)
+                                      : repeat_blind(state, params, belief.forward, fail);
   if (fail != DangerReason::kNone) {
     r.panic = true;
     r.state = CliffState::kPanic;
@@ -657,15 +731,15 @@ PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field, 
   }
   r.frame_index = field.frame_index();
   r.time_s = field.time_s();
-  if (planar && has_info) {
-    if (own_forward && !view_lost) {
+  if (params.method == PrecipiceMethod::kPlanar && belief.has_info) {
+    if (belief.own_forward && !belief.view_lost) {
       state.last_forward_step_m = step.forward_m;
       state.last_forward_time_s = field.time_s();
     }
-    state.view_lost = view_lost;
+    state.view_lost = belief.view_lost;
   }
   state.started = true;
-  state.believed_forward = forward;
+  state.believed_forward = belief.forward;
   state.last_frame_index = field.frame_index();
   state.last_time_s = field.time_s();
   state.last = r;

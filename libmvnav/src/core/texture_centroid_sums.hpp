@@ -73,8 +73,7 @@ struct BlockSums {
 }
 
 // AVX2: a row's 16 pixels widened to 16-bit lanes in one register (about half the
-// instructions of SSE2 per row; the whole centroid pass of the README sample measured 1.2x
-// faster than with SSE2, the border rows and the divisions being the rest).
+// instructions of SSE2 per row).
 __attribute__((target("avx2"))) inline BlockSums interior16_sums_avx2(const std::uint8_t* p, std::ptrdiff_t stride,
                                                                      int rows) noexcept {
   const __m256i j16 = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);

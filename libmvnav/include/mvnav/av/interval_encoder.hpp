@@ -13,17 +13,11 @@
 ///     enc.feedback(st, <the last s.field>);   // the controller restarts from the re-measured steps
 ///   } else { <use the step>; enc.feedback(st, field); }
 ///
-/// Why the re-measurement (odometry bench, carpet, turns at 7 deg/s starting at once from
-/// rest): a still robot's interval is 4 frames, so the first step of the turn is 2.8 deg
-/// (~17 px) from an encoder whose predictors are all zero; the encoder then codes 90-98 % of
-/// the blocks intra, the step has no estimate and was lost (3 % of a 90 deg turn per lost
-/// step, up to 16 % when the interval stayed at 4 for several such steps). On brick the
-/// encoder instead matched wrong bricks: an estimate whose vectors do not fit one rigid
-/// motion (robust sigma 3.7-17 px, against <= 1.4 px for the good steps of the bench's
-/// floors, see max_sigma_px), a turn read as -0.2 deg instead of 2.8, and once the interval then grew on that
-/// wrong motion (a 180 deg turn read as -8 deg). The same span re-encoded frame by frame
-/// (steps of ~4 px) matches. Encoding the held frames again costs only on those rare steps;
-/// holding costs a copy of each skipped picture.
+/// Why the re-measurement: the first long step of a turn that starts at once from rest meets
+/// an encoder whose predictors are all zero; it codes most blocks intra (no estimate) or
+/// matches the wrong texture period (an estimate that fits no rigid motion). The same span
+/// re-encoded frame by frame matches. Encoding the held frames again costs only on those
+/// rare steps; holding costs a copy of each skipped picture. Measurements: docs/decisions.md.
 #include "mvnav/av/mv_encoder.hpp"
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
@@ -49,10 +43,8 @@ struct IntervalEncoderOptions {
   /// estimate frame by frame (see the file comment).
   bool remeasure_failed_steps = true;
   /// A step whose planar fit has a robust residual sigma (PlanarStep::sigma_px) above this,
-  /// px, has failed like one without an estimate (> 0). Measured in the odometry bench: good
-  /// steps <= 1.4 px on every floor, but up to 2.07 px for 60-frame steps of a 1 cm/s robot on
-  /// brick (whose estimate was right: a 2 px limit re-measured it frame by frame and lost 4 %
-  /// of that run); wrong matches after a start from rest 3.7-17 px.
+  /// px, has failed like one without an estimate (> 0); between good and wrong matches
+  /// (docs/decisions.md).
   double max_sigma_px = 3.0;
   int width_px = 320;
   int height_px = 240;

@@ -19,7 +19,7 @@ enum class MotionSearch : std::uint8_t {
   /// (mvnav-cliff, LiveSource, mvnav-sim, mvnav-capture).
   kSad,
   /// SATD (Hadamard-transformed differences) for the full- and quarter-pel search, diamond 4:
-  /// better odometry (see mv_encoder.cpp), +13-17 % encoder CPU. IntervalEncoder's default.
+  /// better odometry at more encoder CPU (docs/decisions.md). IntervalEncoder's default.
   kSatd,
 };
 
@@ -45,7 +45,7 @@ struct EncoderOptions {
   MotionSearch motion_search = MotionSearch::kSad;
   /// Give each field the texture centroids of its blocks (texture_centroid.hpp), computed
   /// from the input picture: the planar estimator then compares each vector with the motion
-  /// at that point. ~1 % of the encoder's time. IntervalEncoder's default.
+  /// at that point. IntervalEncoder's default.
   bool texture_centroids = false;
   /// Only for blocks whose centre is at or below this fraction of the height (the planar
   /// estimator's eval_top_fraction), in [0, 1): the rest get none computed (offset 0).

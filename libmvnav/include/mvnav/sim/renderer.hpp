@@ -38,8 +38,8 @@ namespace mvnav::sim {
 /// sample's filter is about one pixel wide across the row, so a pixel responds like the
 /// pixel box blurred by a one-pixel box across the row (standard deviation 0.41 px instead
 /// of 0.29 px, like a sensor behind an optical low-pass filter) and 0.29-0.3 px down it;
-/// the cap blurs the top rows more. That is 8.3 samples per pixel at 320x240, 3-5 ms per
-/// frame on one core (AVX2). samples_u = 4 halves the extra blur at four times the cost.
+/// the cap blurs the top rows more. samples_u = 4 halves the extra blur at four times the
+/// cost (docs/decisions.md).
 struct RenderQuality {
   int samples_u = 2;      ///< samples across a pixel (1..8)
   int max_samples_v = 8;  ///< cap on samples down a pixel (1..32)
