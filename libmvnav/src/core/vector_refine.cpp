@@ -506,8 +506,8 @@ class RefinePass {
   }
 
   /// In the pass from the whole-picture search, where neither seed holds: a SAD search around
-  /// the better one (2 px grid, then the whole pixels around its best), then LK from there. (In
-  /// the first pass it cost 4x the SADs of everything else for a handful of blocks.)
+  /// the better one (2 px grid, then the whole pixels around its best), then LK from there. Not
+  /// in the first pass: there it cost more SADs than everything else for a handful of blocks.
   bool rescue(const Rect& r, const Eigen::Vector2d& centre, double& dx, double& dy) {
     std::uint32_t best = kNone;
     const Eigen::Vector2i grid = best_pixel(r, pel(centre), params_.rescue_radius_px, 2, best);
