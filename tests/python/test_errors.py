@@ -61,9 +61,9 @@ class ErrorsTest(unittest.TestCase):
             mvnav.Pipeline(method="sideways")
         with self.assertRaisesRegex(mvnav.ConfigError, "precipice 'cliffs'"):
             mvnav.Pipeline(precipice="cliffs")
-        with self.assertRaisesRegex(mvnav.ConfigError, "height_m"):
+        with self.assertRaisesRegex(mvnav.ConfigError, "camera setup: height .*got -1"):
             mvnav.CameraSetup(height_m=-1.0).validate()
-        with self.assertRaisesRegex(mvnav.ConfigError, "height_m"):
+        with self.assertRaisesRegex(mvnav.ConfigError, "camera setup: height"):
             mvnav.Pipeline(setup=mvnav.CameraSetup(height_m=-1.0))
         with self.assertRaisesRegex(mvnav.ConfigError, r"\(N, 10\)"):
             mvnav.Frame(0, 0.0, "P", np.zeros((3, 9), dtype=np.int32), 320, 240)

@@ -84,7 +84,7 @@ class OdometryTest(unittest.TestCase):
             self.assertEqual(cov.shape, (3, 3))
             np.testing.assert_allclose(cov, cov.T, atol=1e-18)
             self.assertTrue(np.all(np.linalg.eigvalsh(cov) > 0))
-        self.assertIn(steps[20].path, ("decoded", "refined", "long baseline"))
+        self.assertIn(steps[20].path, ("decoded", "refined", "long-baseline"))
         self.assertTrue(math.isfinite(steps[20].step.forward_m))
         self.assertGreater(len(steps[20].analysed), 0)
         self.assertIsNone(steps[20].precipice)
