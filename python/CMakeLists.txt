@@ -1,8 +1,14 @@
 # The Python module `mvnav` (pybind11 + numpy, both from Debian): a package directory
 # build/python/mvnav/ (importable with PYTHONPATH=build/python), installed into Python's
 # dist-packages with the library. Needs mvnav::av (FFmpeg) for its reader.
+# On by default in a top-level build with FFmpeg (its reader is mvnav::av), off for the fuzzers.
+if(MVNAV_MASTER_PROJECT AND MVNAV_WITH_FFMPEG AND NOT MVNAV_FUZZ)
+  set(mvnav_python_default ON)
+else()
+  set(mvnav_python_default OFF)
+endif()
 option(MVNAV_BUILD_PYTHON "Build the Python module (python3-dev, python3-pybind11, python3-numpy)"
-       ${MVNAV_MASTER_PROJECT})
+       ${mvnav_python_default})
 if(NOT MVNAV_BUILD_PYTHON)
   return()
 endif()
@@ -38,8 +44,8 @@ foreach(f ${MVNAV_PYTHON_FILES})
 endforeach()
 
 if(MVNAV_INSTALL)
-  # Debian's layout: /usr/lib/python3/dist-packages for the system prefix, else
-  # <prefix>/lib/python3.X/dist-packages (on Debian's sys.path for /usr/local).
+  # Debian's layout: Python3_SITEARCH (/usr/lib/python3/dist-packages) for the system prefix,
+  # else <prefix>/lib/python3.X/dist-packages (on Debian's sys.path for /usr/local and /usr).
   if(CMAKE_INSTALL_PREFIX STREQUAL "/usr" AND Python3_SITEARCH MATCHES "^/usr/")
     file(RELATIVE_PATH default_dir /usr ${Python3_SITEARCH})
   else()

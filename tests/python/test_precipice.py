@@ -86,6 +86,8 @@ class PrecipiceTest(unittest.TestCase):
         self.assertTrue(panics, "no PANIC before the drop")
         first = panics[0]
         self.assertEqual(first.reason, "edge")
+        # The camera's foot point reaches the edge after 7.3 s: PANIC at least 15 cm (1 s) before.
+        self.assertLess(first.time_s, 6.3)
         print(f"\nsimulated drop: first PANIC at frame {first.frame_index} of {len(reports)} ({first.time_s:.2f} s)")
         flat = os.path.join(TMP, "py_flat.mp4")
         if not os.path.exists(flat):

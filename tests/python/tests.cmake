@@ -18,3 +18,12 @@ foreach(test_file ${mvnav_python_tests})
   endif()
   set_tests_properties("python: ${name}" PROPERTIES ENVIRONMENT "${env}" LABELS python TIMEOUT 600)
 endforeach()
+
+# The installed package (what cmake --install puts into dist-packages) imports on its own.
+if(MVNAV_INSTALL AND NOT IS_ABSOLUTE "${MVNAV_PYTHON_INSTALL_DIR}")
+  add_test(NAME "python: the installed package imports"
+           COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DPREFIX=${mvnav_python_tmp}/prefix
+                   -DSUBDIR=${MVNAV_PYTHON_INSTALL_DIR} -DPYTHON=${Python3_EXECUTABLE}
+                   -P ${CMAKE_CURRENT_LIST_DIR}/check_install.cmake)
+  set_tests_properties("python: the installed package imports" PROPERTIES LABELS python TIMEOUT 60)
+endif()
