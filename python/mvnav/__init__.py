@@ -51,7 +51,7 @@ __all__ = [
     "FormatError", "Frame", "Interrupted", "IoError", "MotionVectorReader", "ODOMETRY_COLUMNS", "OdometryStep",
     "OutputError", "Pipeline", "PipelineStep", "PlanarStep", "Pose2", "PrecipiceReport", "RefineStats",
     "TrendLine", "VECTOR_COLUMNS", "odometry", "parse_camera_info", "read_camera_info", "read_motion_vectors",
-    "run", "set_ffmpeg_log_quiet", "to_dict",
+    "set_ffmpeg_log_quiet", "to_dict",
 ]
 
 # The dtype of odometry()'s rows: mvnav-odom's CSV columns, in its order.
@@ -73,18 +73,21 @@ def read_motion_vectors(path, picture=False, threads=1):
     return MotionVectorReader(os.fspath(path), picture, threads)
 
 
-def run(pipeline, source, threads=1, commanded_forward=False):
-    """Yields pipeline.push(frame) for every frame of `source`: a path (read with pictures,
-    as mvnav-odom does, the frame period given to the precipice detector) or an iterable of Frames."""
+def _pipeline_run(self, source, threads=1, commanded_forward=False):
+    """Yields self.push(frame) for every frame of `source`: a path (read with pictures, as
+    mvnav-odom does; the frame period goes to the precipice detector) or an iterable of Frames."""
     if isinstance(source, (str, bytes, os.PathLike)):
         reader = read_motion_vectors(source, picture=True, threads=threads)
         period = 1.0 / reader.frame_rate_hz if reader.frame_rate_hz > 0 else math.nan
         with reader:
             for frame in reader:
-                yield pipeline.push(frame, commanded_forward=commanded_forward, frame_period_s=period)
+                yield self.push(frame, commanded_forward=commanded_forward, frame_period_s=period)
     else:
         for frame in source:
-            yield pipeline.push(frame, commanded_forward=commanded_forward)
+            yield self.push(frame, commanded_forward=commanded_forward)
+
+
+Pipeline.run = _pipeline_run
 
 
 def odometry(path, method="planar", setup=None, refine_iterations=None, max_baseline=None,

@@ -1,12 +1,13 @@
 """mvnav.odometry(): the rows of `mvnav-odom FILE`, column for column, on the README sample and
 the B-frame clip, both methods; and the streaming Pipeline gives the same rows."""
 import math
+import os
 import unittest
 
 import numpy as np
 
 import mvnav
-from helpers import BFRAMES, SAMPLE, needs_odom, read_odom_csv, run_odom
+from helpers import BFRAMES, SAMPLE, TESTDATA, needs_odom, read_odom_csv, run_odom
 
 FLOATS = ["time_s", "step_cm", "step_deg", "distance_cm", "angle_deg", "x_cm", "y_cm", "yaw_deg"]
 DECIMALS = {"time_s": 6}  # mvnav-odom prints time_s with 6 decimals, the rest with 4
@@ -35,12 +36,12 @@ class OdometryTest(unittest.TestCase):
         self.assertLessEqual(printed_diff, 1e-6, path)
         return printed_diff, raw_diff
 
-    def check(self, path, method):
-        out, _ = run_odom(path, "--method", method)
-        rows = mvnav.odometry(path, method=method)
+    def check(self, path, method, flags=(), setup=None):
+        out, _ = run_odom(path, "--method", method, *flags)
+        rows = mvnav.odometry(path, method=method, setup=setup)
         printed, raw = self.assert_rows_equal(path, rows, out)
-        print(f"\n{path} --method {method}: {len(rows)} rows; max |diff| to the CSV: printed {printed:.3g}, "
-              f"unrounded {raw:.3g} (the CSV's rounding); end {rows['distance_cm'][-1]:.4f} cm")
+        print(f"\n{path} --method {method} {' '.join(flags)}: {len(rows)} rows; max |diff| to the CSV: printed "
+              f"{printed:.3g}, unrounded {raw:.3g} (the CSV's rounding); end {rows['distance_cm'][-1]:.4f} cm")
         return rows
 
     @needs_odom
@@ -58,6 +59,17 @@ class OdometryTest(unittest.TestCase):
         self.assertIn("B", set(rows["type"]))
 
     @needs_odom
+    def test_bframe_clip_thesis(self):
+        self.check(BFRAMES, "thesis")
+
+    @needs_odom
+    def test_sample_with_a_lens_and_mount(self):
+        # --camera-info and the mount flags against the same CameraSetup (cm -> m is exact here).
+        lens = os.path.join(TESTDATA, "camera_info", "ros_plumb_bob_320x240.yaml")
+        setup = mvnav.CameraSetup.from_camera_info(lens, height_m=0.25, offset_m=0.3)
+        self.check(SAMPLE, "planar", ("--camera-info", lens, "--height-cm", "25", "--offset-cm", "30"), setup)
+
+    @needs_odom
     def test_log_input(self):
         # A --dump-mvs log through odometry() (no pictures) against mvnav-odom on the same log.
         _, log = run_odom(SAMPLE, "--refine-iterations", "0", "--max-baseline", "0")
@@ -67,7 +79,7 @@ class OdometryTest(unittest.TestCase):
     def test_pipeline_streams_the_same_rows(self):
         rows = mvnav.odometry(SAMPLE)
         pipeline = mvnav.Pipeline()
-        steps = list(mvnav.run(pipeline, SAMPLE))
+        steps = list(pipeline.run(SAMPLE))
         self.assertEqual(len(steps), len(rows))
         for s, r in zip(steps, rows):
             for c in mvnav.ODOMETRY_COLUMNS:

@@ -27,7 +27,7 @@ class PrecipiceTest(unittest.TestCase):
     def test_flat_run_is_clear(self):
         pipeline = mvnav.Pipeline(precipice=True)
         self.assertEqual(pipeline.precipice_method, "planar")
-        reports = [s.precipice for s in mvnav.run(pipeline, SAMPLE)]
+        reports = [s.precipice for s in pipeline.run(SAMPLE)]
         self.assertEqual(len(reports), 77)
         driving = reports[:STOP_FRAME + 1]
         self.assertFalse(any(r.panic for r in driving), [r for r in driving if r.panic])
@@ -63,7 +63,7 @@ class PrecipiceTest(unittest.TestCase):
 
     def test_overdue(self):
         pipeline = mvnav.Pipeline(precipice=True)
-        steps = list(zip(range(20), mvnav.run(pipeline, SAMPLE)))
+        steps = list(zip(range(20), pipeline.run(SAMPLE)))
         last = steps[-1][1]
         self.assertIsNone(pipeline.overdue(last.time_s + 0.01, commanded_forward=True))
         late = pipeline.overdue(last.time_s + 5.0, commanded_forward=True)
@@ -81,7 +81,7 @@ class PrecipiceTest(unittest.TestCase):
             subprocess.run([SIM, "--surface-size-px", "512", "-q", "--still-after-s", "0", "--segment", "15,0,7",
                             "--edge-distance-cm", "110", "--edge-drop-cm", "30", "--output", clip, "--truth", truth],
                            check=True)
-        reports = [s.precipice for s in mvnav.run(mvnav.Pipeline(precipice=True), clip)]
+        reports = [s.precipice for s in mvnav.Pipeline(precipice=True).run(clip)]
         panics = [r for r in reports if r.panic]
         self.assertTrue(panics, "no PANIC before the drop")
         first = panics[0]
@@ -93,7 +93,7 @@ class PrecipiceTest(unittest.TestCase):
         if not os.path.exists(flat):
             subprocess.run([SIM, "--surface-size-px", "512", "-q", "--still-after-s", "0", "--segment", "15,0,3",
                             "--output", flat], check=True)
-        self.assertFalse(any(s.precipice.panic for s in mvnav.run(mvnav.Pipeline(precipice=True), flat)))
+        self.assertFalse(any(s.precipice.panic for s in mvnav.Pipeline(precipice=True).run(flat)))
 
 
 if __name__ == "__main__":
