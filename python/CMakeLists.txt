@@ -53,6 +53,11 @@ if(MVNAV_INSTALL)
   endif()
   set(MVNAV_PYTHON_INSTALL_DIR ${default_dir} CACHE STRING
       "Where the mvnav Python package is installed (relative to the prefix, or absolute)")
+  # Should the libraries become shared, the installed module finds them from where it lies.
+  if(NOT IS_ABSOLUTE "${MVNAV_PYTHON_INSTALL_DIR}")
+    file(RELATIVE_PATH to_libdir /prefix/${MVNAV_PYTHON_INSTALL_DIR}/mvnav /prefix/${CMAKE_INSTALL_LIBDIR})
+    set_target_properties(mvnav_python PROPERTIES INSTALL_RPATH "$ORIGIN/${to_libdir}")
+  endif()
   install(TARGETS mvnav_python LIBRARY DESTINATION ${MVNAV_PYTHON_INSTALL_DIR}/mvnav)
   install(FILES ${MVNAV_PYTHON_FILES} DESTINATION ${MVNAV_PYTHON_INSTALL_DIR}/mvnav)
 endif()

@@ -1,6 +1,8 @@
 """Errors are mvnav.Error subclasses (also ValueError / OSError / RuntimeError) carrying the
 library's messages, which name the file."""
 import os
+import shutil
+import subprocess
 import unittest
 
 import numpy as np
@@ -36,9 +38,18 @@ class ErrorsTest(unittest.TestCase):
         text = os.path.join(TMP, "py_text.mp4")
         with open(text, "w") as f:
             f.write("not a video\n" * 100)
-        with self.assertRaises(mvnav.Error) as cm:
+        with self.assertRaisesRegex(mvnav.FormatError, r"py_text\.mp4' is not a video FFmpeg can read"):
             list(mvnav.read_motion_vectors(text))
-        self.assertIn("py_text.mp4", str(cm.exception))
+
+    @unittest.skipUnless(shutil.which("ffmpeg"), "no ffmpeg command to write an MJPEG clip")
+    def test_codec_without_vectors_is_a_decode_error(self):
+        clip = os.path.join(TMP, "py_mjpeg.avi")
+        subprocess.run(["ffmpeg", "-loglevel", "error", "-y", "-f", "lavfi", "-i", "testsrc=size=64x48:rate=5",
+                        "-frames:v", "3", "-c:v", "mjpeg", clip], check=True)
+        with self.assertRaisesRegex(mvnav.DecodeError, r"py_mjpeg\.avi.*codec 'mjpeg' cannot export") as cm:
+            mvnav.read_motion_vectors(clip)
+        self.assertIsInstance(cm.exception, RuntimeError)
+        self.assertIsInstance(cm.exception.averror, int)
 
     def test_bad_log_names_file_and_line(self):
         log = os.path.join(TMP, "py_bad_log.csv")
