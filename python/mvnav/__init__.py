@@ -48,7 +48,8 @@ from . import _mvnav
 
 __all__ = [
     "BandEvidence", "CameraInfo", "CameraIntrinsics", "CameraSetup", "ConfigError", "DecodeError", "Error",
-    "FormatError", "Frame", "Interrupted", "IoError", "MotionVectorReader", "ODOMETRY_COLUMNS", "OdometryStep",
+    "FormatError", "Frame", "Interrupted", "IoError", "MotionVectorReader", "ODOMETRY_COLUMNS", "ODOMETRY_DTYPE",
+    "OdometryStep",
     "OutputError", "Pipeline", "PipelineStep", "PlanarStep", "Pose2", "PrecipiceReport", "RefineStats",
     "TrendLine", "VECTOR_COLUMNS", "odometry", "parse_camera_info", "read_camera_info", "read_motion_vectors",
     "set_ffmpeg_log_quiet", "to_dict",
@@ -76,7 +77,7 @@ def read_motion_vectors(path, picture=False, threads=1):
 def _pipeline_run(self, source, threads=1, commanded_forward=False):
     """Yields self.push(frame) for every frame of `source`: a path (read with pictures, as
     mvnav-odom does; the frame period goes to the precipice detector) or an iterable of Frames."""
-    if isinstance(source, (str, bytes, os.PathLike)):
+    if isinstance(source, (str, os.PathLike)):
         reader = read_motion_vectors(source, picture=True, threads=threads)
         period = 1.0 / reader.frame_rate_hz if reader.frame_rate_hz > 0 else math.nan
         with reader:

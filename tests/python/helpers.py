@@ -23,7 +23,10 @@ needs_odom = unittest.skipUnless(ODOM, "mvnav-odom was not built (MVNAV_ODOM uns
 
 def run_odom(input_path, *flags):
     """(trajectory CSV path, --dump-mvs log path) of `mvnav-odom INPUT FLAGS`, made once."""
-    key = hashlib.sha1("\0".join((input_path,) + flags).encode()).hexdigest()[:12]
+    # Keyed by the tool's build too: a rebuilt mvnav-odom never serves an older run's rows.
+    stamp = os.stat(ODOM)
+    key = hashlib.sha1("\0".join((input_path, str(stamp.st_mtime_ns), str(stamp.st_size)) + flags).encode())
+    key = key.hexdigest()[:12]
     out = os.path.join(TMP, f"odom_{key}.csv")
     log = os.path.join(TMP, f"odom_{key}_mvs.csv")
     if not (os.path.exists(out) and os.path.exists(log)):

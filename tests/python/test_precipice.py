@@ -75,8 +75,9 @@ class PrecipiceTest(unittest.TestCase):
     @unittest.skipUnless(SIM and os.path.exists(SIM), "mvnav-sim was not built")
     def test_simulated_drop(self):
         # mvnav-cliff's test clip: 15 cm/s toward a 30 cm drop 110 cm ahead of the camera's foot point.
-        clip = os.path.join(TMP, "py_edge.mp4")
-        truth = os.path.join(TMP, "py_edge_truth.csv")
+        stamp = os.stat(SIM).st_mtime_ns  # clips of an older mvnav-sim are made again
+        clip = os.path.join(TMP, f"py_edge_{stamp}.mp4")
+        truth = os.path.join(TMP, f"py_edge_{stamp}_truth.csv")
         if not os.path.exists(clip):
             subprocess.run([SIM, "--surface-size-px", "512", "-q", "--still-after-s", "0", "--segment", "15,0,7",
                             "--edge-distance-cm", "110", "--edge-drop-cm", "30", "--output", clip, "--truth", truth],
@@ -89,7 +90,7 @@ class PrecipiceTest(unittest.TestCase):
         # The camera's foot point reaches the edge after 7.3 s: PANIC at least 15 cm (1 s) before.
         self.assertLess(first.time_s, 6.3)
         print(f"\nsimulated drop: first PANIC at frame {first.frame_index} of {len(reports)} ({first.time_s:.2f} s)")
-        flat = os.path.join(TMP, "py_flat.mp4")
+        flat = os.path.join(TMP, f"py_flat_{stamp}.mp4")
         if not os.path.exists(flat):
             subprocess.run([SIM, "--surface-size-px", "512", "-q", "--still-after-s", "0", "--segment", "15,0,3",
                             "--output", flat], check=True)
