@@ -363,15 +363,10 @@ struct PrecipiceReport {
   [[nodiscard]] const BandEvidence& band(Band b) const noexcept { return bands[static_cast<std::size_t>(b)]; }
 };
 
-/// Everything precipice_step() carries between frames. Value type; start from `{}`.
-struct PrecipiceState {
-  bool started = false;               ///< a frame has been seen
-  std::int64_t last_frame_index = 0;  ///< previous field's index
-  double last_time_s = 0.0;           ///< previous field's time
-  int blind_frames = 0;               ///< consecutive frames without vectors
-  int stop_frames = 0;                ///< consecutive non-FORWARD odometry frames
-  int mismatch_frames = 0;            ///< consecutive BACKWARD/LEFT/RIGHT frames while commanded forward
-  bool believed_forward = false;      ///< the previous frame counted as forward
+namespace detail {
+/// The rings precipice_step() keeps between frames (precipice.cpp reads them; callers keep
+/// them as part of PrecipiceState's value).
+struct PrecipiceRings {
   /// kHeldReference: the PANIC band averages of the last trusted frames (both WARNING and
   /// PANIC bands valid, WARNING not flagged); the held reference is their median.
   std::array<double, 5> trusted_reference_m{};
@@ -389,12 +384,25 @@ struct PrecipiceState {
   std::array<std::array<double, 64>, kPrecipiceBands> relative_history{};
   int history_count = 0;
   int history_head = 0;
-  PrecipiceReport last{};             ///< the previous report (repeated over an I-frame)
   /// kPlanar: per patch (band-major), its last 4 values and vector counts (smooth_floor_m).
   std::array<std::array<double, 4>, kPrecipiceBands * kPatchesPerBand> patch_ring{};
   std::array<std::array<int, 4>, kPrecipiceBands * kPatchesPerBand> patch_ring_n{};
   int patch_ring_count = 0;
   int patch_ring_head = 0;
+};
+}  // namespace detail
+
+/// Everything precipice_step() carries between frames. Value type; start from `{}`.
+struct PrecipiceState {
+  bool started = false;               ///< a frame has been seen
+  std::int64_t last_frame_index = 0;  ///< previous field's index
+  double last_time_s = 0.0;           ///< previous field's time
+  int blind_frames = 0;               ///< consecutive frames without vectors
+  int stop_frames = 0;                ///< consecutive non-FORWARD odometry frames
+  int mismatch_frames = 0;            ///< consecutive BACKWARD/LEFT/RIGHT frames while commanded forward
+  bool believed_forward = false;      ///< the previous frame counted as forward
+  PrecipiceReport last{};             ///< the previous report (repeated over an I-frame)
+  detail::PrecipiceRings rings{};    ///< the reference, baseline, trend and smoothing rings
   /// kPlanar: the last frame whose own step showed forward motion: its forward step, m, and time, s.
   double last_forward_step_m = 0.0;
   double last_forward_time_s = 0.0;

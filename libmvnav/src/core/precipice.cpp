@@ -70,27 +70,27 @@ void classify_patches(std::array<BandEvidence, kBands>& out, const PrecipicePara
 /// alone spreads a far patch's value by about what a small step takes off; the rounding
 /// changes from frame to frame, the floor over 2 cm does not. Bands' means follow.
 void smooth_patches(PrecipiceState& s, std::array<BandEvidence, kBands>& ev, double step_m, const PrecipiceParams& params) {
-  constexpr int kRing = static_cast<int>(std::tuple_size_v<decltype(s.patch_ring)::value_type>);
+  constexpr int kRing = static_cast<int>(std::tuple_size_v<decltype(s.rings.patch_ring)::value_type>);
   const int n = std::clamp(static_cast<int>(params.smooth_floor_m / std::max(step_m, 1e-6)), 1, kRing);
-  const auto head = static_cast<std::size_t>(s.patch_ring_head);
+  const auto head = static_cast<std::size_t>(s.rings.patch_ring_head);
   for (std::size_t b = 0; b < kBands; ++b)
     for (std::size_t p = 0; p < kPatches; ++p) {
-      s.patch_ring[b * kPatches + p][head] = ev[b].patch_step_m[p];
-      s.patch_ring_n[b * kPatches + p][head] = ev[b].patch_vectors[p];
+      s.rings.patch_ring[b * kPatches + p][head] = ev[b].patch_step_m[p];
+      s.rings.patch_ring_n[b * kPatches + p][head] = ev[b].patch_vectors[p];
     }
-  s.patch_ring_head = (s.patch_ring_head + 1) % kRing;
-  s.patch_ring_count = std::min(kRing, s.patch_ring_count + 1);
-  const int use = std::min(n, s.patch_ring_count);
+  s.rings.patch_ring_head = (s.rings.patch_ring_head + 1) % kRing;
+  s.rings.patch_ring_count = std::min(kRing, s.rings.patch_ring_count + 1);
+  const int use = std::min(n, s.rings.patch_ring_count);
   for (std::size_t b = 0; b < kBands; ++b) {
     double band_sum = 0.0;
     for (std::size_t p = 0; p < kPatches; ++p) {
       double sum = 0.0;
       int frames = 0, vectors = 0;
       for (int i = 1; i <= use; ++i) {
-        const auto k = static_cast<std::size_t>((s.patch_ring_head - i + kRing) % kRing);
-        const int nv = s.patch_ring_n[b * kPatches + p][k];
+        const auto k = static_cast<std::size_t>((s.rings.patch_ring_head - i + kRing) % kRing);
+        const int nv = s.rings.patch_ring_n[b * kPatches + p][k];
         if (nv <= 0) continue;
-        sum += s.patch_ring[b * kPatches + p][k];
+        sum += s.rings.patch_ring[b * kPatches + p][k];
         ++frames;
         vectors += nv;
       }
@@ -134,8 +134,8 @@ void smooth_patches(PrecipiceState& s, std::array<BandEvidence, kBands>& ev, dou
 
 /// Median of the trusted reference ring (0 when empty).
 [[nodiscard]] double held_reference(const PrecipiceState& s) {
-  if (s.trusted_count <= 0) return 0.0;
-  std::vector<double> v(s.trusted_reference_m.begin(), s.trusted_reference_m.begin() + s.trusted_count);
+  if (s.rings.trusted_count <= 0) return 0.0;
+  std::vector<double> v(s.rings.trusted_reference_m.begin(), s.rings.trusted_reference_m.begin() + s.rings.trusted_count);
   std::sort(v.begin(), v.end());
   const auto n = v.size();
   return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
@@ -143,10 +143,10 @@ void smooth_patches(PrecipiceState& s, std::array<BandEvidence, kBands>& ev, dou
 
 /// Component-wise median of the trusted steps (kPlanar's held motion; zero when empty).
 [[nodiscard]] Pose2 held_step(const PrecipiceState& s) {
-  if (s.trusted_count <= 0) return {};
+  if (s.rings.trusted_count <= 0) return {};
   const auto med = [&](auto get) {
     std::vector<double> v;
-    for (int i = 0; i < s.trusted_count; ++i) v.push_back(get(s.trusted_step[static_cast<std::size_t>(i)]));
+    for (int i = 0; i < s.rings.trusted_count; ++i) v.push_back(get(s.rings.trusted_step[static_cast<std::size_t>(i)]));
     std::sort(v.begin(), v.end());
     const auto n = v.size();
     return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
@@ -156,18 +156,18 @@ void smooth_patches(PrecipiceState& s, std::array<BandEvidence, kBands>& ev, dou
 }
 
 void push_trusted(PrecipiceState& s, double value, const Pose2& step = {}) noexcept {
-  const int cap = static_cast<int>(s.trusted_reference_m.size());
-  s.trusted_step[static_cast<std::size_t>(s.trusted_head)] = step;
-  s.trusted_reference_m[static_cast<std::size_t>(s.trusted_head)] = value;
-  s.trusted_head = (s.trusted_head + 1) % cap;
-  s.trusted_count = std::min(cap, s.trusted_count + 1);
+  const int cap = static_cast<int>(s.rings.trusted_reference_m.size());
+  s.rings.trusted_step[static_cast<std::size_t>(s.rings.trusted_head)] = step;
+  s.rings.trusted_reference_m[static_cast<std::size_t>(s.rings.trusted_head)] = value;
+  s.rings.trusted_head = (s.rings.trusted_head + 1) % cap;
+  s.rings.trusted_count = std::min(cap, s.rings.trusted_count + 1);
 }
 
 /// The band's baseline relative value: median of its trusted ring, clamped to [lo, 1].
 [[nodiscard]] double band_baseline(const PrecipiceState& s, std::size_t b, double lo) {
-  const int n = s.baseline_count[b];
+  const int n = s.rings.baseline_count[b];
   if (n <= 0) return 1.0;
-  std::vector<double> v(s.baseline_ring[b].begin(), s.baseline_ring[b].begin() + n);
+  std::vector<double> v(s.rings.baseline_ring[b].begin(), s.rings.baseline_ring[b].begin() + n);
   std::sort(v.begin(), v.end());
   const auto k = v.size();
   const double med = k % 2 == 1 ? v[k / 2] : 0.5 * (v[k / 2 - 1] + v[k / 2]);
@@ -175,20 +175,20 @@ void push_trusted(PrecipiceState& s, double value, const Pose2& step = {}) noexc
 }
 
 void push_baseline(PrecipiceState& s, std::size_t b, double value) noexcept {
-  const int cap = static_cast<int>(s.baseline_ring[b].size());
-  s.baseline_ring[b][static_cast<std::size_t>(s.baseline_head[b])] = value;
-  s.baseline_head[b] = (s.baseline_head[b] + 1) % cap;
-  s.baseline_count[b] = std::min(cap, s.baseline_count[b] + 1);
+  const int cap = static_cast<int>(s.rings.baseline_ring[b].size());
+  s.rings.baseline_ring[b][static_cast<std::size_t>(s.rings.baseline_head[b])] = value;
+  s.rings.baseline_head[b] = (s.rings.baseline_head[b] + 1) % cap;
+  s.rings.baseline_count[b] = std::min(cap, s.rings.baseline_count[b] + 1);
 }
 
 void forget_motion(PrecipiceState& s) noexcept {
-  s.patch_ring_count = 0;
-  s.baseline_count = {};
-  s.baseline_head = {};
-  s.trusted_count = 0;
-  s.trusted_head = 0;
-  s.history_count = 0;
-  s.history_head = 0;
+  s.rings.patch_ring_count = 0;
+  s.rings.baseline_count = {};
+  s.rings.baseline_head = {};
+  s.rings.trusted_count = 0;
+  s.rings.trusted_head = 0;
+  s.rings.history_count = 0;
+  s.rings.history_head = 0;
 }
 
 /// The largest time between two fields that is not a gap, s (infinity: unchecked).
@@ -496,7 +496,7 @@ struct Measurement {
                                   const ForwardBelief& belief) {
   const PrecipiceReport& prev = state.last;
   const bool planar = params.method == PrecipiceMethod::kPlanar;
-  if (!(params.method == PrecipiceMethod::kHeldReference || planar) || state.trusted_count <= 0) return false;
+  if (!(params.method == PrecipiceMethod::kHeldReference || planar) || state.rings.trusted_count <= 0) return false;
   // kPlanar holds on a WARNING band invalid two frames running, not one: a single noisy frame
   // during a normal stop on glare held a stale, faster reference (docs/decisions.md).
   const bool warn_invalid = planar ? prev.bands[kWarn].invalid_run >= 2 : !prev.bands[kWarn].valid;
@@ -556,24 +556,24 @@ void reanchor(Measurement& m, const MotionField& field, const LookupTable& lut, 
 void update_trends(PrecipiceState& state, std::array<BandEvidence, kBands>& ev, double ref,
                    const PrecipiceParams& params) {
   const int cap = params.trend_frames;
-  if (state.history_count > cap) state.history_count = cap;
+  if (state.rings.history_count > cap) state.rings.history_count = cap;
   for (std::size_t b = 0; b < kBands; ++b) {
     ev[b].relative_step = ref > 0.0 ? ev[b].mean_step_m / ref : 0.0;
-    state.history[b][static_cast<std::size_t>(state.history_head % 64)] = ev[b].mean_step_m;
-    state.relative_history[b][static_cast<std::size_t>(state.history_head % 64)] = ev[b].relative_step;
+    state.rings.history[b][static_cast<std::size_t>(state.rings.history_head % 64)] = ev[b].mean_step_m;
+    state.rings.relative_history[b][static_cast<std::size_t>(state.rings.history_head % 64)] = ev[b].relative_step;
   }
-  state.history_head = (state.history_head + 1) % 64;
-  state.history_count = std::min(cap, state.history_count + 1);
+  state.rings.history_head = (state.rings.history_head + 1) % 64;
+  state.rings.history_count = std::min(cap, state.rings.history_count + 1);
   for (std::size_t b = 0; b < kBands; ++b) {
     std::array<double, 64> ys{};
     std::array<double, 64> rs{};
-    for (int i = 0; i < state.history_count; ++i) {
-      const auto k = static_cast<std::size_t>(((state.history_head - state.history_count + i) % 64 + 64) % 64);
-      ys[static_cast<std::size_t>(i)] = state.history[b][k];
-      rs[static_cast<std::size_t>(i)] = state.relative_history[b][k];
+    for (int i = 0; i < state.rings.history_count; ++i) {
+      const auto k = static_cast<std::size_t>(((state.rings.history_head - state.rings.history_count + i) % 64 + 64) % 64);
+      ys[static_cast<std::size_t>(i)] = state.rings.history[b][k];
+      rs[static_cast<std::size_t>(i)] = state.rings.relative_history[b][k];
     }
-    ev[b].trend = fit_line(ys.data(), state.history_count);
-    ev[b].relative_slope_per_frame = fit_line(rs.data(), state.history_count).slope_m_per_frame;
+    ev[b].trend = fit_line(ys.data(), state.rings.history_count);
+    ev[b].relative_slope_per_frame = fit_line(rs.data(), state.rings.history_count).slope_m_per_frame;
     if (params.method == PrecipiceMethod::kSlope && ev[b].trend.count >= cap &&
         ev[b].relative_slope_per_frame < -params.slope_threshold_per_frame)
       ev[b].valid = false;
@@ -625,7 +625,7 @@ void learn_references(PrecipiceState& state, const Measurement& m, const Pose2& 
   for (const std::size_t b : {kWatch, kWarn}) {
     const double rel = m.ev[b].relative_step;
     const double base = band_baseline(state, b, params.min_baseline_ratio);
-    const bool warmup = state.baseline_count[b] < 3;
+    const bool warmup = state.rings.baseline_count[b] < 3;
     if (rel >= params.min_baseline_ratio && (warmup || (quiet && std::abs(rel - base) <= 0.06)))
       push_baseline(state, b, rel);
   }
@@ -704,7 +704,7 @@ void judge_forward(PrecipiceState& state, PrecipiceReport& r, const MotionField&
     judge_forward(state, r, field, step, lut, params, context, belief, fail);
   } else {
     r.panic = false;  // PANIC only while forward; WATCHING/WARNING stay as they were
-    state.patch_ring_count = 0;  // smoothing spans consecutive judged frames only
+    state.rings.patch_ring_count = 0;  // smoothing spans consecutive judged frames only
     r.bands[kPanicBand].flagged = false;
   }
   r.state = state_of(r.watching, r.warning, r.panic);
