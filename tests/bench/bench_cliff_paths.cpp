@@ -128,6 +128,7 @@ int main(int argc, char** argv) {
       const std::string k = kv.substr(0, eq);
       const double x = std::stod(kv.substr(eq + 1));
       if (k == "smooth_floor_m") tuned.smooth_floor_m = x;
+      else if (k == "recovery_floor_m") tuned.recovery_floor_m = x;
       else if (k == "patch_ratio") tuned.patch_ratio = x;
       else if (k == "max_decel_m_s2") tuned.max_decel_m_s2 = x;
       else if (k == "path_change_speed_ratio") tuned.path_change_speed_ratio = x;

@@ -239,6 +239,10 @@ struct PrecipiceParams {
   /// floor moved at most this far (1 to 4 frames: 4 at 5 mm per frame, 1 from 20 mm), m (>= 0;
   /// 0: no smoothing). Quarter-pel rounding of short vectors varies from frame to frame.
   double smooth_floor_m = 0.02;
+  /// kPlanar: a raised WATCHING / WARNING clears only after recovery_frames valid frames
+  /// that together cover at least this much floor, m (>= 0; 0: frames alone). A slow robot
+  /// meets an edge over many frames, and a few valid ones must not end the watch.
+  double recovery_floor_m = 0.0;
 
   /// The thesis' settings: kThesis, mean filter, patch_ratio 0.5, 3/3 frames, 10 values.
   [[nodiscard]] static PrecipiceParams thesis();

@@ -43,6 +43,13 @@ constexpr std::size_t kPanicBand = static_cast<std::size_t>(Band::kPanic);
   return v[kPatchesPerBand - 2];
 }
 
+/// The median of a band's patch values (zeros included).
+[[nodiscard]] double median_patch(const BandEvidence& band) {
+  std::array<double, kPatchesPerBand> v = band.patch_step_m;
+  std::sort(v.begin(), v.end());
+  return v[kPatchesPerBand / 2];
+}
+
 /// Quantises the patch values of `out` against the reference (<= 0 or NaN: from this frame's
 /// PANIC band) and each band's baseline; sets patch_valid, valid_patches, valid.
 void classify_patches(std::array<BandEvidence, kBands>& out, const PrecipiceParams& params, double reference_step_m,
@@ -293,6 +300,8 @@ void PrecipiceParams::validate() const {
   if (!(min_forward_step_m > 0.0) || !std::isfinite(min_forward_step_m))
     fail("min_forward_step_m", "a finite value > 0 m", fmt::format("{}", min_forward_step_m));
   if (!(max_decel_m_s2 > 0.0)) fail("max_decel_m_s2", "a value > 0 m/s^2", fmt::format("{}", max_decel_m_s2));
+  if (!(recovery_floor_m >= 0.0) || !std::isfinite(recovery_floor_m))
+    fail("recovery_floor_m", "a finite value >= 0 m", fmt::format("{}", recovery_floor_m));
   if (!(smooth_floor_m >= 0.0) || !std::isfinite(smooth_floor_m))
     fail("smooth_floor_m", "a finite value >= 0 m", fmt::format("{}", smooth_floor_m));
   if (!(path_change_speed_ratio > 0.0 && path_change_speed_ratio <= 1.0))
@@ -582,24 +591,33 @@ void update_trends(PrecipiceState& state, std::array<BandEvidence, kBands>& ev, 
 
 /// State machine (§5): runs, flags and recovery; PANIC every frame while WARNING holds and
 /// the PANIC band is mostly invalid.
-void advance_flags(const PrecipiceReport& prev, std::array<BandEvidence, kBands>& ev, const PrecipiceParams& params) {
+void advance_flags(const PrecipiceReport& prev, std::array<BandEvidence, kBands>& ev, const PrecipiceParams& params,
+                   double step_m) {
+  const bool planar = params.method == PrecipiceMethod::kPlanar;
+  int recovery = params.recovery_frames;
+  if (planar && params.recovery_floor_m > 0.0 && step_m > 0.0)
+    recovery = std::max(recovery, static_cast<int>(std::min(std::ceil(params.recovery_floor_m / step_m), 64.0)));
   for (std::size_t b = 0; b < kBands; ++b) {
-    ev[b].invalid_run = ev[b].valid ? 0 : prev.bands[b].invalid_run + 1;
-    ev[b].valid_run = ev[b].valid ? prev.bands[b].valid_run + 1 : 0;
+    // kPlanar: a frame with two invalid patches neither ends an invalid run nor counts toward
+    // clearing a flag: an edge met at an angle at low speed covers two or three of the five
+    // patches and the count flickers between them; noise seldom costs two.
+    const bool clear = planar ? ev[b].valid_patches >= kPatchesPerBand - 1 : ev[b].valid;
+    ev[b].invalid_run = !ev[b].valid ? prev.bands[b].invalid_run + 1 : clear ? 0 : prev.bands[b].invalid_run;
+    ev[b].valid_run = clear ? prev.bands[b].valid_run + 1 : 0;
     ev[b].flagged = prev.bands[b].flagged;
   }
   auto& watch = ev[kWatch];
   auto& warn = ev[kWarn];
   auto& pan = ev[kPanicBand];
   if (!watch.flagged && watch.invalid_run >= params.persistence_frames) watch.flagged = true;
-  else if (watch.flagged && watch.valid_run >= params.recovery_frames) watch.flagged = false;
+  else if (watch.flagged && watch.valid_run >= recovery) watch.flagged = false;
   // kPlanar also raises WARNING on its own band after twice the persistence: the far band
   // reads a small drop too little at shallow incidence, and a band this close invalid for
   // 6 frames is no noise.
-  const bool warn_alone = params.method == PrecipiceMethod::kPlanar && warn.invalid_run >= 2 * params.persistence_frames;
+  const bool warn_alone = planar && warn.invalid_run >= 2 * params.persistence_frames;
   if (!warn.flagged && warn.invalid_run >= params.persistence_frames && (watch.flagged || warn_alone))
     warn.flagged = true;
-  else if (warn.flagged && warn.valid_run >= params.recovery_frames) warn.flagged = false;
+  else if (warn.flagged && warn.valid_run >= recovery) warn.flagged = false;
   pan.flagged = warn.flagged && 2 * pan.valid_patches < kPatchesPerBand;
 }
 
@@ -623,11 +641,14 @@ void learn_references(PrecipiceState& state, const Measurement& m, const Pose2& 
   const bool quiet = !watch.flagged && !warn.flagged && watch.valid && warn.valid &&
                      (!planar || (watch.valid_patches == kPatchesPerBand && warn.valid_patches == kPatchesPerBand));
   for (const std::size_t b : {kWatch, kWarn}) {
-    const double rel = m.ev[b].relative_step;
+    // kPlanar learns the band's median patch, and may rise by any amount: an edge met at an
+    // angle lowers one or two patches a little at a time (the mean followed it down), while a
+    // start from rest reads low at first and must not lock the baseline there.
+    const double rel = planar ? (m.ref > 0.0 ? median_patch(m.ev[b]) / m.ref : 0.0) : m.ev[b].relative_step;
     const double base = band_baseline(state, b, params.min_baseline_ratio);
     const bool warmup = state.rings.baseline_count[b] < 3;
-    if (rel >= params.min_baseline_ratio && (warmup || (quiet && std::abs(rel - base) <= 0.06)))
-      push_baseline(state, b, rel);
+    const bool near_base = planar ? rel - base >= -0.06 : std::abs(rel - base) <= 0.06;
+    if (rel >= params.min_baseline_ratio && (warmup || (quiet && near_base))) push_baseline(state, b, rel);
   }
 }
 
@@ -672,7 +693,7 @@ void judge_forward(PrecipiceState& state, PrecipiceReport& r, const MotionField&
     return;
   }
   update_trends(state, m.ev, m.ref, params);
-  advance_flags(prev, m.ev, params);
+  advance_flags(prev, m.ev, params, m.predicted ? m.predicted->x_m : 0.0);
   r.bands = m.ev;
   r.watching = m.ev[kWatch].flagged;
   r.warning = m.ev[kWarn].flagged;
