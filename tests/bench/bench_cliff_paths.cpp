@@ -13,7 +13,8 @@
 // Edge-free runs on brick, carpet, tile (glare) and corridor: arcs (radius 1, 2, 5 m, both
 // ways, 15 and 35 cm/s, 3 s), S-curves (radius 1.5 m, left then right, 25 cm/s), turns in
 // place (+-30 deg/s), reversing (15 cm/s) and normal stops (15, 30, 50 cm/s to rest at 200,
-// 300, 500 mm/s^2, straight and on a 2 m arc). Every PANIC there is false.
+// 300, 500 mm/s^2, straight and on a 2 m arc). Every PANIC there is false;
+// WATCHING/WARNING raised there are reported as the margin (WARNING is one band from PANIC).
 // Pipeline per frame: mvnav::sim (thesis camera, 320x240, 10 fps) -> MvEncoder (mpeg4) ->
 // PlanarEstimator -> precipice_step(PrecipiceParams::planar()) (--method thesis:
 // VOdometryEstimator -> the held-reference detector, mvnav-cliff --method thesis).
@@ -224,6 +225,7 @@ int main(int argc, char** argv) {
     groups[j.group].push_back(&j);
   }
   int edge_runs = 0, edge_missed = 0, edge_short = 0, free_runs = 0, free_false = 0, errors = 0;
+  int free_warned = 0, free_warning_frames = 0, free_watched = 0;  // edge-free margin: how close to PANIC
   double edge_min = 1e9;
   fmt::print("{:<26} {:>5} {:>6} {:>9} {:>9}  {}\n", "group", "runs", "PANIC", "min cm", "mean cm",
              "per run (edge runs: cm at PANIC; edge-free: false PANIC frames and reasons)");
@@ -257,6 +259,12 @@ int main(int argc, char** argv) {
         }
       } else {
         ++free_runs;
+        if (j->result.watching_frames > 0) ++free_watched;
+        if (j->result.warning_frames > 0) {
+          ++free_warned;
+          free_warning_frames += j->result.warning_frames;
+          detail += fmt::format(" <{}: WARNING {} frames>", j->label, j->result.warning_frames);
+        }
         if (j->result.panicked) {
           ++free_false;
           std::string rs;
@@ -274,5 +282,8 @@ int main(int argc, char** argv) {
              "({} with a false PANIC); {} errors; wall {:.0f} s\n",
              edge_runs, edge_missed, edge_short, edge_runs > edge_missed ? edge_min : 0.0, free_runs, free_false, errors,
              wall);
+  if (free_runs > 0)
+    fmt::print("edge-free margin: {} runs raised WATCHING, {} raised WARNING ({} frames in all)\n", free_watched,
+               free_warned, free_warning_frames);
   return 0;
 }

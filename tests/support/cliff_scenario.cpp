@@ -185,6 +185,8 @@ CliffResult run_cliff_scenario(const CliffScenario& sc) {
       fmt::print(stderr, "{} {} {}\n", row, to_string(r.state), to_string(r.reason));
     }
     if (r.judged) ++result.judged_frames;
+    if (r.watching) ++result.watching_frames;
+    if (r.warning) ++result.warning_frames;
     if (r.panic) {
       ++result.panic_frames;
       ++result.reasons[r.reason];

@@ -67,6 +67,8 @@ struct CliffResult {
   int panic_frames = 0;
   std::map<DangerReason, int> reasons;        ///< PANIC frames by reason
   std::int64_t judged_frames = 0;
+  int watching_frames = 0;  ///< frames with WATCHING raised (a margin on edge-free runs)
+  int warning_frames = 0;   ///< frames with WARNING raised (one step from PANIC)
 };
 
 /// Runs one scenario. Throws mvnav::Error kinds for bad settings.
