@@ -22,7 +22,9 @@ set(exported mvnav_core)
 
 # Output files (atomic ".part" commits, FIFOs and devices written in place): POSIX, no FFmpeg.
 # Calibration files (ROS camera_info, OpenCV YAML): yaml-cpp, private to the library.
-add_library(mvnav_io src/io/output_target.cpp src/io/camera_info.cpp)
+# Trajectory files (CSV, TUM) and the simulator's truth CSV.
+add_library(mvnav_io src/io/output_target.cpp src/io/camera_info.cpp src/io/trajectory_writer.cpp
+  src/io/truth_csv.cpp)
 mvnav_setup_library(mvnav_io io)
 target_link_libraries(mvnav_io PUBLIC mvnav_core PRIVATE fmt::fmt ${MVNAV_YAML_CPP_TARGET})
 list(APPEND exported mvnav_io)
@@ -40,9 +42,11 @@ if(MVNAV_WITH_FFMPEG)
   add_library(mvnav_av
     src/av/image_io.cpp
     src/av/interval_encoder.cpp
+    src/av/interval_odometry.cpp
     src/av/live_source.cpp
     src/av/mv_encoder.cpp
     src/av/mv_source.cpp
+    src/av/picture_files.cpp
     src/av/polled_input.cpp
     src/av/util.cpp
     src/av/v4l2_controls.cpp

@@ -1,15 +1,10 @@
-#include "reencode.hpp"
-
-#include "mvnav/error.hpp"
+#include "mvnav/search_limit.hpp"
 
 #include <fmt/format.h>
 
-#include <algorithm>
 #include <cmath>
-#include <limits>
-#include <vector>
 
-namespace mvnav::tools {
+namespace mvnav {
 
 // Search ranges of the common encoders (FFmpeg 5.1 and x264 sources), as absolute limits on
 // a vector (what can truncate a step):
@@ -19,10 +14,9 @@ namespace mvnav::tools {
 //    the f_code is picked per frame from the vectors found (ff_get_best_fcode, f_code <= 7:
 //    +-512 px for MPEG-4 quarter-pel). With me_range > 0 the limit is absolute, and a block
 //    beyond it is coded intra (ff_fix_long_mvs) rather than truncated.
-//  - libx264 (h264): --merange (default 16 px, kept by FFmpeg's wrapper unless me_range is set)
-//    bounds the search around the motion-vector predictor, not the vector itself: coherent
-//    floor motion carries the predictor along, so steps far beyond 16 px are found (a 50 cm/s
-//    10 fps clip has 20 px vectors and reads 100.05 cm of 100). No fixed absolute range: 0.
+//  - libx264 (h264): --merange bounds the search around the motion-vector predictor, not the
+//    vector itself: coherent floor motion carries the predictor along, so steps far beyond
+//    the range are found. No fixed absolute range: 0.
 //  - H.263 without the unrestricted-MV mode (FFmpeg's h263/h263p default): f_code is always 1,
 //    vectors are limited to [-16, 15.5] px, longer ones become intra blocks.
 double known_search_range_px(std::string_view codec_name) {
@@ -49,4 +43,4 @@ std::string SearchLimitMonitor::warning(const std::string& input, double max_sha
       input, near_, steps_, 100.0 * share(), range_px_);
 }
 
-}  // namespace mvnav::tools
+}  // namespace mvnav

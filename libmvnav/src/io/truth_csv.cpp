@@ -1,6 +1,4 @@
-#include "truth_csv.hpp"
-
-#include "cli_common.hpp"
+#include "mvnav/io/truth_csv.hpp"
 
 #include "mvnav/error.hpp"
 
@@ -13,7 +11,7 @@
 #include <numbers>
 #include <string_view>
 
-namespace mvnav::tools {
+namespace mvnav::io {
 
 namespace {
 
@@ -80,4 +78,4 @@ std::vector<TruthRow> read_truth_csv(const std::string& path) {
   return rows;
 }
 
-}  // namespace mvnav::tools
+}  // namespace mvnav::io

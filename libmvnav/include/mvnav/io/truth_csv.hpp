@@ -1,13 +1,14 @@
 #pragma once
 /// @file truth_csv.hpp  Reads the simulator's truth CSV (header "frame,time_s,x_cm,y_cm,yaw_deg"
-/// plus optional further columns, see mvnav/sim/simulator.hpp truth_csv_header) for plots.
+/// plus optional further columns, see mvnav/sim/simulator.hpp truth_csv_header), e.g. to draw
+/// or score an estimated path against it.
 #include "mvnav/pose2.hpp"
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
-namespace mvnav::tools {
+namespace mvnav::io {
 
 /// One truth row: the rotation centre's pose (m, rad) at a frame.
 struct TruthRow {
@@ -21,4 +22,4 @@ struct TruthRow {
 /// column (missing column, non-numeric or non-finite value, no rows, frames not increasing).
 [[nodiscard]] std::vector<TruthRow> read_truth_csv(const std::string& path);
 
-}  // namespace mvnav::tools
+}  // namespace mvnav::io

@@ -1,0 +1,31 @@
+#pragma once
+/// @file trajectory_writer.hpp  Per-frame trajectory files of an odometry run
+/// (mvnav/odometry_run.hpp): the project CSV (cm and degrees, one row per frame) or the TUM
+/// format ("time_s x_m y_m z_m qx qy qz qw").
+#include "mvnav/odometry_run.hpp"
+
+#include <ostream>
+#include <string>
+
+namespace mvnav::io {
+
+enum class TrajectoryFormat { kCsv, kTum };
+
+/// The header line of a format, with its line end.
+[[nodiscard]] const char* trajectory_header(TrajectoryFormat format) noexcept;
+/// Appends one row's line, with its line end, to `out`.
+void append_trajectory_line(std::string& out, const OdometryRow& row, TrajectoryFormat format);
+
+/// Writes the header, then one line per write(). Not thread-safe.
+class TrajectoryWriter {
+ public:
+  TrajectoryWriter(std::ostream& out, TrajectoryFormat format);
+  void write(const OdometryRow& row);
+
+ private:
+  std::ostream* out_;
+  TrajectoryFormat format_;
+  std::string line_;
+};
+
+}  // namespace mvnav::io
