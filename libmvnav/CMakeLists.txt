@@ -46,6 +46,7 @@ if(MVNAV_WITH_FFMPEG)
     src/av/live_source.cpp
     src/av/mv_encoder.cpp
     src/av/mv_source.cpp
+    src/av/odometry_session.cpp
     src/av/picture_files.cpp
     src/av/polled_input.cpp
     src/av/util.cpp

@@ -1,33 +1,45 @@
 // mvnav-odom: visual odometry of a recorded video or motion-vector log. Flags, wiring and
-// printing: the run is mvnav/odometry_run.hpp (mvnav/av/interval_odometry.hpp re-encoding).
+// printing: the run is mvnav::av::OdometrySession, its pictures mvnav::viz::OdometryPictures.
 #include "camera_options.hpp"
 #include "cli_common.hpp"
 #include "field_input.hpp"
 #include "odometry_options.hpp"
-#include "pictures.hpp"
 #include "setup_file.hpp"
+#include "snapshot_options.hpp"
 
 #include "mvnav/av/ffmpeg_log.hpp"
-#include "mvnav/av/interval_odometry.hpp"
+#include "mvnav/av/odometry_session.hpp"
+#include "mvnav/av/picture_files.hpp"
 #include "mvnav/error.hpp"
 #include "mvnav/io/trajectory_writer.hpp"
+#include "mvnav/io/truth_csv.hpp"
 #include "mvnav/long_baseline.hpp"
 #include "mvnav/mv_log.hpp"
-#include "mvnav/odometry_run.hpp"
-#include "mvnav/reference_interval.hpp"
-#include "mvnav/search_limit.hpp"
-#include "mvnav/vector_refine.hpp"
+#include "mvnav/viz/odometry_pictures.hpp"
 #include "mvnav/version.hpp"
 
 #include <fmt/format.h>
 
 #include <chrono>
+#include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace {
 
 using mvnav::ConfigError;
+
+/// --overlay (video), --snapshot/--snapshot-every (PNG), --plot (SVG map, with --truth).
+struct PictureFlags : mvnav::tools::SnapshotFlags {
+  std::string overlay;
+  std::string plot;
+  std::string truth;
+  int overlay_scale = 0;  ///< 0 = auto
+
+  [[nodiscard]] bool wants_frames() const noexcept { return !overlay.empty() || wants_snapshots(); }
+  [[nodiscard]] bool any() const noexcept { return wants_frames() || !plot.empty(); }
+};
 
 struct Options {
   std::string input;
@@ -42,7 +54,7 @@ struct Options {
   mvnav::tools::CameraFlags camera;
   mvnav::tools::OdometryFlags odometry;
   mvnav::tools::ReferenceIntervalFlags interval;
-  mvnav::tools::PictureFlags pictures;
+  PictureFlags pictures;
 };
 
 /// The --calibrate-* biases of a thesis run.
@@ -92,11 +104,9 @@ bool checked_input(const Options& opt, const mvnav::tools::FieldInput& input) {
   return input.is_video();
 }
 
-/// The run's parameters from the flags.
-mvnav::OdometryRunParams run_params(const Options& opt, const mvnav::VOdometryParams& thesis,
-                                    const mvnav::tools::FieldInput& input) {
-  mvnav::OdometryRunParams p;
-  mvnav::OdometryPipelineParams& pp = p.pipeline;
+mvnav::av::OdometrySessionParams session_params(const Options& opt, const mvnav::VOdometryParams& thesis) {
+  mvnav::av::OdometrySessionParams p;
+  mvnav::OdometryPipelineParams& pp = p.run.pipeline;
   pp.method = opt.odometry.method == "planar" ? mvnav::OdometryMethod::kPlanar : mvnav::OdometryMethod::kThesis;
   pp.thesis = thesis;
   // The planar fit uses more of the image by default (0.4); an explicit --eval-top-fraction wins.
@@ -105,35 +115,75 @@ mvnav::OdometryRunParams run_params(const Options& opt, const mvnav::VOdometryPa
   pp.planar.drop_leaving_blocks = thesis.drop_leaving_blocks;
   pp.refine.iterations = opt.refine_iterations;
   pp.max_baseline_frames = opt.max_baseline;
-  pp.thesis_debug = p.planar_uses = opt.pictures.wants_frames();
-  // The search range of the vectors analysed: the input's (flag, else by codec) for a file;
-  // the re-encoder's when it is fixed; unknown (no at-limit check) when auto may raise it.
-  if (!opt.interval.reencodes())
-    p.search_range_px = opt.interval.search_range_px > 0 ? opt.interval.search_range_px
-                                                         : mvnav::known_search_range_px(input.codec_name());
-  else if (!opt.interval.automatic())
-    p.search_range_px = opt.interval.me_range_px;
-  pp.planar.search_range_px = p.search_range_px;
-  pp.planar.validate();
+  pp.thesis_debug = p.run.planar_uses = opt.pictures.wants_frames();
+  p.run.search_range_px = opt.interval.search_range_px;
+  if (!opt.interval.reencodes()) return p;
+  mvnav::av::IntervalEncoderOptions& e = p.reencode.emplace();
+  e.automatic = opt.interval.automatic();
+  e.fixed_interval = opt.interval.fixed_interval();
+  e.controller = mvnav::ReferenceIntervalParams{.max_interval = opt.interval.max_interval};
+  e.me_range_px = opt.interval.me_range_px;
   return p;
 }
 
-mvnav::av::IntervalEncoderOptions reencoder_options(const Options& opt, const mvnav::OdometryRun& run,
-                                                    const mvnav::tools::FieldInput& input) {
-  mvnav::av::IntervalEncoderOptions ro;
-  ro.automatic = opt.interval.automatic();
-  ro.fixed_interval = opt.interval.fixed_interval();
-  ro.controller = mvnav::ReferenceIntervalParams{.max_interval = opt.interval.max_interval};
-  ro.me_range_px = opt.interval.me_range_px;
-  ro.eval_top_fraction = run.eval_top_fraction();
-  ro.width_px = input.width_px() & ~1;
-  ro.height_px = input.height_px() & ~1;
-  ro.frame_rate_hz = input.frame_rate_hz();
-  return ro;
-}
+/// The pictures: what is painted is mvnav::viz, the files mvnav::av; the plot a text file.
+class Pictures {
+ public:
+  /// Checks the flags against the input; reads --truth now, so a bad file fails before any output.
+  Pictures(const PictureFlags& flags, const std::string& input_path, bool input_is_video)
+      : flags_(flags),
+        input_path_(input_path),
+        pictures_({!flags.overlay.empty(), flags.snapshots, flags.snapshot_every, flags.overlay_scale,
+                   !flags.plot.empty()}),
+        files_(flags.overlay) {
+    if (flags_.wants_frames() && !input_is_video)
+      throw ConfigError(fmt::format("--overlay/--snapshot need a video input: '{}' is a motion-vector log, which "
+                                    "holds no pictures (run on the video it came from)",
+                                    input_path));
+    if (!flags_.truth.empty() && flags_.plot.empty())
+      throw ConfigError("--truth is drawn on the --plot map: give --plot FILE.svg too");
+    mvnav::tools::check_snapshot_flags(flags_);
+    if (!flags_.truth.empty())
+      for (const mvnav::io::TruthRow& r : mvnav::io::read_truth_csv(flags_.truth)) truth_.push_back(r.pose);
+  }
 
-/// One run: the input, the library's OdometryRun (re-encoded by IntervalOdometry for
-/// --reference-interval / --me-range-px) and the outputs.
+  void add(const mvnav::OdometryRunFrame& frame, const mvnav::GrayImage& picture, const mvnav::OdometryRun& run,
+           double frame_rate_hz) {
+    if (!flags_.any()) return;
+    const auto painted = pictures_.add(mvnav::viz::picture_frame(frame, &picture), run.ideal_lut().setup(),
+                                       run.eval_top_fraction());
+    if (painted.canvas == nullptr) return;
+    const mvnav::viz::RgbImage& c = *painted.canvas;
+    const mvnav::av::RgbView view{c.width_px(), c.height_px(), c.data(), c.stride_bytes()};
+    if (files_.has_video()) files_.add_video_frame(view, frame_rate_hz);
+    if (painted.snapshot)
+      files_.write_still(mvnav::tools::snapshot_path(flags_, input_path_, frame.field->frame_index()), view);
+  }
+
+  /// Completes the overlay, writes the plot; a requested snapshot not in the input is an error.
+  void finish() {
+    if (!pictures_.missing_snapshots().empty())
+      throw mvnav::FormatError(fmt::format("--snapshot {}: '{}' has no such frame (its frames are 0..{})",
+                                           *pictures_.missing_snapshots().begin(), input_path_,
+                                           pictures_.last_frame_index()));
+    files_.finish();
+    const auto name = std::filesystem::path(input_path_).filename().string();
+    if (const auto svg = pictures_.map_svg(fmt::format("mvnav-odom: {}", name), truth_)) {
+      mvnav::tools::OutputFile out(flags_.plot);
+      out.stream() << *svg;
+      out.commit();
+    }
+  }
+
+ private:
+  PictureFlags flags_;
+  std::string input_path_;
+  mvnav::viz::OdometryPictures pictures_;
+  mvnav::av::PictureFiles files_;
+  std::vector<mvnav::Pose2> truth_;
+};
+
+/// One run: the input, the library's session and the outputs.
 class OdomRun {
  public:
   explicit OdomRun(const Options& opt)
@@ -145,76 +195,89 @@ class OdomRun {
         dump_(opt.dump_mvs),
         writer_(out_.stream(), opt.format == "tum" ? mvnav::io::TrajectoryFormat::kTum
                                                    : mvnav::io::TrajectoryFormat::kCsv),
-        run_([&opt](int w, int h) { return opt.camera.to_setup(w, h); }, run_params(opt, thesis_, input_), opt.input),
         progress_(mvnav::tools::stderr_is_terminal()) {
     // The planar method writes a version 2 log: its fields carry texture centroids.
-    if (dump_.active()) mv_writer_.emplace(dump_.stream(), run_.planar());
-    if (opt.interval.reencodes()) reencoder_.emplace(run_, reencoder_options(opt, run_, input_));
+    if (dump_.active()) mv_writer_.emplace(dump_.stream(), opt.odometry.method == "planar");
+    session_.emplace([&opt](int w, int h) { return opt.camera.to_setup(w, h); }, session_params(opt, thesis_),
+                     mvnav::av::StreamInfo{opt.input, input_.width_px(), input_.height_px(), input_.frame_rate_hz(),
+                                           input_.codec_name()});
   }
 
   int run() {
     const auto t0 = std::chrono::steady_clock::now();
-    const auto sink = [this](const mvnav::OdometryRunFrame& f, const mvnav::GrayImage& picture) { emit(f, picture); };
+    const auto sink = [this](const mvnav::OdometryRunFrame& f, const mvnav::GrayImage& picture) {
+      if (mv_writer_) mv_writer_->write(*f.raw);
+      writer_.write(f.row);
+      pictures_.add(f, picture, session_->run(), input_.frame_rate_hz());
+    };
     mvnav::MotionField raw;
-    mvnav::GrayImage* luma = input_.is_video() ? &luma_ : nullptr;
-    while (input_.next(raw, luma)) {
-      if (reencoder_)
-        reencoder_->push(raw.time_s(), luma_, sink);
-      else
-        emit(run_.push(raw, luma), luma_);
+    mvnav::GrayImage luma;
+    while (input_.next(raw, input_.is_video() ? &luma : nullptr)) {
+      session_->push(raw, input_.is_video() ? &luma : nullptr, sink);
       const auto p = input_.progress();
       progress_.update(p.frames_done, p.frames_total ? *p.frames_total : -1);
     }
-    if (reencoder_) reencoder_->finish(sink);
+    session_->finish(sink);
     progress_.finish();
-    if (!run_.started()) throw mvnav::FormatError(fmt::format("'{}' holds no frames", opt_.input));
     pictures_.finish();
     out_.commit();
     dump_.commit();
     print_summary(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    if (run_.planar() && (opt_.calibrate_distance_cm || opt_.calibrate_angle_deg))
+    const mvnav::OdometryRun& r = session_->run();
+    if (r.planar() && (opt_.calibrate_distance_cm || opt_.calibrate_angle_deg))
       throw ConfigError("--calibrate-* applies to --method thesis (the planar method takes no biases)");
-    if (!run_.planar()) print_calibration(opt_, thesis_, run_.distance_m(), run_.turn_rad());
+    if (!r.planar()) print_calibration(opt_, thesis_, r.distance_m(), r.turn_rad());
     return mvnav::tools::kExitOk;
   }
 
  private:
-  /// One recorded frame's outputs: the vector log, the row, the pictures.
-  void emit(const mvnav::OdometryRunFrame& f, const mvnav::GrayImage& picture) {
-    if (mv_writer_) mv_writer_->write(*f.raw);
-    writer_.write(f.row);
-    pictures_.add(f, picture, run_.ideal_lut().setup(), run_.eval_top_fraction(), input_.frame_rate_hz());
-  }
-
   void print_summary(double secs) const {
-    const mvnav::Pose2& pose = run_.pose();
+    const mvnav::OdometryRun& r = session_->run();
     fmt::print(stderr,
                "{}: {} frames ({} {}x{}), distance {:.2f} cm, angle {:.2f} deg, end pose x {:.2f} cm y {:.2f} cm "
                "yaw {:.2f} deg, {:.0f} frames/s{}\n",
-               opt_.input, run_.frames(), input_.description(), input_.width_px(), input_.height_px(),
-               run_.distance_m() * 100, mvnav::rad_to_deg(run_.turn_rad()), pose.x_m * 100, pose.y_m * 100,
-               mvnav::rad_to_deg(pose.yaw_rad), secs > 0 ? static_cast<double>(run_.frames()) / secs : 0.0,
-               reencoder_ ? reencoder_->summary(input_.progress().frames_done) : "");
+               opt_.input, r.frames(), input_.description(), input_.width_px(), input_.height_px(),
+               r.distance_m() * 100, mvnav::rad_to_deg(r.turn_rad()), r.pose().x_m * 100, r.pose().y_m * 100,
+               mvnav::rad_to_deg(r.pose().yaw_rad), secs > 0 ? static_cast<double>(r.frames()) / secs : 0.0,
+               session_->reencode_summary(input_.progress().frames_done));
     // Which path the steps took: refined on the pictures, or the decoded vectors as they are.
-    if (const auto* p = run_.pipeline(); p != nullptr && p->refined_fields() > 0)
-      fmt::print(stderr, "mvnav-odom: {}\n", mvnav::refine_summary(*p));
-    const std::string warning = run_.search_limit().warning(opt_.input);
-    if (!warning.empty()) fmt::print(stderr, "mvnav-odom: {}\n", warning);
+    if (r.pipeline() != nullptr && r.pipeline()->refined_fields() > 0)
+      fmt::print(stderr, "mvnav-odom: {}\n", mvnav::refine_summary(*r.pipeline()));
+    if (const std::string w = r.search_limit().warning(opt_.input); !w.empty()) fmt::print(stderr, "mvnav-odom: {}\n", w);
   }
 
   const Options& opt_;
   mvnav::VOdometryParams thesis_;
   mvnav::tools::FieldInput input_;
-  mvnav::tools::Pictures pictures_;
-  mvnav::GrayImage luma_;
+  Pictures pictures_;
   mvnav::tools::OutputFile out_;
   mvnav::tools::OutputFile dump_;
-  std::optional<mvnav::MvLogWriter> mv_writer_;
   mvnav::io::TrajectoryWriter writer_;
-  mvnav::OdometryRun run_;
-  std::optional<mvnav::av::IntervalOdometry> reencoder_;
   mvnav::tools::ProgressLine progress_;
+  std::optional<mvnav::MvLogWriter> mv_writer_;
+  std::optional<mvnav::av::OdometrySession> session_;
 };
+
+void add_picture_flags(CLI::App& app, PictureFlags& f) {
+  const std::string g = "Pictures";
+  app.add_option("--overlay", f.overlay,
+                 "write the input video with the analysis drawn on it (macroblock grid, vectors coloured by vote, "
+                 "virtual square, vanishing point, motion and distance) to this file (.mp4/.mkv/.avi); video input only")
+      ->group(g);
+  mvnav::tools::add_snapshot_flags(app, f, g);
+  app.add_option("--overlay-scale", f.overlay_scale,
+                 "upscale factor of overlay and snapshots (0 = auto: x1 with --overlay, whose encoding cost grows with the "
+                 "pixels; snapshots alone about 640 px wide)")
+      ->check(CLI::Range(0, 8))
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--plot", f.plot,
+                 "write the trajectory map (path on a metric grid in cm, start and end poses) as SVG to this file")
+      ->group(g);
+  app.add_option("--truth", f.truth,
+                 "simulator truth CSV (mvnav-sim --truth) drawn on the --plot map with the end-point error")
+      ->group(g);
+}
 
 }  // namespace
 
@@ -260,7 +323,7 @@ int main(int argc, char** argv) {
   mvnav::tools::add_camera_flags(app, opt.camera);
   mvnav::tools::add_odometry_flags(app, opt.odometry);
   mvnav::tools::add_reference_interval_flags(app, opt.interval);
-  mvnav::tools::add_picture_flags(app, opt.pictures);
+  add_picture_flags(app, opt.pictures);
   return mvnav::tools::run_tool(app, argc, argv, [&] {
     if (opt.output == "-" && opt.dump_mvs == "-")
       throw mvnav::ConfigError("--dump-mvs - and the trajectory both on stdout: give one of them a file");
