@@ -192,7 +192,26 @@ std::vector<double> nice_ticks(double lo, double hi, int max_ticks) {
   return t;
 }
 
-std::string trajectory_map_svg(const TrajectoryMap& map) {
+namespace {
+
+constexpr const char* kMapEstimate = "#0072B2";
+constexpr const char* kMapTruth = "#009E73";
+constexpr const char* kMapError = "#D55E00";
+
+/// Where the trajectory map's grid lies (cm) and how it is drawn (px).
+struct MapLayout {
+  double xmin = 0.0, xmax = 0.0, ymin = 0.0, ymax = 0.0;  ///< grid extent, cm
+  double grid = 0.0;                                      ///< grid spacing, cm
+  double left = 70, right = 24, top = 44;
+  double s = 0.0;                 ///< px per cm
+  double plot_h = 0.0, bottom_y = 0.0, height = 0.0;
+  [[nodiscard]] double px(double x_cm) const { return left + (x_cm - xmin) * s; }
+  [[nodiscard]] double py(double y_cm) const { return top + (ymax - y_cm) * s; }
+};
+
+/// Checks the map and lays it out: at least min_extent around the data, then out to grid
+/// lines plus one cell of margin; the grid coarsens until about 50 cells span the data.
+MapLayout map_layout(const TrajectoryMap& map) {
   if (!(map.grid_cm > 0.0) || !(map.min_extent_cm > 0.0) || !(map.width_px > 0.0) || !std::isfinite(map.grid_cm) ||
       !std::isfinite(map.min_extent_cm) || !std::isfinite(map.width_px))
     throw ConfigError(fmt::format("trajectory map: grid_cm {}, min_extent_cm {} and width_px {} must be positive",
@@ -208,7 +227,6 @@ std::string trajectory_map_svg(const TrajectoryMap& map) {
       ymin = std::min(ymin, p.y_m * 100);
       ymax = std::max(ymax, p.y_m * 100);
     }
-  // At least min_extent around the data, then out to grid lines plus one cell of margin.
   auto widen = [&](double& lo, double& hi) {
     const double span = hi - lo;
     if (span < map.min_extent_cm) {
@@ -221,46 +239,47 @@ std::string trajectory_map_svg(const TrajectoryMap& map) {
   widen(ymin, ymax);
   double grid = map.grid_cm;
   for (int k = 0; std::max(xmax - xmin, ymax - ymin) / grid > 50.0; ++k) grid *= (k % 3 == 1) ? 2.5 : 2.0;
-  xmin = (std::floor(xmin / grid) - 1) * grid;
-  ymin = (std::floor(ymin / grid) - 1) * grid;
-  xmax = (std::ceil(xmax / grid) + 1) * grid;
-  ymax = (std::ceil(ymax / grid) + 1) * grid;
+  MapLayout l;
+  l.grid = grid;
+  l.xmin = (std::floor(xmin / grid) - 1) * grid;
+  l.ymin = (std::floor(ymin / grid) - 1) * grid;
+  l.xmax = (std::ceil(xmax / grid) + 1) * grid;
+  l.ymax = (std::ceil(ymax / grid) + 1) * grid;
+  l.s = (map.width_px - l.left - l.right) / (l.xmax - l.xmin);
+  l.plot_h = (l.ymax - l.ymin) * l.s;
+  l.bottom_y = l.top + l.plot_h;
+  const int legend_lines = map.truth.empty() ? 3 : 5;
+  l.height = l.bottom_y + 56 + legend_lines * 20.0 + 10;
+  return l;
+}
 
-  const double left = 70, right = 24, top = 44;
-  const double s = (map.width_px - left - right) / (xmax - xmin);  // px per cm
-  const double plot_h = (ymax - ymin) * s;
-  const bool has_truth = !map.truth.empty();
-  const int legend_lines = has_truth ? 5 : 3;
-  const double bottom_y = top + plot_h;
-  const double height = bottom_y + 56 + legend_lines * 20.0 + 10;
-  auto px = [&](double x_cm) { return left + (x_cm - xmin) * s; };
-  auto py = [&](double y_cm) { return top + (ymax - y_cm) * s; };
-
-  Svg svg(map.width_px, height);
-  svg.text(map.width_px / 2, 26, map.title, 16, "middle", "#000000", 0.0, "bold");
-  const long lines_x = std::lround((xmax - xmin) / grid), lines_y = std::lround((ymax - ymin) / grid);
-  const double major = grid * 5;
+/// The grid (every 5th line stronger, labelled), its frame and the axis labels.
+void draw_map_grid(Svg& svg, const MapLayout& l) {
+  const long lines_x = std::lround((l.xmax - l.xmin) / l.grid), lines_y = std::lround((l.ymax - l.ymin) / l.grid);
+  const double major = l.grid * 5;
   auto is_major = [&](double v) { return std::abs(v / major - std::round(v / major)) < 1e-6; };
   for (long i = 0; i <= lines_x; ++i) {
-    const double v = xmin + static_cast<double>(i) * grid;
+    const double v = l.xmin + static_cast<double>(i) * l.grid;
     const bool mj = is_major(v);
-    svg.line(px(v), top, px(v), bottom_y, mj ? "#a0a0a0" : "#e4e4e4", mj ? 1.2 : 0.8);
-    if (mj || lines_x <= 12) svg.text(px(v), bottom_y + 16, tick_label(v, grid), 11, "middle");
+    svg.line(l.px(v), l.top, l.px(v), l.bottom_y, mj ? "#a0a0a0" : "#e4e4e4", mj ? 1.2 : 0.8);
+    if (mj || lines_x <= 12) svg.text(l.px(v), l.bottom_y + 16, tick_label(v, l.grid), 11, "middle");
   }
   for (long i = 0; i <= lines_y; ++i) {
-    const double v = ymin + static_cast<double>(i) * grid;
+    const double v = l.ymin + static_cast<double>(i) * l.grid;
     const bool mj = is_major(v);
-    svg.line(left, py(v), left + (xmax - xmin) * s, py(v), mj ? "#a0a0a0" : "#e4e4e4", mj ? 1.2 : 0.8);
-    if (mj || lines_y <= 12) svg.text(left - 6, py(v) + 4, tick_label(v, grid), 11, "end");
+    svg.line(l.left, l.py(v), l.left + (l.xmax - l.xmin) * l.s, l.py(v), mj ? "#a0a0a0" : "#e4e4e4", mj ? 1.2 : 0.8);
+    if (mj || lines_y <= 12) svg.text(l.left - 6, l.py(v) + 4, tick_label(v, l.grid), 11, "end");
   }
-  svg.rect(left, top, (xmax - xmin) * s, plot_h, "none", " stroke=\"#000000\" stroke-width=\"1.2\"");
-  svg.text(left + (xmax - xmin) * s / 2, bottom_y + 36, "x (cm), forward at the start", 13, "middle");
-  svg.text(left - 46, top + plot_h / 2, "y (cm), left at the start", 13, "middle", "#000000", -90.0);
+  svg.rect(l.left, l.top, (l.xmax - l.xmin) * l.s, l.plot_h, "none", " stroke=\"#000000\" stroke-width=\"1.2\"");
+  svg.text(l.left + (l.xmax - l.xmin) * l.s / 2, l.bottom_y + 36, "x (cm), forward at the start", 13, "middle");
+  svg.text(l.left - 46, l.top + l.plot_h / 2, "y (cm), left at the start", 13, "middle", "#000000", -90.0);
+}
 
-  // The paths, in cm inside the "map" group.
-  svg.raw(fmt::format("<g id=\"map\" transform=\"matrix({} 0 0 {} {} {})\">\n", fmt::format("{:.6f}", s),
-                      fmt::format("{:.6f}", -s), fmt::format("{:.6f}", left - xmin * s),
-                      fmt::format("{:.6f}", top + ymax * s)));
+/// The paths, in cm inside the "map" group.
+void draw_map_paths(Svg& svg, const MapLayout& l, const TrajectoryMap& map) {
+  svg.raw(fmt::format("<g id=\"map\" transform=\"matrix({} 0 0 {} {} {})\">\n", fmt::format("{:.6f}", l.s),
+                      fmt::format("{:.6f}", -l.s), fmt::format("{:.6f}", l.left - l.xmin * l.s),
+                      fmt::format("{:.6f}", l.top + l.ymax * l.s)));
   auto polyline = [&](const std::vector<Pose2>& path, std::string_view id, std::string_view colour,
                       std::string_view extra) {
     std::string pts;
@@ -272,58 +291,60 @@ std::string trajectory_map_svg(const TrajectoryMap& map) {
     // Stroke widths and dashes in cm (the group's units), so every renderer draws 2.5 px.
     svg.raw(fmt::format("<polyline id=\"{}\" points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"{:.4f}\" "
                         "stroke-linejoin=\"round\"{}/>\n",
-                        id, pts, colour, 2.5 / s, extra));
+                        id, pts, colour, 2.5 / l.s, extra));
   };
-  constexpr const char* kEst = "#0072B2";
-  constexpr const char* kTruth = "#009E73";
-  constexpr const char* kErr = "#D55E00";
-  if (has_truth) polyline(map.truth, "truth", kTruth, fmt::format(" stroke-dasharray=\"{:.4f} {:.4f}\"", 6 / s, 4 / s));
-  polyline(map.estimate, "estimate", kEst, "");
+  if (!map.truth.empty())
+    polyline(map.truth, "truth", kMapTruth, fmt::format(" stroke-dasharray=\"{:.4f} {:.4f}\"", 6 / l.s, 4 / l.s));
+  polyline(map.estimate, "estimate", kMapEstimate, "");
   svg.raw("</g>\n");
+}
 
-  // Poses with heading arrows (in px; map y is up, the picture's y down).
-  const double arrow_len = std::clamp(0.06 * (xmax - xmin) * s, 18.0, 60.0);
+/// Start and end poses with heading arrows (in px; map y is up, the picture's y down), and
+/// the dashed end-point error to the truth.
+void draw_map_poses(Svg& svg, const MapLayout& l, const TrajectoryMap& map) {
+  const double arrow_len = std::clamp(0.06 * (l.xmax - l.xmin) * l.s, 18.0, 60.0);
   auto pose_arrow = [&](const Pose2& p, std::string_view colour, bool start) {
-    const double x = px(p.x_m * 100), y = py(p.y_m * 100);
+    const double x = l.px(p.x_m * 100), y = l.py(p.y_m * 100);
     const double hx = std::cos(p.yaw_rad), hy = -std::sin(p.yaw_rad);
     if (start) svg.circle(x, y, 5, "#ffffff", colour, 2);
     else svg.circle(x, y, 4, colour, colour, 1);
     svg.arrow(x, y, x + hx * arrow_len, y + hy * arrow_len, colour, 2, 9);
   };
-  if (has_truth) {
-    pose_arrow(map.truth.front(), kTruth, true);
-    pose_arrow(map.truth.back(), kTruth, false);
+  if (!map.truth.empty()) {
+    pose_arrow(map.truth.front(), kMapTruth, true);
+    pose_arrow(map.truth.back(), kMapTruth, false);
   }
-  pose_arrow(map.estimate.front(), kEst, true);
-  pose_arrow(map.estimate.back(), kEst, false);
-  double err_cm = 0.0, err_deg = 0.0;
-  if (has_truth) {
-    const Pose2& a = map.estimate.back();
-    const Pose2& b = map.truth.back();
-    err_cm = std::hypot(a.x_m - b.x_m, a.y_m - b.y_m) * 100;
-    err_deg = wrap_angle_rad(a.yaw_rad - b.yaw_rad) * 180.0 / std::numbers::pi;
-    svg.raw(fmt::format("<line id=\"end-error\" x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"{}\" "
-                        "stroke-width=\"2\" stroke-dasharray=\"3 3\"/>\n",
-                        num(px(a.x_m * 100)), num(py(a.y_m * 100)), num(px(b.x_m * 100)), num(py(b.y_m * 100)), kErr));
-  }
+  pose_arrow(map.estimate.front(), kMapEstimate, true);
+  pose_arrow(map.estimate.back(), kMapEstimate, false);
+  if (map.truth.empty()) return;
+  const Pose2& a = map.estimate.back();
+  const Pose2& b = map.truth.back();
+  svg.raw(fmt::format("<line id=\"end-error\" x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"{}\" "
+                      "stroke-width=\"2\" stroke-dasharray=\"3 3\"/>\n",
+                      num(l.px(a.x_m * 100)), num(l.py(a.y_m * 100)), num(l.px(b.x_m * 100)), num(l.py(b.y_m * 100)),
+                      kMapError));
+}
 
-  // Legend.
-  double ly = bottom_y + 62;
-  const double lx = left;
-  svg.line(lx, ly - 4, lx + 28, ly - 4, kEst, 2.5);
+/// The legend: end poses, the end-point error against the truth, the markers and the grid.
+void draw_map_legend(Svg& svg, const MapLayout& l, const TrajectoryMap& map) {
+  double ly = l.bottom_y + 62;
+  const double lx = l.left;
+  svg.line(lx, ly - 4, lx + 28, ly - 4, kMapEstimate, 2.5);
   const Pose2& e = map.estimate.back();
   svg.text(lx + 36, ly, fmt::format("{}: end x {:.1f} cm, y {:.1f} cm, heading {:.1f} deg", map.estimate_label,
                                     e.x_m * 100, e.y_m * 100, e.yaw_rad * 180.0 / std::numbers::pi),
            12);
   ly += 20;
-  if (has_truth) {
-    svg.line(lx, ly - 4, lx + 28, ly - 4, kTruth, 2.5, " stroke-dasharray=\"6 4\"");
+  if (!map.truth.empty()) {
+    svg.line(lx, ly - 4, lx + 28, ly - 4, kMapTruth, 2.5, " stroke-dasharray=\"6 4\"");
     const Pose2& t = map.truth.back();
     svg.text(lx + 36, ly, fmt::format("{}: end x {:.1f} cm, y {:.1f} cm, heading {:.1f} deg", map.truth_label,
                                       t.x_m * 100, t.y_m * 100, t.yaw_rad * 180.0 / std::numbers::pi),
              12);
     ly += 20;
-    svg.line(lx, ly - 4, lx + 28, ly - 4, kErr, 2, " stroke-dasharray=\"3 3\"");
+    const double err_cm = std::hypot(e.x_m - t.x_m, e.y_m - t.y_m) * 100;
+    const double err_deg = wrap_angle_rad(e.yaw_rad - t.yaw_rad) * 180.0 / std::numbers::pi;
+    svg.line(lx, ly - 4, lx + 28, ly - 4, kMapError, 2, " stroke-dasharray=\"3 3\"");
     svg.text(lx + 36, ly, fmt::format("end-point error {:.2f} cm, heading error {:+.2f} deg", err_cm, err_deg), 12);
     ly += 20;
   }
@@ -331,8 +352,21 @@ std::string trajectory_map_svg(const TrajectoryMap& map) {
   svg.text(lx + 36, ly, "start pose, arrow = heading", 12);
   ly += 20;
   svg.circle(lx + 14, ly - 4, 4, "#404040", "#404040", 1);
-  svg.text(lx + 36, ly, fmt::format("end pose; grid {} cm ({} cm bold)", tick_label(grid, grid), tick_label(major, grid)),
+  svg.text(lx + 36, ly,
+           fmt::format("end pose; grid {} cm ({} cm bold)", tick_label(l.grid, l.grid), tick_label(l.grid * 5, l.grid)),
            12);
+}
+
+}  // namespace
+
+std::string trajectory_map_svg(const TrajectoryMap& map) {
+  const MapLayout l = map_layout(map);
+  Svg svg(map.width_px, l.height);
+  svg.text(map.width_px / 2, 26, map.title, 16, "middle", "#000000", 0.0, "bold");
+  draw_map_grid(svg, l);
+  draw_map_paths(svg, l, map);
+  draw_map_poses(svg, l, map);
+  draw_map_legend(svg, l, map);
   return svg.str();
 }
 
