@@ -8,10 +8,9 @@
 #include "setup_file.hpp"
 
 #include "mvnav/av/ffmpeg_log.hpp"
+#include "mvnav/calibration_drive.hpp"
 #include "mvnav/error.hpp"
 #include "mvnav/mount_calibration.hpp"
-#include "mvnav/planar.hpp"
-#include "mvnav/texture_centroid.hpp"
 #include "mvnav/vector_refine.hpp"
 #include "mvnav/version.hpp"
 
@@ -21,6 +20,7 @@
 #include <optional>
 #include <ostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace {
@@ -40,61 +40,32 @@ struct Options {
   mvnav::tools::CameraFlags camera;
 };
 
-/// One drive's fields as the calibration reads them: one displayed frame of motion per vector
-/// (measured on the decoded pictures, vector_refine.hpp) and texture centroids, as mvnav-odom's
-/// default path prepares them.
+/// One drive as read (mvnav/calibration_drive.hpp).
 struct Drive {
   std::string path;
   std::string description;  ///< "mpeg4 video 320x240"
   std::vector<mvnav::MotionField> fields;
 };
 
-/// `seeds`: the camera whose predictions seed the measurement (the last step's flow; a good
-/// guess matters for a turn's large motions); nullptr: the flags' setup.
-Drive read_drive(const std::string& path, const Options& opt, const mvnav::CameraSetup* seeds = nullptr) {
+/// `seed`: the camera whose predictions seed the measurement (CalibrationDrive); none: the flags' setup.
+Drive read_drive(const std::string& path, const Options& opt, std::optional<mvnav::CameraSetup> seed = std::nullopt) {
   mvnav::tools::FieldInput input(path, opt.threads);
-  Drive drive{path, {}, {}};
-  const mvnav::MountCalibrationParams cal;
   mvnav::RefineParams refine;
   refine.iterations = opt.refine_iterations;
-  mvnav::MotionNormaliser normaliser(refine);
-  std::optional<mvnav::CameraSetup> setup;
-  std::optional<mvnav::PlanarOdometry> odometry;  // its last step seeds the measurement of the next
+  mvnav::CalibrationDrive drive([&opt](int w, int h) { return opt.camera.to_setup(w, h); }, refine, path,
+                                std::move(seed));
   mvnav::GrayImage luma;
   mvnav::MotionField raw;
-  mvnav::MotionField field;
   mvnav::tools::ProgressLine progress(mvnav::tools::stderr_is_terminal());
   while (input.next(raw, input.is_video() ? &luma : nullptr)) {
-    if (!setup) {
-      setup = opt.camera.to_setup(raw.width_px(), raw.height_px());
-      if (seeds != nullptr && seeds->width_px == setup->width_px && seeds->height_px == setup->height_px)
-        setup = *seeds;
-      normaliser.set_camera(*setup);
-      mvnav::PlanarParams pp;
-      pp.exact_positions = !setup->is_ideal();
-      odometry.emplace(*setup, pp);
-    } else if (raw.width_px() != setup->width_px || raw.height_px() != setup->height_px) {
-      throw mvnav::FormatError(fmt::format("'{}': frame {} is {}x{}, earlier frames were {}x{}", path,
-                                           raw.frame_index(), raw.width_px(), raw.height_px(), setup->width_px,
-                                           setup->height_px));
-    }
-    const bool picture = input.is_video() && opt.refine_iterations > 0 && luma.width_px == raw.width_px() &&
-                         luma.height_px == raw.height_px();
-    const int top_px = static_cast<int>(cal.eval_top_fraction * raw.height_px());
-    std::optional<mvnav::Pose2> last;
-    if (const auto& ls = odometry->last_step(); ls.status == mvnav::PlanarStatus::kOk)
-      last = mvnav::Pose2{ls.forward_m, ls.lateral_m, ls.yaw_rad};
-    (void)normaliser.process(raw, picture ? &luma : nullptr, field, top_px, last ? &*last : nullptr);
-    if (picture) mvnav::compute_texture_centroids(luma.view(), field, top_px);
-    (void)odometry->update(field);
-    drive.fields.push_back(field);
+    drive.push(raw, input.is_video() ? &luma : nullptr);
     const auto p = input.progress();
     progress.update(p.frames_done, p.frames_total ? *p.frames_total : -1);
   }
   progress.finish();
-  if (!setup) throw mvnav::FormatError(fmt::format("'{}' holds no frames", path));
-  drive.description = fmt::format("{} {}x{}", input.description(), setup->width_px, setup->height_px);
-  return drive;
+  Drive d{path, {}, drive.fields()};
+  d.description = fmt::format("{} {}x{}", input.description(), drive.setup().width_px, drive.setup().height_px);
+  return d;
 }
 
 void print_mount(const Drive& d, const mvnav::MountEstimate& e) {
@@ -186,7 +157,8 @@ int run(const CLI::App& app, const Options& opt) {
   if (!opt.turn.empty()) {
     // The turn is measured with the straight drive's mount (when it has one) seeding the flow.
     const mvnav::MountEstimate mount = mvnav::calibrate_mount_straight(straight.fields, initial, distance_m);
-    turn = read_drive(opt.turn, opt, mount.status == mvnav::CalibrationStatus::kOk ? &mount.setup : nullptr);
+    turn = read_drive(opt.turn, opt,
+                      mount.status == mvnav::CalibrationStatus::kOk ? std::optional(mount.setup) : std::nullopt);
     if (turn->fields.front().width_px() != first.width_px() || turn->fields.front().height_px() != first.height_px())
       throw mvnav::FormatError(fmt::format("'{}' is {}, the straight drive '{}' {}: the same camera must film both",
                                            turn->path, turn->description, straight.path, straight.description));
