@@ -12,16 +12,15 @@
 #include "mvnav/error.hpp"
 #include "mvnav/mv_log.hpp"
 #include "mvnav/sim/procedural.hpp"
+#include "mvnav/sim/run.hpp"
 #include "mvnav/sim/simulator.hpp"
 #include "mvnav/version.hpp"
 
 #include <fmt/format.h>
 #include <unistd.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <ctime>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -159,10 +158,6 @@ void check_output_dir(const std::string& flag, const std::string& path) {
     throw mvnav::IoError(fmt::format("{} '{}': directory '{}' does not exist", flag, path, dir.string()));
 }
 
-double ms_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
-
 /// The simulation from the flags; everything the command line can get wrong is checked
 /// before any output is started.
 mvnav::sim::SimParams make_sim_params(const Options& opt, int width, int height) {
@@ -238,62 +233,44 @@ std::optional<mvnav::av::MvEncoder> make_encoder(const Options& opt, int width, 
   return encoder;
 }
 
-/// Wall-clock and CPU milliseconds of a run, for the summary.
-struct Timings {
-  double surface_ms = 0.0, tables_ms = 0.0, render_ms = 0.0, render_cpu_ms = 0.0, encode_ms = 0.0, total_ms = 0.0;
-};
-
-/// Renders, encodes and writes every frame.
-void simulate(const Options& opt, mvnav::sim::Simulator& sim, std::int64_t frames, bool with_edge,
-              std::optional<mvnav::av::MvEncoder>& encoder, Timings& t) {
-  using Clock = std::chrono::steady_clock;
+/// Renders, encodes and writes every frame (mvnav::sim::SimRun).
+void simulate(const Options& opt, mvnav::sim::SimRun& run, bool with_edge, std::optional<mvnav::av::MvEncoder>& encoder) {
   mvnav::tools::OutputFile truth_file(opt.truth);
   mvnav::tools::OutputFile mv_file(opt.mv_log);
   std::optional<mvnav::MvLogWriter> mv_writer;
   if (mv_file.active()) mv_writer.emplace(mv_file.stream());
   if (truth_file.active()) truth_file.stream() << mvnav::sim::truth_csv_header(with_edge) << '\n';
   mvnav::tools::ProgressLine progress(!opt.quiet && mvnav::tools::stderr_is_terminal());
-  mvnav::GrayImage frame;
   mvnav::MotionField field;
-  const auto t_run = Clock::now();
-  for (std::int64_t i = 0; i < frames; ++i) {
-    const auto t0 = Clock::now();
-    const std::clock_t c0 = std::clock();
-    sim.render(i, frame);
-    t.render_cpu_ms += 1000.0 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
-    t.render_ms += ms_since(t0);
-    if (encoder) {
-      const auto t1 = Clock::now();
-      encoder->encode(frame.view(), field);
-      t.encode_ms += ms_since(t1);
-      if (mv_writer) mv_writer->write(field);
-    }
-    if (truth_file.active()) truth_file.stream() << mvnav::sim::format_truth_row(sim.truth(i), with_edge) << '\n';
+  mvnav::sim::FrameSink sink;
+  if (encoder) {
+    sink.encode = [&](const mvnav::GrayImage& frame) { encoder->encode(frame.view(), field); };
+    sink.finish_encoding = [&] { encoder->finish(); };
+  }
+  sink.write = [&](std::int64_t i, const mvnav::GrayImage& frame, const mvnav::sim::FrameTruth& truth) {
+    if (mv_writer) mv_writer->write(field);
+    if (truth_file.active()) truth_file.stream() << mvnav::sim::format_truth_row(truth, with_edge) << '\n';
     if (!opt.frames_dir.empty())
       mvnav::av::write_png_gray((fs::path(opt.frames_dir) / fmt::format("frame_{:05d}.png", i)).string(), frame);
-    progress.update(i + 1, frames);
-  }
-  if (encoder) {
-    const auto t1 = Clock::now();
-    encoder->finish();
-    t.encode_ms += ms_since(t1);
-  }
+  };
+  sink.progress = [&](std::int64_t done, std::int64_t total) { progress.update(done, total); };
+  run.run(sink);
   progress.finish();
-  t.total_ms = ms_since(t_run);
   truth_file.commit();
   mv_file.commit();
 }
 
-void print_summary(const Options& opt, mvnav::sim::Simulator& sim, const mvnav::sim::Trajectory& trajectory,
-                   std::int64_t frames, int width, int height, const std::optional<mvnav::av::MvEncoder>& encoder,
-                   const Timings& t) {
-  const double n = static_cast<double>(frames);
+void print_summary(const Options& opt, mvnav::sim::SimRun& run, const mvnav::sim::Trajectory& trajectory, int width,
+                   int height, const std::optional<mvnav::av::MvEncoder>& encoder) {
+  const mvnav::sim::RunTimings& t = run.timings();
+  const double n = static_cast<double>(run.frames());
   fmt::print(stderr,
              "mvnav-sim: {} frames {}x{} at {} fps, {:.2f} s of driving; floor {} ({:.0f} ms to build), "
              "{:.1f} samples/px ({:.0f} ms tables)\n",
-             frames, width, height, opt.fps, trajectory.duration_s(),
+             run.frames(), width, height, opt.fps, trajectory.duration_s(),
              opt.texture.empty() ? opt.surface : "'" + opt.texture + "'", t.surface_ms,
-             static_cast<double>(sim.renderer().sample_count()) / (static_cast<double>(width) * height), t.tables_ms);
+             static_cast<double>(run.simulator().renderer().sample_count()) / (static_cast<double>(width) * height),
+             t.tables_ms);
   // Wall-clock times; the render's CPU time too, which a busy machine does not inflate.
   fmt::print(stderr, "mvnav-sim: render {:.2f} ms/frame ({:.0f} frames/s; CPU {:.2f} ms/frame)", t.render_ms / n,
              1000.0 * n / t.render_ms, t.render_cpu_ms / n);
@@ -304,7 +281,6 @@ void print_summary(const Options& opt, mvnav::sim::Simulator& sim, const mvnav::
 }
 
 int run(const Options& opt) {
-  using Clock = std::chrono::steady_clock;
   std::vector<mvnav::sim::Segment> segments;
   for (const std::string& s : opt.segments) segments.push_back(parse_segment(s));
   for (const auto& [flag, v] : {std::pair{"--still-before-s", opt.still_before_s}, {"--still-after-s", opt.still_after_s}})
@@ -320,15 +296,9 @@ int run(const Options& opt) {
   // Outputs (mvnav::io::OutputTarget: regular files appear under their names when complete).
   std::optional<mvnav::av::MvEncoder> encoder = make_encoder(opt, width, height);
   // The floor and the simulator (after the outputs: encoder settings fail fast).
-  Timings t;
-  const auto t_setup = Clock::now();
-  const auto surface = make_surface(opt);
-  t.surface_ms = ms_since(t_setup);
-  const auto t_tables = Clock::now();
-  mvnav::sim::Simulator sim(params, trajectory, surface);
-  t.tables_ms = ms_since(t_tables);
-  simulate(opt, sim, frames, params.scene.edge.has_value(), encoder, t);
-  if (!opt.quiet) print_summary(opt, sim, trajectory, frames, width, height, encoder, t);
+  mvnav::sim::SimRun sim(params, trajectory, [&opt] { return make_surface(opt); });
+  simulate(opt, sim, params.scene.edge.has_value(), encoder);
+  if (!opt.quiet) print_summary(opt, sim, trajectory, width, height, encoder);
   return mvnav::tools::kExitOk;
 }
 
