@@ -1,10 +1,6 @@
 #pragma once
-// ============================================================================================
-// STAND-IN, to be re-pointed: mvnav-odom's per-frame CSV row (tools/mvnav-odom/main.cpp,
-// OdomRun::emit() with TrajectoryWriter) rebuilt from the library's OdometryPipeline, because
-// the library has no row builder yet (another change is moving it there). When it lands,
-// odometry_row() should call it and odometry_search_range_px() should go.
-// ============================================================================================
+// mvnav-odom's per-frame CSV row in the CSV's units (cm, degrees), from the library's
+// OdometryRow (mvnav/odometry_run.hpp), so Python returns what the tool writes.
 #include "mvnav/motion_field.hpp"
 #include "mvnav/pipeline.hpp"
 
