@@ -24,7 +24,7 @@ set(exported mvnav_core)
 # Calibration files (ROS camera_info, OpenCV YAML): yaml-cpp, private to the library.
 # Trajectory files (CSV, TUM) and the simulator's truth CSV.
 add_library(mvnav_io src/io/output_target.cpp src/io/camera_info.cpp src/io/trajectory_writer.cpp
-  src/io/truth_csv.cpp)
+  src/io/truth_csv.cpp src/io/batch.cpp)
 mvnav_setup_library(mvnav_io io)
 target_link_libraries(mvnav_io PUBLIC mvnav_core PRIVATE fmt::fmt ${MVNAV_YAML_CPP_TARGET})
 list(APPEND exported mvnav_io)

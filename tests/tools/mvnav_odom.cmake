@@ -161,3 +161,9 @@ add_test(NAME "tools: mvnav-odom writes FIFOs, devices and symlinks in place"
                  ${PROJECT_SOURCE_DIR}/examples/data/forward_100cm_brick.mp4 ${MVNAV_TOOL_TMP}/output_targets --as-nobody)
 set_tests_properties("tools: mvnav-odom writes FIFOs, devices and symlinks in place" PROPERTIES
   TIMEOUT 300 PASS_REGULAR_EXPRESSION "(^|\n)OK\n" FAIL_REGULAR_EXPRESSION "FAIL")
+
+# Batch: several inputs, --jobs, --output-dir, the summary (issue 21).
+add_test(NAME "tools: mvnav-odom batch over several recordings"
+         COMMAND ${CMAKE_COMMAND} -DODOM=${ODOM} -DSAMPLE=${PROJECT_SOURCE_DIR}/examples/data/forward_100cm_brick.mp4
+                 -DTRUTH=${PROJECT_SOURCE_DIR}/examples/data/forward_100cm_brick_truth.csv -DWORK=${MVNAV_TOOL_TMP}/batch
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_batch.cmake)

@@ -11,6 +11,7 @@
 #include "mvnav/av/odometry_session.hpp"
 #include "mvnav/av/picture_files.hpp"
 #include "mvnav/error.hpp"
+#include "mvnav/io/batch.hpp"
 #include "mvnav/io/trajectory_writer.hpp"
 #include "mvnav/io/truth_csv.hpp"
 #include "mvnav/long_baseline.hpp"
@@ -20,8 +21,10 @@
 
 #include <fmt/format.h>
 
+#include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <thread>
 #include <optional>
 #include <string>
 #include <vector>
@@ -43,7 +46,11 @@ struct PictureFlags : mvnav::tools::SnapshotFlags {
 
 struct Options {
   std::string input;
+  std::vector<std::string> inputs;  ///< INPUT...: more than one is a batch
   std::string output = "-";
+  std::string output_dir;  ///< batch: one trajectory per input here, and the summary
+  int jobs = 0;            ///< batch: recordings analysed at once (0 = one per core)
+  bool quiet = false;      ///< batch: no per-run summary or progress
   std::string format = "csv";
   std::string dump_mvs;
   int threads = 1;
@@ -56,6 +63,12 @@ struct Options {
   mvnav::tools::ReferenceIntervalFlags interval;
   PictureFlags pictures;
 };
+
+mvnav::io::TrajectoryFormat trajectory_format(const std::string& name) {
+  if (name == "tum") return mvnav::io::TrajectoryFormat::kTum;
+  if (name == "kitti") return mvnav::io::TrajectoryFormat::kKitti;
+  return mvnav::io::TrajectoryFormat::kCsv;
+}
 
 /// The --calibrate-* biases of a thesis run.
 void print_calibration(const Options& opt, const mvnav::VOdometryParams& p, double distance_m, double turn_rad) {
@@ -193,9 +206,8 @@ class OdomRun {
         pictures_(opt.pictures, opt.input, checked_input(opt, input_)),
         out_(opt.output),
         dump_(opt.dump_mvs),
-        writer_(out_.stream(), opt.format == "tum" ? mvnav::io::TrajectoryFormat::kTum
-                                                   : mvnav::io::TrajectoryFormat::kCsv),
-        progress_(mvnav::tools::stderr_is_terminal()) {
+        writer_(out_.stream(), trajectory_format(opt.format)),
+        progress_(!opt.quiet && mvnav::tools::stderr_is_terminal()) {
     // The planar method writes a version 2 log: its fields carry texture centroids.
     if (dump_.active()) mv_writer_.emplace(dump_.stream(), opt.odometry.method == "planar");
     session_.emplace([&opt](int w, int h) { return opt.camera.to_setup(w, h); }, session_params(opt, thesis_),
@@ -208,6 +220,7 @@ class OdomRun {
     const auto sink = [this](const mvnav::OdometryRunFrame& f, const mvnav::GrayImage& picture) {
       if (mv_writer_) mv_writer_->write(*f.raw);
       writer_.write(f.row);
+      if (rows_) rows_->push_back(f.row);
       pictures_.add(f, picture, session_->run(), input_.frame_rate_hz());
     };
     mvnav::MotionField raw;
@@ -222,13 +235,17 @@ class OdomRun {
     pictures_.finish();
     out_.commit();
     dump_.commit();
-    print_summary(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    if (!opt_.quiet) print_summary(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     const mvnav::OdometryRun& r = session_->run();
     if (r.planar() && (opt_.calibrate_distance_cm || opt_.calibrate_angle_deg))
       throw ConfigError("--calibrate-* applies to --method thesis (the planar method takes no biases)");
     if (!r.planar()) print_calibration(opt_, thesis_, r.distance_m(), r.turn_rad());
     return mvnav::tools::kExitOk;
   }
+
+  /// Batch: keep every row (to score against a truth file).
+  void keep_rows(std::vector<mvnav::OdometryRow>* rows) { rows_ = rows; }
+  [[nodiscard]] const mvnav::OdometryRun& result() const { return session_->run(); }
 
  private:
   void print_summary(double secs) const {
@@ -256,7 +273,62 @@ class OdomRun {
   mvnav::tools::ProgressLine progress_;
   std::optional<mvnav::MvLogWriter> mv_writer_;
   std::optional<mvnav::av::OdometrySession> session_;
+  std::vector<mvnav::OdometryRow>* rows_ = nullptr;
 };
+
+/// Many recordings: each through its own OdomRun on a worker, its trajectory in --output-dir,
+/// a truth file next to it scored; one progress line; the summary as CSV and Markdown.
+int run_batch(const Options& opt) {
+  if (opt.output_dir.empty()) throw ConfigError("several inputs need --output-dir DIR (one trajectory file each)");
+  if (opt.output != "-" || !opt.dump_mvs.empty() || opt.pictures.any())
+    throw ConfigError("with several inputs -o, --dump-mvs and the picture flags do not apply: each input's "
+                      "trajectory goes to --output-dir");
+  validate_flags(opt);
+  std::error_code ec;
+  std::filesystem::create_directories(opt.output_dir, ec);
+  if (ec) throw mvnav::OutputError(fmt::format("--output-dir '{}': cannot create it: {}", opt.output_dir, ec.message()));
+  const char* ext = opt.format == "csv" ? ".csv" : opt.format == "tum" ? ".tum" : ".kitti.txt";
+  std::vector<mvnav::io::BatchEntry> entries(opt.inputs.size());
+  std::atomic<int> done{0};
+  const int jobs = opt.jobs > 0 ? opt.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  mvnav::io::run_jobs(jobs, opt.inputs.size(), [&](std::size_t i) {
+    mvnav::io::BatchEntry& e = entries[i];
+    e.file = opt.inputs[i];
+    try {
+      Options one = opt;
+      one.input = opt.inputs[i];
+      one.quiet = true;
+      one.output = (std::filesystem::path(opt.output_dir) / (std::filesystem::path(one.input).stem().string() + ext)).string();
+      std::vector<mvnav::OdometryRow> rows;
+      OdomRun run(one);
+      run.keep_rows(&rows);
+      (void)run.run();
+      const mvnav::OdometryRun& r = run.result();
+      e.frames = r.frames();
+      e.distance_m = r.distance_m();
+      e.turn_rad = r.turn_rad();
+      e.end_pose = r.pose();
+      if (const auto truth = mvnav::io::truth_file_next_to(one.input))
+        e.score = mvnav::io::score_against_truth(rows, mvnav::io::read_truth_csv(truth->string()), truth->string());
+    } catch (const std::exception& ex) {
+      e.error = ex.what();
+    }
+  }, [&](std::size_t) {
+    fmt::print(stderr, "\rmvnav-odom: {} of {} recordings done", ++done, opt.inputs.size());
+  });
+  fmt::print(stderr, "\n");
+  for (const auto& [name, text] : {std::pair{"summary.csv", mvnav::io::batch_summary_csv(entries)},
+                                   std::pair{"summary.md", mvnav::io::batch_summary_markdown(entries)}}) {
+    mvnav::tools::OutputFile out((std::filesystem::path(opt.output_dir) / name).string());
+    out.stream() << text;
+    out.commit();
+  }
+  fmt::print(stderr, "{}", mvnav::io::batch_summary_markdown(entries));
+  int failed = 0;
+  for (const auto& e : entries) failed += e.error.empty() ? 0 : 1;
+  if (failed > 0) fmt::print(stderr, "mvnav-odom: {} of {} recordings failed (see the error column)\n", failed, entries.size());
+  return failed > 0 ? mvnav::tools::kExitInput : mvnav::tools::kExitOk;
+}
 
 void add_picture_flags(CLI::App& app, PictureFlags& f) {
   const std::string g = "Pictures";
@@ -291,12 +363,20 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", MVNAV_VERSION_STRING);
   mvnav::tools::add_config_flag(app, "setup file (TOML: key = value per flag, e.g. height-cm = 31)");
   Options opt;
-  app.add_option("INPUT", opt.input, "video file, URL or motion-vector log (.csv)")->required();
+  app.add_option("INPUT", opt.inputs,
+                 "video file, URL or motion-vector log (.csv); several: a batch (needs --output-dir)")
+      ->required();
+  app.add_option("--output-dir", opt.output_dir,
+                 "batch: write each input's trajectory here (NAME.csv/.tum/.kitti.txt) and summary.csv, summary.md "
+                 "(file, frames, distance, angle, end pose; APE/RPE where NAME_truth.csv sits next to the input)");
+  app.add_option("--jobs", opt.jobs, "batch: recordings analysed at once (0 = one per core)")
+      ->check(CLI::Range(0, 256))
+      ->capture_default_str();
   app.add_option("-o,--output", opt.output, "per-frame trajectory file ('-' = stdout)")->capture_default_str();
   app.add_option("--format", opt.format,
                  "csv: frame,time_s,type,motion,valid_blocks,step_cm,step_deg,distance_cm,angle_deg,x_cm,y_cm,yaw_deg;"
-                 " tum: 'time_s x_m y_m z_m qx qy qz qw'")
-      ->check(CLI::IsMember({"csv", "tum"}))
+                 " tum: 'time_s x_m y_m z_m qx qy qz qw'; kitti: the 3x4 [R|t] of each pose, 12 numbers a line")
+      ->check(CLI::IsMember({"csv", "tum", "kitti"}))
       ->capture_default_str();
   app.add_option("--dump-mvs", opt.dump_mvs,
                  "also write every frame's motion vectors to this CSV log ('-' = stdout); format: mv_log.hpp "
@@ -325,6 +405,8 @@ int main(int argc, char** argv) {
   mvnav::tools::add_reference_interval_flags(app, opt.interval);
   add_picture_flags(app, opt.pictures);
   return mvnav::tools::run_tool(app, argc, argv, [&] {
+    if (opt.inputs.size() > 1 || !opt.output_dir.empty()) return run_batch(opt);
+    opt.input = opt.inputs.front();
     if (opt.output == "-" && opt.dump_mvs == "-")
       throw mvnav::ConfigError("--dump-mvs - and the trajectory both on stdout: give one of them a file");
     return OdomRun(opt).run();

@@ -1,7 +1,10 @@
 #pragma once
 /// @file trajectory_writer.hpp  Per-frame trajectory files of an odometry run
-/// (mvnav/odometry_run.hpp): the project CSV (cm and degrees, one row per frame) or the TUM
-/// format ("time_s x_m y_m z_m qx qy qz qw").
+/// (mvnav/odometry_run.hpp): the project CSV (cm and degrees, one row per frame), the TUM
+/// format ("time_s x_m y_m z_m qx qy qz qw", a '#' header line, as evo reads it) or the KITTI
+/// pose format (12 numbers a line: the 3x4 [R | t] of the pose, row-major, metres, no header).
+/// TUM and KITTI poses are the rotation centre's in the start frame, REP-103 axes (x forward,
+/// y left, z up); KITTI's own ground truth uses the camera's axes instead.
 #include "mvnav/odometry_run.hpp"
 
 #include <ostream>
@@ -9,9 +12,9 @@
 
 namespace mvnav::io {
 
-enum class TrajectoryFormat { kCsv, kTum };
+enum class TrajectoryFormat { kCsv, kTum, kKitti };
 
-/// The header line of a format, with its line end.
+/// The header line of a format, with its line end (empty for KITTI).
 [[nodiscard]] const char* trajectory_header(TrajectoryFormat format) noexcept;
 /// Appends one row's line, with its line end, to `out`.
 void append_trajectory_line(std::string& out, const OdometryRow& row, TrajectoryFormat format);
