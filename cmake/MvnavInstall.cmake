@@ -4,6 +4,7 @@ set(MVNAV_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/mvnav)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/libmvnav/include/mvnav
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp")
 install(FILES ${PROJECT_BINARY_DIR}/generated/include/mvnav/version.hpp
+              ${PROJECT_BINARY_DIR}/generated/include/mvnav/export.hpp
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mvnav)
 install(TARGETS ${MVNAV_EXPORTED_TARGETS} EXPORT mvnavTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
@@ -32,6 +33,12 @@ else()
 endif()
 if(MVNAV_WITH_PIONEER)
   set(MVNAV_PC_LIBS "-lmvnav_pioneer ${MVNAV_PC_LIBS}")
+endif()
+# A static library's private dependencies must reach the consumer's link line (plain
+# `pkg-config --libs` leaves Requires.private out); a shared one names its own (DT_NEEDED).
+if(NOT BUILD_SHARED_LIBS)
+  string(APPEND MVNAV_PC_REQUIRES " ${MVNAV_PC_REQUIRES_PRIVATE}")
+  set(MVNAV_PC_REQUIRES_PRIVATE "")
 endif()
 file(RELATIVE_PATH MVNAV_PC_UP /prefix/${CMAKE_INSTALL_LIBDIR}/pkgconfig /prefix)
 configure_file(${PROJECT_SOURCE_DIR}/cmake/mvnav.pc.in ${PROJECT_BINARY_DIR}/mvnav.pc @ONLY)

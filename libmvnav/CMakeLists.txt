@@ -20,6 +20,15 @@ mvnav_setup_library(mvnav_core core)
 target_link_libraries(mvnav_core PUBLIC Eigen3::Eigen PRIVATE fmt::fmt)
 set(exported mvnav_core)
 
+# mvnav/export.hpp: MVNAV_API marks the public API, visibility("default") in a shared build
+# (the rest stays hidden), empty in a static one; generated, so the installed header knows
+# its kind and consumers need no flag. One header serves every mvnav_* target: on ELF,
+# exporting and importing are the same attribute (a DLL build would need one per target).
+include(GenerateExportHeader)
+generate_export_header(mvnav_core BASE_NAME mvnav EXPORT_MACRO_NAME MVNAV_API
+                       INCLUDE_GUARD_NAME MVNAV_EXPORT_HPP
+                       EXPORT_FILE_NAME ${PROJECT_BINARY_DIR}/generated/include/mvnav/export.hpp)
+
 # Output files (atomic ".part" commits, FIFOs and devices written in place): POSIX, no FFmpeg.
 # Calibration files (ROS camera_info, OpenCV YAML): yaml-cpp, private to the library.
 add_library(mvnav_io src/io/output_target.cpp src/io/camera_info.cpp)

@@ -11,6 +11,8 @@
 /// optical axis meets the floor axis_distance_m ahead of the camera's foot point (along
 /// the yawed direction), then rolled by roll_rad about the optical axis (+ = the image's
 /// right side down). Pixels follow motion_field.hpp.
+#include "mvnav/export.hpp"
+
 #include <Eigen/Core>
 
 #include <array>
@@ -31,7 +33,7 @@ enum class DistortionModel : std::uint8_t {
 ///
 /// The principal point is in libmvnav's pixel convention (pixel (0,0) covers [0,1), its
 /// centre is (0.5, 0.5)): ROS and OpenCV put that centre at (0, 0), so cx = K[0][2] + 0.5.
-struct CameraIntrinsics {
+struct MVNAV_API CameraIntrinsics {
   double fx_px = 0.0;
   double fy_px = 0.0;
   double cx_px = 0.0;
@@ -47,7 +49,7 @@ struct CameraIntrinsics {
 };
 
 /// How the camera is mounted. Defaults are the thesis rig (Table 4.1).
-struct CameraSetup {
+struct MVNAV_API CameraSetup {
   double height_m = 0.31;         ///< lens centre above the floor, m (> 0)
   /// Floor distance from the camera's foot point to where the optical axis meets the floor,
   /// m (>= 0; 0 = looking straight down). See pitch_rad() / set_pitch_rad().
@@ -83,7 +85,7 @@ struct CameraSetup {
 
 /// Exact model of a CameraSetup: pinhole plus lens distortion, any mount. Immutable; safe
 /// for concurrent use.
-class CameraModel {
+class MVNAV_API CameraModel {
  public:
   /// Precondition: setup.validate() passes (the constructor calls it).
   explicit CameraModel(const CameraSetup& setup);

@@ -9,6 +9,7 @@
 /// top-left corner). The thesis' image-plane coordinates are x = u - W/2 (right) and
 /// y = H/2 - v (up); the conversion happens only inside this file and vodometry.cpp.
 #include "mvnav/camera.hpp"
+#include "mvnav/export.hpp"
 
 #include <Eigen/Core>
 
@@ -60,7 +61,7 @@ struct CameraGeometry {
 
 /// Derives Table 4.2 from a mounting. Throws ConfigError (via setup.validate()) for an
 /// invalid setup. Pure.
-[[nodiscard]] CameraGeometry derive_geometry(const CameraSetup& setup);
+[[nodiscard]] MVNAV_API CameraGeometry derive_geometry(const CameraSetup& setup);
 
 /// Precomputed pixel -> floor mapping of one camera setup (Eq 5.1), at the finest motion
 /// vector precision.
@@ -73,7 +74,7 @@ struct CameraGeometry {
 /// return nullopt (no division by zero anywhere).
 ///
 /// Immutable after construction; safe for concurrent readers.
-class LookupTable {
+class MVNAV_API LookupTable {
  public:
   static constexpr int kSubPel = 4;      ///< table entries per pixel (quarter-pel)
   static constexpr int kMarginPx = 64;   ///< table range beyond each frame edge, px

@@ -1,5 +1,7 @@
 #pragma once
 /// @file image.hpp  Minimal image types shared by the simulator and the encoder.
+#include "mvnav/export.hpp"
+
 #include <cstdint>
 #include <vector>
 
@@ -19,7 +21,7 @@ struct ImageView {
 };
 
 /// An owning 8-bit grey image, row-major, stride == width.
-struct GrayImage {
+struct MVNAV_API GrayImage {
   int width_px = 0;
   int height_px = 0;
   std::vector<std::uint8_t> pixels{};

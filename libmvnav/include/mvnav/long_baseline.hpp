@@ -7,6 +7,7 @@
 /// instead (about target_motion_px of motion), and turns that into the frame's own step through
 /// the poses already known: pose(i) = pose(i - d) * T(i - d -> i), step = pose(i - 1)^-1 pose(i).
 /// Errors then add once per baseline, not once per frame, and the steps still sum to the path.
+#include "mvnav/export.hpp"
 #include "mvnav/planar.hpp"
 #include "mvnav/pose2.hpp"
 
@@ -14,7 +15,7 @@
 
 namespace mvnav {
 
-struct LongBaselineParams {
+struct MVNAV_API LongBaselineParams {
   /// A one-frame step whose image motion (PlanarStep::model_motion_px) is below this is
   /// measured over a longer baseline, px (> 0).
   double slow_motion_px = 8.0;
@@ -32,7 +33,7 @@ struct LongBaselineParams {
 };
 
 /// The pose history and the rules; pure, no pictures. Feed every applied step (record()).
-class LongBaseline {
+class MVNAV_API LongBaseline {
  public:
   explicit LongBaseline(const LongBaselineParams& params = {});
   [[nodiscard]] const LongBaselineParams& params() const noexcept { return params_; }

@@ -13,6 +13,8 @@
 ///   For a past reference the scene's image flow, previous -> current, is
 ///   -motion/motion_scale. `src_x, src_y` are FFmpeg's integer (truncated) copies.
 /// - `source < 0`: the reference is in the past (P and B); `source > 0`: in the future (B).
+#include "mvnav/export.hpp"
+
 #include <Eigen/Core>
 
 #include <cstdint>
@@ -30,15 +32,15 @@ inline constexpr int kMaxFrameSidePx = 8192;
 enum class PictureType : std::uint8_t { kUnknown, kI, kP, kB };
 
 /// 'I', 'P', 'B' or '?' for unknown.
-[[nodiscard]] char to_char(PictureType type) noexcept;
+[[nodiscard]] MVNAV_API char to_char(PictureType type) noexcept;
 /// Inverse of to_char(); any other character gives kUnknown.
-[[nodiscard]] PictureType picture_type_from_char(char c) noexcept;
+[[nodiscard]] MVNAV_API PictureType picture_type_from_char(char c) noexcept;
 
 /// Direction of a block's reference frame.
 enum class RefDirection : std::int8_t { kPast = -1, kFuture = 1 };
 
 /// One block's motion vector, field for field FFmpeg's AVMotionVector (without `flags`).
-struct BlockVector {
+struct MVNAV_API BlockVector {
   std::int32_t source = -1;     ///< < 0 past reference, > 0 future reference
   std::uint8_t w = 16;          ///< block width, px
   std::uint8_t h = 16;          ///< block height, px
@@ -83,7 +85,7 @@ struct BlockOffset {
 /// A value type. `reset()` keeps the vector storage, so a reader that fills one
 /// MotionField per frame does not allocate once the stream is steady.
 /// Thread-safety: const members are safe for concurrent readers.
-class MotionField {
+class MVNAV_API MotionField {
  public:
   MotionField() = default;
   /// An empty field of the given frame size (px).
@@ -150,7 +152,7 @@ class MotionField {
 ///
 /// `assign()` reuses the grid's buffers, so one grid per stream does not allocate per
 /// frame. The grid copies the vectors; it does not refer to the field afterwards.
-class MacroblockGrid {
+class MVNAV_API MacroblockGrid {
  public:
   static constexpr int kMbSize = 16;
 

@@ -44,6 +44,7 @@
 ///
 /// Pure: no I/O, no clocks. Not a stream API: all the fields of a run at once.
 #include "mvnav/camera.hpp"
+#include "mvnav/export.hpp"
 #include "mvnav/motion_field.hpp"
 
 #include <Eigen/Core>
@@ -73,10 +74,10 @@ enum class CalibrationStatus : std::uint8_t {
 
 /// "ok", "too few frames", "too short", "not straight", "turn too small", "not in place",
 /// "degenerate", "no convergence".
-[[nodiscard]] const char* to_string(CalibrationStatus status) noexcept;
+[[nodiscard]] MVNAV_API const char* to_string(CalibrationStatus status) noexcept;
 
 /// Parameters of the mount calibration. Use designated initialisers.
-struct MountCalibrationParams {
+struct MVNAV_API MountCalibrationParams {
   /// Vectors whose block centre row v >= eval_top_fraction * H are used, [0, 1). As
   /// PlanarParams: far rows carry a large floor error per px and little information.
   double eval_top_fraction = 0.4;
@@ -130,7 +131,7 @@ struct MountSigma {
 };
 
 /// What calibrate_mount_straight() found.
-struct MountEstimate {
+struct MVNAV_API MountEstimate {
   CalibrationStatus status = CalibrationStatus::kTooFewFrames;
   std::string detail{};  ///< why, with the numbers, unless kOk
   /// The initial setup with height_m, axis_distance_m (the pitch), roll_rad and yaw_rad
@@ -155,7 +156,7 @@ struct MountEstimate {
 };
 
 /// What calibrate_rotation_centre() found.
-struct CentreEstimate {
+struct MVNAV_API CentreEstimate {
   CalibrationStatus status = CalibrationStatus::kTooFewFrames;
   std::string detail{};  ///< why, with the numbers, unless kOk
   /// The mount given with offset_m and lateral_offset_m estimated (unchanged unless estimated).
@@ -180,7 +181,7 @@ struct CentreEstimate {
 /// @param distance_m  the straight-line distance driven, m (> 0): start to end
 /// Throws ConfigError for invalid params, setup or distance, or a field whose frame size
 /// differs from the setup's; data-dependent refusals are statuses.
-[[nodiscard]] MountEstimate calibrate_mount_straight(std::span<const MotionField> fields, const CameraSetup& initial,
+[[nodiscard]] MVNAV_API MountEstimate calibrate_mount_straight(std::span<const MotionField> fields, const CameraSetup& initial,
                                                      double distance_m, const MountCalibrationParams& params = {});
 
 /// The rotation centre (offset_m, lateral_offset_m) from a turn in place, for a camera whose
@@ -188,14 +189,14 @@ struct CentreEstimate {
 /// its offsets are the starting guess. `mount_sigma` (optional): the mount's uncertainty,
 /// carried into the offsets' (the fit again with each mount value one sigma off: a height
 /// error scales the centre, an angle error moves it). Throws as calibrate_mount_straight().
-[[nodiscard]] CentreEstimate calibrate_rotation_centre(std::span<const MotionField> fields, const CameraSetup& mount,
+[[nodiscard]] MVNAV_API CentreEstimate calibrate_rotation_centre(std::span<const MotionField> fields, const CameraSetup& mount,
                                                        const MountCalibrationParams& params = {},
                                                        const MountSigma* mount_sigma = nullptr);
 
 /// Both drives together: the straight drive's mount, the turn's rotation centre, then each
 /// again with the other's result (the straight fit's curvature uses the centre as its lever
 /// arm, and the turn uses the mount), `rounds` times (>= 1).
-struct MountCalibration {
+struct MVNAV_API MountCalibration {
   MountEstimate mount{};
   std::optional<CentreEstimate> centre{};  ///< when a turn was given
   /// The calibrated setup: the mount's, with the centre's offsets when the turn gave them.
@@ -208,7 +209,7 @@ struct MountCalibration {
 
 /// calibrate_mount_straight() and, when `turn` is not empty, calibrate_rotation_centre() (with
 /// the mount's uncertainty), alternated as MountCalibration says. Stops at the first refusal. Throws as they do.
-[[nodiscard]] MountCalibration calibrate_mount(std::span<const MotionField> straight, std::span<const MotionField> turn,
+[[nodiscard]] MVNAV_API MountCalibration calibrate_mount(std::span<const MotionField> straight, std::span<const MotionField> turn,
                                                const CameraSetup& initial, double distance_m,
                                                const MountCalibrationParams& params = {}, int rounds = 2);
 

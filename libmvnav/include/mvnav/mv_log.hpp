@@ -30,6 +30,7 @@
 /// Writing a sequence of MotionFields and reading it back gives identical MotionFields
 /// (version 1: without their centroids).
 /// The reader streams: memory stays constant whatever the file size.
+#include "mvnav/export.hpp"
 #include "mvnav/motion_field.hpp"
 
 #include <cstdint>
@@ -48,7 +49,7 @@ inline constexpr std::string_view kMvLogHeaderV2 =
     "centroid_dx,centroid_dy";
 
 /// Writes motion fields to a stream in the log format. Not thread-safe.
-class MvLogWriter {
+class MVNAV_API MvLogWriter {
  public:
   /// Writes the header line at once. The stream must outlive the writer.
   /// `centroids`: version 2, with each field's texture centroids (empty where it has none).
@@ -65,7 +66,7 @@ class MvLogWriter {
 };
 
 /// Streams motion fields out of a log. Not thread-safe.
-class MvLogReader {
+class MVNAV_API MvLogReader {
  public:
   /// Reads and checks the header. `name` (a file name) prefixes error messages.
   /// Throws FormatError when the header is missing or wrong.
@@ -91,6 +92,6 @@ class MvLogReader {
 };
 
 /// True when `first_line` is the log's header (used to tell a log from a video).
-[[nodiscard]] bool is_mv_log_header(std::string_view first_line) noexcept;
+[[nodiscard]] MVNAV_API bool is_mv_log_header(std::string_view first_line) noexcept;
 
 }  // namespace mvnav

@@ -5,6 +5,7 @@
 /// pose; slow frames measured over a longer baseline (long_baseline.hpp). What `mvnav-odom
 /// FILE` runs; pure (the caller decodes), one object per stream, not thread-safe.
 #include "mvnav/camera.hpp"
+#include "mvnav/export.hpp"
 #include "mvnav/image.hpp"
 #include "mvnav/long_baseline.hpp"
 #include "mvnav/motion_field.hpp"
@@ -29,9 +30,9 @@ enum class StepPath : std::uint8_t {
   kRefined,       ///< vectors measured on the decoded pictures
   kLongBaseline,  ///< a slow frame measured against a picture several frames back
 };
-[[nodiscard]] const char* to_string(StepPath path) noexcept;
+[[nodiscard]] MVNAV_API const char* to_string(StepPath path) noexcept;
 
-struct OdometryPipelineParams {
+struct MVNAV_API OdometryPipelineParams {
   OdometryMethod method = OdometryMethod::kPlanar;
   PlanarParams planar{};
   VOdometryParams thesis{};
@@ -63,7 +64,7 @@ struct PipelineFrame {
   const StepDebug* debug = nullptr;
 };
 
-class OdometryPipeline {
+class MVNAV_API OdometryPipeline {
  public:
   /// `setup` is the camera as mounted (any lens and mount). Throws ConfigError for an
   /// invalid setup or params.

@@ -22,6 +22,7 @@
 ///
 /// Pure: no printing, no clocks. PlanarEstimator keeps scratch buffers so that repeated
 /// calls do not allocate once the buffers have grown; estimate_planar() gives the same result.
+#include "mvnav/export.hpp"
 #include "mvnav/geometry.hpp"
 #include "mvnav/motion_field.hpp"
 #include "mvnav/pose2.hpp"
@@ -50,10 +51,10 @@ enum class PlanarStatus : std::uint8_t {
 };
 
 /// "ok", "no vectors", "intra frame", "too few vectors", "degenerate", "at search limit".
-[[nodiscard]] const char* to_string(PlanarStatus status) noexcept;
+[[nodiscard]] MVNAV_API const char* to_string(PlanarStatus status) noexcept;
 
 /// Parameters of estimate_planar(). Use designated initialisers.
-struct PlanarParams {
+struct MVNAV_API PlanarParams {
   /// Evaluated area: vectors whose block centre row v >= eval_top_fraction * H, [0, 1).
   /// Default 0.4: at 320x240 the rows from v = 96 (floor 1.5-2.3 m ahead of the camera foot
   /// is excluded: one quarter-pel there spans > 1 cm of floor).
@@ -119,7 +120,7 @@ struct PlanarParams {
 };
 
 /// One frame's planar step, T_prev_cur = Pose2{forward_m, lateral_m, yaw_rad}.
-struct PlanarStep {
+struct MVNAV_API PlanarStep {
   PlanarStatus status = PlanarStatus::kNoVectors;
   double forward_m = 0.0;   ///< t.x, m (previous robot frame)
   double lateral_m = 0.0;   ///< t.y, m, positive to the left
@@ -157,7 +158,7 @@ struct PlanarScratch;
 }  // namespace detail
 
 /// Allocation-free (after warm-up) planar estimator. Not thread-safe; one per thread.
-class PlanarEstimator {
+class MVNAV_API PlanarEstimator {
  public:
   /// Throws ConfigError for invalid params.
   explicit PlanarEstimator(const PlanarParams& params = {});
@@ -184,7 +185,7 @@ class PlanarEstimator {
 /// planar counterpart of VOdometry). An intra frame repeats the previous step (Chapter VI);
 /// kAtSearchLimit keeps its estimate; every other non-kOk status is a zero step (STOP).
 /// Not thread-safe.
-class PlanarOdometry {
+class MVNAV_API PlanarOdometry {
  public:
   /// Builds the LUT of setup.ideal(); a field of a non-ideal camera (lens, mount) is
   /// rectified before estimation. Throws ConfigError for invalid setup or params.
@@ -227,15 +228,15 @@ class PlanarOdometry {
 /// of the step on SE(2) (its twist divided by k), so an arc stays on its circle; covariance
 /// divided by k^2. For fields whose vectors reference a picture several frames back when no
 /// picture is at hand to measure one frame (a motion-vector log with B-frames). frames >= 1.
-[[nodiscard]] PlanarStep step_fraction(const PlanarStep& step, int frames);
+[[nodiscard]] MVNAV_API PlanarStep step_fraction(const PlanarStep& step, int frames);
 
-[[nodiscard]] PlanarStep estimate_planar(const MotionField& field, const LookupTable& lut,
+[[nodiscard]] MVNAV_API PlanarStep estimate_planar(const MotionField& field, const LookupTable& lut,
                                          const PlanarParams& params = {});
 
 /// The planar step as the common OdometryStep (rigid = true): forward, lateral and yaw as
 /// estimated, motion = the dominant class, valid_blocks = inliers. Status: kOk and
 /// kAtSearchLimit -> kOk; kIntraFrame -> kIntraFrame; kNoVectors -> kNoVectors; kTooFewVectors
 /// and kDegenerate -> kTooFewValid (motion STOP, zero step, as estimate_step() gives).
-[[nodiscard]] OdometryStep to_odometry_step(const PlanarStep& step) noexcept;
+[[nodiscard]] MVNAV_API OdometryStep to_odometry_step(const PlanarStep& step) noexcept;
 
 }  // namespace mvnav

@@ -1,11 +1,13 @@
 #pragma once
 /// @file pose2.hpp  A planar pose (ROS REP-103: x forward, y left, yaw counter-clockwise).
+#include "mvnav/export.hpp"
+
 #include <Eigen/Core>
 
 namespace mvnav {
 
 /// Planar rigid pose, metres and radians: T_world_body as (x, y, yaw).
-struct Pose2 {
+struct MVNAV_API Pose2 {
   double x_m = 0.0;
   double y_m = 0.0;
   double yaw_rad = 0.0;
@@ -19,9 +21,9 @@ struct Pose2 {
 };
 
 /// Composition a * b (apply b in a's frame): T_w_c = T_w_b * T_b_c. Yaw is wrapped to (-pi, pi].
-[[nodiscard]] Pose2 compose(const Pose2& a, const Pose2& b) noexcept;
+[[nodiscard]] MVNAV_API Pose2 compose(const Pose2& a, const Pose2& b) noexcept;
 
 /// Wraps an angle to (-pi, pi].
-[[nodiscard]] double wrap_angle_rad(double a) noexcept;
+[[nodiscard]] MVNAV_API double wrap_angle_rad(double a) noexcept;
 
 }  // namespace mvnav

@@ -96,6 +96,7 @@
 /// Conventions: SI units; pixels and vectors as in motion_field.hpp. The core never prints,
 /// opens files or reads clocks: frame age, frame period and "now" come from the caller.
 #include "mvnav/camera.hpp"
+#include "mvnav/export.hpp"
 #include "mvnav/geometry.hpp"
 #include "mvnav/motion_field.hpp"
 #include "mvnav/pose2.hpp"
@@ -122,7 +123,7 @@ enum class Band : std::uint8_t { kWatching = 0, kWarning = 1, kPanic = 2 };
 enum class CliffState : std::uint8_t { kClear, kWatching, kWarning, kPanic };
 
 /// "CLEAR", "WATCHING", "WARNING", "PANIC".
-[[nodiscard]] std::string_view to_string(CliffState state) noexcept;
+[[nodiscard]] MVNAV_API std::string_view to_string(CliffState state) noexcept;
 
 /// Why the state is what it is.
 enum class DangerReason : std::uint8_t {
@@ -140,7 +141,7 @@ enum class DangerReason : std::uint8_t {
 
 /// "none", "edge", "too few vectors", "stale frame", "frame gap", "no data", "motion mismatch",
 /// "view lost".
-[[nodiscard]] std::string_view to_string(DangerReason reason) noexcept;
+[[nodiscard]] MVNAV_API std::string_view to_string(DangerReason reason) noexcept;
 
 /// How the reference step is taken and bands are judged (see the file comment).
 enum class PrecipiceMethod : std::uint8_t {
@@ -151,7 +152,7 @@ enum class PrecipiceMethod : std::uint8_t {
 };
 
 /// "thesis", "held-reference", "slope", "planar".
-[[nodiscard]] std::string_view to_string(PrecipiceMethod method) noexcept;
+[[nodiscard]] MVNAV_API std::string_view to_string(PrecipiceMethod method) noexcept;
 
 /// Parameters of the precipice detector. Defaults: the kHeldReference method (patch_ratio
 /// 0.85, median, baselines, upper bound), the one that passes the simulated experiments
@@ -160,7 +161,7 @@ enum class PrecipiceMethod : std::uint8_t {
 /// PrecipiceParams::thesis() gives the thesis' own settings (kThesis, mean, ratio 0.5, no
 /// upper bound, no baselines), PrecipiceParams::slope() the thesis rule plus the slope trigger.
 /// Use designated initialisers: `PrecipiceParams{.filter = RobustFilter::kMean}`.
-struct PrecipiceParams {
+struct MVNAV_API PrecipiceParams {
   PrecipiceMethod method = PrecipiceMethod::kHeldReference;
   /// Patch value filter over the patch's vectors (thesis: "mean/median").
   RobustFilter filter = RobustFilter::kMedian;
@@ -271,7 +272,7 @@ struct MbRect {
 /// ending at the last macroblock row; WATCHING and WARNING get floor(3n/8) rows each and
 /// PANIC the rest (3/3/2 at 240 px, 6/6/4 at 480 px). Patch c of 5 covers MB columns
 /// [c*C/5, (c+1)*C/5) of the C columns (4 MBs each at 320 px, 8 at 640 px).
-struct PrecipiceLayout {
+struct MVNAV_API PrecipiceLayout {
   int width_px = 0;
   int height_px = 0;
   int mb_cols = 0;
@@ -323,7 +324,7 @@ struct BandEvidence {
 };
 
 /// What the caller knows beyond the field.
-struct PrecipiceContext {
+struct MVNAV_API PrecipiceContext {
   /// The robot is commanded (believed) to drive forward. Then every frame counts as
   /// forward and its bands are judged whatever the odometry class; a frame with fewer than
   /// min_vectors band vectors (a STOP field) is danger, and so is an odometry class of
@@ -413,7 +414,7 @@ struct PrecipiceState {
 ///   predicted->x_m (kPlanar, see the file comment);
 ///   without: the flat-floor LUT step Y(v_ref) - Y(v_cur).
 /// Throws ConfigError when the field's size differs from the lut's (an empty field is fine).
-[[nodiscard]] std::array<BandEvidence, kPrecipiceBands> evaluate_bands(
+[[nodiscard]] MVNAV_API std::array<BandEvidence, kPrecipiceBands> evaluate_bands(
     const MotionField& field, const LookupTable& lut, const PrecipiceParams& params,
     double reference_step_m = std::numeric_limits<double>::quiet_NaN(),
     const std::array<double, kPrecipiceBands>& baseline = {1.0, 1.0, 1.0},
@@ -436,7 +437,7 @@ struct PrecipiceState {
 /// @param lut  tables of the camera that produced the field
 /// Preconditions: params.validate() passed. Throws ConfigError when a non-empty field's
 /// frame size differs from the lut's.
-[[nodiscard]] PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field,
+[[nodiscard]] MVNAV_API PrecipiceReport precipice_step(PrecipiceState& state, const MotionField& field,
                                              const OdometryStep& step, const LookupTable& lut,
                                              const PrecipiceParams& params,
                                              const PrecipiceContext& context = {});
@@ -444,7 +445,7 @@ struct PrecipiceState {
 /// The time (on the fields' clock, s) after which no new field is danger: the last field's
 /// time plus the smaller of max_frame_interval_s and max_frame_gap_frames x
 /// context.frame_period_s. Infinity before the first field or when both are off.
-[[nodiscard]] double precipice_overdue_at_s(const PrecipiceState& state, const PrecipiceParams& params,
+[[nodiscard]] MVNAV_API double precipice_overdue_at_s(const PrecipiceState& state, const PrecipiceParams& params,
                                             const PrecipiceContext& context = {}) noexcept;
 
 /// The fail-safe decision while no field arrives (pure; `state` is not changed): at
@@ -455,12 +456,12 @@ struct PrecipiceState {
 /// frame_index, time_s = now_s and judged = false. The field that ends the gap is PANIC
 /// (kFrameGap) from precipice_step() in turn.
 /// Preconditions: params.validate() passed.
-[[nodiscard]] std::optional<PrecipiceReport> precipice_overdue(const PrecipiceState& state, double now_s,
+[[nodiscard]] MVNAV_API std::optional<PrecipiceReport> precipice_overdue(const PrecipiceState& state, double now_s,
                                                                const PrecipiceParams& params,
                                                                const PrecipiceContext& context = {});
 
 /// Thin stateful wrapper of precipice_step(). Not thread-safe (one per stream).
-class PrecipiceDetector {
+class MVNAV_API PrecipiceDetector {
  public:
   /// Builds the lookup table; validates setup and params (ConfigError naming the field).
   explicit PrecipiceDetector(const CameraSetup& setup, const PrecipiceParams& params = {});

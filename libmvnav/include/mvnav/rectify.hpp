@@ -2,6 +2,7 @@
 /// @file rectify.hpp  Vectors of a real camera (distorting lens, imperfect mount) mapped into
 /// the ideal camera the analysis is written for (CameraSetup::ideal()).
 #include "mvnav/camera.hpp"
+#include "mvnav/export.hpp"
 #include "mvnav/motion_field.hpp"
 
 namespace mvnav {
@@ -15,7 +16,7 @@ namespace mvnav {
 /// The output carries each vector's exact measured point as block centre (rounded) plus
 /// centroid, and its motion at 1/kMotionScale px. Vectors whose ends see no floor are dropped.
 /// Pure apart from its scratch field; one per stream.
-class FieldRectifier {
+class MVNAV_API FieldRectifier {
  public:
   static constexpr std::uint16_t kMotionScale = 32768;  ///< 2^15: 3e-5 px steps, exact division
 

@@ -37,6 +37,7 @@
 /// enough for an integer k to exist: max / min >= 2 suffices for s below min_motion_px.
 /// Limit: a robot slower than still_motion_px / still_max_interval (1/32 px per camera frame,
 /// 2-5 mm/s at 30 fps with the thesis camera) looks still and stays at still_max_interval.
+#include "mvnav/export.hpp"
 #include "mvnav/motion_field.hpp"
 
 #include <limits>
@@ -46,7 +47,7 @@ namespace mvnav {
 /// Median |motion| of a field's past-reference vectors, px (zero vectors included: a still
 /// robot's skipped blocks); NaN when the field has none. What update() is fed when no
 /// estimator's own median (PlanarStep::median_motion_px) is at hand.
-[[nodiscard]] double median_motion_px(const MotionField& field);
+[[nodiscard]] MVNAV_API double median_motion_px(const MotionField& field);
 
 /// Share of a field's evaluated area (whole 16-px macroblock rows whose centre is at or below
 /// top_fraction * height, by picture area) whose blocks are near the encoder's search range
@@ -55,18 +56,18 @@ namespace mvnav {
 /// FFmpeg's encoders code a block whose motion is beyond me_range as intra rather than
 /// truncate it (ff_fix_long_mvs), so the at-limit vectors alone stay at 10-20 % even when the
 /// range is far too small. In [0, 1]; 0 when range_px <= 0 or the field has no size.
-[[nodiscard]] double search_limit_share(const MotionField& field, double range_px, double top_fraction);
+[[nodiscard]] MVNAV_API double search_limit_share(const MotionField& field, double range_px, double top_fraction);
 
 /// Whether a P field's step is near the encoder's search range `range_px` (> 0): its motion
 /// (`motion_px`, e.g. median_motion_px() or the planar fit's; NaN = unknown) above half the
 /// range, or more than 20 % of the evaluated area near it (search_limit_share()). Then the
 /// vectors may under-read the motion, and an encoder that may re-open doubles its range
 /// (IntervalEncoder, LiveSource). False for other picture types or range_px <= 0.
-[[nodiscard]] bool near_search_range(const MotionField& field, double motion_px, double range_px,
+[[nodiscard]] MVNAV_API bool near_search_range(const MotionField& field, double motion_px, double range_px,
                                      double top_fraction);
 
 /// Parameters of ReferenceIntervalController. Use designated initialisers.
-struct ReferenceIntervalParams {
+struct MVNAV_API ReferenceIntervalParams {
   /// Steps whose median |motion| is below this lengthen the interval, px (> 0).
   double min_motion_px = 6.0;
   /// Steps whose median |motion| is above this shorten the interval, px (> min_motion_px).
@@ -89,7 +90,7 @@ struct ReferenceIntervalParams {
 };
 
 /// Chooses the next reference interval from the last measured step. Not thread-safe.
-class ReferenceIntervalController {
+class MVNAV_API ReferenceIntervalController {
  public:
   /// Throws ConfigError for invalid params. Starts at interval 1.
   explicit ReferenceIntervalController(const ReferenceIntervalParams& params = {});

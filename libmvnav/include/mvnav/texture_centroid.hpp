@@ -22,6 +22,7 @@
 /// Cost (bench_planar_tuning `cost`, the README sample, 320x240, the 180 blocks of the
 /// evaluated area): ~11-14 us per frame, ~5.5 % of decoding it; integer sums, 16 columns at a
 /// time with SSE2 or AVX2 on x86-64 (a portable loop elsewhere, same sums).
+#include "mvnav/export.hpp"
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
 
@@ -35,6 +36,6 @@ namespace mvnav {
 /// centre lies above row `top_v_px` (outside an estimator's evaluated area) get 0 without
 /// being computed. Pure; throws ConfigError when the picture size differs from the field's
 /// or plane 0 is missing.
-void compute_texture_centroids(const ImageView& luma, MotionField& field, int top_v_px = 0);
+MVNAV_API void compute_texture_centroids(const ImageView& luma, MotionField& field, int top_v_px = 0);
 
 }  // namespace mvnav

@@ -11,6 +11,7 @@
 /// Misuse (different lengths, empty input, non-finite poses, delta <= 0) throws
 /// mvnav::ConfigError naming the argument; data-dependent non-answers (a path shorter than
 /// the RPE delta) give an empty result with NaN statistics, never zeros.
+#include "mvnav/export.hpp"
 #include "mvnav/pose2.hpp"
 
 #include <cstddef>
@@ -41,7 +42,7 @@ struct ErrorStats {
 /// Statistics of `errors` as defined at ErrorStats. Non-finite entries are kept (they make
 /// the result non-finite: a NaN error must not disappear from a summary).
 /// @return count 0 and NaN values for an empty span.
-[[nodiscard]] ErrorStats error_stats(std::span<const double> errors);
+[[nodiscard]] MVNAV_API ErrorStats error_stats(std::span<const double> errors);
 
 /// How the estimate is aligned to the reference before APE.
 enum class TrajectoryAlignment : std::uint8_t {
@@ -64,7 +65,7 @@ enum class TrajectoryAlignment : std::uint8_t {
 /// theta is undetermined and 0 is used (translation-only alignment).
 /// @return T_align as a Pose2 (apply it as compose(T_align, P_i)).
 /// Preconditions (ConfigError otherwise): same non-zero length, finite poses.
-[[nodiscard]] Pose2 align_se2(std::span<const Pose2> estimate, std::span<const Pose2> reference);
+[[nodiscard]] MVNAV_API Pose2 align_se2(std::span<const Pose2> estimate, std::span<const Pose2> reference);
 
 /// Absolute pose error (evo APE) of each pose, after alignment P'_i = T_align P_i:
 ///   E_i = Q_i^-1 P'_i,
@@ -80,7 +81,7 @@ struct ApeResult {
 
 /// APE of `estimate` against `reference` (definitions at ApeResult).
 /// Preconditions (ConfigError otherwise): same non-zero length, finite poses.
-[[nodiscard]] ApeResult absolute_pose_error(std::span<const Pose2> estimate,
+[[nodiscard]] MVNAV_API ApeResult absolute_pose_error(std::span<const Pose2> estimate,
                                             std::span<const Pose2> reference,
                                             TrajectoryAlignment alignment = TrajectoryAlignment::kNone);
 
@@ -115,7 +116,7 @@ struct RpeResult {
 /// is defined exactly as evo's.
 /// @return the boundary pairs; empty if the whole path is shorter than delta_m.
 /// Preconditions (ConfigError otherwise): non-empty, finite poses, finite delta_m > 0.
-[[nodiscard]] std::vector<std::pair<std::size_t, std::size_t>> rpe_segments_by_path(
+[[nodiscard]] MVNAV_API std::vector<std::pair<std::size_t, std::size_t>> rpe_segments_by_path(
     std::span<const Pose2> reference, double delta_m);
 
 /// RPE of `estimate` against `reference` over segments of delta_m reference path length
@@ -123,16 +124,16 @@ struct RpeResult {
 /// transform of either whole trajectory, so no alignment is needed.
 /// @return an empty segment list and NaN statistics when the path is shorter than delta_m.
 /// Preconditions (ConfigError otherwise): same non-zero length, finite poses, finite delta_m > 0.
-[[nodiscard]] RpeResult relative_pose_error(std::span<const Pose2> estimate,
+[[nodiscard]] MVNAV_API RpeResult relative_pose_error(std::span<const Pose2> estimate,
                                             std::span<const Pose2> reference, double delta_m);
 
 /// Path length sum_{k} |trans(T_{k+1}) - trans(T_k)|, m (0 for fewer than two poses).
 /// Precondition (ConfigError otherwise): finite poses.
-[[nodiscard]] double path_length_m(std::span<const Pose2> poses);
+[[nodiscard]] MVNAV_API double path_length_m(std::span<const Pose2> poses);
 
 /// End-point (return) error: the last poses compared without alignment (both trajectories
 /// start in the same world frame, as a dead-reckoning run does).
-struct EndPointError {
+struct MVNAV_API EndPointError {
   double translation_m = 0.0;    ///< |trans(Q_last) - trans(P_last)|, m
   double rotation_deg = 0.0;     ///< |wrap(psi_P_last - psi_Q_last)|, deg
   double path_length_m = 0.0;    ///< reference path length, m
@@ -141,7 +142,7 @@ struct EndPointError {
 
 /// End-point error of `estimate` against `reference` (definitions at EndPointError).
 /// Preconditions (ConfigError otherwise): same non-zero length, finite poses.
-[[nodiscard]] EndPointError end_point_error(std::span<const Pose2> estimate,
+[[nodiscard]] MVNAV_API EndPointError end_point_error(std::span<const Pose2> estimate,
                                             std::span<const Pose2> reference);
 
 }  // namespace mvnav

@@ -19,6 +19,7 @@
 /// Future vectors are not used: their reference is displayed later, so reading them would
 /// delay every frame by the reordering depth.
 #include "mvnav/camera.hpp"
+#include "mvnav/export.hpp"
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
 #include "mvnav/pose2.hpp"
@@ -39,7 +40,7 @@ struct PastPicture {
   ImageView luma;                ///< plane 0: the decoded luma
 };
 
-struct RefineParams {
+struct MVNAV_API RefineParams {
   /// Lucas-Kanade (Gauss-Newton) steps per vector; 0 = identify the reference only.
   int iterations = 2;
   /// A refinement moving the vector further than this is refused (the block is ambiguous
@@ -82,7 +83,7 @@ struct RefineParams {
 };
 
 /// How a field's vectors were normalised.
-struct RefineStats {
+struct MVNAV_API RefineStats {
   static constexpr int kMaxDistance = 16;
   int vectors_in = 0;       ///< vectors of the raw field
   int used = 0;             ///< past vectors in the output field
@@ -101,7 +102,7 @@ struct RefineStats {
 };
 
 /// Display-order bookkeeping of I and P pictures, for inputs without pictures.
-class ReferenceTracker {
+class MVNAV_API ReferenceTracker {
  public:
   /// Frames back to the picture this field's past vectors reference: the last I or P frame
   /// shown before it (1 when none has been seen yet, as for a stream starting on a P-frame).
@@ -116,7 +117,7 @@ class ReferenceTracker {
 /// `out` = `raw`'s past vectors with their motion divided by `distance_frames` (exactly: the
 /// motion_scale is multiplied), future vectors dropped; metadata and texture centroids kept
 /// in step with the vectors. Returns what was done. Throws ConfigError when distance < 1.
-RefineStats normalise_field(const MotionField& raw, int distance_frames, MotionField& out);
+MVNAV_API RefineStats normalise_field(const MotionField& raw, int distance_frames, MotionField& out);
 
 /// `out` = `raw` as one frame of motion per block, measured on the pictures (see above):
 /// `current` is the picture `raw` belongs to, `past` the pictures displayed before it, most
@@ -125,7 +126,7 @@ RefineStats normalise_field(const MotionField& raw, int distance_frames, MotionF
 /// Vectors whose block centre lies above row `top_v_px` are normalised with the guess but not
 /// measured (outside an estimator's area). Measured motion is stored in 1/4096 px. Pure;
 /// throws ConfigError when a picture's size differs from the field's.
-RefineStats refine_field(const MotionField& raw, const ImageView& current, std::span<const PastPicture> past,
+MVNAV_API RefineStats refine_field(const MotionField& raw, const ImageView& current, std::span<const PastPicture> past,
                          int guess_distance, const RefineParams& params, MotionField& out, int top_v_px = 0,
                          const MotionField* previous_flow = nullptr);
 
@@ -133,12 +134,12 @@ RefineStats refine_field(const MotionField& raw, const ImageView& current, std::
 /// floor point or whose point leaves the view are left out): motion = where the block's floor
 /// point was in the previous frame, px, at motion_scale 4096. `step` is the previous robot
 /// frame seen from the current one (PlanarStep's forward, lateral, yaw).
-void predicted_flow(const CameraModel& camera, const Pose2& step, std::int64_t frame_index, MotionField& out);
+MVNAV_API void predicted_flow(const CameraModel& camera, const Pose2& step, std::int64_t frame_index, MotionField& out);
 
 /// The stateful wrapper a stream needs: the reference tracker and the recent pictures.
 /// Feed every field in display order; a field without a picture (a log) is normalised from
 /// the picture types alone.
-class MotionNormaliser {
+class MVNAV_API MotionNormaliser {
  public:
   /// `history_frames`: pictures kept as candidate references (1..RefineStats::kMaxDistance).
   explicit MotionNormaliser(const RefineParams& params = {}, int history_frames = 16);

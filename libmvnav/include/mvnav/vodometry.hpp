@@ -19,6 +19,7 @@
 /// The core never prints, opens files or reads clocks; every function here is pure except
 /// the documented in-place ones and the VOdometry/VOdometryEstimator members.
 #include "mvnav/camera.hpp"
+#include "mvnav/export.hpp"
 #include "mvnav/geometry.hpp"
 #include "mvnav/motion_field.hpp"
 #include "mvnav/pose2.hpp"
@@ -38,7 +39,7 @@ namespace mvnav {
 enum class MotionClass : std::uint8_t { kStop, kForward, kBackward, kLeft, kRight };
 
 /// "STOP", "FORWARD", "BACKWARD", "LEFT", "RIGHT".
-[[nodiscard]] const char* to_string(MotionClass motion) noexcept;
+[[nodiscard]] MVNAV_API const char* to_string(MotionClass motion) noexcept;
 
 /// Outcome of one frame's estimate. Every status except kOk comes with motion STOP and a
 /// zero step from estimate_step(); VOdometry replaces a kIntraFrame step by the previous motion.
@@ -53,7 +54,7 @@ enum class StepStatus : std::uint8_t {
 };
 
 /// "ok", "no vectors", "too few valid", "intra frame".
-[[nodiscard]] const char* to_string(StepStatus status) noexcept;
+[[nodiscard]] MVNAV_API const char* to_string(StepStatus status) noexcept;
 
 /// Per-vector and per-row filter (thesis: "either mean or median").
 enum class RobustFilter : std::uint8_t { kMean, kMedian };
@@ -68,7 +69,7 @@ enum class RowWeighting : std::uint8_t {
 /// thesis' calibrated settings were fw_bias 0.97, bw_bias 1.00, turn_bias 0.75 (the last one
 /// compensated its uncorrected rotation model, see estimate_rotation()).
 /// Use designated initialisers: `VOdometryParams{.filter = RobustFilter::kMedian}`.
-struct VOdometryParams {
+struct MVNAV_API VOdometryParams {
   double fw_bias = 1.0;             ///< FORWARD distance calibration factor (> 0)
   double bw_bias = 1.0;             ///< BACKWARD distance calibration factor (> 0)
   double turn_bias = 1.0;           ///< LEFT/RIGHT angle calibration factor (> 0)
@@ -128,7 +129,7 @@ enum class VectorUse : std::uint8_t {
 };
 
 /// One vector's record, in the field's order.
-struct VectorVote {
+struct MVNAV_API VectorVote {
   VectorUse use = VectorUse::kOutsideArea;
   MotionClass vote = MotionClass::kStop;  ///< kStop unless use == kVoted
   bool kept = false;    ///< voted for the winner and passed reject_outliers()
@@ -171,10 +172,10 @@ struct Classification {
 /// BACKWARD, LEFT, RIGHT order); below min_valid_blocks votes the frame is STOP.
 /// Each voter's gate coordinate for reject_outliers() is computed here.
 /// Preconditions: params.validate() passed; the field's frame size equals the geometry's.
-[[nodiscard]] Classification classify_motion(const MotionField& field, const CameraGeometry& geometry,
+[[nodiscard]] MVNAV_API Classification classify_motion(const MotionField& field, const CameraGeometry& geometry,
                                              const VOdometryParams& params);
 /// As above, reusing `out`'s storage (no allocation once its capacity suffices).
-void classify_motion(const MotionField& field, const CameraGeometry& geometry, const VOdometryParams& params,
+MVNAV_API void classify_motion(const MotionField& field, const CameraGeometry& geometry, const VOdometryParams& params,
                      Classification& out);
 
 /// Outlier rejection (Fig 5.3-5.5), in place: marks as kept the winner's voters whose gate
@@ -183,7 +184,7 @@ void classify_motion(const MotionField& field, const CameraGeometry& geometry, c
 /// ray for BACKWARD); LEFT/RIGHT first move each vector vertically so its base lies on the
 /// image x axis (y = 0), then gate on the hit y on the left/right side.
 /// @return the number kept (also stored in classification.kept); 0 for STOP.
-int reject_outliers(Classification& classification, const VOdometryParams& params) noexcept;
+MVNAV_API int reject_outliers(Classification& classification, const VOdometryParams& params) noexcept;
 
 /// Translation (Eq 5.1, "Calculation of Robot Translation"): per kept vector
 /// Y(v_ref) - Y(v_cur) from the row LUT (v_cur the block centre row, v_ref = v_cur +
@@ -194,7 +195,7 @@ int reject_outliers(Classification& classification, const VOdometryParams& param
 /// @return forward step, m; nullopt unless the classification is FORWARD/BACKWARD with at
 ///         least one usable kept vector.
 /// Preconditions: reject_outliers() ran; the lut matches the field's frame size.
-[[nodiscard]] std::optional<double> estimate_translation(const MotionField& field, Classification& classification,
+[[nodiscard]] MVNAV_API std::optional<double> estimate_translation(const MotionField& field, Classification& classification,
                                                          const LookupTable& lut, const VOdometryParams& params);
 
 /// Rotation ("Calculation of Robot Rotation", Eq 5.2-5.5, made exact and dimensionally sound).
@@ -234,7 +235,7 @@ int reject_outliers(Classification& classification, const VOdometryParams& param
 /// classification.vectors[i].value.
 /// @return yaw step, rad; nullopt unless LEFT/RIGHT with at least one usable kept vector.
 /// Preconditions: reject_outliers() ran; the lut matches the field's frame size.
-[[nodiscard]] std::optional<double> estimate_rotation(const MotionField& field, Classification& classification,
+[[nodiscard]] MVNAV_API std::optional<double> estimate_rotation(const MotionField& field, Classification& classification,
                                                       const LookupTable& lut, const VOdometryParams& params);
 
 namespace detail {
@@ -287,12 +288,12 @@ struct StepDebug {
 /// @param debug  if not null, receives the classification and per-vector records
 /// Preconditions: params.validate_for(lut.geometry()) passed.
 /// Throws ConfigError when a non-empty field's frame size differs from the lut's.
-[[nodiscard]] OdometryStep estimate_step(const MotionField& field, const LookupTable& lut,
+[[nodiscard]] MVNAV_API OdometryStep estimate_step(const MotionField& field, const LookupTable& lut,
                                          const VOdometryParams& params = {}, StepDebug* debug = nullptr);
 
 /// estimate_step() with its buffers kept between calls: no allocation per frame in steady
 /// state. Not thread-safe (one per stream); const members are.
-class VOdometryEstimator {
+class MVNAV_API VOdometryEstimator {
  public:
   /// Validates setup and params (ConfigError naming the field).
   explicit VOdometryEstimator(const CameraSetup& setup, const VOdometryParams& params = {});
@@ -322,7 +323,7 @@ class VOdometryEstimator {
 /// rotation about the centre (one motion per frame, so the order is immaterial). An
 /// intra frame (kIntraFrame) repeats the previous frame's motion (Chapter VI); every other
 /// non-kOk step is STOP, a zero step. Not thread-safe.
-class VOdometry {
+class MVNAV_API VOdometry {
  public:
   /// Validates setup and params (ConfigError naming the field).
   explicit VOdometry(const CameraSetup& setup, const VOdometryParams& params = {});
@@ -358,6 +359,6 @@ class VOdometry {
 /// Calibration factor for a bias parameter: truth / measured (e.g. a 1 m run measured as
 /// 1.03 m gives 0.971 for fw_bias). Throws ConfigError when either value is not finite,
 /// measured is (near) zero, or the signs differ.
-[[nodiscard]] double calibrate_bias(double measured, double truth);
+[[nodiscard]] MVNAV_API double calibrate_bias(double measured, double truth);
 
 }  // namespace mvnav

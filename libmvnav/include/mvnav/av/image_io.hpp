@@ -1,5 +1,6 @@
 #pragma once
 /// @file image_io.hpp  Still images through libavcodec's own PNG codec (no extra dependency).
+#include "mvnav/export.hpp"
 #include "mvnav/image.hpp"
 
 #include <string>
@@ -8,9 +9,9 @@ namespace mvnav::av {
 
 /// Reads an image file (PNG, or anything FFmpeg's image2 demuxer decodes) as 8-bit grey.
 /// Throws IoError (missing/unreadable) or FormatError (not a decodable image), naming the path.
-[[nodiscard]] GrayImage read_image_gray(const std::string& path);
+[[nodiscard]] MVNAV_API GrayImage read_image_gray(const std::string& path);
 
 /// Writes an 8-bit grey image as PNG. Throws IoError on failure.
-void write_png_gray(const std::string& path, const GrayImage& image);
+MVNAV_API void write_png_gray(const std::string& path, const GrayImage& image);
 
 }  // namespace mvnav::av

@@ -25,6 +25,7 @@
 /// (steps of ~4 px) matches. Encoding the held frames again costs only on those rare steps;
 /// holding costs a copy of each skipped picture.
 #include "mvnav/av/mv_encoder.hpp"
+#include "mvnav/export.hpp"
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
 #include "mvnav/planar.hpp"
@@ -65,7 +66,7 @@ struct IntervalEncoderOptions {
 };
 
 /// Chooses which camera frames to encode and encodes them. Not thread-safe.
-class IntervalEncoder {
+class MVNAV_API IntervalEncoder {
  public:
   /// One re-measured step: the field of camera frame `index` against the frame before it.
   struct Step {

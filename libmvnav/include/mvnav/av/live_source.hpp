@@ -20,6 +20,7 @@
 /// naming the input: for a robot that is "stop", never "all clear".
 #include "mvnav/av/mv_encoder.hpp"
 #include "mvnav/error.hpp"
+#include "mvnav/export.hpp"
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
 
@@ -38,7 +39,7 @@ namespace mvnav::av {
 using LiveClock = std::chrono::steady_clock;
 
 /// The live input stopped mid-run (device gone, stream ended or stalled, truncated file).
-class StreamLost : public IoError {
+class MVNAV_API StreamLost : public IoError {
  public:
   using IoError::IoError;
 };
@@ -136,7 +137,7 @@ class LatestQueue {
 };
 
 /// How to open a live input.
-struct LiveOptions {
+struct MVNAV_API LiveOptions {
   /// Demuxer by name; empty = "v4l2" for /dev/video* (and other /dev/ nodes), else probe.
   std::string input_format{};
   /// Capture size to ask a camera for (both 0 = the camera's default).
@@ -192,7 +193,7 @@ struct LiveOptions {
 };
 
 /// One delivered frame.
-struct LiveFrame {
+struct MVNAV_API LiveFrame {
   /// Its motion field: frame_index = capture sequence number from 0 (a gap = frames
   /// dropped before the consumer), time_s = stream time from the first frame; for
   /// arrival-stamped inputs (LiveSource::arrival_stamped()) the arrival time since the
@@ -233,7 +234,7 @@ struct LiveStats {
 
 /// Camera / URL / file -> motion fields, newest first. Not copyable or movable (owns a
 /// thread); next() and finish() from one consumer thread, stop() from any thread.
-class LiveSource {
+class MVNAV_API LiveSource {
  public:
   /// Opens `input` and starts the reader thread. Throws IoError (missing or busy device,
   /// cannot open), ConfigError (bad options, unsupported pixel format or size),

@@ -1,6 +1,7 @@
 #pragma once
 /// @file mv_encoder.hpp  The live path (thesis Fig. 6.1): raw frames -> encoder ->
 /// decoder with vector export -> one MotionField per frame, with zero frame delay.
+#include "mvnav/export.hpp"
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
 
@@ -23,7 +24,7 @@ enum class MotionSearch : std::uint8_t {
   kSatd,
 };
 
-struct EncoderOptions {
+struct MVNAV_API EncoderOptions {
   /// "mpeg4" (quarter-pel), "libx264" (alias "h264"), "mpeg2video",
   /// "h263" (H.263+ is used when the size is not a standard H.263 size).
   std::string codec = "mpeg4";
@@ -59,7 +60,7 @@ struct EncoderOptions {
 };
 
 /// Encoder plus decoder. Move-only; not thread-safe.
-class MvEncoder {
+class MVNAV_API MvEncoder {
  public:
   /// Opens encoder, decoder and (optionally) the output file.
   /// Throws ConfigError (bad options, including settings the encoder refuses) or

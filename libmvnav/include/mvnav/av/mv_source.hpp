@@ -1,6 +1,7 @@
 #pragma once
 /// @file mv_source.hpp  Motion fields from any video libavformat opens (file, raw stream,
 /// device URL), decoded with FFmpeg's motion-vector export. No FFmpeg header reaches users.
+#include "mvnav/export.hpp"
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
 
@@ -37,11 +38,11 @@ struct Progress {
 /// True when FFmpeg's decoder for this codec (by FFmpeg codec name, e.g. "h264",
 /// "mpeg4", "hevc") exports motion vectors: h264, mpeg1video, mpeg2video, mpeg4, h263
 /// (and h263p/h263i, flv1, msmpeg4v1-3, wmv1-2, which share the same decoder core).
-[[nodiscard]] bool codec_exports_motion_vectors(std::string_view codec_name) noexcept;
+[[nodiscard]] MVNAV_API bool codec_exports_motion_vectors(std::string_view codec_name) noexcept;
 
 /// A decoder yielding one MotionField per decoded frame, in display order.
 /// Move-only; not thread-safe (use one per thread).
-class MvSource {
+class MVNAV_API MvSource {
  public:
   /// Opens `url` and its first video stream.
   /// Throws IoError (cannot open / no video stream) or DecodeError (the codec cannot

@@ -2,6 +2,8 @@
 /// @file v4l2_controls.hpp  Locking a V4L2 camera's automatic exposure, gain and white
 /// balance (the thesis' caveat: auto brightness creates false motion), and saying what
 /// was set. Linux V4L2 ioctls (VIDIOC_QUERYCTRL, VIDIOC_G_CTRL, VIDIOC_S_CTRL); no FFmpeg.
+#include "mvnav/export.hpp"
+
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -20,7 +22,7 @@ enum class AutoControl : std::uint8_t {
 };
 
 /// V4L2's own name of the control ("exposure_auto", "gain_automatic", ...).
-[[nodiscard]] const char* to_string(AutoControl c) noexcept;
+[[nodiscard]] MVNAV_API const char* to_string(AutoControl c) noexcept;
 
 /// What a device says about one control.
 struct ControlInfo {
@@ -33,7 +35,7 @@ struct ControlInfo {
 };
 
 /// The control interface of a camera; V4L2 in production, a fake in tests.
-class ControlDevice {
+class MVNAV_API ControlDevice {
  public:
   virtual ~ControlDevice() = default;
   /// nullopt when the device has no such control.
@@ -49,10 +51,10 @@ class ControlDevice {
 /// "exposure_auto: aperture priority (3) -> manual (1)", "gain_automatic: not present",
 /// "white_balance_automatic: could not set 0: Input/output error". Never throws for a
 /// control the camera lacks or refuses: the report says so.
-[[nodiscard]] std::vector<std::string> lock_auto_controls(ControlDevice& device);
+[[nodiscard]] MVNAV_API std::vector<std::string> lock_auto_controls(ControlDevice& device);
 
 /// Opens a V4L2 device node (e.g. "/dev/video0") for its controls. Throws IoError naming
 /// the device when it cannot be opened or is not a V4L2 device.
-[[nodiscard]] std::unique_ptr<ControlDevice> open_v4l2_controls(const std::string& device);
+[[nodiscard]] MVNAV_API std::unique_ptr<ControlDevice> open_v4l2_controls(const std::string& device);
 
 }  // namespace mvnav::av

@@ -2,6 +2,8 @@
 /// @file video_writer.hpp  RGB frames -> a video file through libavcodec (YUV 4:2:0 via
 /// swscale) and libavformat. For overlay videos; not for analysis (use MvEncoder for that).
 /// No FFmpeg header reaches users.
+#include "mvnav/export.hpp"
+
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -19,10 +21,10 @@ struct RgbView {
 /// Writes an RGB image as PNG (libavcodec's PNG encoder, RGB24), as "<path>.part" renamed to
 /// `path` once complete. Throws IoError (cannot write), ConfigError (empty image) or
 /// DecodeError (encoder failure), naming the path.
-void write_png_rgb(const std::string& path, const RgbView& image);
+MVNAV_API void write_png_rgb(const std::string& path, const RgbView& image);
 
 /// Video writer settings.
-struct VideoWriterOptions {
+struct MVNAV_API VideoWriterOptions {
   /// FFmpeg encoder name: "mpeg4" (always available), "libx264", "mpeg2video", ...
   std::string codec = "mpeg4";
   double frame_rate_hz = 10.0;  ///< > 0
@@ -45,7 +47,7 @@ struct VideoWriterOptions {
 /// extension (.mp4, .mkv, .avi, ...). The file is written as "<path>.part" and renamed by
 /// finish(); without finish() (an exception, an abandoned writer) the partial file is
 /// deleted. Move-only; not thread-safe.
-class VideoWriter {
+class MVNAV_API VideoWriter {
  public:
   /// Opens encoder and file. Width and height must be positive and even (4:2:0).
   /// Throws ConfigError (bad size/options, unknown extension), DecodeError (encoder) or

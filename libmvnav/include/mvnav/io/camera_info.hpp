@@ -18,6 +18,7 @@
 /// coefficients beyond the model's count are accepted; a non-zero one (OpenCV's rational,
 /// thin-prism or tilted models, ROS rational_polynomial) is refused, as is skew.
 #include "mvnav/camera.hpp"
+#include "mvnav/export.hpp"
 
 #include <filesystem>
 #include <string>
@@ -39,9 +40,9 @@ struct CameraInfo {
 /// and the field when it does not hold a calibration libmvnav can use, and
 /// mvnav::ConfigError naming the file when the distortion cannot be inverted over the
 /// calibrated frame (CameraIntrinsics::validate).
-[[nodiscard]] CameraInfo read_camera_info(const std::filesystem::path& file);
+[[nodiscard]] MVNAV_API CameraInfo read_camera_info(const std::filesystem::path& file);
 
 /// As read_camera_info, from the file's text; `name_for_messages` names it in errors.
-[[nodiscard]] CameraInfo parse_camera_info(std::string_view text, std::string_view name_for_messages);
+[[nodiscard]] MVNAV_API CameraInfo parse_camera_info(std::string_view text, std::string_view name_for_messages);
 
 }  // namespace mvnav::io

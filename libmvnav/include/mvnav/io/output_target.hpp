@@ -7,6 +7,8 @@
 /// replace the device node or strand the FIFO's reader. A symlink is followed, and its final
 /// target is treated by the same rules, with the ".part" next to the target.
 /// POSIX only; used by every writer in mvnav::av and by the tools.
+#include "mvnav/export.hpp"
+
 #include <cstddef>
 #include <string>
 
@@ -19,7 +21,7 @@ enum class OutputKind {
   kInPlace,     ///< FIFO, device or socket: written through, never renamed or removed
 };
 
-class OutputTarget {
+class MVNAV_API OutputTarget {
  public:
   OutputTarget() = default;
   /// Resolves `path` (following symlinks). Throws mvnav::OutputError naming `path` when it
@@ -57,6 +59,6 @@ class OutputTarget {
 
 /// Writes `size` bytes as the whole of `path` through an OutputTarget (atomic for a file,
 /// in place for a FIFO or device). Throws mvnav::OutputError naming `path`.
-void write_whole_file(const std::string& path, const void* data, std::size_t size);
+MVNAV_API void write_whole_file(const std::string& path, const void* data, std::size_t size);
 
 }  // namespace mvnav::io

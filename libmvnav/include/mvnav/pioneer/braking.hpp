@@ -1,6 +1,7 @@
 #pragma once
 /// @file braking.hpp  How a robot stops on PANIC: STOP (decelerate within its limits) or
 /// E_STOP (at once), chosen by whether a gentle stop ends before the edge can be reached.
+#include "mvnav/export.hpp"
 #include "mvnav/pioneer/driver.hpp"
 
 #include <cstdint>
@@ -18,7 +19,7 @@ enum class PanicStop : std::uint8_t {
   kAuto,
 };
 
-struct BrakingParams {
+struct MVNAV_API BrakingParams {
   PanicStop mode = PanicStop::kAuto;
   double latency_s = 0.15;     ///< capture to command, s (>= 0)
   double decel_m_s2 = 0.3;     ///< the robot's STOP deceleration, m/s^2 (> 0; P2OS default 300 mm/s^2)
@@ -28,9 +29,9 @@ struct BrakingParams {
 };
 
 /// True when the rule asks for E_STOP at forward speed `speed_m_s` (negative counts as 0).
-[[nodiscard]] bool needs_emergency_stop(const BrakingParams& p, double speed_m_s, double near_view_m) noexcept;
+[[nodiscard]] MVNAV_API bool needs_emergency_stop(const BrakingParams& p, double speed_m_s, double near_view_m) noexcept;
 
 /// Sends STOP or E_STOP by the rule from the driver's last reported speed; true for E_STOP.
-bool panic_stop(PioneerDriver& driver, const BrakingParams& p, double near_view_m);
+MVNAV_API bool panic_stop(PioneerDriver& driver, const BrakingParams& p, double near_view_m);
 
 }  // namespace mvnav::pioneer

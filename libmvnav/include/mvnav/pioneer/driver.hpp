@@ -13,6 +13,7 @@
 /// virtual clock (tests run the whole session faster than real time).
 ///
 /// Reference: pioneer-protocol.md §4, §5 (shared spec).
+#include "mvnav/export.hpp"
 #include "mvnav/pioneer/protocol.hpp"
 #include "mvnav/pioneer/serial_port.hpp"
 #include "mvnav/pioneer/sip.hpp"
@@ -27,7 +28,7 @@
 namespace mvnav::pioneer {
 
 /// Timing and overrides of a PioneerDriver. All durations must be positive.
-struct DriverOptions {
+struct MVNAV_API DriverOptions {
   std::chrono::milliseconds reply_timeout{500};       ///< wait per handshake reply
   int sync_attempts = 4;                              ///< unanswered SYNC0s before giving up
   int stale_recoveries = 3;                           ///< CLOSE-and-retry rounds for a robot left open
@@ -64,7 +65,7 @@ struct DriverStats {
 /// One session with one robot. Not copyable; borrows the port (which must outlive it).
 ///
 /// Thread-safety: none; call everything from one thread.
-class PioneerDriver {
+class MVNAV_API PioneerDriver {
  public:
   using Clock = std::chrono::steady_clock;
 

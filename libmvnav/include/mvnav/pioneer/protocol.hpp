@@ -4,6 +4,8 @@
 ///
 /// Pure: no I/O, no clocks. The byte-exact reference is pioneer-protocol.md §2-§3 (shared
 /// spec). Bytes are `std::uint8_t` so packets read like the spec's hex tables.
+#include "mvnav/export.hpp"
+
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -79,37 +81,37 @@ struct Packet {
 
 /// The Pioneer checksum (spec §2) over `body` = type byte plus data: big-endian 16-bit
 /// words summed modulo 2^16, an odd last byte XORed into the low byte.
-[[nodiscard]] std::uint16_t checksum(std::span<const std::uint8_t> body) noexcept;
+[[nodiscard]] MVNAV_API std::uint16_t checksum(std::span<const std::uint8_t> body) noexcept;
 
 /// Frames a packet: FA FB count type data checksum(high, low).
 /// Throws mvnav::ConfigError if the data is longer than one count byte can describe (252).
-[[nodiscard]] Bytes encode(const Packet& packet);
+[[nodiscard]] MVNAV_API Bytes encode(const Packet& packet);
 
 /// A command without argument, e.g. `encode_command(Command::kStop)` = FA FB 03 1D 00 1D.
-[[nodiscard]] Bytes encode_command(Command command);
+[[nodiscard]] MVNAV_API Bytes encode_command(Command command);
 /// A command with one integer argument in sign-magnitude form (0x3B or 0x1B, |value| low,
 /// high). Throws mvnav::ConfigError if |value| > 32767 (the robot reads 15-bit magnitudes).
-[[nodiscard]] Bytes encode_command(Command command, int value);
+[[nodiscard]] MVNAV_API Bytes encode_command(Command command, int value);
 /// A command with one string argument (0x2B, length, characters; no trailing NUL).
 /// Throws mvnav::ConfigError if the string is longer than 200 characters.
-[[nodiscard]] Bytes encode_command(Command command, std::string_view text);
+[[nodiscard]] MVNAV_API Bytes encode_command(Command command, std::string_view text);
 
 /// The VEL2 argument: low byte = right wheel, high byte = left wheel, each a signed count
 /// of 20 mm/s (Vel2Divisor), packed into one 16-bit value sent sign-magnitude (spec §5).
 /// Throws mvnav::ConfigError outside -128..127.
-[[nodiscard]] int vel2_argument(int left_units, int right_units);
+[[nodiscard]] MVNAV_API int vel2_argument(int left_units, int right_units);
 /// Splits a VEL2 argument back into (left, right) units, as the robot does.
 struct Vel2Units {
   int left = 0;
   int right = 0;
 };
-[[nodiscard]] Vel2Units split_vel2_argument(int value) noexcept;
+[[nodiscard]] MVNAV_API Vel2Units split_vel2_argument(int value) noexcept;
 
 /// The integer argument of a received command, or nullopt if there is none or it is not
 /// an integer argument (first data byte not 0x3B/0x1B, or fewer than 3 bytes).
-[[nodiscard]] std::optional<int> int_argument(const Packet& packet) noexcept;
+[[nodiscard]] MVNAV_API std::optional<int> int_argument(const Packet& packet) noexcept;
 /// The string argument of a received command (trusting the length byte), or nullopt.
-[[nodiscard]] std::optional<std::string> string_argument(const Packet& packet);
+[[nodiscard]] MVNAV_API std::optional<std::string> string_argument(const Packet& packet);
 
 /// Counters of a PacketParser: what it had to throw away.
 struct ParserStats {
@@ -124,7 +126,7 @@ struct ParserStats {
 /// the rejected header so a real packet hidden inside is still found).
 ///
 /// Thread-safety: none (one reader).
-class PacketParser {
+class MVNAV_API PacketParser {
  public:
   /// Appends received bytes.
   void feed(std::span<const std::uint8_t> bytes);
@@ -142,6 +144,6 @@ class PacketParser {
 };
 
 /// Hex dump "FA FB 03 00 00 00" (for messages and tests).
-[[nodiscard]] std::string to_hex(std::span<const std::uint8_t> bytes);
+[[nodiscard]] MVNAV_API std::string to_hex(std::span<const std::uint8_t> bytes);
 
 }  // namespace mvnav::pioneer

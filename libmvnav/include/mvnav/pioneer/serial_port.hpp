@@ -5,6 +5,7 @@
 /// Tests substitute a fake (tests/support/fake_serial_port.hpp) or the in-process simulated
 /// robot (sim_robot.hpp); real robots and the pty simulator use PosixSerialPort.
 #include "mvnav/error.hpp"
+#include "mvnav/export.hpp"
 
 #include <chrono>
 #include <cstddef>
@@ -16,13 +17,13 @@ namespace mvnav::pioneer {
 
 /// A serial device that cannot be opened, configured, read or written, or that went away.
 /// The message names the device.
-class SerialError : public mvnav::IoError {
+class MVNAV_API SerialError : public mvnav::IoError {
  public:
   using mvnav::IoError::IoError;
 };
 
 /// The robot did not answer in time (handshake, SIP stream stopped). Names the device.
-class TimeoutError : public SerialError {
+class MVNAV_API TimeoutError : public SerialError {
  public:
   using SerialError::SerialError;
 };
@@ -30,7 +31,7 @@ class TimeoutError : public SerialError {
 /// A bidirectional byte stream with a read timeout.
 ///
 /// Thread-safety: none; one owner drives both directions.
-class SerialPort {
+class MVNAV_API SerialPort {
  public:
   virtual ~SerialPort() = default;
   /// Writes all bytes (or throws SerialError naming the device).
@@ -48,7 +49,7 @@ class SerialPort {
 /// A tty opened raw: 8 data bits, no parity, 1 stop bit, no flow control, no echo, no
 /// line editing (cfmakeraw), CLOCAL. Owns its file descriptor (move-only, closed by the
 /// destructor). A pty accepts any baud rate.
-class PosixSerialPort final : public SerialPort {
+class MVNAV_API PosixSerialPort final : public SerialPort {
  public:
   /// Opens and configures `device` at `baud` (one of 9600, 19200, 38400, 57600, 115200).
   /// Throws mvnav::ConfigError for another baud rate, SerialError naming the device and

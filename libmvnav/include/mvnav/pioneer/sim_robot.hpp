@@ -8,6 +8,7 @@
 /// SimRobot does no I/O and reads no clock: time only moves in advance(). The pty tool
 /// mvnav-pioneer-sim serves it on a pseudo-terminal in real time. For a closed-loop
 /// simulation, advance() the robot to each frame time and render from true_pose().
+#include "mvnav/export.hpp"
 #include "mvnav/pioneer/protocol.hpp"
 #include "mvnav/pioneer/serial_port.hpp"
 #include "mvnav/pioneer/sip.hpp"
@@ -38,7 +39,7 @@ struct EncoderError {
 };
 
 /// Everything a SimRobot is built from. Defaults: a P2OS Pioneer 2AT (ARIA p2at.p limits).
-struct SimRobotOptions {
+struct MVNAV_API SimRobotOptions {
   Identity identity{"MvnavSim", "Pioneer", "p2at"};
   double sip_cycle_s = 0.1;
   double watchdog_s = 2.0;
@@ -74,7 +75,7 @@ struct SimStats {
 };
 
 /// The simulated controller. Thread-safety: none.
-class SimRobot {
+class MVNAV_API SimRobot {
  public:
   /// Throws mvnav::ConfigError if `options` is invalid.
   explicit SimRobot(SimRobotOptions options = {});
@@ -151,7 +152,7 @@ class SimRobot {
 /// robot; read() advances the robot in `step` increments until it has output or the
 /// timeout has passed in simulated time. Use clock() as DriverOptions::clock.
 /// disconnect() makes every later call throw SerialError (a port that disappears).
-class SimRobotPort final : public SerialPort {
+class MVNAV_API SimRobotPort final : public SerialPort {
  public:
   explicit SimRobotPort(SimRobot& robot, std::chrono::microseconds step = std::chrono::milliseconds(1));
   void write(std::span<const std::uint8_t> bytes) override;

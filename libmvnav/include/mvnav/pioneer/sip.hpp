@@ -4,6 +4,7 @@
 /// and the accumulation of the 15-bit wrapping X/Y counters into a continuous pose.
 ///
 /// Pure: no I/O, no clocks. Reference: pioneer-protocol.md §4.2, §6, §7 (shared spec).
+#include "mvnav/export.hpp"
 #include "mvnav/pioneer/protocol.hpp"
 #include "mvnav/pose2.hpp"
 
@@ -27,9 +28,9 @@ struct Identity {
 
 /// Decodes a SYNC2 reply (type 2). nullopt if the packet is not type 2 or holds fewer than
 /// three strings (a missing final NUL is tolerated).
-[[nodiscard]] std::optional<Identity> decode_identity(const Packet& packet);
+[[nodiscard]] MVNAV_API std::optional<Identity> decode_identity(const Packet& packet);
 /// The SYNC2 reply a robot with this identity sends (used by the simulated robot).
-[[nodiscard]] Packet identity_packet(const Identity& identity);
+[[nodiscard]] MVNAV_API Packet identity_packet(const Identity& identity);
 
 /// Conversion factors of one robot model (ARIA params/<subclass>.p, spec §7).
 struct RobotParams {
@@ -46,9 +47,9 @@ struct RobotParams {
 
 /// Factors for a reported subclass (case-insensitive): p2at, p2at8, p2at8+ (spec §7).
 /// nullopt for a subclass not in the table: the caller must not guess.
-[[nodiscard]] std::optional<RobotParams> params_for_subclass(std::string_view subclass);
+[[nodiscard]] MVNAV_API std::optional<RobotParams> params_for_subclass(std::string_view subclass);
 /// The subclasses params_for_subclass() knows, comma-separated (for error messages).
-[[nodiscard]] std::string known_subclasses();
+[[nodiscard]] MVNAV_API std::string known_subclasses();
 
 /// One sonar reading of a SIP.
 struct SonarReading {
@@ -87,10 +88,10 @@ struct StandardSip {
 /// Decodes a standard SIP, reading only as far as the packet's own length: nullopt if the
 /// type is not 0x32/0x33 or the fixed part (19 data bytes) or the announced sonar readings
 /// do not fit.
-[[nodiscard]] std::optional<StandardSip> decode_standard_sip(const Packet& packet);
+[[nodiscard]] MVNAV_API std::optional<StandardSip> decode_standard_sip(const Packet& packet);
 /// Encodes a standard SIP (the inverse; used by the simulated robot). The tail bytes are
 /// written as given; pass 5 zero bytes for a P2OS-style SIP.
-[[nodiscard]] Packet standard_sip_packet(const StandardSip& sip);
+[[nodiscard]] MVNAV_API Packet standard_sip_packet(const StandardSip& sip);
 
 /// The robot's state in SI units, from one SIP plus the pose accumulated so far.
 struct RobotState {
@@ -118,7 +119,7 @@ struct RobotState {
 /// increment, so a robot crossing the 43 m rollover keeps a continuous pose.
 ///
 /// Thread-safety: none.
-class SipOdometry {
+class MVNAV_API SipOdometry {
  public:
   explicit SipOdometry(RobotParams params = {}) : params_(std::move(params)) {}
   /// Adds one SIP and returns the resulting state.

@@ -5,6 +5,7 @@
 /// same as for a photograph, and the mip pyramid gives exact box-filtered minification).
 /// Periods are about 2 m: far larger than any frame-to-frame motion, so the repetition
 /// cannot fool a motion search.
+#include "mvnav/export.hpp"
 #include "mvnav/sim/surface.hpp"
 
 #include <cstdint>
@@ -23,12 +24,12 @@ enum class SurfaceKind : std::uint8_t {
 };
 
 /// "carpet", "tiles", "glossy", "paper".
-[[nodiscard]] std::string_view to_string(SurfaceKind kind) noexcept;
+[[nodiscard]] MVNAV_API std::string_view to_string(SurfaceKind kind) noexcept;
 /// Inverse of to_string(); nullopt for an unknown name.
-[[nodiscard]] std::optional<SurfaceKind> surface_kind_from_string(std::string_view name) noexcept;
+[[nodiscard]] MVNAV_API std::optional<SurfaceKind> surface_kind_from_string(std::string_view name) noexcept;
 
 /// Carpet: sum of periodic value-noise octaves from 1 to 128 texels, finest strongest.
-struct CarpetParams {
+struct MVNAV_API CarpetParams {
   int size_px = 2048;       ///< texture size (power of two, 64..8192); period = size * texel
   double texel_m = 0.001;   ///< texel size, m (finest fibre detail)
   float mean = 0.45f;       ///< mean reflectance
@@ -38,7 +39,7 @@ struct CarpetParams {
 };
 
 /// Tiles: square tiles of tile_m with grout lines of grout_m centred on the joints.
-struct TileParams {
+struct MVNAV_API TileParams {
   int size_px = 2048;          ///< texture size (power of two, 64..8192)
   double tile_m = 0.30;        ///< tile edge length, m
   int tiles_per_period = 6;    ///< tiles along each side of one texture period (texel = tile*n/size)
@@ -51,7 +52,7 @@ struct TileParams {
 };
 
 /// Glossy: smooth, low-contrast mottling (octaves 4..256 texels) with a faint fine grain.
-struct GlossyParams {
+struct MVNAV_API GlossyParams {
   int size_px = 2048;
   double texel_m = 0.001;
   float mean = 0.55f;
@@ -60,18 +61,18 @@ struct GlossyParams {
 };
 
 /// Plain white paper.
-struct PaperParams {
+struct MVNAV_API PaperParams {
   float reflectance = 0.92f;
   void validate() const;
 };
 
-[[nodiscard]] std::shared_ptr<const Surface> make_carpet_surface(const CarpetParams& params, std::uint64_t seed);
-[[nodiscard]] std::shared_ptr<const Surface> make_tile_surface(const TileParams& params, std::uint64_t seed);
-[[nodiscard]] std::shared_ptr<const Surface> make_glossy_surface(const GlossyParams& params, std::uint64_t seed);
-[[nodiscard]] std::shared_ptr<const Surface> make_paper_surface(const PaperParams& params = {});
+[[nodiscard]] MVNAV_API std::shared_ptr<const Surface> make_carpet_surface(const CarpetParams& params, std::uint64_t seed);
+[[nodiscard]] MVNAV_API std::shared_ptr<const Surface> make_tile_surface(const TileParams& params, std::uint64_t seed);
+[[nodiscard]] MVNAV_API std::shared_ptr<const Surface> make_glossy_surface(const GlossyParams& params, std::uint64_t seed);
+[[nodiscard]] MVNAV_API std::shared_ptr<const Surface> make_paper_surface(const PaperParams& params = {});
 /// A procedural surface of `kind` with default parameters; `size_px` (0 = default) sets the
 /// baked texture size (smaller is faster to build, e.g. for tests; the texel stays the same).
-[[nodiscard]] std::shared_ptr<const Surface> make_procedural_surface(SurfaceKind kind, std::uint64_t seed,
+[[nodiscard]] MVNAV_API std::shared_ptr<const Surface> make_procedural_surface(SurfaceKind kind, std::uint64_t seed,
                                                                      int size_px = 0);
 
 }  // namespace mvnav::sim

@@ -15,6 +15,7 @@
 /// footprint of every sample never change. They are tabulated once; a frame only applies
 /// the 2-D pose to the table and samples the surface.
 #include "mvnav/camera.hpp"
+#include "mvnav/export.hpp"
 #include "mvnav/pose2.hpp"
 #include "mvnav/sim/surface.hpp"
 
@@ -40,7 +41,7 @@ namespace mvnav::sim {
 /// of 0.29 px, like a sensor behind an optical low-pass filter) and 0.29-0.3 px down it;
 /// the cap blurs the top rows more. That is 8.3 samples per pixel at 320x240, 3-5 ms per
 /// frame on one core (AVX2). samples_u = 4 halves the extra blur at four times the cost.
-struct RenderQuality {
+struct MVNAV_API RenderQuality {
   int samples_u = 2;      ///< samples across a pixel (1..8)
   int max_samples_v = 8;  ///< cap on samples down a pixel (1..32)
   void validate() const;
@@ -61,7 +62,7 @@ enum class EdgeKind : std::uint8_t {
 /// n . (p - c0) < distance_m. angle 0 means the edge crosses the start heading at right
 /// angles; a robot driving straight ahead meets an edge of angle a at a from the
 /// perpendicular (the thesis' side approach is a = 40 deg).
-struct FloorEdge {
+struct MVNAV_API FloorEdge {
   double distance_m = 1.0;         ///< perpendicular distance from c0 to the edge, m (finite)
   double angle_rad = 0.0;          ///< edge normal direction from the start heading, CCW, rad
   EdgeKind kind = EdgeKind::kDrop;
@@ -80,7 +81,7 @@ struct FloorEdge {
 };
 
 /// A textureless (uniform) rectangle lying on the floor, fixed in the start frame.
-struct FloorRect {
+struct MVNAV_API FloorRect {
   double center_x_m = 1.0;   ///< centre, start frame, m
   double center_y_m = 0.0;
   double length_m = 0.3;     ///< side along the rectangle's own x axis, m (> 0)
@@ -93,7 +94,7 @@ struct FloorRect {
 };
 
 /// Everything about the scene except the floor surface and the sensor.
-struct SceneParams {
+struct MVNAV_API SceneParams {
   CameraSetup camera{};             ///< the camera and frame size (thesis rig by default)
   RenderQuality quality{};          ///< anti-aliasing
   std::optional<FloorEdge> edge{};  ///< a precipice, or none
@@ -105,7 +106,7 @@ struct SceneParams {
 
 /// The floor renderer. Holds precomputed sample tables plus scratch buffers: not
 /// thread-safe (use one renderer per thread; the surface may be shared).
-class FloorRenderer {
+class MVNAV_API FloorRenderer {
  public:
   /// Throws ConfigError when the scene is invalid or the surface is null.
   FloorRenderer(const SceneParams& scene, std::shared_ptr<const Surface> surface);

@@ -4,6 +4,7 @@
 ///
 /// All randomness is a pure function of (seed, frame index), so any frame can be
 /// produced alone and reproduced exactly.
+#include "mvnav/export.hpp"
 #include "mvnav/image.hpp"
 
 #include <cstdint>
@@ -15,7 +16,7 @@ namespace mvnav::sim {
 
 /// A bright, camera-fixed spot (a reflection of a lamp that moves with the camera):
 /// strength * exp(-r^2 / (2 radius^2)) grey levels added at distance r px from the centre.
-struct GlareSpot {
+struct MVNAV_API GlareSpot {
   double u_px = 160.0;           ///< centre column, px (pixel convention of motion_field.hpp)
   double v_px = 60.0;            ///< centre row, px
   double radius_px = 25.0;       ///< Gaussian sigma, px (> 0)
@@ -24,7 +25,7 @@ struct GlareSpot {
 };
 
 /// Sensor settings. Defaults: an ideal sensor (no noise, no flicker, no glare, no blur).
-struct SensorParams {
+struct MVNAV_API SensorParams {
   /// Standard deviation of the additive Gaussian noise, grey levels (0..64).
   double noise_sigma_levels = 0.0;
   /// Per-frame brightness gain drawn uniformly from [1 - a, 1 + a] (mains flicker, auto
@@ -45,7 +46,7 @@ struct SensorParams {
 };
 
 /// Applies a SensorParams to rendered reflectance images. Immutable; safe for concurrent use.
-class Sensor {
+class MVNAV_API Sensor {
  public:
   /// Throws ConfigError when the parameters are invalid or the size is not positive.
   Sensor(const SensorParams& params, int width_px, int height_px, std::uint64_t seed);

@@ -7,6 +7,7 @@
 /// the start frame at that time (yaw continuous, not wrapped) and, when the scene has an
 /// edge, the signed perpendicular distance from the camera's foot point to the edge line
 /// (positive while the edge is ahead).
+#include "mvnav/export.hpp"
 #include "mvnav/sim/renderer.hpp"
 #include "mvnav/sim/sensor.hpp"
 #include "mvnav/sim/trajectory.hpp"
@@ -19,7 +20,7 @@
 namespace mvnav::sim {
 
 /// All simulator settings except the trajectory and the surface.
-struct SimParams {
+struct MVNAV_API SimParams {
   SceneParams scene{};
   SensorParams sensor{};
   double frame_rate_hz = 10.0;  ///< (0, 1000]
@@ -38,7 +39,7 @@ struct FrameTruth {
 };
 
 /// Produces frames on demand. Not thread-safe (owns a renderer with scratch buffers).
-class Simulator {
+class MVNAV_API Simulator {
  public:
   /// Throws ConfigError when the parameters are invalid or the surface is null.
   Simulator(const SimParams& params, Trajectory trajectory, std::shared_ptr<const Surface> surface);
@@ -72,9 +73,9 @@ class Simulator {
 
 /// The truth CSV header: "frame,time_s,x_cm,y_cm,yaw_deg" plus ",edge_dist_cm" when
 /// `with_edge` (no line end).
-[[nodiscard]] std::string truth_csv_header(bool with_edge);
+[[nodiscard]] MVNAV_API std::string truth_csv_header(bool with_edge);
 /// One truth CSV row (no line end): centimetres and degrees with 6 decimals, time with 6.
 /// The edge column is written when `with_edge` (empty if the row has no edge distance).
-[[nodiscard]] std::string format_truth_row(const FrameTruth& truth, bool with_edge);
+[[nodiscard]] MVNAV_API std::string format_truth_row(const FrameTruth& truth, bool with_edge);
 
 }  // namespace mvnav::sim

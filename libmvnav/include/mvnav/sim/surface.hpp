@@ -4,6 +4,7 @@
 ///
 /// Coordinates are metres in the world (start) frame, on the floor plane. Values are
 /// reflectances in [0, 1]; the renderer maps 1 to grey level 255.
+#include "mvnav/export.hpp"
 #include "mvnav/image.hpp"
 
 #include <cstdint>
@@ -19,7 +20,7 @@ namespace mvnav::sim {
 /// Filtering contract: `sample(x, y, footprint)` is the mean reflectance over a region of
 /// diameter about `footprint_m` around (x, y) — a point sample when the footprint is 0 —
 /// so the renderer never aliases detail finer than its sample spacing.
-class Surface {
+class MVNAV_API Surface {
  public:
   virtual ~Surface() = default;
 
@@ -40,7 +41,7 @@ class Surface {
 };
 
 /// A uniform surface (e.g. plain white paper: no texture at all).
-class ConstantSurface final : public Surface {
+class MVNAV_API ConstantSurface final : public Surface {
  public:
   /// Precondition: 0 <= reflectance <= 1 (throws ConfigError otherwise).
   explicit ConstantSurface(float reflectance);
@@ -75,7 +76,7 @@ class ConstantSurface final : public Surface {
 ///
 /// sample_many() is vectorised (AVX2, chosen at run time, with a scalar fallback that
 /// computes the same values).
-class MipTexture {
+class MVNAV_API MipTexture {
  public:
   /// Storage type of one texel (reflectance scaled to the type's full range).
   using Texel = std::uint8_t;
@@ -122,7 +123,7 @@ class MipTexture {
 };
 
 /// A MipTexture as a Surface (the fast path: sample_many() is MipTexture::sample_many()).
-class TextureSurface final : public Surface {
+class MVNAV_API TextureSurface final : public Surface {
  public:
   explicit TextureSurface(MipTexture texture);
   [[nodiscard]] float sample(float x_m, float y_m, float footprint_m) const override;
@@ -146,7 +147,7 @@ enum class Tiling : std::uint8_t {
 /// start-frame origin (so a seam or mirror line never runs down the middle of the first
 /// frame), its columns along the start heading (+x), its rows along +y.
 /// Throws ConfigError for an empty image or a non-positive texel size.
-[[nodiscard]] std::shared_ptr<const Surface> make_image_surface(const GrayImage& image, double texel_m,
+[[nodiscard]] MVNAV_API std::shared_ptr<const Surface> make_image_surface(const GrayImage& image, double texel_m,
                                                                 Tiling tiling = Tiling::kMirror);
 
 /// `inner` moved and turned under the robot: start-frame point p samples `inner` at
@@ -154,7 +155,7 @@ enum class Tiling : std::uint8_t {
 /// random start pose moves the floor instead. Footprints are rotation invariant, so filter
 /// keys pass through. Safe for concurrent readers, like every Surface.
 /// Throws ConfigError for a null `inner` or a non-finite offset.
-[[nodiscard]] std::shared_ptr<const Surface> make_moved_surface(std::shared_ptr<const Surface> inner, double x_m,
+[[nodiscard]] MVNAV_API std::shared_ptr<const Surface> make_moved_surface(std::shared_ptr<const Surface> inner, double x_m,
                                                                 double y_m, double yaw_rad);
 
 }  // namespace mvnav::sim

@@ -5,6 +5,7 @@
 /// Poses are T_start_robot of the rotation centre (x forward, y left at the start, yaw
 /// counter-clockwise positive, ROS REP-103). Yaw is continuous: it is *not* wrapped, so a
 /// full turn ends at 2*pi. This is the ground truth the simulator reports.
+#include "mvnav/export.hpp"
 #include "mvnav/pose2.hpp"
 
 #include <cstdint>
@@ -14,7 +15,7 @@
 namespace mvnav::sim {
 
 /// One piece of the path: constant velocity for a while.
-struct Segment {
+struct MVNAV_API Segment {
   double v_m_s = 0.0;       ///< forward speed of the rotation centre, m/s (negative = backward)
   double w_rad_s = 0.0;     ///< turn rate, rad/s, counter-clockwise (left) positive
   double duration_s = 0.0;  ///< how long, s (> 0)
@@ -28,11 +29,11 @@ struct Segment {
 /// Closed form: x' = x + L cos(yaw + w dt/2), y' = y + L sin(yaw + w dt/2), yaw' = yaw + w dt,
 /// chord L = v dt sinc(w dt/2); equal to x + v/w (sin yaw' - sin yaw), y - v/w (cos yaw' - cos yaw)
 /// and stable for w -> 0. Yaw is not wrapped.
-[[nodiscard]] Pose2 integrate_arc(const Pose2& start, double v_m_s, double w_rad_s, double dt_s) noexcept;
+[[nodiscard]] MVNAV_API Pose2 integrate_arc(const Pose2& start, double v_m_s, double w_rad_s, double dt_s) noexcept;
 
 /// A whole run: still for `still_before_s`, the segments in order, still for `still_after_s`.
 /// Immutable once built; safe for concurrent readers.
-class Trajectory {
+class MVNAV_API Trajectory {
  public:
   /// An empty trajectory (standing still at the origin, zero duration).
   Trajectory() = default;

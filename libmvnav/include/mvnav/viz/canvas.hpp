@@ -8,6 +8,7 @@
 /// Every primitive clips to the image: drawing partly or wholly outside is allowed and
 /// touches only the pixels inside. Not thread-safe for one image; distinct images are
 /// independent.
+#include "mvnav/export.hpp"
 #include "mvnav/image.hpp"
 
 #include <array>
@@ -28,10 +29,10 @@ struct Rgb {
 };
 
 /// `a` mixed with `b`: a * (1 - t) + b * t, t in [0, 1] (clamped), rounded.
-[[nodiscard]] Rgb mix(Rgb a, Rgb b, double t) noexcept;
+[[nodiscard]] MVNAV_API Rgb mix(Rgb a, Rgb b, double t) noexcept;
 
 /// An owning RGB24 image, row-major, 3 bytes per pixel (R, G, B), stride = 3 * width.
-class RgbImage {
+class MVNAV_API RgbImage {
  public:
   RgbImage() = default;
   /// A width x height image filled with `fill`. Throws ConfigError for a negative size.
@@ -81,25 +82,25 @@ class RgbImage {
 };
 
 /// Fills the rectangle [x, x+w) x [y, y+h) (clipped).
-void fill_rect(RgbImage& img, int x, int y, int w, int h, Rgb c) noexcept;
+MVNAV_API void fill_rect(RgbImage& img, int x, int y, int w, int h, Rgb c) noexcept;
 /// Blends `c` over the rectangle with opacity alpha in [0, 1] (clipped).
-void blend_rect(RgbImage& img, int x, int y, int w, int h, Rgb c, double alpha) noexcept;
+MVNAV_API void blend_rect(RgbImage& img, int x, int y, int w, int h, Rgb c, double alpha) noexcept;
 /// Outline of the rectangle [x, x+w) x [y, y+h), `thickness` px drawn inwards (clipped).
-void draw_rect(RgbImage& img, int x, int y, int w, int h, Rgb c, int thickness = 1) noexcept;
+MVNAV_API void draw_rect(RgbImage& img, int x, int y, int w, int h, Rgb c, int thickness = 1) noexcept;
 
 /// A straight line between two points in pixel coordinates (sub-pixel positions allowed;
 /// the pixels whose centre lies within thickness/2 of the segment, at least the pixels a
 /// 1-px DDA visits). Clipped; a segment far outside costs nothing.
-void draw_line(RgbImage& img, double x0, double y0, double x1, double y1, Rgb c, int thickness = 1) noexcept;
+MVNAV_API void draw_line(RgbImage& img, double x0, double y0, double x1, double y1, Rgb c, int thickness = 1) noexcept;
 
 /// A line from (x0, y0) to (x1, y1) with an open arrow head at the end: two strokes of
 /// length head_px at +-28 degrees from the shaft (shortened for very short arrows).
 /// A zero-length arrow draws a single dot of the line's thickness.
-void draw_arrow(RgbImage& img, double x0, double y0, double x1, double y1, Rgb c, double head_px,
+MVNAV_API void draw_arrow(RgbImage& img, double x0, double y0, double x1, double y1, Rgb c, double head_px,
                 int thickness = 1) noexcept;
 
 /// A '+' marker of half-size `r` px centred on (x, y).
-void draw_cross(RgbImage& img, int x, int y, int r, Rgb c, int thickness = 1) noexcept;
+MVNAV_API void draw_cross(RgbImage& img, int x, int y, int r, Rgb c, int thickness = 1) noexcept;
 
 /// The embedded bitmap font: printable ASCII (32..126), glyphs 5 x 7 px in a 6 x 9 cell
 /// (one column and two rows of spacing). Any other character draws as '?'.
@@ -109,27 +110,27 @@ inline constexpr int kGlyphHeight = 7;
 inline constexpr int kAdvance = 6;     ///< horizontal cell, px at scale 1
 inline constexpr int kLineHeight = 9;  ///< vertical cell, px at scale 1
 /// Rows of the glyph, top first; bit 4 (0x10) is the leftmost column.
-[[nodiscard]] const std::array<std::uint8_t, kGlyphHeight>& glyph(char c) noexcept;
+[[nodiscard]] MVNAV_API const std::array<std::uint8_t, kGlyphHeight>& glyph(char c) noexcept;
 }  // namespace font
 
 /// Width of `text` drawn at `scale` (integer >= 1): size() * kAdvance * scale, px.
-[[nodiscard]] int text_width_px(std::string_view text, int scale = 1) noexcept;
+[[nodiscard]] MVNAV_API int text_width_px(std::string_view text, int scale = 1) noexcept;
 /// Height of one text line at `scale`: kLineHeight * scale, px.
-[[nodiscard]] int text_height_px(int scale = 1) noexcept;
+[[nodiscard]] MVNAV_API int text_height_px(int scale = 1) noexcept;
 /// Draws one line of text with its cell's top-left corner at (x, y), each font pixel a
 /// scale x scale square. Returns the x after the last cell. Clipped.
-int draw_text(RgbImage& img, int x, int y, std::string_view text, Rgb c, int scale = 1) noexcept;
+MVNAV_API int draw_text(RgbImage& img, int x, int y, std::string_view text, Rgb c, int scale = 1) noexcept;
 /// Same, on a filled box (the text cell grown by `pad` px on every side) for legibility.
-int draw_text_boxed(RgbImage& img, int x, int y, std::string_view text, Rgb c, Rgb box, int scale = 1,
+MVNAV_API int draw_text_boxed(RgbImage& img, int x, int y, std::string_view text, Rgb c, Rgb box, int scale = 1,
                     int pad = 1) noexcept;
 
 /// A grey image as RGB (r = g = b).
-[[nodiscard]] RgbImage gray_to_rgb(const GrayImage& gray);
+[[nodiscard]] MVNAV_API RgbImage gray_to_rgb(const GrayImage& gray);
 /// Writes `gray`, each pixel a factor x factor block, into `out` at (x, y) (clipped).
 /// Precondition: factor >= 1.
-void blit_gray_scaled(RgbImage& out, const GrayImage& gray, int x, int y, int factor) noexcept;
+MVNAV_API void blit_gray_scaled(RgbImage& out, const GrayImage& gray, int x, int y, int factor) noexcept;
 /// Nearest-neighbour integer upscale: each pixel becomes a factor x factor block.
 /// Throws ConfigError for factor < 1.
-[[nodiscard]] RgbImage upscale(const RgbImage& img, int factor);
+[[nodiscard]] MVNAV_API RgbImage upscale(const RgbImage& img, int factor);
 
 }  // namespace mvnav::viz

@@ -7,6 +7,7 @@
 /// vectors"), the reference step, and a legend of the cliff colours.
 ///
 /// Pure: no I/O. Not thread-safe for one output image.
+#include "mvnav/export.hpp"
 #include "mvnav/precipice.hpp"
 #include "mvnav/viz/overlay.hpp"
 
@@ -17,23 +18,23 @@ namespace mvnav::viz {
 
 /// The 15 patch rectangles of `layout` in frame px, band-major: index b * 5 + p is patch p
 /// (left to right) of band b (WATCHING, WARNING, PANIC).
-[[nodiscard]] std::array<PatchRect, kPrecipiceBands * kPatchesPerBand> patch_rects(const PrecipiceLayout& layout) noexcept;
+[[nodiscard]] MVNAV_API std::array<PatchRect, kPrecipiceBands * kPatchesPerBand> patch_rects(const PrecipiceLayout& layout) noexcept;
 
 /// The patches' validity in the same order (1 = valid): the report's band evidence as it
 /// stands (the frame's own while forward; carried over from the last evaluated frame otherwise).
-[[nodiscard]] std::array<std::uint8_t, kPrecipiceBands * kPatchesPerBand> patch_validity(
+[[nodiscard]] MVNAV_API std::array<std::uint8_t, kPrecipiceBands * kPatchesPerBand> patch_validity(
     const PrecipiceReport& report) noexcept;
 
 /// The bars' states: kFlagged when the band's flag is raised (WATCHING, WARNING; the PANIC
 /// bar when report.panic, fail-safe included), else kInvalid when the band's evidence is
 /// invalid (more than half of its patches invalid), else kValid.
-[[nodiscard]] std::array<BandState, kPrecipiceBands> band_states(const PrecipiceReport& report) noexcept;
+[[nodiscard]] MVNAV_API std::array<BandState, kPrecipiceBands> band_states(const PrecipiceReport& report) noexcept;
 
 /// "CLEAR", "WATCHING - edge", "PANIC - too few vectors", ...
-[[nodiscard]] std::string state_text(const PrecipiceReport& report);
+[[nodiscard]] MVNAV_API std::string state_text(const PrecipiceReport& report);
 
 /// Paints cliff overlays of one stream (one camera geometry and precipice layout).
-class CliffOverlay {
+class MVNAV_API CliffOverlay {
  public:
   /// `style` is used with status_bars on and four more panel lines (state, reference, legend).
   /// Throws ConfigError for a bad style or palette, or when the precipice layout's frame

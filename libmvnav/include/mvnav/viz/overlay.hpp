@@ -14,6 +14,7 @@
 /// YUV 4:2:0 encoders need).
 ///
 /// Pure: no I/O. Not thread-safe for one output image.
+#include "mvnav/export.hpp"
 #include "mvnav/geometry.hpp"
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
@@ -31,7 +32,7 @@ namespace mvnav::viz {
 
 /// Colours of the overlay. The vector colours are saturated, so they never occur in the
 /// grey frame or the (blended, grey) grid.
-struct OverlayPalette {
+struct MVNAV_API OverlayPalette {
   Rgb forward{40, 220, 60};     ///< voted FORWARD and kept
   Rgb backward{255, 140, 0};    ///< voted BACKWARD and kept
   Rgb left{30, 140, 255};       ///< voted LEFT and kept
@@ -51,7 +52,7 @@ struct OverlayPalette {
 };
 
 /// Drawing options.
-struct OverlayStyle {
+struct MVNAV_API OverlayStyle {
   int scale = 0;        ///< frame upscale factor (>= 1); 0 = auto: ceil(640 / width), at most 4
   int text_scale = 0;   ///< font scale (>= 1); 0 = auto: 2 when the canvas is >= 560 px wide, else 1
   bool grid = true;     ///< macroblock grid
@@ -91,7 +92,7 @@ struct OverlayLayout {
 };
 
 /// The layout for frames of this geometry's size. Throws ConfigError for a bad style.
-[[nodiscard]] OverlayLayout overlay_layout(const CameraGeometry& geometry, const OverlayStyle& style = {});
+[[nodiscard]] MVNAV_API OverlayLayout overlay_layout(const CameraGeometry& geometry, const OverlayStyle& style = {});
 
 /// The text of one frame's panel.
 struct OdometryOverlayText {
@@ -115,12 +116,12 @@ enum class ArrowKind : std::uint8_t { kKept, kGated, kLoser, kUnused, kZero };
 /// Classifies one vector record: kZero for a zero vector; kUnused when it did not vote (or
 /// no record); kKept when kept; kGated when it voted for the winner but was rejected;
 /// kLoser when it voted for another class.
-[[nodiscard]] ArrowKind arrow_kind(const BlockVector& v, const VectorVote* record, MotionClass winner) noexcept;
+[[nodiscard]] MVNAV_API ArrowKind arrow_kind(const BlockVector& v, const VectorVote* record, MotionClass winner) noexcept;
 /// The colour a vector is drawn with (see OverlayPalette).
-[[nodiscard]] Rgb arrow_colour(ArrowKind kind, MotionClass vote, const OverlayPalette& palette) noexcept;
+[[nodiscard]] MVNAV_API Rgb arrow_colour(ArrowKind kind, MotionClass vote, const OverlayPalette& palette) noexcept;
 
 /// Paints odometry overlays of one stream (one camera geometry).
-class OdometryOverlay {
+class MVNAV_API OdometryOverlay {
  public:
   /// @param geometry           the camera the fields come from (frame size, centre, v_y)
   /// @param eval_top_fraction  VOdometryParams::eval_top_fraction, drawn as a line
@@ -195,10 +196,10 @@ enum class BandState : std::uint8_t {
 /// and, when the layout has a status strip, three bars WATCHING / WARNING / PANIC (grey
 /// valid, amber invalid, red flagged). A hook for mvnav-cliff: plain arrays, no detector type.
 /// @param patch_valid  one entry per patch, non-zero = valid; missing entries count invalid
-void draw_cliff_overlay(RgbImage& out, const OverlayLayout& layout, std::span<const PatchRect> patches,
+MVNAV_API void draw_cliff_overlay(RgbImage& out, const OverlayLayout& layout, std::span<const PatchRect> patches,
                         std::span<const std::uint8_t> patch_valid, const std::array<BandState, 3>& bands) noexcept;
 /// Same with the colours of `palette` (the overload above uses CliffPalette{}).
-void draw_cliff_overlay(RgbImage& out, const OverlayLayout& layout, std::span<const PatchRect> patches,
+MVNAV_API void draw_cliff_overlay(RgbImage& out, const OverlayLayout& layout, std::span<const PatchRect> patches,
                         std::span<const std::uint8_t> patch_valid, const std::array<BandState, 3>& bands,
                         const CliffPalette& palette) noexcept;
 

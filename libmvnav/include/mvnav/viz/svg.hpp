@@ -6,6 +6,7 @@
 /// The functions return the document as a string (pure, no I/O); callers write it (tools
 /// through their .part-then-rename output files). Text is XML-escaped. Numbers are written
 /// with a fixed number of decimals, so the output is deterministic.
+#include "mvnav/export.hpp"
 #include "mvnav/pose2.hpp"
 
 #include <optional>
@@ -18,12 +19,12 @@ namespace mvnav::viz {
 
 /// `text` with &, <, >, " and ' replaced by XML entities; control characters other than
 /// tab and newline (not allowed in XML 1.0) become '?'.
-[[nodiscard]] std::string xml_escape(std::string_view text);
+[[nodiscard]] MVNAV_API std::string xml_escape(std::string_view text);
 
 /// "Nice" axis ticks (steps of 1, 2 or 5 times a power of ten) covering [lo, hi] with at
 /// most about `max_ticks` ticks; lo == hi gives a small range around it.
 /// @return ascending tick values; the first <= lo and the last >= hi.
-[[nodiscard]] std::vector<double> nice_ticks(double lo, double hi, int max_ticks = 8);
+[[nodiscard]] MVNAV_API std::vector<double> nice_ticks(double lo, double hi, int max_ticks = 8);
 
 /// The trajectory map.
 ///
@@ -50,7 +51,7 @@ struct TrajectoryMap {
 /// difference, deg) is drawn as a dashed segment and stated in the legend.
 /// Throws ConfigError when grid_cm, min_extent_cm or width_px is not positive, when the
 /// estimate is empty, or when a pose is not finite.
-[[nodiscard]] std::string trajectory_map_svg(const TrajectoryMap& map);
+[[nodiscard]] MVNAV_API std::string trajectory_map_svg(const TrajectoryMap& map);
 
 /// One line of a line chart: (x, y) points drawn in order; NaN y values leave a gap.
 struct Series {
@@ -71,7 +72,7 @@ struct LineChart {
 
 /// The chart as an SVG document (one polyline with markers per series, legend at the right).
 /// Throws ConfigError for a non-positive size or when no series has a finite point.
-[[nodiscard]] std::string line_chart_svg(const LineChart& chart);
+[[nodiscard]] MVNAV_API std::string line_chart_svg(const LineChart& chart);
 
 /// Grouped bars: groups along x (e.g. speeds), one bar per series in each group (e.g.
 /// surfaces). values[g][s] is series s in group g; NaN leaves the bar out. Negative values
@@ -89,6 +90,6 @@ struct BarChart {
 
 /// The chart as an SVG document. Throws ConfigError for a non-positive size, no groups or
 /// series, or a values table whose shape does not match the labels.
-[[nodiscard]] std::string bar_chart_svg(const BarChart& chart);
+[[nodiscard]] MVNAV_API std::string bar_chart_svg(const BarChart& chart);
 
 }  // namespace mvnav::viz
