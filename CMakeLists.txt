@@ -41,6 +41,11 @@ endif()
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
 include(MvnavWarnings)
+# A shared build's installed tools and libraries find libmvnav_* in <prefix>/lib, wherever the
+# prefix is moved (the build tree uses CMake's default build rpath). -DCMAKE_INSTALL_RPATH= drops it.
+if(MVNAV_MASTER_PROJECT AND BUILD_SHARED_LIBS AND NOT DEFINED CMAKE_INSTALL_RPATH)
+  set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+endif()
 
 if(NOT TARGET Eigen3::Eigen)
   find_package(Eigen3 3.3 REQUIRED NO_MODULE)
