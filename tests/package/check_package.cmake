@@ -1,5 +1,7 @@
 # Installs the build into WORK/prefix, builds SRC with find_package(mvnav), then compiles
-# SRC/main.cpp with `pkg-config --cflags --libs mvnav`, and runs both.
+# SRC/main.cpp with `pkg-config --cflags --libs mvnav`, and runs both. SHARED (ON/OFF): the
+# kind of libraries BUILD_DIR holds, checked in the prefix; VIDEO: the README sample, which the
+# robot_loop example runs on.
 file(REMOVE_RECURSE ${WORK})
 file(MAKE_DIRECTORY ${WORK})
 function(run)
@@ -10,8 +12,18 @@ function(run)
   set(LAST_OUT "${out}" PARENT_SCOPE)
 endfunction()
 run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${WORK}/prefix)
-foreach(f include/mvnav/motion_field.hpp include/mvnav/version.hpp include/mvnav/av/mv_source.hpp
-          lib/cmake/mvnav/mvnavConfig.cmake lib/pkgconfig/mvnav.pc)
+if(SHARED)
+  set(lib lib/libmvnav_core.so)
+  set(not_lib lib/libmvnav_core.a)
+else()
+  set(lib lib/libmvnav_core.a)
+  set(not_lib lib/libmvnav_core.so)
+endif()
+if(EXISTS ${WORK}/prefix/${not_lib})
+  message(FATAL_ERROR "installed ${not_lib}, but BUILD_DIR was to hold the other kind")
+endif()
+foreach(f include/mvnav/motion_field.hpp include/mvnav/version.hpp include/mvnav/export.hpp
+          include/mvnav/av/mv_source.hpp lib/cmake/mvnav/mvnavConfig.cmake lib/pkgconfig/mvnav.pc ${lib})
   if(NOT EXISTS ${WORK}/prefix/${f})
     message(FATAL_ERROR "not installed: ${f}")
   endif()
@@ -32,11 +44,24 @@ run(${WORK}/examples/mvnav_example_field_stats)
 if(NOT LAST_OUT MATCHES "20 x 15 macroblocks, 140 hold a vector")
   message(FATAL_ERROR "field_stats example printed: ${LAST_OUT}")
 endif()
+if(EXISTS ${WORK}/examples/mvnav_example_robot_loop)
+  run(${WORK}/examples/mvnav_example_robot_loop ${VIDEO})
+  if(NOT LAST_OUT MATCHES "(^|\n)(99\\.[0-9]+|100\\.[0-9]+) -?0\\.[0-9]+ -?0\\.[0-9]+\n$")
+    message(FATAL_ERROR "robot_loop example printed: ${LAST_OUT}")
+  endif()
+endif()
+# An installed tool runs from the prefix (a shared build's install rpath finds lib/).
+if(EXISTS ${WORK}/prefix/bin/mvnav-odom)
+  run(${WORK}/prefix/bin/mvnav-odom --version)
+endif()
 # pkg-config consumer
 set(ENV{PKG_CONFIG_PATH} ${WORK}/prefix/lib/pkgconfig)
 run(pkg-config --cflags --libs mvnav)
 string(STRIP "${LAST_OUT}" flags)
 separate_arguments(flags UNIX_COMMAND "${flags}")
+if(SHARED)
+  list(APPEND flags -Wl,-rpath,${WORK}/prefix/lib)  # pkg-config gives no run path
+endif()
 run(c++ -std=c++20 ${SRC}/main.cpp -o ${WORK}/pc-consumer ${flags})
 run(${WORK}/pc-consumer)
 if(NOT LAST_OUT MATCHES "h264=1")
