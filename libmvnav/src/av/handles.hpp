@@ -10,6 +10,8 @@ extern "C" {
 #include <libswscale/swscale.h>
 }
 
+#include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <new>
 #include <string>
@@ -96,6 +98,24 @@ FramePtr make_frame();
 PacketPtr make_packet();
 /// Registers libavdevice's input devices once per process (idempotent, thread-safe).
 void init_ffmpeg() noexcept;
+
+/// Encodes one packed picture (`format` GRAY8 or RGB24: `row_bytes` a row, rows `stride_bytes`
+/// apart from `data`) with libavcodec's PNG encoder into the file `path`: write_png_gray and
+/// write_png_rgb differ only in the pixel format.
+void write_png(const std::string& path, AVPixelFormat format, int width_px, int height_px, const std::uint8_t* data,
+               std::ptrdiff_t stride_bytes, std::size_t row_bytes);
+
+/// Calls (impl.*step)(); when it throws, impl.discard() first drops the partial output, so a
+/// writer that fails to open or to finish leaves no half-written file behind.
+template <typename Impl>
+void run_or_discard(Impl& impl, void (Impl::*step)()) {
+  try {
+    (impl.*step)();
+  } catch (...) {
+    impl.discard();
+    throw;
+  }
+}
 
 /// libmvnav's picture type of an FFmpeg one: SI counts as I, SP and S (GMC) as P, BI as B.
 PictureType picture_type(AVPictureType t) noexcept;

@@ -1,5 +1,4 @@
 #include "mvnav/av/image_io.hpp"
-#include "mvnav/io/output_target.hpp"
 
 #include "handles.hpp"
 #include "mvnav/error.hpp"
@@ -69,32 +68,8 @@ GrayImage read_image_gray(const std::string& path) {
 }
 
 void write_png_gray(const std::string& path, const GrayImage& image) {
-  init_ffmpeg();
-  const AVCodec* codec = avcodec_find_encoder(AV_CODEC_ID_PNG);
-  if (codec == nullptr) throw DecodeError("this FFmpeg has no PNG encoder");
-  CodecContextPtr ctx(avcodec_alloc_context3(codec));
-  if (!ctx) throw std::bad_alloc();
-  ctx->width = image.width_px;
-  ctx->height = image.height_px;
-  ctx->pix_fmt = AV_PIX_FMT_GRAY8;
-  ctx->time_base = {1, 1};
-  int rc = avcodec_open2(ctx.get(), codec, nullptr);
-  if (rc < 0) throw DecodeError(fmt::format("cannot open the PNG encoder: {}", codec_error_string(rc)), rc);
-  FramePtr frame = make_frame();
-  frame->width = image.width_px;
-  frame->height = image.height_px;
-  frame->format = AV_PIX_FMT_GRAY8;
-  rc = av_frame_get_buffer(frame.get(), 0);
-  if (rc < 0) throw std::bad_alloc();
-  for (int y = 0; y < image.height_px; ++y)
-    std::memcpy(frame->data[0] + static_cast<std::ptrdiff_t>(y) * frame->linesize[0],
-                image.pixels.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(image.width_px),
-                static_cast<std::size_t>(image.width_px));
-  PacketPtr pkt = make_packet();
-  rc = avcodec_send_frame(ctx.get(), frame.get());
-  if (rc >= 0) rc = avcodec_receive_packet(ctx.get(), pkt.get());
-  if (rc < 0) throw DecodeError(fmt::format("PNG encoding of '{}' failed: {}", path, codec_error_string(rc)), rc);
-  mvnav::io::write_whole_file(path, pkt->data, static_cast<std::size_t>(pkt->size));
+  write_png(path, AV_PIX_FMT_GRAY8, image.width_px, image.height_px, image.pixels.data(), image.width_px,
+            static_cast<std::size_t>(image.width_px));
 }
 
 }  // namespace mvnav::av

@@ -356,12 +356,7 @@ struct MvEncoder::Impl {
 MvEncoder::MvEncoder(const EncoderOptions& options) : impl_(std::make_unique<Impl>()) {
   init_ffmpeg();
   impl_->options = options;
-  try {
-    impl_->open();
-  } catch (...) {
-    impl_->discard();
-    throw;
-  }
+  run_or_discard(*impl_, &Impl::open);
 }
 MvEncoder::MvEncoder(MvEncoder&&) noexcept = default;
 MvEncoder& MvEncoder::operator=(MvEncoder&&) noexcept = default;
@@ -374,14 +369,7 @@ const MotionField& MvEncoder::encode(const ImageView& frame) {
   return impl_->field;
 }
 void MvEncoder::encode(const ImageView& frame, MotionField& out) { impl_->encode(frame, out); }
-void MvEncoder::finish() {
-  try {
-    impl_->finish();
-  } catch (...) {
-    impl_->discard();
-    throw;
-  }
-}
+void MvEncoder::finish() { run_or_discard(*impl_, &Impl::finish); }
 std::int64_t MvEncoder::frames_encoded() const noexcept { return impl_->frames; }
 std::int64_t MvEncoder::bytes_encoded() const noexcept { return impl_->bytes; }
 std::string MvEncoder::encoder_name() const { return impl_->encoder_name; }

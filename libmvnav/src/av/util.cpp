@@ -1,6 +1,8 @@
 #include "handles.hpp"
 
 #include "mvnav/av/ffmpeg_log.hpp"
+#include "mvnav/error.hpp"
+#include "mvnav/io/output_target.hpp"
 
 extern "C" {
 #include <libavdevice/avdevice.h>
@@ -8,6 +10,9 @@ extern "C" {
 #include <libavutil/motion_vector.h>
 }
 
+#include <fmt/format.h>
+
+#include <cstring>
 #include <mutex>
 #include <new>
 
@@ -67,6 +72,36 @@ void copy_motion_vectors(const AVFrame* f, MotionField& out) {
 void init_ffmpeg() noexcept {
   static std::once_flag once;
   std::call_once(once, [] { avdevice_register_all(); });
+}
+
+void write_png(const std::string& path, AVPixelFormat format, int width_px, int height_px, const std::uint8_t* data,
+               std::ptrdiff_t stride_bytes, std::size_t row_bytes) {
+  init_ffmpeg();
+  const AVCodec* codec = avcodec_find_encoder(AV_CODEC_ID_PNG);
+  if (codec == nullptr) throw DecodeError("this FFmpeg has no PNG encoder");
+  CodecContextPtr ctx(avcodec_alloc_context3(codec));
+  if (!ctx) throw std::bad_alloc();
+  ctx->width = width_px;
+  ctx->height = height_px;
+  ctx->pix_fmt = format;
+  ctx->time_base = {1, 1};
+  int rc = avcodec_open2(ctx.get(), codec, nullptr);
+  if (rc < 0)
+    throw DecodeError(fmt::format("cannot open the PNG encoder for '{}': {}", path, codec_error_string(rc)), rc);
+  FramePtr frame = make_frame();
+  frame->width = width_px;
+  frame->height = height_px;
+  frame->format = format;
+  rc = av_frame_get_buffer(frame.get(), 0);
+  if (rc < 0) throw std::bad_alloc();
+  for (int y = 0; y < height_px; ++y)
+    std::memcpy(frame->data[0] + static_cast<std::ptrdiff_t>(y) * frame->linesize[0],
+                data + static_cast<std::ptrdiff_t>(y) * stride_bytes, row_bytes);
+  PacketPtr pkt = make_packet();
+  rc = avcodec_send_frame(ctx.get(), frame.get());
+  if (rc >= 0) rc = avcodec_receive_packet(ctx.get(), pkt.get());
+  if (rc < 0) throw DecodeError(fmt::format("PNG encoding of '{}' failed: {}", path, codec_error_string(rc)), rc);
+  mvnav::io::write_whole_file(path, pkt->data, static_cast<std::size_t>(pkt->size));
 }
 
 }  // namespace mvnav::av::detail

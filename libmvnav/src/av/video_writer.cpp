@@ -41,34 +41,9 @@ bool is_mpeg_family(const std::string& name) {
 }  // namespace
 
 void write_png_rgb(const std::string& path, const RgbView& image) {
-  init_ffmpeg();
   check_view(image, path);
-  const AVCodec* codec = avcodec_find_encoder(AV_CODEC_ID_PNG);
-  if (codec == nullptr) throw DecodeError("this FFmpeg has no PNG encoder");
-  CodecContextPtr ctx(avcodec_alloc_context3(codec));
-  if (!ctx) throw std::bad_alloc();
-  ctx->width = image.width_px;
-  ctx->height = image.height_px;
-  ctx->pix_fmt = AV_PIX_FMT_RGB24;
-  ctx->time_base = {1, 1};
-  int rc = avcodec_open2(ctx.get(), codec, nullptr);
-  if (rc < 0)
-    throw DecodeError(fmt::format("cannot open the PNG encoder for '{}': {}", path, codec_error_string(rc)), rc);
-  FramePtr frame = make_frame();
-  frame->width = image.width_px;
-  frame->height = image.height_px;
-  frame->format = AV_PIX_FMT_RGB24;
-  rc = av_frame_get_buffer(frame.get(), 0);
-  if (rc < 0) throw std::bad_alloc();
-  for (int y = 0; y < image.height_px; ++y)
-    std::memcpy(frame->data[0] + static_cast<std::ptrdiff_t>(y) * frame->linesize[0],
-                image.data + static_cast<std::ptrdiff_t>(y) * image.stride_bytes,
-                static_cast<std::size_t>(image.width_px) * 3);
-  PacketPtr pkt = make_packet();
-  rc = avcodec_send_frame(ctx.get(), frame.get());
-  if (rc >= 0) rc = avcodec_receive_packet(ctx.get(), pkt.get());
-  if (rc < 0) throw DecodeError(fmt::format("PNG encoding of '{}' failed: {}", path, codec_error_string(rc)), rc);
-  mvnav::io::write_whole_file(path, pkt->data, static_cast<std::size_t>(pkt->size));
+  write_png(path, AV_PIX_FMT_RGB24, image.width_px, image.height_px, image.data, image.stride_bytes,
+            static_cast<std::size_t>(image.width_px) * 3);
 }
 
 void VideoWriterOptions::validate() const {
@@ -362,12 +337,7 @@ VideoWriter::VideoWriter(const std::string& path, int width_px, int height_px, c
   impl_->width = width_px;
   impl_->height = height_px;
   impl_->options = options;
-  try {
-    impl_->open();
-  } catch (...) {
-    impl_->discard();
-    throw;
-  }
+  run_or_discard(*impl_, &Impl::open);
 }
 
 VideoWriter::VideoWriter(VideoWriter&&) noexcept = default;
@@ -393,14 +363,7 @@ void VideoWriter::write(const RgbView& frame) {
   }
 }
 
-void VideoWriter::finish() {
-  try {
-    impl_->finish();
-  } catch (...) {
-    impl_->discard();
-    throw;
-  }
-}
+void VideoWriter::finish() { run_or_discard(*impl_, &Impl::finish); }
 
 std::int64_t VideoWriter::frames_written() const noexcept { return impl_->frames; }
 const std::string& VideoWriter::path() const noexcept { return impl_->path; }

@@ -72,12 +72,7 @@ void SimRobotOptions::validate() const {
 SimRobot::SimRobot(SimRobotOptions options) : options_(std::move(options)) {
   options_.validate();
   params_ = *params_for_subclass(options_.identity.subclass);
-  max_vel_m_s_ = params_.max_vel_m_s;
-  max_rot_vel_rad_s_ = params_.max_rot_vel_rad_s;
-  trans_accel_ = options_.trans_accel_m_s2;
-  trans_decel_ = options_.trans_decel_m_s2;
-  rot_accel_ = options_.rot_accel_rad_s2;
-  rot_decel_ = options_.rot_decel_rad_s2;
+  reset_working_params();
   true_pose_ = options_.start_pose;
   odom_pose_ = options_.start_pose;
   true_heading_rad_ = odom_heading_rad_ = options_.start_pose.yaw_rad;
@@ -160,14 +155,17 @@ void SimRobot::close_session() {
   sonar_on_ = false;
   vel_set_m_s_ = rot_set_rad_s_ = 0.0;
   vel_m_s_ = rot_vel_rad_s_ = 0.0;
-  // Working parameters revert to their defaults (spec §4.7).
+  reset_working_params();  // spec §4.7
+  ++stats_.sessions_closed;
+}
+
+void SimRobot::reset_working_params() noexcept {
   max_vel_m_s_ = params_.max_vel_m_s;
   max_rot_vel_rad_s_ = params_.max_rot_vel_rad_s;
   trans_accel_ = options_.trans_accel_m_s2;
   trans_decel_ = options_.trans_decel_m_s2;
   rot_accel_ = options_.rot_accel_rad_s2;
   rot_decel_ = options_.rot_decel_rad_s2;
-  ++stats_.sessions_closed;
 }
 
 void SimRobot::handle_open(const Packet& p) {

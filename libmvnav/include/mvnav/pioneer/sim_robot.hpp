@@ -116,6 +116,9 @@ class MVNAV_API SimRobot {
   void handle_open(const Packet& p);
   void open_session();
   void close_session();
+  /// The working parameters (speed limits, accelerations) back to their defaults: at the
+  /// start and when a session closes (spec §4.7).
+  void reset_working_params() noexcept;
   void emit(const Packet& p, bool is_sip);
   void send_sip();
   void step(double dt_s);
