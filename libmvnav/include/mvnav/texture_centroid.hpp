@@ -14,6 +14,7 @@
 /// A block's texture is finer, so weighs more, on its far side, where the motion is smaller:
 /// the centroid moves there. Integer sums, 16 columns at a time with SSE2 or AVX2 on x86-64
 /// (a portable loop elsewhere, same sums). Accuracy and cost: docs/decisions.md.
+#include "mvnav/export.hpp"
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
 
@@ -27,6 +28,6 @@ namespace mvnav {
 /// centre lies above row `top_v_px` (outside an estimator's evaluated area) get 0 without
 /// being computed. Pure; throws ConfigError when the picture size differs from the field's
 /// or plane 0 is missing.
-void compute_texture_centroids(const ImageView& luma, MotionField& field, int top_v_px = 0);
+MVNAV_API void compute_texture_centroids(const ImageView& luma, MotionField& field, int top_v_px = 0);
 
 }  // namespace mvnav

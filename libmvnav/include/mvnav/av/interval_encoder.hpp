@@ -19,6 +19,7 @@
 /// re-encoded frame by frame matches. Encoding the held frames again costs only on those
 /// rare steps; holding costs a copy of each skipped picture. Measurements: docs/decisions.md.
 #include "mvnav/av/mv_encoder.hpp"
+#include "mvnav/export.hpp"
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
 #include "mvnav/planar.hpp"
@@ -57,7 +58,7 @@ struct IntervalEncoderOptions {
 };
 
 /// Chooses which camera frames to encode and encodes them. Not thread-safe.
-class IntervalEncoder {
+class MVNAV_API IntervalEncoder {
  public:
   /// One re-measured step: the field of camera frame `index` against the frame before it.
   struct Step {
