@@ -5,6 +5,7 @@
 /// path prepares them; the planar odometry's last step seeds the next frame's measurement.
 /// Pure: the caller decodes. Not thread-safe.
 #include "mvnav/camera.hpp"
+#include "mvnav/export.hpp"
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
 #include "mvnav/planar.hpp"
@@ -17,7 +18,7 @@
 
 namespace mvnav {
 
-class CalibrationDrive {
+class MVNAV_API CalibrationDrive {
  public:
   /// `camera` makes the camera from the first frame's size; `seed`, when of that size,
   /// replaces it as the camera whose predictions seed the measurement (e.g. a turn measured

@@ -6,6 +6,7 @@
 /// the same rows. Pure: the caller reads the input and writes the rows
 /// (mvnav/io/trajectory_writer.hpp). One object per stream; not thread-safe.
 #include "mvnav/camera.hpp"
+#include "mvnav/export.hpp"
 #include "mvnav/geometry.hpp"
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
@@ -42,7 +43,7 @@ struct OdometryRow {
 
 /// The row of a pipeline frame: its planar fit (PipelineFrame::planar) for the planar method,
 /// its step for the thesis method; frame, time and type are the frame's.
-[[nodiscard]] OdometryRow odometry_row(const PipelineFrame& frame, OdometryMethod method) noexcept;
+[[nodiscard]] MVNAV_API OdometryRow odometry_row(const PipelineFrame& frame, OdometryMethod method) noexcept;
 
 /// What an OdometryRun does besides the pipeline.
 struct OdometryRunParams {
@@ -72,7 +73,7 @@ struct OdometryRunFrame {
 /// Gives the camera of a stream from its frame size (e.g. a lens calibrated for that size).
 using CameraForSize = std::function<CameraSetup(int width_px, int height_px)>;
 
-class OdometryRun {
+class MVNAV_API OdometryRun {
  public:
   /// `camera` makes the camera from the first frame's size; `source` names the input in
   /// messages. Throws ConfigError for invalid params.
@@ -129,11 +130,11 @@ class OdometryRun {
 };
 
 /// How a pipeline's vectors were measured, for a run's summary ("vectors: N decoded, ...").
-[[nodiscard]] std::string refine_summary(const OdometryPipeline& pipeline);
+[[nodiscard]] MVNAV_API std::string refine_summary(const OdometryPipeline& pipeline);
 
 /// The bias that would have made a run's measured value (a distance or an angle) its true
 /// one: calibrate_bias() times the bias in use. nullopt when the run cannot tell: a zero
 /// measurement, or one of the other sign than the truth.
-[[nodiscard]] std::optional<double> corrected_bias(double measured, double truth, double bias_in_use);
+[[nodiscard]] MVNAV_API std::optional<double> corrected_bias(double measured, double truth, double bias_in_use);
 
 }  // namespace mvnav

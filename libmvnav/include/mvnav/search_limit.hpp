@@ -2,6 +2,8 @@
 /// @file search_limit.hpp  Whether a recording's steps approach its encoder's motion search
 /// range: the known ranges of common encoders, and a counter of the steps near the range with
 /// the warning a run reports at its end. Pure; not thread-safe.
+#include "mvnav/export.hpp"
+
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -10,10 +12,10 @@ namespace mvnav {
 
 /// The search range, px, that FFmpeg's own encoder of this codec uses by default, for the
 /// at-limit warning on files; 0 = not limited by a fixed range (see search_limit.cpp).
-[[nodiscard]] double known_search_range_px(std::string_view codec_name);
+[[nodiscard]] MVNAV_API double known_search_range_px(std::string_view codec_name);
 
 /// Counts steps near an encoder's search range.
-class SearchLimitMonitor {
+class MVNAV_API SearchLimitMonitor {
  public:
   /// `range_px` 0 = unknown: nothing is counted.
   explicit SearchLimitMonitor(double range_px = 0.0) : range_px_(range_px) {}

@@ -6,6 +6,7 @@
 /// feeds the encoder's interval back. One camera frame of look-ahead: the last one is always
 /// encoded, so no motion at the end is lost to a long interval. Not thread-safe.
 #include "mvnav/av/interval_encoder.hpp"
+#include "mvnav/export.hpp"
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
 #include "mvnav/odometry_run.hpp"
@@ -20,7 +21,7 @@
 
 namespace mvnav::av {
 
-class IntervalOdometry {
+class MVNAV_API IntervalOdometry {
  public:
   /// Called for every recorded step with the camera picture it ends on.
   using StepSink = std::function<void(const OdometryRunFrame& frame, const GrayImage& picture)>;

@@ -5,6 +5,7 @@
 /// reads the stream and gets every recorded frame through a sink. Not thread-safe.
 #include "mvnav/av/interval_encoder.hpp"
 #include "mvnav/av/interval_odometry.hpp"
+#include "mvnav/export.hpp"
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
 #include "mvnav/odometry_run.hpp"
@@ -32,7 +33,7 @@ struct OdometrySessionParams {
   std::optional<IntervalEncoderOptions> reencode{};
 };
 
-class OdometrySession {
+class MVNAV_API OdometrySession {
  public:
   using StepSink = IntervalOdometry::StepSink;
 

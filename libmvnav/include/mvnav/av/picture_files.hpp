@@ -3,13 +3,14 @@
 /// frame's size, and PNG stills. Every write failure is an OutputError naming the file, so a
 /// caller reports all of them as output problems. Not thread-safe.
 #include "mvnav/av/video_writer.hpp"
+#include "mvnav/export.hpp"
 
 #include <memory>
 #include <string>
 
 namespace mvnav::av {
 
-class PictureFiles {
+class MVNAV_API PictureFiles {
  public:
   /// `video_path` empty: no video.
   explicit PictureFiles(std::string video_path);

@@ -2,6 +2,7 @@
 /// @file batch.hpp  Many recordings at once: the jobs spread over threads, each recording's
 /// truth file found next to it and scored (APE/RPE), and the summary table as CSV and
 /// Markdown. What `mvnav-odom A.mp4 B.mp4 ... --jobs N --output-dir DIR` runs.
+#include "mvnav/export.hpp"
 #include "mvnav/io/truth_csv.hpp"
 #include "mvnav/odometry_run.hpp"
 #include "mvnav/pose2.hpp"
@@ -19,12 +20,12 @@ namespace mvnav::io {
 /// Runs job(i) for i in [0, count) on `jobs` threads (>= 1; clamped to count), each index
 /// once; `done(i)` is called (serialised) after each job. Every job runs even when one
 /// throws; the first exception, by index, is rethrown at the end.
-void run_jobs(int jobs, std::size_t count, const std::function<void(std::size_t)>& job,
+MVNAV_API void run_jobs(int jobs, std::size_t count, const std::function<void(std::size_t)>& job,
               const std::function<void(std::size_t)>& done = {});
 
 /// `NAME_truth.csv` in the directory of `video` (NAME = the video's file name without its
 /// extension), when that file exists.
-[[nodiscard]] std::optional<std::filesystem::path> truth_file_next_to(const std::filesystem::path& video);
+[[nodiscard]] MVNAV_API std::optional<std::filesystem::path> truth_file_next_to(const std::filesystem::path& video);
 
 /// An estimated path scored against the truth, evo's definitions (trajectory_metrics.hpp):
 /// APE without alignment (both start at the origin), RPE over 10 cm of reference path.
@@ -38,7 +39,7 @@ struct TruthScore {
 
 /// Scores the rows against the truth rows with the same frame index. Throws FormatError
 /// naming `truth_name` when fewer than two frames match.
-[[nodiscard]] TruthScore score_against_truth(std::span<const OdometryRow> rows, std::span<const TruthRow> truth,
+[[nodiscard]] MVNAV_API TruthScore score_against_truth(std::span<const OdometryRow> rows, std::span<const TruthRow> truth,
                                              const std::string& truth_name);
 
 /// One recording's line of the summary.
@@ -54,8 +55,8 @@ struct BatchEntry {
 
 /// The summary as CSV (header: file,frames,distance_cm,angle_deg,x_cm,y_cm,yaw_deg,
 /// ape_rmse_cm,ape_max_cm,rpe_pct,rpe_deg_per_m,error; empty cells where there is no truth).
-[[nodiscard]] std::string batch_summary_csv(std::span<const BatchEntry> entries);
+[[nodiscard]] MVNAV_API std::string batch_summary_csv(std::span<const BatchEntry> entries);
 /// The same table in Markdown.
-[[nodiscard]] std::string batch_summary_markdown(std::span<const BatchEntry> entries);
+[[nodiscard]] MVNAV_API std::string batch_summary_markdown(std::span<const BatchEntry> entries);
 
 }  // namespace mvnav::io

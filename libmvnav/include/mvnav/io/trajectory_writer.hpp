@@ -5,6 +5,7 @@
 /// pose format (12 numbers a line: the 3x4 [R | t] of the pose, row-major, metres, no header).
 /// TUM and KITTI poses are the rotation centre's in the start frame, REP-103 axes (x forward,
 /// y left, z up); KITTI's own ground truth uses the camera's axes instead.
+#include "mvnav/export.hpp"
 #include "mvnav/odometry_run.hpp"
 
 #include <ostream>
@@ -15,12 +16,12 @@ namespace mvnav::io {
 enum class TrajectoryFormat { kCsv, kTum, kKitti };
 
 /// The header line of a format, with its line end (empty for KITTI).
-[[nodiscard]] const char* trajectory_header(TrajectoryFormat format) noexcept;
+[[nodiscard]] MVNAV_API const char* trajectory_header(TrajectoryFormat format) noexcept;
 /// Appends one row's line, with its line end, to `out`.
-void append_trajectory_line(std::string& out, const OdometryRow& row, TrajectoryFormat format);
+MVNAV_API void append_trajectory_line(std::string& out, const OdometryRow& row, TrajectoryFormat format);
 
 /// Writes the header, then one line per write(). Not thread-safe.
-class TrajectoryWriter {
+class MVNAV_API TrajectoryWriter {
  public:
   TrajectoryWriter(std::ostream& out, TrajectoryFormat format);
   void write(const OdometryRow& row);

@@ -2,6 +2,7 @@
 /// @file truth_csv.hpp  Reads the simulator's truth CSV (header "frame,time_s,x_cm,y_cm,yaw_deg"
 /// plus optional further columns, see mvnav/sim/simulator.hpp truth_csv_header), e.g. to draw
 /// or score an estimated path against it.
+#include "mvnav/export.hpp"
 #include "mvnav/pose2.hpp"
 
 #include <cstdint>
@@ -20,6 +21,6 @@ struct TruthRow {
 /// Reads the whole file. Columns are found by name (frame, time_s, x_cm, y_cm, yaw_deg;
 /// others ignored). Throws IoError (cannot open) or FormatError naming the file, line and
 /// column (missing column, non-numeric or non-finite value, no rows, frames not increasing).
-[[nodiscard]] std::vector<TruthRow> read_truth_csv(const std::string& path);
+[[nodiscard]] MVNAV_API std::vector<TruthRow> read_truth_csv(const std::string& path);
 
 }  // namespace mvnav::io

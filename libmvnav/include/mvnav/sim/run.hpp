@@ -2,6 +2,7 @@
 /// @file run.hpp  A simulated run put together: the floor and the simulator built and timed,
 /// then every frame rendered in order and handed to the caller, who encodes and writes it
 /// (encoding is mvnav::av's; the simulator stays free of FFmpeg). Not thread-safe.
+#include "mvnav/export.hpp"
 #include "mvnav/image.hpp"
 #include "mvnav/sim/simulator.hpp"
 #include "mvnav/sim/surface.hpp"
@@ -34,7 +35,7 @@ struct FrameSink {
   std::function<void(std::int64_t done, std::int64_t total)> progress;
 };
 
-class SimRun {
+class MVNAV_API SimRun {
  public:
   /// Builds the floor with `make_surface` and the simulator, timing both. Throws as
   /// Simulator (and whatever `make_surface` throws).

@@ -4,6 +4,7 @@
 /// the path for the trajectory map (svg.hpp). Drawing only: the caller writes the images
 /// (e.g. mvnav::av::PictureFiles). Not thread-safe.
 #include "mvnav/camera.hpp"
+#include "mvnav/export.hpp"
 #include "mvnav/image.hpp"
 #include "mvnav/motion_field.hpp"
 #include "mvnav/odometry_run.hpp"
@@ -35,10 +36,10 @@ struct OdometryPictureFrame {
 
 /// The overlay panel's text of one frame: `field`'s index, time and type, the row's step
 /// and totals, the step's `status`.
-[[nodiscard]] OdometryOverlayText overlay_text(const MotionField& field, StepStatus status, const OdometryRow& row);
+[[nodiscard]] MVNAV_API OdometryOverlayText overlay_text(const MotionField& field, StepStatus status, const OdometryRow& row);
 
 /// The picture frame of a recorded run frame (mvnav/odometry_run.hpp) and its picture.
-[[nodiscard]] OdometryPictureFrame picture_frame(const OdometryRunFrame& frame, const GrayImage* luma);
+[[nodiscard]] MVNAV_API OdometryPictureFrame picture_frame(const OdometryRunFrame& frame, const GrayImage* luma);
 
 /// Which pictures a run makes.
 struct OdometryPicturesParams {
@@ -55,7 +56,7 @@ struct OdometryPicturesParams {
   }
 };
 
-class OdometryPictures {
+class MVNAV_API OdometryPictures {
  public:
   explicit OdometryPictures(const OdometryPicturesParams& params);
 
