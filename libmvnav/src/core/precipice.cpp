@@ -258,6 +258,7 @@ PrecipiceParams PrecipiceParams::thesis() {
 PrecipiceParams PrecipiceParams::planar() {
   PrecipiceParams p;
   p.method = PrecipiceMethod::kPlanar;
+  p.recovery_floor_m = 0.03;  // a slow approach must not clear its watch in a few frames (docs/decisions.md)
   return p;
 }
 
