@@ -3,7 +3,8 @@
 # tests or examples; then check_package.cmake installs that build and builds and runs the
 # consumers and examples against it. BUILD_DIR is kept between runs, so a rerun is incremental.
 set(options -DBUILD_SHARED_LIBS=${SHARED} -DCMAKE_BUILD_TYPE=${BUILD_TYPE} -DCMAKE_CXX_COMPILER=${CXX_COMPILER}
-            -DMVNAV_BUILD_TOOLS=OFF -DMVNAV_BUILD_TESTS=OFF -DMVNAV_BUILD_EXAMPLES=OFF -DMVNAV_INSTALL=ON
+            -DMVNAV_BUILD_TOOLS=OFF -DMVNAV_BUILD_TESTS=OFF -DMVNAV_BUILD_EXAMPLES=OFF -DMVNAV_BUILD_PYTHON=OFF
+            -DMVNAV_INSTALL=ON
             -DMVNAV_WITH_FFMPEG=${WITH_FFMPEG} -DMVNAV_WITH_PIONEER=${WITH_PIONEER} -DMVNAV_WERROR=${WERROR})
 if(CXX_LAUNCHER)
   list(APPEND options -DCMAKE_CXX_COMPILER_LAUNCHER=${CXX_LAUNCHER})
