@@ -241,8 +241,10 @@ struct MVNAV_API PrecipiceParams {
   /// 0: no smoothing). Quarter-pel rounding of short vectors varies from frame to frame.
   double smooth_floor_m = 0.02;
   /// kPlanar: a raised WATCHING / WARNING clears only after recovery_frames valid frames
-  /// that together cover at least this much floor, m (>= 0; 0: frames alone). A slow robot
-  /// meets an edge over many frames, and a few valid ones must not end the watch. planar(): 0.03.
+  /// that together cover at least this much floor, m (>= 0; 0: frames alone), but after no
+  /// more than 2 x recovery_frames. A slow robot meets an edge over many frames, and a few
+  /// valid ones must not end the watch; a stopping robot must not keep a flag until it rests
+  /// (a flag raised at rest is PANIC "view lost"). planar(): 0.03.
   double recovery_floor_m = 0.0;
 
   /// The thesis' settings: kThesis, mean filter, patch_ratio 0.5, 3/3 frames, 10 values.

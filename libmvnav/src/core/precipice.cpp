@@ -597,7 +597,8 @@ void advance_flags(const PrecipiceReport& prev, std::array<BandEvidence, kBands>
   const bool planar = params.method == PrecipiceMethod::kPlanar;
   int recovery = params.recovery_frames;
   if (planar && params.recovery_floor_m > 0.0 && step_m > 0.0)
-    recovery = std::max(recovery, static_cast<int>(std::min(std::ceil(params.recovery_floor_m / step_m), 64.0)));
+    recovery = std::max(recovery, static_cast<int>(std::min(std::ceil(params.recovery_floor_m / step_m),
+                                                            2.0 * params.recovery_frames)));
   for (std::size_t b = 0; b < kBands; ++b) {
     // kPlanar: a frame with two invalid patches neither ends an invalid run nor counts toward
     // clearing a flag: an edge met at an angle at low speed covers two or three of the five
