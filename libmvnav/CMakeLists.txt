@@ -40,6 +40,7 @@ if(MVNAV_WITH_FFMPEG)
   add_library(mvnav_av
     src/av/image_io.cpp
     src/av/interval_encoder.cpp
+    src/av/live_cliff_watch.cpp
     src/av/live_source.cpp
     src/av/mv_encoder.cpp
     src/av/mv_source.cpp

@@ -3,7 +3,9 @@
 #include "interrupt.hpp"
 #include "setup_file.hpp"
 
+#include "mvnav/av/ffmpeg_log.hpp"
 #include "mvnav/error.hpp"
+#include "mvnav/version.hpp"
 
 #include <fmt/format.h>
 #include <unistd.h>
@@ -15,50 +17,67 @@
 
 namespace mvnav::tools {
 
-int run_tool(CLI::App& app, int argc, char** argv, const std::function<int()>& body) {
-  const std::string name = app.get_name();
+namespace {
+
+/// Prints "<tool>: <what>: <message>" on stderr and gives `code`.
+int report(const CLI::App& app, int code, std::string_view what, std::string_view message) {
+  fmt::print(stderr, "{}: {}: {}\n", app.get_name(), what, message);
+  return code;
+}
+
+/// Parses the command line (and the setup file): -1 when the tool should run, else its exit code.
+int parse(CLI::App& app, int argc, char** argv) {
   try {
     app.parse(argc, argv);
+    return -1;
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
-  } catch (const CLI::FileError& e) {
+  } catch (const CLI::FileError&) {
     // CLI11's "FILE was not readable (missing?)": only --config files are read while parsing.
     const CLI::Option* config = app.get_config_ptr();
     const std::string file = config != nullptr && !config->results().empty() ? config->results().back() : "?";
-    fmt::print(stderr, "{}: error: --config '{}': cannot read the setup file (missing or unreadable)\n", name, file);
-    return kExitUsage;
+    return report(app, kExitUsage, "error",
+                  fmt::format("--config '{}': cannot read the setup file (missing or unreadable)", file));
   } catch (const CLI::ParseError& e) {
-    fmt::print(stderr, "{}: error: {}\nRun with --help for usage.\n", name, with_setup_origin(app, e.what()));
-    return kExitUsage;
+    return report(app, kExitUsage, "error", with_setup_origin(app, e.what()) + "\nRun with --help for usage.");
   } catch (const mvnav::ConfigError& e) {
-    fmt::print(stderr, "{}: error: {}\n", name, with_setup_origin(app, e.what()));
-    return kExitUsage;
+    return report(app, kExitUsage, "error", with_setup_origin(app, e.what()));
   }
+}
+
+}  // namespace
+
+int run_tool(CLI::App& app, int argc, char** argv, const std::function<int()>& body) {
+  if (const int code = parse(app, argc, argv); code >= 0) return code;
   try {
     return body();
   } catch (const mvnav::ConfigError& e) {
-    fmt::print(stderr, "{}: error: {}\n", name, with_setup_origin(app, e.what()));
-    return kExitUsage;
+    return report(app, kExitUsage, "error", with_setup_origin(app, e.what()));
   } catch (const CLI::ParseError& e) {
-    fmt::print(stderr, "{}: error: {}\n", name, with_setup_origin(app, e.what()));
-    return kExitUsage;
+    return report(app, kExitUsage, "error", with_setup_origin(app, e.what()));
   } catch (const OutputError& e) {
-    fmt::print(stderr, "{}: error: {}\n", name, e.what());
-    return kExitOutput;
+    return report(app, kExitOutput, "error", e.what());
   } catch (const mvnav::Interrupted& e) {
-    fmt::print(stderr, "{}: interrupted ({}): {}\n", name, interrupt_signal_name(), e.what());
-    return interrupted_exit_code();
+    return report(app, interrupted_exit_code(), fmt::format("interrupted ({})", interrupt_signal_name()), e.what());
   } catch (const mvnav::Error& e) {
-    fmt::print(stderr, "{}: error: {}\n", name, e.what());
-    return kExitInput;
+    return report(app, kExitInput, "error", e.what());
   } catch (const std::exception& e) {
-    fmt::print(stderr, "{}: internal error: {}\n", name, e.what());
-    return kExitInternal;
+    return report(app, kExitInternal, "internal error", e.what());
   }
+}
+
+int tool_main(int argc, char** argv, const ToolInfo& tool, const std::function<void(CLI::App&)>& add_flags,
+              const std::function<int(const CLI::App&)>& body) {
+  if (tool.quiet_ffmpeg) mvnav::av::set_ffmpeg_log_quiet(true);
+  CLI::App app{tool.description, tool.name};
+  app.set_version_flag("--version", MVNAV_VERSION_STRING);
+  if (tool.config_help != nullptr) add_config_flag(app, tool.config_help);
+  add_flags(app);
+  return run_tool(app, argc, argv, [&] { return body(app); });
 }
 
 std::vector<std::string> split_commas(std::string_view text) {

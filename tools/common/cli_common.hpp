@@ -30,6 +30,21 @@ using OutputError = mvnav::OutputError;
 /// mvnav::Interrupted gives interrupted_exit_code() (interrupt.hpp: 130 SIGINT, 143 SIGTERM).
 int run_tool(CLI::App& app, int argc, char** argv, const std::function<int()>& body);
 
+/// What tool_main() builds a tool's app from.
+struct ToolInfo {
+  const char* name;         ///< the app's name, and the prefix of its messages ("mvnav-cliff")
+  const char* description;  ///< the --help text
+  /// --config's help; nullptr: the tool reads no setup file.
+  const char* config_help = nullptr;
+  /// FFmpeg's own log off (the tools that decode or encode).
+  bool quiet_ffmpeg = true;
+};
+
+/// A tool's whole main(): FFmpeg's log off, the app with --version (and --config), its
+/// flags from `add_flags`, then run_tool() with `body` (which gets the parsed app).
+int tool_main(int argc, char** argv, const ToolInfo& tool, const std::function<void(CLI::App&)>& add_flags,
+              const std::function<int(const CLI::App&)>& body);
+
 /// Splits "a,b,c" at commas (no trimming of inner text beyond surrounding blanks).
 [[nodiscard]] std::vector<std::string> split_commas(std::string_view text);
 

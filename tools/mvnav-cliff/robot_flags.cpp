@@ -1,13 +1,7 @@
-#include "robot_link.hpp"
-
-#include "mvnav/error.hpp"
-#include "mvnav/pioneer/braking.hpp"
+#include "robot_flags.hpp"
 
 #include <fmt/format.h>
 
-#include <algorithm>
-#include <chrono>
-#include <cmath>
 #include <numbers>
 
 namespace mvnav::tools {
@@ -43,61 +37,14 @@ void add_robot_flags(CLI::App& app, RobotFlags& f) {
       ->group(group);
 }
 
-RobotLink::RobotLink(const RobotFlags& flags, const std::atomic<bool>* interrupt) : flags_(flags) {
-  port_ = std::make_unique<pioneer::PosixSerialPort>(flags.port, flags.baud);
-  pioneer::DriverOptions options;
-  options.interrupt = interrupt;
-  driver_ = std::make_unique<pioneer::PioneerDriver>(*port_, options);
-  driver_->connect();
-  if (flags.drive_cm_s > 0.0) {
-    driver_->enable_motors(true);
-    if (!driver_->wait_for_motors(true, std::chrono::milliseconds(2000)))
-      throw pioneer::SerialError(fmt::format("{}: the robot did not report its motors enabled within 2 s", flags.port));
-  }
-}
-
-RobotLink::~RobotLink() {
-  if (!driver_) return;
-  if (driving_ || stops_sent_ == 0) driver_->try_stop();
-  try {
-    driver_->close();
-  } catch (...) {  // best effort on the way out: the robot's watchdog stops it anyway
-  }
-}
-
-std::string RobotLink::describe() const {
-  const auto& id = driver_->identity();
-  return fmt::format("{} ({} {}) on {}", id.name, id.robot_class, id.subclass, flags_.port);
-}
-
-void RobotLink::start_driving() {
-  if (flags_.drive_cm_s <= 0.0) return;
-  driver_->set_velocity(flags_.drive_cm_s / 100.0, 0.0);
-  driving_ = true;
-}
-
-void RobotLink::service() { driver_->poll(std::chrono::milliseconds(0)); }
-
-bool RobotLink::panic_stop(double near_view_m, double margin_m) {
-  if (stops_sent_ > 0 && !driving_) return false;
-  mvnav::pioneer::BrakingParams b;
-  b.mode = flags_.panic_stop == "estop" ? mvnav::pioneer::PanicStop::kEStop
-           : flags_.panic_stop == "stop" ? mvnav::pioneer::PanicStop::kStop
-                                         : mvnav::pioneer::PanicStop::kAuto;
-  b.latency_s = flags_.latency_s;
-  b.decel_m_s2 = flags_.decel_mm_s2 / 1000.0;
-  b.margin_m = margin_m;
-  const bool estop = mvnav::pioneer::panic_stop(*driver_, b, near_view_m);
-  driving_ = false;
-  ++stops_sent_;
-  return estop;
-}
-
-void RobotLink::stop() noexcept {
-  if (stops_sent_ > 0 && !driving_) return;
-  driver_->try_stop();
-  driving_ = false;
-  ++stops_sent_;
+pioneer::RobotLinkParams RobotFlags::to_params() const {
+  pioneer::RobotLinkParams p;
+  p.drive_m_s = drive_cm_s / 100.0;
+  p.braking.mode = panic_stop == "estop" ? pioneer::PanicStop::kEStop
+                   : panic_stop == "stop" ? pioneer::PanicStop::kStop
+                                          : pioneer::PanicStop::kAuto;
+  p.braking.decel_m_s2 = decel_mm_s2 / 1000.0;
+  return p;
 }
 
 void write_wheel_log_header(std::ostream& os) {
