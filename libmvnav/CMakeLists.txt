@@ -22,7 +22,7 @@ set(exported mvnav_core)
 
 # Output files (atomic ".part" commits, FIFOs and devices written in place): POSIX, no FFmpeg.
 # Calibration files (ROS camera_info, OpenCV YAML): yaml-cpp, private to the library.
-add_library(mvnav_io src/io/output_target.cpp src/io/camera_info.cpp)
+add_library(mvnav_io src/io/output_target.cpp src/io/camera_info.cpp src/io/frame_stream.cpp src/io/symlink.cpp)
 mvnav_setup_library(mvnav_io io)
 target_link_libraries(mvnav_io PUBLIC mvnav_core PRIVATE fmt::fmt ${MVNAV_YAML_CPP_TARGET})
 list(APPEND exported mvnav_io)

@@ -1,21 +1,19 @@
 #pragma once
 /// @file render.hpp  mvnav-pioneer-sim --render-to: the camera of the closed loop. In real
-/// time at --fps, renders what the thesis camera sees of the floor from the SimRobot's TRUE
-/// pose (mvnav::sim::FloorRenderer + Sensor) and writes raw gray8 frames (WxH bytes each,
-/// no header) to a FIFO or a file; keeps a per-frame truth record and, on exit, writes the
-/// truth CSV (complete files only: .part then rename) and a one-line summary.
+/// time at --fps, what the thesis camera sees of the floor from the SimRobot's TRUE pose
+/// (mvnav/sim/robot_camera.hpp), as raw gray8 frames (WxH bytes each, no header) to a FIFO
+/// or a file; on exit, the truth CSV (complete files only: .part then rename) and a
+/// one-line summary.
 #include "camera_options.hpp"
 
-#include "mvnav/image.hpp"
+#include "mvnav/io/frame_stream.hpp"
 #include "mvnav/pioneer/sim_robot.hpp"
 #include "mvnav/pose2.hpp"
-#include "mvnav/sim/renderer.hpp"
-#include "mvnav/sim/sensor.hpp"
+#include "mvnav/sim/robot_camera.hpp"
 
 #include <CLI/CLI.hpp>
 
 #include <cstdint>
-#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -49,30 +47,27 @@ struct RenderFlags {
 /// and "Floor").
 void add_render_flags(CLI::App& app, RenderFlags& flags);
 
-/// The real-time camera. Not thread-safe.
-class RobotCamera {
+/// The closed loop's camera from the flags: the library's sim::RobotCamera, its frames
+/// written to --render-to without blocking (mvnav::io::FrameStream), the truth CSV and the
+/// summary line. Not thread-safe.
+class RenderedCamera {
  public:
-  /// Validates the flags (ConfigError naming the flag), builds the floor and the renderer,
-  /// and checks the output paths (IoError/OutputError naming them). The FIFO is opened
-  /// lazily: frames due before a reader opened it are counted as not delivered.
-  /// `start_pose`: the robot's start pose; the floor and edge are fixed relative to it.
-  RobotCamera(const RenderFlags& flags, const Pose2& start_pose);
-  ~RobotCamera();
-  RobotCamera(const RobotCamera&) = delete;
-  RobotCamera& operator=(const RobotCamera&) = delete;
+  /// Validates the flags (ConfigError naming the flag), checks the output paths (IoError,
+  /// OutputError naming them), builds the floor and opens the output when it can: a FIFO
+  /// once a reader has it. `start_pose`: the robot's; the floor and edge are fixed to it.
+  RenderedCamera(const RenderFlags& flags, const Pose2& start_pose);
 
   /// Time of the next frame on the robot clock, s.
-  [[nodiscard]] double next_frame_s() const noexcept;
-  /// Call often (every loop turn, after the robot was advanced to now): tracks the edge
-  /// crossing, captures a frame when one is due, and pushes pending bytes to the output
-  /// without blocking.
+  [[nodiscard]] double next_frame_s() const noexcept { return camera_->next_frame_s(); }
+  /// Every loop turn: a frame when one is due, and the output pushed without blocking.
   void service(const pioneer::SimRobot& robot);
   /// Writes the truth CSV and returns the summary line (no line end).
   std::string finish(const pioneer::SimRobot& robot);
 
  private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
+  RenderFlags flags_;
+  std::optional<sim::RobotCamera> camera_;
+  std::optional<io::FrameStream> out_;
 };
 
 }  // namespace mvnav::tools
