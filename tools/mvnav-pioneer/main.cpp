@@ -5,8 +5,8 @@
 
 #include "mvnav/error.hpp"
 #include "mvnav/pioneer/driver.hpp"
+#include "mvnav/pioneer/routines.hpp"
 #include "mvnav/pioneer/serial_port.hpp"
-#include "mvnav/version.hpp"
 
 #include <fmt/format.h>
 
@@ -85,11 +85,8 @@ int run_stop(const Options& o) {
   PosixSerialPort port(o.port, o.baud);
   PioneerDriver d(port, interruptible());
   d.connect();
-  d.stop();
-  bool still = false;
   // In slices: Ctrl-C ends the wait (the STOP is already out).
-  for (int i = 0; i < 12 && !still && !mvnav::tools::interrupted(); ++i) still = d.wait_until_stopped(250ms);
-  d.close();
+  const bool still = mvnav::pioneer::stop_and_wait(d, 12, 250ms, mvnav::tools::interrupt_flag());
   fmt::print("{}\n", still ? "stopped" : "STOP sent; the robot still reported motion after 3 s");
   return still ? mvnav::tools::kExitOk : mvnav::tools::kExitInput;
 }
@@ -105,38 +102,18 @@ int run_drive(const Options& o) {
   PioneerDriver d(port, interruptible());
   d.connect();
   if (!o.quiet) print_identity(d, o.port);
-  bool interrupted = false;
-  try {
-    d.enable_motors(true);
-    if (!d.wait_for_motors(true, 1500ms))
-      throw mvnav::IoError(fmt::format("Pioneer on '{}': motors did not enable (FLAGS bit 0 stayed 0; is the motor "
-                                       "power switch on?)",
-                                       o.port));
-    d.set_velocity(o.vel_mm_s / 1000.0, o.rvel_deg_s / kRadToDeg);
-    const double start = d.session_time_s();
-    mvnav::tools::ProgressLine progress(!o.quiet && mvnav::tools::stderr_is_terminal());
-    while (d.session_time_s() - start < o.seconds) {
-      if (mvnav::tools::interrupted()) {
-        interrupted = true;
-        break;
-      }
-      const double left = o.seconds - (d.session_time_s() - start);
-      d.poll(std::chrono::milliseconds(std::max(1L, std::min(50L, std::lround(left * 1000.0)))));
-      progress.update(std::lround((d.session_time_s() - start) * 10.0), std::lround(o.seconds * 10.0));
-    }
-    progress.finish();
-    const double driven_s = d.session_time_s() - start;
-    d.stop();
-    const bool still = d.wait_until_stopped(4s);
-    d.close();
-    fmt::print("{} {:.2f} s at vel_mm_s={} rvel_deg_s={}; wheel odometry: {}{}\n",
-               interrupted ? "interrupted after" : "drove", driven_s, o.vel_mm_s,
-               o.rvel_deg_s, pose_summary(d.state()), still ? "" : " (robot still moving at close)");
-  } catch (...) {
-    d.try_stop();  // any error while driving: a stop goes out before anything else
-    throw;
-  }
-  if (interrupted) {
+  mvnav::tools::ProgressLine progress(!o.quiet && mvnav::tools::stderr_is_terminal());
+  const mvnav::pioneer::TimedDrive drive{o.vel_mm_s / 1000.0, o.rvel_deg_s / kRadToDeg, o.seconds};
+  const mvnav::pioneer::DriveOutcome driven =
+      mvnav::pioneer::drive_for(d, drive, o.port, mvnav::tools::interrupt_flag(), [&](double elapsed_s) {
+        progress.update(std::lround(elapsed_s * 10.0), std::lround(o.seconds * 10.0));
+      });
+  progress.finish();
+  const bool still = mvnav::pioneer::stop_and_close(d, 4s);
+  fmt::print("{} {:.2f} s at vel_mm_s={} rvel_deg_s={}; wheel odometry: {}{}\n",
+             driven.interrupted ? "interrupted after" : "drove", driven.driven_s, o.vel_mm_s, o.rvel_deg_s,
+             pose_summary(d.state()), still ? "" : " (robot still moving at close)");
+  if (driven.interrupted) {
     std::fprintf(stderr, "mvnav-pioneer: interrupted: STOP and CLOSE sent\n");
     return mvnav::tools::interrupted_exit_code();
   }
@@ -150,39 +127,27 @@ int run_monitor(const Options& o) {
   PioneerDriver d(port, interruptible());
   d.connect();
   if (!o.quiet) print_identity(d, o.port);
-  try {
-    fmt::print("time_s,x_mm,y_mm,heading_deg,vel_mm_s,rotvel_deg_s,left_mm_s,right_mm_s,battery_v,left_stall,"
-               "right_stall,front_bumpers,rear_bumpers,motors_enabled,moving,flags\n");
-    const double start = d.session_time_s();
-    while (!mvnav::tools::interrupted() && (o.monitor_seconds == 0.0 || d.session_time_s() - start < o.monitor_seconds)) {
-      if (d.poll(100ms) == 0) continue;
-      const auto& s = d.state();
-      fmt::print("{:.3f},{:.1f},{:.1f},{:.2f},{:.1f},{:.2f},{:.1f},{:.1f},{:.1f},{},{},{},{},{},{},0x{:04X}\n",
-                 d.session_time_s() - start, s.pose.x_m * 1000.0, s.pose.y_m * 1000.0, s.pose.yaw_rad * kRadToDeg,
-                 s.vel_m_s * 1000.0, s.rot_vel_rad_s * kRadToDeg, s.left_vel_m_s * 1000.0, s.right_vel_m_s * 1000.0,
-                 s.battery_v, s.left_stalled ? 1 : 0, s.right_stalled ? 1 : 0, s.front_bumpers, s.rear_bumpers,
-                 s.motors_enabled ? 1 : 0, s.moving ? 1 : 0, s.flags);
-      std::fflush(stdout);
-    }
-    d.stop();
-    d.close();
-  } catch (...) {
-    d.try_stop();
-    throw;
-  }
+  fmt::print("time_s,x_mm,y_mm,heading_deg,vel_mm_s,rotvel_deg_s,left_mm_s,right_mm_s,battery_v,left_stall,"
+             "right_stall,front_bumpers,rear_bumpers,motors_enabled,moving,flags\n");
+  mvnav::pioneer::stream_sips(d, o.monitor_seconds, mvnav::tools::interrupt_flag(), [](double t, const auto& s) {
+    fmt::print("{:.3f},{:.1f},{:.1f},{:.2f},{:.1f},{:.2f},{:.1f},{:.1f},{:.1f},{},{},{},{},{},{},0x{:04X}\n", t,
+               s.pose.x_m * 1000.0, s.pose.y_m * 1000.0, s.pose.yaw_rad * kRadToDeg, s.vel_m_s * 1000.0,
+               s.rot_vel_rad_s * kRadToDeg, s.left_vel_m_s * 1000.0, s.right_vel_m_s * 1000.0, s.battery_v,
+               s.left_stalled ? 1 : 0, s.right_stalled ? 1 : 0, s.front_bumpers, s.rear_bumpers,
+               s.motors_enabled ? 1 : 0, s.moving ? 1 : 0, s.flags);
+    std::fflush(stdout);
+  });
   return mvnav::tools::kExitOk;
 }
 
-}  // namespace
+/// The subcommands, as added to the app.
+struct Commands {
+  CLI::App* info = nullptr;
+  CLI::App* drive = nullptr;
+  CLI::App* stop = nullptr;
+};
 
-int main(int argc, char** argv) {
-  CLI::App app{"mvnav-pioneer: connect to a Pioneer 2 robot (P2OS/AROS) over its serial port.\n"
-               "Exit codes: 0 ok, 2 bad command line, 3 serial port or robot error (timeout, lost link),\n"
-               "70 internal error, 130/143 interrupted by SIGINT/SIGTERM (a drive sends STOP first).\n"
-               "Ctrl-C or any error while driving sends STOP before exiting.",
-               "mvnav-pioneer"};
-  app.set_version_flag("--version", MVNAV_VERSION_STRING);
-  Options o;
+Commands add_flags(CLI::App& app, Options& o) {
   app.add_option("--port", o.port, "serial device of the robot, e.g. /dev/ttyS0 or a pty")->required();
   app.add_option("--baud", o.baud, "baud rate: 9600 (P2OS default), 19200, 38400, 57600, 115200")
       ->capture_default_str();
@@ -202,11 +167,28 @@ int main(int argc, char** argv) {
                  "right_stall,front_bumpers,rear_bumpers,motors_enabled,moving,flags (wheel odometry since connect)");
   monitor->add_option("--seconds", o.monitor_seconds, "stop after this long, s (0 = until Ctrl-C)")
       ->capture_default_str();
-  return mvnav::tools::run_tool(app, argc, argv, [&]() -> int {
-    install_signal_handlers();
-    if (info->parsed()) return run_info(o);
-    if (drive->parsed()) return run_drive(o);
-    if (stop->parsed()) return run_stop(o);
-    return run_monitor(o);
-  });
+  return {info, drive, stop};
+}
+
+int run(const Commands& c, const Options& o) {
+  install_signal_handlers();
+  if (c.info->parsed()) return run_info(o);
+  if (c.drive->parsed()) return run_drive(o);
+  if (c.stop->parsed()) return run_stop(o);
+  return run_monitor(o);
+}
+
+constexpr const char* kHelp = R"(mvnav-pioneer: connect to a Pioneer 2 robot (P2OS/AROS) over its serial port.
+Exit codes: 0 ok, 2 bad command line, 3 serial port or robot error (timeout, lost link),
+70 internal error, 130/143 interrupted by SIGINT/SIGTERM (a drive sends STOP first).
+Ctrl-C or any error while driving sends STOP before exiting.)";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  Commands commands;
+  return mvnav::tools::tool_main(
+      argc, argv, {.name = "mvnav-pioneer", .description = kHelp, .quiet_ffmpeg = false},
+      [&](CLI::App& app) { commands = add_flags(app, o); }, [&](const CLI::App&) { return run(commands, o); });
 }
