@@ -45,6 +45,7 @@ if(MVNAV_WITH_FFMPEG)
     src/av/mv_encoder.cpp
     src/av/mv_source.cpp
     src/av/polled_input.cpp
+    src/av/record.cpp
     src/av/util.cpp
     src/av/v4l2_controls.cpp
     src/av/video_writer.cpp)

@@ -1,17 +1,16 @@
 // mvnav-capture: records a camera (or a URL / file) to a video encoded for clean motion
 // fields plus its motion-vector log, for later offline analysis (the thesis' SAVE function).
-// Parsing and wiring only; the pipeline is mvnav::av::LiveSource.
+// Flags, wiring and printing; the recording is mvnav::av::record over a LiveSource.
 #include "cli_common.hpp"
 #include "field_input.hpp"
 #include "interrupt.hpp"
 #include "live_options.hpp"
 #include "setup_file.hpp"
 
-#include "mvnav/av/ffmpeg_log.hpp"
 #include "mvnav/av/live_source.hpp"
+#include "mvnav/av/record.hpp"
 #include "mvnav/error.hpp"
 #include "mvnav/mv_log.hpp"
-#include "mvnav/version.hpp"
 
 #include <fmt/format.h>
 
@@ -56,9 +55,6 @@ int run(const Options& opt) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   auto last_status = t0;
-  std::optional<double> first_time_s;
-  std::string lost;
-  mvnav::av::LiveFrame frame;
   const auto status = [&](const char* end) {
     const auto st = live.stats();
     const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -66,47 +62,25 @@ int run(const Options& opt) {
                st.frames_captured, secs > 0 ? static_cast<double>(st.frames_captured) / secs : 0.0, st.frames_dropped,
                secs, end);
   };
-  try {
-    while (!mvnav::tools::interrupted() && live.next(frame)) {
-      if (!first_time_s) first_time_s = frame.field.time_s();
-      if (log) log->write(frame.field);
-      const auto now = Clock::now();
-      if (now - last_status > (tty ? std::chrono::milliseconds(250) : std::chrono::milliseconds(10000))) {
-        status(tty ? "   " : "\n");
-        last_status = now;
-      }
-      if (opt.seconds > 0 && frame.field.time_s() - *first_time_s >= opt.seconds) break;
-    }
-  } catch (const mvnav::av::StreamLost& e) {
-    lost = e.what();  // keep what was recorded up to the loss, then report it
-  }
-  live.finish();  // encoder flushed, trailer written, <output>.part renamed
+  const mvnav::av::RecordResult rec =
+      mvnav::av::record(live, {opt.seconds, mvnav::tools::interrupt_flag()}, [&](const mvnav::av::LiveFrame& frame) {
+        if (log) log->write(frame.field);
+        const auto now = Clock::now();
+        if (now - last_status > (tty ? std::chrono::milliseconds(250) : std::chrono::milliseconds(10000))) {
+          status(tty ? "   " : "\n");
+          last_status = now;
+        }
+      });
   log_file.commit();
   status("\n");
   if (mvnav::tools::interrupted()) fmt::print(stderr, "mvnav-capture: interrupted; '{}' is complete\n", opt.output);
-  if (!lost.empty())
-    throw mvnav::av::StreamLost(fmt::format("{} (the {} frames recorded before are in '{}')", lost,
+  if (!rec.lost.empty())
+    throw mvnav::av::StreamLost(fmt::format("{} (the {} frames recorded before are in '{}')", rec.lost,
                                             live.stats().frames_captured, opt.output));
   return mvnav::tools::kExitOk;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  mvnav::av::set_ffmpeg_log_quiet(true);
-  CLI::App app{"mvnav-capture: records a camera to a video encoded for clean motion fields (P-frames only, one\n"
-               "reference, quarter-pel mpeg4 by default) plus its motion-vector log, for offline analysis\n"
-               "with mvnav-odom / mvnav-cliff. INPUT is a V4L2 camera (/dev/videoN), any FFmpeg URL, or a file\n"
-               "(--realtime paces it like a camera). Camera auto exposure, gain and white balance are switched\n"
-               "off (reported). Frames/s and dropped frames are shown while it runs. Ctrl-C (SIGINT/SIGTERM)\n"
-               "stops it with a complete file. Output files appear under their name only when complete.\n"
-               "Exit codes: 0 ok (also after Ctrl-C), 2 usage, 3 input (missing/busy camera, unsupported\n"
-               "format, nothing from a FIFO within --open-timeout-s, stream lost mid-run: what was recorded\n"
-               "before is kept), 4 output, 70 internal, 130/143 SIGINT/SIGTERM before the recording started.",
-               "mvnav-capture"};
-  app.set_version_flag("--version", MVNAV_VERSION_STRING);
-  mvnav::tools::add_config_flag(app, "setup file (TOML: key = value per flag, e.g. size = \"640x480\")");
-  Options opt;
+void add_flags(CLI::App& app, Options& opt) {
   app.add_option("INPUT", opt.input, "camera device (/dev/video0), FFmpeg URL, or video file")->required();
   app.add_option("-o,--output", opt.output, "recorded video (container from the extension: .mp4, .mkv, .avi, .ts)")
       ->required();
@@ -117,5 +91,23 @@ int main(int argc, char** argv) {
   app.add_option("--frames", opt.frames, "stop after this many frames (0 = no limit)")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
   mvnav::tools::add_live_flags(app, opt.live);
-  return mvnav::tools::run_tool(app, argc, argv, [&] { return run(opt); });
+}
+
+constexpr const char* kHelp = R"(mvnav-capture: records a camera to a video encoded for clean motion fields (P-frames only, one
+reference, quarter-pel mpeg4 by default) plus its motion-vector log, for offline analysis
+with mvnav-odom / mvnav-cliff. INPUT is a V4L2 camera (/dev/videoN), any FFmpeg URL, or a file
+(--realtime paces it like a camera). Camera auto exposure, gain and white balance are switched
+off (reported). Frames/s and dropped frames are shown while it runs. Ctrl-C (SIGINT/SIGTERM)
+stops it with a complete file. Output files appear under their name only when complete.
+Exit codes: 0 ok (also after Ctrl-C), 2 usage, 3 input (missing/busy camera, unsupported
+format, nothing from a FIFO within --open-timeout-s, stream lost mid-run: what was recorded
+before is kept), 4 output, 70 internal, 130/143 SIGINT/SIGTERM before the recording started.)";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options opt;
+  return mvnav::tools::tool_main(
+      argc, argv, {"mvnav-capture", kHelp, "setup file (TOML: key = value per flag, e.g. size = \"640x480\")"},
+      [&](CLI::App& app) { add_flags(app, opt); }, [&](const CLI::App&) { return run(opt); });
 }
