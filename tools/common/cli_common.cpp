@@ -70,14 +70,10 @@ int run_tool(CLI::App& app, int argc, char** argv, const std::function<int()>& b
   }
 }
 
-int tool_main(int argc, char** argv, const ToolInfo& tool, const std::function<void(CLI::App&)>& add_flags,
-              const std::function<int(const CLI::App&)>& body) {
-  if (tool.quiet_ffmpeg) mvnav::av::set_ffmpeg_log_quiet(true);
-  CLI::App app{tool.description, tool.name};
-  app.set_version_flag("--version", MVNAV_VERSION_STRING);
-  if (tool.config_help != nullptr) add_config_flag(app, tool.config_help);
-  add_flags(app);
-  return run_tool(app, argc, argv, [&] { return body(app); });
+ToolApp::ToolApp(const ToolInfo& info) : app_(info.description, info.name) {
+  if (info.quiet_ffmpeg) mvnav::av::set_ffmpeg_log_quiet(true);
+  app_.set_version_flag("--version", MVNAV_VERSION_STRING);
+  if (info.config_help != nullptr) add_config_flag(app_, info.config_help);
 }
 
 std::vector<std::string> split_commas(std::string_view text) {

@@ -30,7 +30,7 @@ using OutputError = mvnav::OutputError;
 /// mvnav::Interrupted gives interrupted_exit_code() (interrupt.hpp: 130 SIGINT, 143 SIGTERM).
 int run_tool(CLI::App& app, int argc, char** argv, const std::function<int()>& body);
 
-/// What tool_main() builds a tool's app from.
+/// What a tool's app is made from.
 struct ToolInfo {
   const char* name;         ///< the app's name, and the prefix of its messages ("mvnav-cliff")
   const char* description;  ///< the --help text
@@ -40,10 +40,18 @@ struct ToolInfo {
   bool quiet_ffmpeg = true;
 };
 
-/// A tool's whole main(): FFmpeg's log off, the app with --version (and --config), its
-/// flags from `add_flags`, then run_tool() with `body` (which gets the parsed app).
-int tool_main(int argc, char** argv, const ToolInfo& tool, const std::function<void(CLI::App&)>& add_flags,
-              const std::function<int(const CLI::App&)>& body);
+/// A tool's app, made the same way for every tool: FFmpeg's log off, --version and (with
+/// config_help) --config. main() adds its flags to app(), then returns run().
+class ToolApp {
+ public:
+  explicit ToolApp(const ToolInfo& info);
+  [[nodiscard]] CLI::App& app() noexcept { return app_; }
+  /// run_tool() on the app.
+  int run(int argc, char** argv, const std::function<int()>& body) { return run_tool(app_, argc, argv, body); }
+
+ private:
+  CLI::App app_;
+};
 
 /// Splits "a,b,c" at commas (no trimming of inner text beyond surrounding blanks).
 [[nodiscard]] std::vector<std::string> split_commas(std::string_view text);

@@ -213,18 +213,13 @@ int run(const CLI::App& app, const Options& opt) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  mvnav::av::set_ffmpeg_log_quiet(true);
-  CLI::App app{"mvnav-calibrate: the camera mount from two drives over a flat floor.\n"
-               "From a straight drive of known length (--straight, --distance-cm): the camera's height, pitch, "
-               "roll and mount yaw; from a turn in place (--turn, any angle): the rotation centre, i.e. the "
-               "camera's forward and lateral offset. Each estimate is printed with its uncertainty (1 sigma) and "
-               "the fit's residual; -o writes them as a setup file every mvnav tool reads with --config.\n"
-               "The camera flags (or --config) are the starting guess and give the lens. A drive that cannot "
-               "determine the mount (too short, not straight, turning while driving) is refused, saying why.\n"
-               "Example: mvnav-calibrate --straight fwd.mp4 --distance-cm 100 --turn turn.mp4 -o setup.toml",
-               "mvnav-calibrate"};
-  app.set_version_flag("--version", MVNAV_VERSION_STRING);
-  mvnav::tools::add_config_flag(app, "starting setup file (TOML: key = value per flag, e.g. height-cm = 31)");
+  constexpr const char* kHelp = R"(mvnav-calibrate: the camera mount from two drives over a flat floor.
+From a straight drive of known length (--straight, --distance-cm): the camera's height, pitch, roll and mount yaw; from a turn in place (--turn, any angle): the rotation centre, i.e. the camera's forward and lateral offset. Each estimate is printed with its uncertainty (1 sigma) and the fit's residual; -o writes them as a setup file every mvnav tool reads with --config.
+The camera flags (or --config) are the starting guess and give the lens. A drive that cannot determine the mount (too short, not straight, turning while driving) is refused, saying why.
+Example: mvnav-calibrate --straight fwd.mp4 --distance-cm 100 --turn turn.mp4 -o setup.toml)";
+  mvnav::tools::ToolApp tool(
+      {"mvnav-calibrate", kHelp, "starting setup file (TOML: key = value per flag, e.g. height-cm = 31)"});
+  CLI::App& app = tool.app();
   Options opt;
   app.add_option("--straight", opt.straight,
                  "video or motion-vector log of a straight drive over the floor (constant heading)")
@@ -244,5 +239,5 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
   mvnav::tools::add_camera_flags(app, opt.camera);
-  return mvnav::tools::run_tool(app, argc, argv, [&] { return run(app, opt); });
+  return tool.run(argc, argv, [&] { return run(app, opt); });
 }

@@ -106,8 +106,8 @@ before is kept), 4 output, 70 internal, 130/143 SIGINT/SIGTERM before the record
 }  // namespace
 
 int main(int argc, char** argv) {
+  mvnav::tools::ToolApp tool({"mvnav-capture", kHelp, "setup file (TOML: key = value per flag, e.g. size = \"640x480\")"});
   Options opt;
-  return mvnav::tools::tool_main(
-      argc, argv, {"mvnav-capture", kHelp, "setup file (TOML: key = value per flag, e.g. size = \"640x480\")"},
-      [&](CLI::App& app) { add_flags(app, opt); }, [&](const CLI::App&) { return run(opt); });
+  add_flags(tool.app(), opt);
+  return tool.run(argc, argv, [&] { return run(opt); });
 }

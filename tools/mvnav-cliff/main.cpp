@@ -256,8 +256,8 @@ input and on any error.)";
 }  // namespace
 
 int main(int argc, char** argv) {
+  mvnav::tools::ToolApp tool({"mvnav-cliff", kHelp, "setup file (TOML: key = value per flag, e.g. height-cm = 31)"});
   Options opt;
-  return mvnav::tools::tool_main(
-      argc, argv, {"mvnav-cliff", kHelp, "setup file (TOML: key = value per flag, e.g. height-cm = 31)"},
-      [&](CLI::App& app) { add_flags(app, opt); }, [&](const CLI::App&) { return CliffRun(opt).run(); });
+  add_flags(tool.app(), opt);
+  return tool.run(argc, argv, [&] { return CliffRun(opt).run(); });
 }

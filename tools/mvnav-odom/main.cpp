@@ -444,14 +444,12 @@ int OdomRun::run() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  mvnav::av::set_ffmpeg_log_quiet(true);
-  CLI::App app{"mvnav-odom: visual odometry from the motion vectors of a recorded video.\n"
-               "INPUT is a video (any file or URL FFmpeg opens whose codec exports motion vectors:\n"
-               "h264, mpeg4, mpeg1/2video, h263) or a motion-vector log written by --dump-mvs.\n"
-               "Per-frame CSV (or TUM) on stdout or -o; a summary on stderr.",
-               "mvnav-odom"};
-  app.set_version_flag("--version", MVNAV_VERSION_STRING);
-  mvnav::tools::add_config_flag(app, "setup file (TOML: key = value per flag, e.g. height-cm = 31)");
+  constexpr const char* kHelp = R"(mvnav-odom: visual odometry from the motion vectors of a recorded video.
+INPUT is a video (any file or URL FFmpeg opens whose codec exports motion vectors:
+h264, mpeg4, mpeg1/2video, h263) or a motion-vector log written by --dump-mvs.
+Per-frame CSV (or TUM) on stdout or -o; a summary on stderr.)";
+  mvnav::tools::ToolApp tool({"mvnav-odom", kHelp, "setup file (TOML: key = value per flag, e.g. height-cm = 31)"});
+  CLI::App& app = tool.app();
   Options opt;
   app.add_option("INPUT", opt.input, "video file, URL or motion-vector log (.csv)")->required();
   app.add_option("-o,--output", opt.output, "per-frame trajectory file ('-' = stdout)")->capture_default_str();
@@ -486,7 +484,7 @@ int main(int argc, char** argv) {
   mvnav::tools::add_odometry_flags(app, opt.odometry);
   mvnav::tools::add_reference_interval_flags(app, opt.interval);
   mvnav::tools::add_picture_flags(app, opt.pictures);
-  return mvnav::tools::run_tool(app, argc, argv, [&] {
+  return tool.run(argc, argv, [&] {
     if (opt.output == "-" && opt.dump_mvs == "-")
       throw mvnav::ConfigError("--dump-mvs - and the trajectory both on stdout: give one of them a file");
     return OdomRun(opt).run();

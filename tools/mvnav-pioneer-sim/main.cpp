@@ -163,8 +163,8 @@ Prints the pty path on stdout, then serves it in real time until SIGINT/SIGTERM 
 }  // namespace
 
 int main(int argc, char** argv) {
+  mvnav::tools::ToolApp tool({.name = "mvnav-pioneer-sim", .description = kHelp, .quiet_ffmpeg = false});
   Options o;
-  return mvnav::tools::tool_main(
-      argc, argv, {.name = "mvnav-pioneer-sim", .description = kHelp, .quiet_ffmpeg = false},
-      [&](CLI::App& app) { add_flags(app, o); }, [&](const CLI::App&) { return run(o); });
+  add_flags(tool.app(), o);
+  return tool.run(argc, argv, [&] { return run(o); });
 }

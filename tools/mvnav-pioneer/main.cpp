@@ -186,9 +186,8 @@ Ctrl-C or any error while driving sends STOP before exiting.)";
 }  // namespace
 
 int main(int argc, char** argv) {
+  mvnav::tools::ToolApp tool({.name = "mvnav-pioneer", .description = kHelp, .quiet_ffmpeg = false});
   Options o;
-  Commands commands;
-  return mvnav::tools::tool_main(
-      argc, argv, {.name = "mvnav-pioneer", .description = kHelp, .quiet_ffmpeg = false},
-      [&](CLI::App& app) { commands = add_flags(app, o); }, [&](const CLI::App&) { return run(commands, o); });
+  const Commands commands = add_flags(tool.app(), o);
+  return tool.run(argc, argv, [&] { return run(commands, o); });
 }

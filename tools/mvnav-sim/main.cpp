@@ -470,24 +470,17 @@ void add_sensor_flags(CLI::App& app, Options& opt) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  mvnav::av::set_ffmpeg_log_quiet(true);
-  CLI::App app{
-      "mvnav-sim: renders what the thesis camera sees of a flat textured floor while the robot drives, encodes it "
-      "and writes the exact ground truth.\n"
-      "The robot stands still for --still-before-s, drives each --segment in order (constant velocity, exact "
-      "circular arcs), then stands still for --still-after-s. Frame i is taken at i / fps.\n"
-      "Rendering is exact ray-plane intersection per sample, box-filtered pixels with filtered (mip-mapped) "
-      "texture; see mvnav/sim/renderer.hpp. A summary (frames, render and encode ms/frame, frames/s) goes to "
-      "stderr at the end.\n"
-      "Example: mvnav-sim --segment 10,0,10 --output run.mp4 --truth run.csv",
-      "mvnav-sim"};
-  app.set_version_flag("--version", MVNAV_VERSION_STRING);
-  mvnav::tools::add_config_flag(app, "setup file (TOML: key = value per flag, e.g. height-cm = 31)");
+  constexpr const char* kHelp = R"(mvnav-sim: renders what the thesis camera sees of a flat textured floor while the robot drives, encodes it and writes the exact ground truth.
+The robot stands still for --still-before-s, drives each --segment in order (constant velocity, exact circular arcs), then stands still for --still-after-s. Frame i is taken at i / fps.
+Rendering is exact ray-plane intersection per sample, box-filtered pixels with filtered (mip-mapped) texture; see mvnav/sim/renderer.hpp. A summary (frames, render and encode ms/frame, frames/s) goes to stderr at the end.
+Example: mvnav-sim --segment 10,0,10 --output run.mp4 --truth run.csv)";
+  mvnav::tools::ToolApp tool({"mvnav-sim", kHelp, "setup file (TOML: key = value per flag, e.g. height-cm = 31)"});
+  CLI::App& app = tool.app();
   Options opt;
 
   add_trajectory_flags(app, opt);
   add_output_flags(app, opt);
   add_camera_and_floor_flags(app, opt);
   add_sensor_flags(app, opt);
-  return mvnav::tools::run_tool(app, argc, argv, [&] { return run(opt); });
+  return tool.run(argc, argv, [&] { return run(opt); });
 }
