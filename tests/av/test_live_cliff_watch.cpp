@@ -128,8 +128,8 @@ TEST_CASE("LiveCliffWatch: a file frame by frame gives the CliffWatch's decision
 TEST_CASE("LiveCliffWatch: a truncated file is a loss: the robot stops, the source's error comes back",
           "[av][cliff-watch]") {
   mvnav::av::set_ffmpeg_log_quiet(true);
-  const std::string cut = tmp("cut.mp4");
-  mvnav::testing::write_truncated_copy(make_clip("whole.mp4", 40), cut, 0.5);
+  const std::string cut = tmp("cut.avi");
+  mvnav::testing::write_truncated_copy(make_clip("whole.avi", 40), cut, 0.5);
   mvnav::av::LiveSource live(cut, lossless());
   mvnav::CliffWatch watch(mvnav::CameraSetup{}, {});
   FakeRobot robot;
@@ -185,8 +185,8 @@ TEST_CASE("record: every frame to the caller, the video complete; --seconds and 
   CHECK(recording(clip, tmp("rec_half.mp4"), 0.5, frames).lost.empty());
   CHECK(frames >= 6);  // 0 .. 0.5 s of stream time (the last one may round past it)
   CHECK(frames <= 7);
-  const std::string cut = tmp("rec_cut_in.mp4");
-  mvnav::testing::write_truncated_copy(make_clip("whole.mp4", 40), cut, 0.5);
+  const std::string cut = tmp("rec_cut_in.avi");
+  mvnav::testing::write_truncated_copy(make_clip("whole.avi", 40), cut, 0.5);
   const mvnav::av::RecordResult lost = recording(cut, tmp("rec_cut.mp4"), 0.0, frames);
   CHECK_FALSE(lost.lost.empty());
   CHECK(frames > 0);
