@@ -29,7 +29,6 @@ namespace {
 
 using Event = mvnav::av::LiveCliffEvent;
 constexpr int kExitPanic = 10;  ///< --stop-on-panic: stopped at the first PANIC
-constexpr const char* kCsvHeader = "frame,time_s,motion,watching,warning,panic,state,reason,latency_ms";
 
 struct Options {
   std::string input;
@@ -63,12 +62,12 @@ class CliffRun {
 
  private:
   void open();
-  void write_row(std::int64_t frame, double time_s, std::string_view motion, const mvnav::PrecipiceReport& r,
-                 double latency_ms);
   /// A decision's wheel-log row, CSV row, status line and picture.
   void show(Event& e);
   /// The input was lost mid-run: the last row says PANIC, then the error (a non-zero exit).
   [[noreturn]] void on_lost(const std::exception_ptr& error);
+  /// The CSV and the wheel log complete, then the summary.
+  void commit_and_summarise();
   void summary() const;
   void print_pictures() const;
   int stop_at_panic(const mvnav::PrecipiceReport& r);
@@ -101,7 +100,7 @@ void CliffRun::open() {
   watch_ = std::make_unique<mvnav::CliffWatch>(opt_.camera.to_setup(live_->width_px(), live_->height_px()), params_);
   pictures_->start(*watch_, live_->frame_rate_hz());
   wheel_log_ = std::make_unique<mvnav::tools::OutputFile>(opt_.robot.wheel_log);
-  if (wheel_log_->active()) mvnav::tools::write_wheel_log_header(wheel_log_->stream());
+  if (wheel_log_->active()) wheel_log_->stream() << mvnav::pioneer::wheel_log_header() << '\n';
   const mvnav::tools::RobotFlags& rf = opt_.robot;
   if (rf.enabled()) {
     mvnav::pioneer::DriverOptions driver;
@@ -114,16 +113,10 @@ void CliffRun::open() {
   fmt::print(stderr, "mvnav-cliff: {} odometry, {} precipice detector{}\n", opt_.odometry.method,
              mvnav::to_string(params_.precipice.method),
              live_->lossless() ? "; the file is read frame by frame (no drops; --realtime paces it like a camera)" : "");
-  out_->stream() << kCsvHeader << '\n';
+  out_->stream() << mvnav::cliff_csv_header() << '\n';
   tty_ = mvnav::tools::stderr_is_terminal();
   loop_ = std::make_unique<mvnav::av::LiveCliffWatch>(*live_, *watch_, robot_ ? &*robot_ : nullptr,
                                                       opt_.precipice.commanded_forward, mvnav::tools::interrupt_flag());
-}
-
-void CliffRun::write_row(std::int64_t frame, double time_s, std::string_view motion, const mvnav::PrecipiceReport& r,
-                         double latency_ms) {
-  out_->stream() << fmt::format("{},{:.6f},{},{:d},{:d},{:d},{},{},{:.3f}\n", frame, time_s, motion, r.watching,
-                                r.warning, r.panic, mvnav::to_string(r.state), mvnav::to_string(r.reason), latency_ms);
 }
 
 void CliffRun::show(Event& e) {
@@ -136,9 +129,13 @@ void CliffRun::show(Event& e) {
   const std::string_view motion = stall ? "STALL" : mvnav::to_string(e.step->motion);
   const std::int64_t index = stall ? r.frame_index : frame.field.frame_index();
   if (!stall && wheel_log_->active() && robot_)
-    mvnav::tools::write_wheel_log_row(wheel_log_->stream(), index, frame.field.time_s(), watch_->odometry().distance_m(),
-                                      watch_->odometry().turn_rad(), robot_->state(), robot_->commanded_forward());
-  write_row(index, stall ? r.time_s : frame.field.time_s(), motion, r, e.latency_ms);
+    wheel_log_->stream() << mvnav::pioneer::format_wheel_log_row(index, frame.field.time_s(),
+                                                                 watch_->odometry().distance_m(),
+                                                                 watch_->odometry().turn_rad(), robot_->state(),
+                                                                 robot_->commanded_forward())
+                         << '\n';
+  out_->stream() << mvnav::format_cliff_row(index, stall ? r.time_s : frame.field.time_s(), motion, r, e.latency_ms)
+                 << '\n';
   if (tty_)
     fmt::print(stderr, "\rframe {:6d} {:8} {:8} {:>15} {:6.1f} ms {:4d} dropped ", index, motion,
                mvnav::to_string(r.state), r.panic ? mvnav::to_string(r.reason) : std::string_view{}, e.latency_ms,
@@ -155,15 +152,19 @@ void CliffRun::summary() const {
              st.latency_median_ms, st.latency_p95_ms, st.latency_max_ms, st.frames_dropped);
 }
 
+void CliffRun::commit_and_summarise() {
+  out_->commit();
+  if (wheel_log_->active()) wheel_log_->commit();
+  summary();
+}
+
 void CliffRun::print_pictures() const {
   if (pictures_->active()) fmt::print(stderr, "mvnav-cliff: {}\n", pictures_->summary());
 }
 
 int CliffRun::stop_at_panic(const mvnav::PrecipiceReport& r) {
   live_->stop();
-  out_->commit();
-  if (wheel_log_->active()) wheel_log_->commit();
-  summary();
+  commit_and_summarise();
   pictures_->finish_quietly();
   print_pictures();
   fmt::print(stderr, "mvnav-cliff: PANIC at frame {} ({:.3f} s, {}): stopping (exit {})\n", r.frame_index, r.time_s,
@@ -191,9 +192,7 @@ void CliffRun::on_lost(const std::exception_ptr& error) {
 int CliffRun::end_interrupted() {
   if (robot_) robot_->stop();  // first, before any output is finished
   live_->stop();
-  out_->commit();
-  if (wheel_log_->active()) wheel_log_->commit();
-  summary();
+  commit_and_summarise();
   pictures_->finish_quietly();
   fmt::print(stderr, "mvnav-cliff: interrupted ({}){} (exit {})\n", mvnav::tools::interrupt_signal_name(),
              robot_ ? ": robot stopped" : "", mvnav::tools::interrupted_exit_code());
@@ -201,9 +200,7 @@ int CliffRun::end_interrupted() {
 }
 
 int CliffRun::end_of_input() {
-  out_->commit();
-  if (wheel_log_->active()) wheel_log_->commit();
-  summary();
+  commit_and_summarise();
   if (watch_->counts().frames == 0) throw mvnav::FormatError(fmt::format("'{}' delivered no frames", opt_.input));
   pictures_->finish();  // throws when a picture could not be written or a snapshot frame was missing
   print_pictures();

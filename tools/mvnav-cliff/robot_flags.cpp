@@ -1,8 +1,5 @@
 #include "robot_flags.hpp"
 
-#include <fmt/format.h>
-
-#include <numbers>
 
 namespace mvnav::tools {
 
@@ -45,19 +42,6 @@ pioneer::RobotLinkParams RobotFlags::to_params() const {
                                           : pioneer::PanicStop::kAuto;
   p.braking.decel_m_s2 = decel_mm_s2 / 1000.0;
   return p;
-}
-
-void write_wheel_log_header(std::ostream& os) {
-  os << "frame,time_s,visual_distance_cm,visual_angle_deg,wheel_x_cm,wheel_y_cm,wheel_yaw_deg,wheel_distance_cm,"
-        "wheel_vel_cm_s,commanded_forward\n";
-}
-
-void write_wheel_log_row(std::ostream& os, std::int64_t frame, double time_s, double visual_distance_m,
-                         double visual_turn_rad, const pioneer::RobotState& wheel, bool commanded_forward) {
-  constexpr double kDeg = 180.0 / std::numbers::pi;
-  os << fmt::format("{},{:.6f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:d}\n", frame, time_s,
-                    visual_distance_m * 100.0, visual_turn_rad * kDeg, wheel.pose.x_m * 100.0, wheel.pose.y_m * 100.0,
-                    wheel.pose.yaw_rad * kDeg, wheel.distance_m * 100.0, wheel.vel_m_s * 100.0, commanded_forward);
 }
 
 }  // namespace mvnav::tools

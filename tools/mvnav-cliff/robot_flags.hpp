@@ -1,12 +1,10 @@
 #pragma once
 /// @file robot_flags.hpp  mvnav-cliff's optional Pioneer (--pioneer DEV), driven and stopped
-/// by the library's RobotLink (mvnav/pioneer/robot_link.hpp), and its --wheel-log CSV.
+/// by the library's RobotLink (mvnav/pioneer/robot_link.hpp), with its --wheel-log.
 #include "mvnav/pioneer/robot_link.hpp"
 
 #include <CLI/CLI.hpp>
 
-#include <cstdint>
-#include <ostream>
 #include <string>
 
 namespace mvnav::tools {
@@ -26,10 +24,5 @@ struct RobotFlags {
 
 /// Adds --pioneer, --pioneer-baud, --drive-cm-s, --panic-stop, --decel-mm-s2, --wheel-log.
 void add_robot_flags(CLI::App& app, RobotFlags& flags);
-
-/// Writes the per-frame wheel vs visual odometry CSV (--wheel-log).
-void write_wheel_log_header(std::ostream& os);
-void write_wheel_log_row(std::ostream& os, std::int64_t frame, double time_s, double visual_distance_m,
-                         double visual_turn_rad, const pioneer::RobotState& wheel, bool commanded_forward);
 
 }  // namespace mvnav::tools

@@ -51,17 +51,8 @@ struct Options {
   mvnav::tools::RenderFlags render;  ///< --render-to and its camera/floor flags (render.hpp)
 };
 
-void write_pose(const std::string& path, const SimRobot& r) {
-  const auto& s = r.stats();
-  std::string text =
-      "time_s,true_x_mm,true_y_mm,true_heading_deg,true_distance_mm,odom_x_mm,odom_y_mm,odom_heading_deg,"
-      "sessions_opened,sessions_closed,watchdog_trips,stop_commands,bad_packets_received\n";
-  text += fmt::format("{:.3f},{:.3f},{:.3f},{:.4f},{:.3f},{:.3f},{:.3f},{:.4f},{},{},{},{},{}\n", r.time_s(),
-                      r.true_pose().x_m * 1000.0, r.true_pose().y_m * 1000.0,
-                      r.true_heading_change_rad() / kDeg + r.options().start_pose.yaw_rad / kDeg,
-                      r.true_distance_m() * 1000.0, r.odometry_pose().x_m * 1000.0, r.odometry_pose().y_m * 1000.0,
-                      r.odometry_pose().yaw_rad / kDeg, s.sessions_opened, s.sessions_closed, s.watchdog_trips, s.stops,
-                      s.bad_packets_received);
+void write_pose(const std::string& path, const SimRobot& robot) {
+  const std::string text = mvnav::pioneer::pose_report_csv(robot);
   try {
     mvnav::io::write_whole_file(path, text.data(), text.size());
   } catch (const mvnav::OutputError& e) {

@@ -173,12 +173,8 @@ std::string RenderedCamera::finish(const pioneer::SimRobot& robot) {
   out_->close();
   if (!flags_.truth.empty()) {
     OutputFile out(flags_.truth);
-    out.stream() << "frame,time_s,x_cm,y_cm,yaw_deg,edge_dist_cm,cmd_vel_cm_s,true_vel_cm_s,delivered\n";
-    for (const sim::CameraTruth& r : camera_->truth())
-      out.stream() << fmt::format("{},{:.3f},{:.3f},{:.3f},{:.4f},{},{:.2f},{:.2f},{}\n", r.frame, r.time_s,
-                                  r.pose.x_m * 100, r.pose.y_m * 100, r.pose.yaw_rad * kRadToDeg,
-                                  std::isfinite(r.edge_m) ? fmt::format("{:.3f}", r.edge_m * 100) : std::string(),
-                                  r.commanded_vel_m_s * 100, r.true_vel_m_s * 100, r.delivered ? 1 : 0);
+    out.stream() << sim::camera_truth_csv_header() << '\n';
+    for (const sim::CameraTruth& r : camera_->truth()) out.stream() << sim::format_camera_truth_row(r) << '\n';
     out.commit();
   }
   const sim::RobotCameraStats& st = camera_->stats();

@@ -16,6 +16,8 @@
 
 #include <cstdint>
 #include <optional>
+#include <string>
+#include <string_view>
 
 namespace mvnav {
 
@@ -100,5 +102,12 @@ class CliffWatch {
   OdometryStep step_{};
   CliffWatchCounts counts_;
 };
+
+/// The CSV of a watch's decisions, one row each (mvnav-cliff's output): the header, no line end.
+[[nodiscard]] const char* cliff_csv_header() noexcept;
+/// One row, no line end: frame, time_s (6 decimals), motion, the three flags as 0/1, state,
+/// reason, latency_ms (3 decimals).
+[[nodiscard]] std::string format_cliff_row(std::int64_t frame, double time_s, std::string_view motion,
+                                           const PrecipiceReport& report, double latency_ms);
 
 }  // namespace mvnav

@@ -70,4 +70,14 @@ double CliffWatch::eval_top_fraction() const noexcept {
                                                    : params_.thesis.eval_top_fraction;
 }
 
+const char* cliff_csv_header() noexcept {
+  return "frame,time_s,motion,watching,warning,panic,state,reason,latency_ms";
+}
+
+std::string format_cliff_row(std::int64_t frame, double time_s, std::string_view motion, const PrecipiceReport& r,
+                             double latency_ms) {
+  return fmt::format("{},{:.6f},{},{:d},{:d},{:d},{},{},{:.3f}", frame, time_s, motion, r.watching, r.warning, r.panic,
+                     to_string(r.state), to_string(r.reason), latency_ms);
+}
+
 }  // namespace mvnav

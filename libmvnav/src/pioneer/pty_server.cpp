@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstring>
 #include <fcntl.h>
+#include <numbers>
 #include <poll.h>
 #include <stdlib.h>
 #include <termios.h>
@@ -79,6 +80,21 @@ PtyServeResult PtyServer::serve(SimRobot& robot, const PtyServeOptions& o) {
     }
   }
   return result;
+}
+
+std::string pose_report_csv(const SimRobot& r) {
+  constexpr double kDeg = std::numbers::pi / 180.0;
+  const SimStats& s = r.stats();
+  std::string text =
+      "time_s,true_x_mm,true_y_mm,true_heading_deg,true_distance_mm,odom_x_mm,odom_y_mm,odom_heading_deg,"
+      "sessions_opened,sessions_closed,watchdog_trips,stop_commands,bad_packets_received\n";
+  text += fmt::format("{:.3f},{:.3f},{:.3f},{:.4f},{:.3f},{:.3f},{:.3f},{:.4f},{},{},{},{},{}\n", r.time_s(),
+                      r.true_pose().x_m * 1000.0, r.true_pose().y_m * 1000.0,
+                      r.true_heading_change_rad() / kDeg + r.options().start_pose.yaw_rad / kDeg,
+                      r.true_distance_m() * 1000.0, r.odometry_pose().x_m * 1000.0, r.odometry_pose().y_m * 1000.0,
+                      r.odometry_pose().yaw_rad / kDeg, s.sessions_opened, s.sessions_closed, s.watchdog_trips, s.stops,
+                      s.bad_packets_received);
+  return text;
 }
 
 }  // namespace mvnav::pioneer

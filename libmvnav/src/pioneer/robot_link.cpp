@@ -4,6 +4,8 @@
 
 #include <fmt/format.h>
 
+#include <numbers>
+
 namespace mvnav::pioneer {
 
 RobotLink::RobotLink(std::unique_ptr<SerialPort> port, const RobotLinkParams& params, DriverOptions options)
@@ -58,6 +60,19 @@ void RobotLink::stop() noexcept {
   driver_->try_stop();
   driving_ = false;
   ++stops_sent_;
+}
+
+const char* wheel_log_header() noexcept {
+  return "frame,time_s,visual_distance_cm,visual_angle_deg,wheel_x_cm,wheel_y_cm,wheel_yaw_deg,wheel_distance_cm,"
+         "wheel_vel_cm_s,commanded_forward";
+}
+
+std::string format_wheel_log_row(std::int64_t frame, double time_s, double visual_distance_m, double visual_turn_rad,
+                                 const RobotState& wheel, bool commanded_forward) {
+  constexpr double kDeg = 180.0 / std::numbers::pi;
+  return fmt::format("{},{:.6f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:d}", frame, time_s,
+                     visual_distance_m * 100.0, visual_turn_rad * kDeg, wheel.pose.x_m * 100.0, wheel.pose.y_m * 100.0,
+                     wheel.pose.yaw_rad * kDeg, wheel.distance_m * 100.0, wheel.vel_m_s * 100.0, commanded_forward);
 }
 
 }  // namespace mvnav::pioneer

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 namespace mvnav::sim {
 
@@ -76,6 +77,18 @@ const GrayImage* RobotCamera::capture(const RobotSample& s, bool can_deliver) {
   }
   rows_.push_back({k, s.time_s, pose, edge_distance_m(pose), s.commanded_vel_m_s, s.true_vel_m_s, deliver});
   return deliver ? &image_ : nullptr;
+}
+
+const char* camera_truth_csv_header() noexcept {
+  return "frame,time_s,x_cm,y_cm,yaw_deg,edge_dist_cm,cmd_vel_cm_s,true_vel_cm_s,delivered";
+}
+
+std::string format_camera_truth_row(const CameraTruth& r) {
+  constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+  return fmt::format("{},{:.3f},{:.3f},{:.3f},{:.4f},{},{:.2f},{:.2f},{}", r.frame, r.time_s, r.pose.x_m * 100,
+                     r.pose.y_m * 100, r.pose.yaw_rad * kRadToDeg,
+                     std::isfinite(r.edge_m) ? fmt::format("{:.3f}", r.edge_m * 100) : std::string(),
+                     r.commanded_vel_m_s * 100, r.true_vel_m_s * 100, r.delivered ? 1 : 0);
 }
 
 }  // namespace mvnav::sim

@@ -55,4 +55,8 @@ class PtyServer {
   std::string slave_name_;
 };
 
+/// The robot's final true and odometric pose and its session counts as CSV (mvnav-pioneer-sim
+/// --pose-out): a header line and one row, mm and degrees.
+[[nodiscard]] std::string pose_report_csv(const SimRobot& robot);
+
 }  // namespace mvnav::pioneer

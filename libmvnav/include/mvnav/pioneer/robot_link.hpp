@@ -11,6 +11,7 @@
 #include "mvnav/pioneer/serial_port.hpp"
 
 #include <chrono>
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -70,5 +71,13 @@ class RobotLink final : public WatchedRobot {
   bool driving_ = false;
   int stops_sent_ = 0;
 };
+
+/// The wheel log of a watched run (mvnav-cliff --wheel-log): per frame, the wheel-encoder
+/// odometry next to the visual one. The header, no line end.
+[[nodiscard]] const char* wheel_log_header() noexcept;
+/// One row, no line end: cm, degrees and cm/s with 3 decimals, time with 6.
+[[nodiscard]] std::string format_wheel_log_row(std::int64_t frame, double time_s, double visual_distance_m,
+                                               double visual_turn_rad, const RobotState& wheel,
+                                               bool commanded_forward);
 
 }  // namespace mvnav::pioneer

@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 namespace mvnav::sim {
@@ -95,5 +96,11 @@ class RobotCamera {
   std::vector<CameraTruth> rows_;
   RobotCameraStats stats_;
 };
+
+/// The camera's truth CSV (mvnav-pioneer-sim --truth): the header, no line end.
+[[nodiscard]] const char* camera_truth_csv_header() noexcept;
+/// One row, no line end: cm and degrees relative to the start pose (3 and 4 decimals), the
+/// edge distance in cm (empty without an edge), the speeds in cm/s, delivered as 0/1.
+[[nodiscard]] std::string format_camera_truth_row(const CameraTruth& row);
 
 }  // namespace mvnav::sim
