@@ -2,7 +2,7 @@ find_package(CLI11 REQUIRED)
 
 add_library(mvnav_tool_common STATIC common/cli_common.cpp common/field_input.cpp common/camera_options.cpp common/odometry_options.cpp
   common/interrupt.cpp common/live_options.cpp common/precipice_options.cpp common/snapshot_options.cpp
-  common/setup_file.cpp common/picture_files.cpp)
+  common/setup_file.cpp common/picture_files.cpp common/flag_group.cpp)
 target_include_directories(mvnav_tool_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(mvnav_tool_common PUBLIC mvnav::core mvnav::io mvnav::av mvnav::viz CLI11::CLI11 fmt::fmt)
 mvnav_enable_warnings(mvnav_tool_common)

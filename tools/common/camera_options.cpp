@@ -1,5 +1,7 @@
 #include "camera_options.hpp"
 
+#include "flag_group.hpp"
+
 #include "mvnav/error.hpp"
 
 #include <fmt/format.h>
@@ -79,37 +81,29 @@ void CameraFlags::validate() const {
 }
 
 void add_camera_flags(CLI::App& app, CameraFlags& f) {
-  const char* group = "Camera setup";
-  app.add_option("--height-cm", f.height_cm, "camera lens height above the floor, cm")
-      ->group(group)->capture_default_str();
-  auto* axis = app.add_option("--axis-distance-cm", f.axis_distance_cm,
-                               "floor distance from the camera's foot point to where the optical axis meets the "
-                               "floor, cm (0 = straight down)")
-                   ->group(group)->capture_default_str();
-  app.add_option("--pitch-deg", f.pitch_deg,
-                 "instead of --axis-distance-cm: depression of the optical axis below the horizontal, degrees "
-                 "(90 = straight down)")
-      ->group(group)->excludes(axis);
-  auto* hfov = app.add_option("--hfov-deg", f.hfov_deg,
-                              "horizontal view angle, degrees (not with --camera-info: its focal length replaces it)")
-                   ->group(group)->capture_default_str();
-  auto* vfov = app.add_option("--vfov-deg", f.vfov_deg,
-                              "vertical view angle, degrees (not with --camera-info: its focal length replaces it)")
-                   ->group(group)->capture_default_str();
-  app.add_option("--camera-info", f.camera_info,
-                 "calibrated lens: a ROS camera_info YAML (plumb_bob or equidistant) or an OpenCV calibration "
-                 "YAML (4 or 5 coefficients = plumb_bob; a key distortion_model: fisheye marks fisheye). Its focal "
-                 "lengths replace the view angles, so giving --hfov-deg or --vfov-deg too is an error; the video "
-                 "must have the calibrated frame size")
-      ->type_name("FILE")->group(group)->excludes(hfov)->excludes(vfov);
-  app.add_option("--offset-cm", f.offset_cm, "camera ahead of the robot's rotation centre, cm")
-      ->group(group)->capture_default_str();
-  app.add_option("--lateral-offset-cm", f.lateral_offset_cm, "camera left (+) of the robot's centreline, cm")
-      ->group(group)->capture_default_str();
-  app.add_option("--yaw-deg", f.yaw_deg, "mount yaw of the camera, degrees (+ = turned left)")
-      ->group(group)->capture_default_str();
-  app.add_option("--roll-deg", f.roll_deg, "camera roll about its optical axis, degrees (+ = image right side down)")
-      ->group(group)->capture_default_str();
+  const FlagGroup group(app, "Camera setup");
+  group.with_default("--height-cm", f.height_cm, "camera lens height above the floor, cm");
+  auto* axis = group.with_default("--axis-distance-cm", f.axis_distance_cm, R"(floor distance from the camera's foot
+      point to where the optical axis meets the floor, cm (0 = straight down))");
+  group.add("--pitch-deg", f.pitch_deg, R"(instead of --axis-distance-cm: depression of the optical axis below the
+      horizontal, degrees (90 = straight down))")
+      ->excludes(axis);
+  auto* hfov = group.with_default("--hfov-deg", f.hfov_deg, R"(horizontal view angle, degrees (not with
+      --camera-info: its focal length replaces it))");
+  auto* vfov = group.with_default("--vfov-deg", f.vfov_deg, R"(vertical view angle, degrees (not with --camera-info:
+      its focal length replaces it))");
+  group.add("--camera-info", f.camera_info, R"(calibrated lens: a ROS camera_info YAML (plumb_bob or equidistant) or
+      an OpenCV calibration YAML (4 or 5 coefficients = plumb_bob; a key distortion_model: fisheye marks fisheye). Its
+      focal lengths replace the view angles, so giving --hfov-deg or --vfov-deg too is an error; the video must have
+      the calibrated frame size)")
+      ->type_name("FILE")
+      ->excludes(hfov)
+      ->excludes(vfov);
+  group.with_default("--offset-cm", f.offset_cm, "camera ahead of the robot's rotation centre, cm");
+  group.with_default("--lateral-offset-cm", f.lateral_offset_cm, "camera left (+) of the robot's centreline, cm");
+  group.with_default("--yaw-deg", f.yaw_deg, "mount yaw of the camera, degrees (+ = turned left)");
+  group.with_default("--roll-deg", f.roll_deg, R"(camera roll about its optical axis, degrees (+ = image right side
+      down))");
 }
 
 }  // namespace mvnav::tools

@@ -1,6 +1,7 @@
 #include "live_options.hpp"
 
 #include "cli_common.hpp"
+#include "flag_group.hpp"
 
 #include <tuple>
 
@@ -46,38 +47,32 @@ mvnav::av::LiveOptions LiveFlags::to_options() const {
 }
 
 void add_live_flags(CLI::App& app, LiveFlags& f) {
-  const char* group = "Live input";
-  app.add_flag("--realtime", f.realtime,
-               "pace a file at its frame rate, so it runs exactly like a camera (the live code path without one)")
-      ->group(group);
-  app.add_option("--size", f.size, "capture size to ask the camera for, WxH pixels (default: the camera's)")
-      ->type_name("WxH")->group(group);
-  app.add_option("--fps", f.fps, "frame rate to ask the camera for, Hz (0 = the camera's default)")
-      ->capture_default_str()->group(group);
-  app.add_option("--pixel-format", f.pixel_format,
-                 "camera pixel format or codec: yuyv422, mjpeg, h264, ... (default: the camera's); raw and mjpeg "
-                 "frames are re-encoded for their motion vectors, h264 is decoded directly")
-      ->group(group);
-  app.add_option("--input-format", f.input_format, "FFmpeg demuxer (default: v4l2 for /dev/*, else probed)")->group(group);
-  app.add_option("--stall-timeout-s", f.stall_timeout_s,
-                 "no frame for this long = the stream is lost (PANIC / error), s")
-      ->capture_default_str()->group(group);
-  app.add_option("--open-timeout-s", f.open_timeout_s, "opening and the first frame may take this long, s")
-      ->capture_default_str()->group(group);
-  app.add_option("--queue-frames", f.queue_frames,
-                 "frames held for the processing, 1 or 2; when it falls behind the oldest is dropped (counted)")
-      ->check(CLI::Range(1, 2))->capture_default_str()->group(group);
-  app.add_flag("--keep-auto-controls", f.keep_auto_controls,
-               "leave the camera's automatic exposure, gain and white balance on (default: switched off, since "
-               "auto brightness creates false motion)")
-      ->group(group);
-  const char* enc = "Encoder for raw frames";
-  app.add_option("--codec", f.codec, "encoder for raw camera frames: mpeg4 (quarter-pel), h264 = libx264, mpeg2video, h263")
-      ->check(CLI::IsMember({"mpeg4", "h264", "libx264", "mpeg2video", "h263"}))->capture_default_str()->group(enc);
-  app.add_option("--quality", f.quality, "quantiser: 0 = codec default; mpeg4/mpeg2video/h263 qscale 1..31, libx264 crf")
-      ->check(CLI::Range(0, 51))->capture_default_str()->group(enc);
-  app.add_option("--gop", f.gop, "frames between I-frames (0 = one I-frame at the start only)")
-      ->check(CLI::Range(0, 100000))->capture_default_str()->group(enc);
+  const FlagGroup group(app, "Live input");
+  group.flag("--realtime", f.realtime, R"(pace a file at its frame rate, so it runs exactly like a camera (the live
+      code path without one))");
+  group.add("--size", f.size, "capture size to ask the camera for, WxH pixels (default: the camera's)")
+      ->type_name("WxH");
+  group.with_default("--fps", f.fps, "frame rate to ask the camera for, Hz (0 = the camera's default)");
+  group.add("--pixel-format", f.pixel_format, R"(camera pixel format or codec: yuyv422, mjpeg, h264, ... (default:
+      the camera's); raw and mjpeg frames are re-encoded for their motion vectors, h264 is decoded directly)");
+  group.add("--input-format", f.input_format, "FFmpeg demuxer (default: v4l2 for /dev/*, else probed)");
+  group.with_default("--stall-timeout-s", f.stall_timeout_s, R"(no frame for this long = the stream is lost (PANIC /
+      error), s)");
+  group.with_default("--open-timeout-s", f.open_timeout_s, "opening and the first frame may take this long, s");
+  group.with_default("--queue-frames", f.queue_frames, R"(frames held for the processing, 1 or 2; when it falls
+      behind the oldest is dropped (counted))")
+      ->check(CLI::Range(1, 2));
+  group.flag("--keep-auto-controls", f.keep_auto_controls, R"(leave the camera's automatic exposure, gain and white
+      balance on (default: switched off, since auto brightness creates false motion))");
+  const FlagGroup enc(app, "Encoder for raw frames");
+  enc.with_default("--codec", f.codec, R"(encoder for raw camera frames: mpeg4 (quarter-pel), h264 = libx264,
+      mpeg2video, h263)")
+      ->check(CLI::IsMember({"mpeg4", "h264", "libx264", "mpeg2video", "h263"}));
+  enc.with_default("--quality", f.quality, R"(quantiser: 0 = codec default; mpeg4/mpeg2video/h263 qscale 1..31,
+      libx264 crf)")
+      ->check(CLI::Range(0, 51));
+  enc.with_default("--gop", f.gop, "frames between I-frames (0 = one I-frame at the start only)")
+      ->check(CLI::Range(0, 100000));
 }
 
 void print_live_setup(const std::string& tool, const mvnav::av::LiveSource& live) {

@@ -1,6 +1,7 @@
 #include "snapshot_options.hpp"
 
 #include "cli_common.hpp"
+#include "flag_group.hpp"
 
 #include "mvnav/error.hpp"
 
@@ -12,19 +13,14 @@
 namespace mvnav::tools {
 
 void add_snapshot_flags(CLI::App& app, SnapshotFlags& f, const std::string& group) {
-  app.add_option("--snapshot", f.snapshots, "write the overlay of frame N (display order, from 0) as PNG; repeatable")
-      ->check(CLI::NonNegativeNumber)
-      ->group(group);
-  app.add_option("--snapshot-every", f.snapshot_every, "write the overlay of every K-th frame (0, K, 2K, ...) as PNG")
-      ->check(CLI::PositiveNumber)
-      ->group(group);
-  app.add_option("--snapshot-dir", f.snapshot_dir, "directory for the snapshots (must exist)")
-      ->capture_default_str()
-      ->group(group);
-  app.add_option("--snapshot-name", f.snapshot_name,
-                 "snapshot file name; {stem} = input file name without extension, {frame} = frame number (6 digits)")
-      ->capture_default_str()
-      ->group(group);
+  const FlagGroup g(app, group);
+  g.add("--snapshot", f.snapshots, "write the overlay of frame N (display order, from 0) as PNG; repeatable")
+      ->check(CLI::NonNegativeNumber);
+  g.add("--snapshot-every", f.snapshot_every, "write the overlay of every K-th frame (0, K, 2K, ...) as PNG")
+      ->check(CLI::PositiveNumber);
+  g.with_default("--snapshot-dir", f.snapshot_dir, "directory for the snapshots (must exist)");
+  g.with_default("--snapshot-name", f.snapshot_name, R"(snapshot file name; {stem} = input file name without
+      extension, {frame} = frame number (6 digits))");
 }
 
 void check_snapshot_flags(const SnapshotFlags& f) {

@@ -1,5 +1,6 @@
 #include "cliff_pictures.hpp"
 
+#include "flag_group.hpp"
 #include "picture_files.hpp"
 
 #include "mvnav/error.hpp"
@@ -12,19 +13,16 @@
 namespace mvnav::tools {
 
 void add_cliff_picture_flags(CLI::App& app, CliffPictureFlags& f) {
-  const std::string g = "Pictures";
-  app.add_option("--overlay", f.overlay,
-                 "write the input video with the analysis drawn on it (macroblock grid, vectors coloured by vote, "
-                 "the 3x5 patches shaded by validity with their values, the WATCHING/WARNING/PANIC bars, state and "
-                 "reason) to this file (.mp4/.mkv/.avi). Painted on a separate thread: never delays a decision; "
-                 "frames it cannot keep up with are left out and counted (add --realtime to paint every frame of a file)")
-      ->group(g);
-  add_snapshot_flags(app, f, g);
-  app.add_option("--overlay-scale", f.overlay_scale,
-                 "upscale factor of overlay and snapshots (0 = auto: about 640 px wide)")
-      ->check(CLI::Range(0, 8))
-      ->capture_default_str()
-      ->group(g);
+  const std::string group = "Pictures";
+  const FlagGroup g(app, group);
+  g.add("--overlay", f.overlay, R"(write the input video with the analysis drawn on it (macroblock grid, vectors
+      coloured by vote, the 3x5 patches shaded by validity with their values, the WATCHING/WARNING/PANIC bars, state
+      and reason) to this file (.mp4/.mkv/.avi). Painted on a separate thread: never delays a decision; frames it
+      cannot keep up with are left out and counted (add --realtime to paint every frame of a file))");
+  add_snapshot_flags(app, f, group);
+  g.with_default("--overlay-scale", f.overlay_scale, R"(upscale factor of overlay and snapshots (0 = auto: about 640
+      px wide))")
+      ->check(CLI::Range(0, 8));
 }
 
 CliffPictures::CliffPictures(const CliffPictureFlags& flags, std::string input_path)

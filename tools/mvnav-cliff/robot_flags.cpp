@@ -1,37 +1,26 @@
 #include "robot_flags.hpp"
 
+#include "flag_group.hpp"
 
 namespace mvnav::tools {
 
 void add_robot_flags(CLI::App& app, RobotFlags& f) {
-  const char* group = "Robot (Pioneer 2 over its serial port)";
-  app.add_option("--pioneer", f.port,
-                 "drive a Pioneer 2 on this serial port (or mvnav-pioneer-sim's pty) and stop it within the frame "
-                 "that raises PANIC")
-      ->group(group);
-  app.add_option("--pioneer-baud", f.baud, "baud rate of --pioneer")
-      ->check(CLI::IsMember({9600, 19200, 38400, 57600, 115200}))
-      ->group(group)
-      ->capture_default_str();
-  app.add_option("--drive-cm-s", f.drive_cm_s,
-                 "with --pioneer: drive forward at this speed until PANIC (0 = only stop it on PANIC)")
-      ->check(CLI::Range(0.0, 100.0))
-      ->group(group)
-      ->capture_default_str();
-  app.add_option("--panic-stop", f.panic_stop,
-                 "with --pioneer: stop (decelerate within the robot's limits), estop (E_STOP: at once), or auto "
-                 "(E_STOP when braking at --decel-mm-s2 after 150 ms latency would not end 10 cm short of the nearest "
-                 "floor in view, else STOP)")
-      ->check(CLI::IsMember({"auto", "stop", "estop"}))
-      ->group(group)
-      ->capture_default_str();
-  app.add_option("--decel-mm-s2", f.decel_mm_s2, "with --panic-stop auto: the robot's STOP deceleration, mm/s^2")
-      ->check(CLI::Range(10.0, 10000.0))
-      ->group(group)
-      ->capture_default_str();
-  app.add_option("--wheel-log", f.wheel_log,
-                 "with --pioneer: per-frame CSV of the wheel-encoder odometry next to the visual one")
-      ->group(group);
+  const FlagGroup group(app, "Robot (Pioneer 2 over its serial port)");
+  group.add("--pioneer", f.port, R"(drive a Pioneer 2 on this serial port (or mvnav-pioneer-sim's pty) and stop it
+      within the frame that raises PANIC)");
+  group.with_default("--pioneer-baud", f.baud, "baud rate of --pioneer")
+      ->check(CLI::IsMember({9600, 19200, 38400, 57600, 115200}));
+  group.with_default("--drive-cm-s", f.drive_cm_s, R"(with --pioneer: drive forward at this speed until PANIC (0 =
+      only stop it on PANIC))")
+      ->check(CLI::Range(0.0, 100.0));
+  group.with_default("--panic-stop", f.panic_stop, R"(with --pioneer: stop (decelerate within the robot's limits),
+      estop (E_STOP: at once), or auto (E_STOP when braking at --decel-mm-s2 after 150 ms latency would not end 10 cm
+      short of the nearest floor in view, else STOP))")
+      ->check(CLI::IsMember({"auto", "stop", "estop"}));
+  group.with_default("--decel-mm-s2", f.decel_mm_s2, "with --panic-stop auto: the robot's STOP deceleration, mm/s^2")
+      ->check(CLI::Range(10.0, 10000.0));
+  group.add("--wheel-log", f.wheel_log, R"(with --pioneer: per-frame CSV of the wheel-encoder odometry next to the
+      visual one)");
 }
 
 pioneer::RobotLinkParams RobotFlags::to_params() const {

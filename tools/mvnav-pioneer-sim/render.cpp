@@ -3,6 +3,7 @@
 
 #include "cli_common.hpp"
 #include "field_input.hpp"
+#include "flag_group.hpp"
 
 #include "mvnav/av/image_io.hpp"
 #include "mvnav/error.hpp"
@@ -75,59 +76,40 @@ void check_output_paths(const RenderFlags& f) {
 }  // namespace
 
 void add_render_flags(CLI::App& app, RenderFlags& f) {
-  const char* cam = "Camera (--render-to)";
-  app.add_option("--render-to", f.render_to,
-                 "render what the thesis camera sees from the robot's TRUE pose, in real time at --fps, and write raw "
-                 "gray8 frames (WxH bytes each, no header) to this FIFO (mkfifo; frames are delivered once a reader "
-                 "opens it; a frame due while the previous one is still being written is dropped and counted) or "
-                 "regular file. Read it with FFmpeg's rawvideo demuxer: -f rawvideo -video_size 320x240 "
-                 "-pixel_format gray -framerate 10")
-      ->group(cam);
-  app.add_option("--truth", f.truth,
-                 "with --render-to: per-frame truth CSV written on exit: frame,time_s,x_cm,y_cm,yaw_deg (rotation "
-                 "centre relative to the start pose),edge_dist_cm (camera foot point to the edge, + = ahead),"
-                 "cmd_vel_cm_s,true_vel_cm_s,delivered")
-      ->group(cam);
-  app.add_option("--size", f.size, "frame size, pixels")->type_name("WxH")->capture_default_str()->group(cam);
-  app.add_option("--fps", f.fps, "frame rate, frames per second")->capture_default_str()->group(cam);
+  const FlagGroup cam(app, "Camera (--render-to)");
+  cam.add("--render-to", f.render_to, R"(render what the thesis camera sees from the robot's TRUE pose, in real time
+      at --fps, and write raw gray8 frames (WxH bytes each, no header) to this FIFO (mkfifo; frames are delivered once
+      a reader opens it; a frame due while the previous one is still being written is dropped and counted) or regular
+      file. Read it with FFmpeg's rawvideo demuxer: -f rawvideo -video_size 320x240 -pixel_format gray -framerate 10)");
+  cam.add("--truth", f.truth, R"(with --render-to: per-frame truth CSV written on exit:
+      frame,time_s,x_cm,y_cm,yaw_deg (rotation centre relative to the start pose),edge_dist_cm (camera foot point to
+      the edge, + = ahead),cmd_vel_cm_s,true_vel_cm_s,delivered)");
+  cam.with_default("--size", f.size, "frame size, pixels")
+      ->type_name("WxH");
+  cam.with_default("--fps", f.fps, "frame rate, frames per second");
   add_camera_flags(app, f.camera);
-  const char* floor = "Floor (--render-to)";
-  auto* surface = app.add_option("--surface", f.surface, "procedural floor: carpet, tiles, glossy, paper")
-                      ->check(CLI::IsMember({"carpet", "tiles", "glossy", "paper"}))
-                      ->capture_default_str()
-                      ->group(floor);
-  app.add_option("--texture", f.texture, "floor photograph (PNG), tiled over the floor")->excludes(surface)->group(floor);
-  app.add_option("--texel-cm", f.texel_cm, "size of one --texture pixel on the floor, cm")
-      ->capture_default_str()
-      ->group(floor);
-  app.add_option("--edge-distance-cm", f.edge_distance_cm,
-                 "a straight floor edge this far ahead of the camera's foot point at the start pose, perpendicular")
-      ->group(floor);
-  app.add_option("--edge-angle-deg", f.edge_angle_deg, "edge normal from the start heading, counter-clockwise, deg")
-      ->capture_default_str()
-      ->group(floor);
-  app.add_option("--edge-kind", f.edge_kind,
-                 "beyond the edge: drop (a lower floor --edge-drop-cm down), void (black), paper (white paper)")
-      ->check(CLI::IsMember({"drop", "void", "paper"}))
-      ->capture_default_str()
-      ->group(floor);
-  app.add_option("--edge-drop-cm", f.edge_drop_cm, "depth of the lower floor for --edge-kind drop, cm")
-      ->capture_default_str()
-      ->group(floor);
-  app.add_option("--edge-lower-gain", f.edge_lower_gain, "brightness factor of the lower floor, 0..1")
-      ->capture_default_str()
-      ->group(floor);
-  app.add_option("--noise-sigma", f.noise_sigma, "Gaussian sensor noise, grey levels (0..64)")
-      ->capture_default_str()
-      ->group(floor);
-  app.add_option("--seed", f.seed, "random seed (procedural floor, sensor noise)")->capture_default_str()->group(floor);
-  app.add_option("--camera-stall", f.camera_stall,
-                 "fault: the camera delivers no frame from AT_S s after its first delivered frame, for FOR_S s (the "
-                 "FIFO stays open; counted as not delivered)")
+  const FlagGroup floor(app, "Floor (--render-to)");
+  auto* surface = floor.with_default("--surface", f.surface, "procedural floor: carpet, tiles, glossy, paper")
+      ->check(CLI::IsMember({"carpet", "tiles", "glossy", "paper"}));
+  floor.add("--texture", f.texture, "floor photograph (PNG), tiled over the floor")
+      ->excludes(surface);
+  floor.with_default("--texel-cm", f.texel_cm, "size of one --texture pixel on the floor, cm");
+  floor.add("--edge-distance-cm", f.edge_distance_cm, R"(a straight floor edge this far ahead of the camera's foot
+      point at the start pose, perpendicular)");
+  floor.with_default("--edge-angle-deg", f.edge_angle_deg, R"(edge normal from the start heading, counter-clockwise,
+      deg)");
+  floor.with_default("--edge-kind", f.edge_kind, R"(beyond the edge: drop (a lower floor --edge-drop-cm down), void
+      (black), paper (white paper))")
+      ->check(CLI::IsMember({"drop", "void", "paper"}));
+  floor.with_default("--edge-drop-cm", f.edge_drop_cm, "depth of the lower floor for --edge-kind drop, cm");
+  floor.with_default("--edge-lower-gain", f.edge_lower_gain, "brightness factor of the lower floor, 0..1");
+  floor.with_default("--noise-sigma", f.noise_sigma, "Gaussian sensor noise, grey levels (0..64)");
+  floor.with_default("--seed", f.seed, "random seed (procedural floor, sensor noise)");
+  cam.add("--camera-stall", f.camera_stall, R"(fault: the camera delivers no frame from AT_S s after its first
+      delivered frame, for FOR_S s (the FIFO stays open; counted as not delivered))")
       ->expected(2)
       ->delimiter(',')
-      ->type_name("AT_S,FOR_S")
-      ->group(cam);
+      ->type_name("AT_S,FOR_S");
 }
 
 RenderedCamera::RenderedCamera(const RenderFlags& flags, const Pose2& start_pose) : flags_(flags) {
