@@ -7,6 +7,8 @@
 #include "mvnav/motion_field.hpp"
 #include "mvnav/mv_log.hpp"
 
+#include <CLI/CLI.hpp>
+
 #include <fstream>
 #include <memory>
 #include <optional>
@@ -46,6 +48,14 @@ class FieldInput {
   int height_px_ = 0;
   double last_time_s_ = 0.0;
 };
+
+/// Adds --threads, the slice threads of a video input's decoder (1..64, default shown).
+void add_threads_flag(CLI::App& app, int& threads);
+
+/// Adds --refine-iterations, the Lucas-Kanade steps that measure each block's motion on the
+/// decoded pictures (0..10, default shown); `after_zero` ends the help's "(0 = the vectors
+/// alone" with the tool's own words and the closing parenthesis.
+void add_refine_flag(CLI::App& app, int& iterations, const std::string& after_zero);
 
 /// A tool's text output (CSV, TUM, logs). A regular file appears under its name only when
 /// complete (mvnav::io::OutputTarget: "<path>.part", renamed); a FIFO or device is written in

@@ -230,14 +230,10 @@ Example: mvnav-calibrate --straight fwd.mp4 --distance-cm 100 --turn turn.mp4 -o
   app.add_option("--turn", opt.turn, "video or motion-vector log of a turn in place (any angle, 30 degrees or more)");
   app.add_option("-o,--output", opt.output,
                  "setup file to write ('-' = stdout); written only when the calibration succeeds");
-  app.add_option("--refine-iterations", opt.refine_iterations,
-                 "Lucas-Kanade steps measuring each block's motion on the decoded pictures (0 = the vectors "
-                 "alone; more than mvnav-odom's default, so the measurement converges whatever the starting guess)")
-      ->check(CLI::Range(0, 10))
-      ->capture_default_str();
-  app.add_option("--threads", opt.threads, "decoder slice threads (1 = single-threaded)")
-      ->check(CLI::Range(1, 64))
-      ->capture_default_str();
+  mvnav::tools::add_refine_flag(app, opt.refine_iterations,
+                                "; more than mvnav-odom's default, so the measurement converges whatever the "
+                                "starting guess)");
+  mvnav::tools::add_threads_flag(app, opt.threads);
   mvnav::tools::add_camera_flags(app, opt.camera);
   return tool.run(argc, argv, [&] { return run(app, opt); });
 }

@@ -461,11 +461,8 @@ Per-frame CSV (or TUM) on stdout or -o; a summary on stderr.)";
   app.add_option("--dump-mvs", opt.dump_mvs,
                  "also write every frame's motion vectors to this CSV log ('-' = stdout); format: mv_log.hpp "
                  "(version 2, with texture centroids, for --method planar)");
-  app.add_option("--refine-iterations", opt.refine_iterations,
-                 "Lucas-Kanade steps measuring each block's motion on the decoded pictures (0 = the vectors "
-                 "alone, normalised to one frame from the picture types, as for a motion-vector log)")
-      ->check(CLI::Range(0, 10))
-      ->capture_default_str();
+  mvnav::tools::add_refine_flag(app, opt.refine_iterations,
+                                ", normalised to one frame from the picture types, as for a motion-vector log)");
   app.add_option("--max-baseline", opt.max_baseline,
                  "motion under 8 px a frame on the image is measured against the picture up to this many "
                  "frames back (for about 8 px of motion), each frame keeping its own step: rounding and noise "
@@ -473,9 +470,7 @@ Per-frame CSV (or TUM) on stdout or -o; a summary on stderr.)";
                  "frame against the previous one)")
       ->check(CLI::Range(0, 15))
       ->capture_default_str();
-  app.add_option("--threads", opt.threads, "decoder slice threads (1 = single-threaded)")
-      ->check(CLI::Range(1, 64))
-      ->capture_default_str();
+  mvnav::tools::add_threads_flag(app, opt.threads);
   app.add_option("--calibrate-distance-cm", opt.calibrate_distance_cm,
                  "true distance of this run, cm: print the fw/bw bias that would have made it exact");
   app.add_option("--calibrate-angle-deg", opt.calibrate_angle_deg,

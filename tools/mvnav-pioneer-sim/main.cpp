@@ -32,17 +32,11 @@ std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int) { g_stop.store(true); }
 
 struct Options {
-  std::string name = "MvnavSim";
-  std::string subclass = "p2at";
-  int bad_checksum_every = 0;
-  bool split_packets = false;
-  int garbage_bytes = 0;
-  bool stale_open = false;
-  bool silent = false;
+  /// --name, --subclass, the fault flags and --encoder-scale, bound to the robot's own options.
+  SimRobotOptions robot;
   double start_x_mm = 0.0;
   double start_y_mm = 0.0;
   double start_heading_deg = 0.0;
-  double encoder_scale = 1.0;
   double encoder_drift_deg_per_m = 0.0;
   std::string pose_out;
   bool exit_after_close = false;
@@ -61,15 +55,8 @@ void write_pose(const std::string& path, const SimRobot& robot) {
 }
 
 int run(const Options& o) {
-  SimRobotOptions so;
-  so.identity = {o.name, "Pioneer", o.subclass};
-  so.faults.bad_checksum_every = o.bad_checksum_every;
-  so.faults.split_packets = o.split_packets;
-  so.faults.leading_garbage_bytes = o.garbage_bytes;
-  so.faults.stale_open = o.stale_open;
-  so.faults.silent = o.silent;
+  SimRobotOptions so = o.robot;
   so.start_pose = {o.start_x_mm / 1000.0, o.start_y_mm / 1000.0, o.start_heading_deg * kDeg};
-  so.encoder.scale = o.encoder_scale;
   so.encoder.drift_rad_per_m = o.encoder_drift_deg_per_m * kDeg;
   if (o.max_seconds < 0.0) throw ConfigError(fmt::format("--max-seconds {}: expected >= 0 (0 = no limit)", o.max_seconds));
   SimRobot robot(so);  // validates (ConfigError names the field)
@@ -95,7 +82,7 @@ int run(const Options& o) {
   std::fflush(stdout);
 
   mvnav::pioneer::PtyServeOptions serve;
-  serve.split_packets = o.split_packets;
+  serve.split_packets = so.faults.split_packets;
   serve.exit_after_close = o.exit_after_close;
   serve.max_seconds = o.max_seconds;
   serve.stop = &g_stop;
@@ -124,17 +111,21 @@ int run(const Options& o) {
 }
 
 void add_flags(CLI::App& app, Options& o) {
-  app.add_option("--name", o.name, "robot name in the SYNC2 reply")->capture_default_str();
-  app.add_option("--subclass", o.subclass, "subclass in the SYNC2 reply: p2at, p2at8, p2at8+")->capture_default_str();
-  app.add_option("--bad-checksum-every", o.bad_checksum_every, "corrupt the checksum of every Nth SIP (0 = never)");
-  app.add_flag("--split-packets", o.split_packets, "send every packet in two writes 3 ms apart");
-  app.add_option("--garbage-bytes", o.garbage_bytes, "random bytes before every packet (0..200)");
-  app.add_flag("--stale-open", o.stale_open, "start OPEN and streaming, as if an earlier client left it open");
-  app.add_flag("--silent", o.silent, "never answer (a dead robot)");
+  app.add_option("--name", o.robot.identity.name, "robot name in the SYNC2 reply")->capture_default_str();
+  app.add_option("--subclass", o.robot.identity.subclass, "subclass in the SYNC2 reply: p2at, p2at8, p2at8+")
+      ->capture_default_str();
+  app.add_option("--bad-checksum-every", o.robot.faults.bad_checksum_every,
+                 "corrupt the checksum of every Nth SIP (0 = never)");
+  app.add_flag("--split-packets", o.robot.faults.split_packets, "send every packet in two writes 3 ms apart");
+  app.add_option("--garbage-bytes", o.robot.faults.leading_garbage_bytes,
+                 "random bytes before every packet (0..200)");
+  app.add_flag("--stale-open", o.robot.faults.stale_open,
+               "start OPEN and streaming, as if an earlier client left it open");
+  app.add_flag("--silent", o.robot.faults.silent, "never answer (a dead robot)");
   app.add_option("--start-x-mm", o.start_x_mm, "start x, mm (43200 puts the 15-bit X counter near rollover)");
   app.add_option("--start-y-mm", o.start_y_mm, "start y, mm");
   app.add_option("--start-heading-deg", o.start_heading_deg, "start heading, deg");
-  app.add_option("--encoder-scale", o.encoder_scale, "reported/true distance, e.g. 1.07 for +7 % encoder error")
+  app.add_option("--encoder-scale", o.robot.encoder.scale, "reported/true distance, e.g. 1.07 for +7 % encoder error")
       ->capture_default_str();
   app.add_option("--encoder-drift-deg-per-m", o.encoder_drift_deg_per_m, "heading error per metre travelled, deg/m");
   app.add_option("--pose-out", o.pose_out, "write the final true and odometric pose (CSV) here on exit");

@@ -40,22 +40,6 @@ std::shared_ptr<const sim::Surface> make_floor(const RenderFlags& f) {
   return sim::make_procedural_surface(*kind, f.seed);
 }
 
-sim::FloorEdge edge_of(const RenderFlags& f) {
-  sim::FloorEdge e;
-  if (!std::isfinite(*f.edge_distance_cm))
-    throw ConfigError(fmt::format("--edge-distance-cm {}: expected a finite distance", *f.edge_distance_cm));
-  e.distance_m = *f.edge_distance_cm / 100.0;
-  e.angle_rad = f.edge_angle_deg / kRadToDeg;
-  e.kind = f.edge_kind == "void" ? sim::EdgeKind::kVoid : f.edge_kind == "paper" ? sim::EdgeKind::kPaper : sim::EdgeKind::kDrop;
-  if (!(f.edge_drop_cm > 0.0 && f.edge_drop_cm <= 1e4))
-    throw ConfigError(fmt::format("--edge-drop-cm {}: expected a positive depth in cm", f.edge_drop_cm));
-  e.drop_m = f.edge_drop_cm / 100.0;
-  if (!(f.edge_lower_gain >= 0.0 && f.edge_lower_gain <= 1.0))
-    throw ConfigError(fmt::format("--edge-lower-gain {}: expected a brightness factor in [0, 1]", f.edge_lower_gain));
-  e.lower_gain = static_cast<float>(f.edge_lower_gain);
-  return e;
-}
-
 /// --render-to and --truth name a file or FIFO in an existing directory.
 void check_output_paths(const RenderFlags& f) {
   std::error_code ec;
@@ -74,6 +58,22 @@ void check_output_paths(const RenderFlags& f) {
 }
 
 }  // namespace
+
+sim::FloorEdge EdgeFlags::to_edge() const {
+  sim::FloorEdge e;
+  if (!std::isfinite(*distance_cm))
+    throw ConfigError(fmt::format("--edge-distance-cm {}: expected a finite distance", *distance_cm));
+  e.distance_m = *distance_cm / 100.0;
+  e.angle_rad = angle_deg / kRadToDeg;
+  e.kind = kind == "void" ? sim::EdgeKind::kVoid : kind == "paper" ? sim::EdgeKind::kPaper : sim::EdgeKind::kDrop;
+  if (!(drop_cm > 0.0 && drop_cm <= 1e4))
+    throw ConfigError(fmt::format("--edge-drop-cm {}: expected a positive depth in cm", drop_cm));
+  e.drop_m = drop_cm / 100.0;
+  if (!(lower_gain >= 0.0 && lower_gain <= 1.0))
+    throw ConfigError(fmt::format("--edge-lower-gain {}: expected a brightness factor in [0, 1]", lower_gain));
+  e.lower_gain = static_cast<float>(lower_gain);
+  return e;
+}
 
 void add_render_flags(CLI::App& app, RenderFlags& f) {
   const FlagGroup cam(app, "Camera (--render-to)");
@@ -94,15 +94,15 @@ void add_render_flags(CLI::App& app, RenderFlags& f) {
   floor.add("--texture", f.texture, "floor photograph (PNG), tiled over the floor")
       ->excludes(surface);
   floor.with_default("--texel-cm", f.texel_cm, "size of one --texture pixel on the floor, cm");
-  floor.add("--edge-distance-cm", f.edge_distance_cm, R"(a straight floor edge this far ahead of the camera's foot
+  floor.add("--edge-distance-cm", f.edge.distance_cm, R"(a straight floor edge this far ahead of the camera's foot
       point at the start pose, perpendicular)");
-  floor.with_default("--edge-angle-deg", f.edge_angle_deg, R"(edge normal from the start heading, counter-clockwise,
+  floor.with_default("--edge-angle-deg", f.edge.angle_deg, R"(edge normal from the start heading, counter-clockwise,
       deg)");
-  floor.with_default("--edge-kind", f.edge_kind, R"(beyond the edge: drop (a lower floor --edge-drop-cm down), void
+  floor.with_default("--edge-kind", f.edge.kind, R"(beyond the edge: drop (a lower floor --edge-drop-cm down), void
       (black), paper (white paper))")
       ->check(CLI::IsMember({"drop", "void", "paper"}));
-  floor.with_default("--edge-drop-cm", f.edge_drop_cm, "depth of the lower floor for --edge-kind drop, cm");
-  floor.with_default("--edge-lower-gain", f.edge_lower_gain, "brightness factor of the lower floor, 0..1");
+  floor.with_default("--edge-drop-cm", f.edge.drop_cm, "depth of the lower floor for --edge-kind drop, cm");
+  floor.with_default("--edge-lower-gain", f.edge.lower_gain, "brightness factor of the lower floor, 0..1");
   floor.with_default("--noise-sigma", f.noise_sigma, "Gaussian sensor noise, grey levels (0..64)");
   floor.with_default("--seed", f.seed, "random seed (procedural floor, sensor noise)");
   cam.add("--camera-stall", f.camera_stall, R"(fault: the camera delivers no frame from AT_S s after its first
@@ -121,7 +121,7 @@ RenderedCamera::RenderedCamera(const RenderFlags& flags, const Pose2& start_pose
   p.frame_rate_hz = flags.fps;
   p.seed = flags.seed;
   p.scene.camera = flags.camera.to_setup(width, height);
-  if (flags.edge_distance_cm) p.scene.edge = edge_of(flags);
+  if (flags.edge.distance_cm) p.scene.edge = flags.edge.to_edge();
   if (!flags.camera_stall.empty() &&
       !(flags.camera_stall.size() == 2 && flags.camera_stall[0] >= 0.0 && flags.camera_stall[1] > 0.0 &&
         std::isfinite(flags.camera_stall[0] + flags.camera_stall[1])))

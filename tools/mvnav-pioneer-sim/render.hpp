@@ -9,6 +9,7 @@
 #include "mvnav/io/frame_stream.hpp"
 #include "mvnav/pioneer/sim_robot.hpp"
 #include "mvnav/pose2.hpp"
+#include "mvnav/sim/renderer.hpp"
 #include "mvnav/sim/robot_camera.hpp"
 
 #include <CLI/CLI.hpp>
@@ -20,6 +21,17 @@
 
 namespace mvnav::tools {
 
+/// The floor edge flags (--edge-*; as mvnav-sim's).
+struct EdgeFlags {
+  std::optional<double> distance_cm;  ///< none: no edge
+  double angle_deg = 0.0;
+  std::string kind = "drop";
+  double drop_cm = 20.0;
+  double lower_gain = 1.0;
+  /// The edge they describe; throws ConfigError naming the flag.
+  [[nodiscard]] sim::FloorEdge to_edge() const;
+};
+
 /// The render-mode flags; names and meanings as in mvnav-sim.
 struct RenderFlags {
   std::string render_to;     ///< FIFO or file; empty = no rendering
@@ -30,11 +42,7 @@ struct RenderFlags {
   std::string surface = "carpet";
   std::string texture;
   double texel_cm = 0.3;
-  std::optional<double> edge_distance_cm;
-  double edge_angle_deg = 0.0;
-  std::string edge_kind = "drop";
-  double edge_drop_cm = 20.0;
-  double edge_lower_gain = 1.0;
+  EdgeFlags edge;
   double noise_sigma = 0.0;
   std::uint64_t seed = 1;
   /// --camera-stall AT_S,FOR_S: no frame from AT_S after the first delivered one, for
