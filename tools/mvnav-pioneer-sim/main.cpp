@@ -1,6 +1,7 @@
 // mvnav-pioneer-sim: a simulated Pioneer 2AT served on a pseudo-terminal, in real time.
 // Prints the pty's slave path (one line) on stdout; point mvnav-pioneer --port at it.
-// The robot itself is mvnav::pioneer::SimRobot; this is the pty plumbing around it.
+// The robot is mvnav::pioneer::SimRobot, served by mvnav::pioneer::PtyServer; flags, wiring
+// and the summaries here.
 #include "cli_common.hpp"
 #include "render.hpp"
 
