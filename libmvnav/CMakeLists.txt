@@ -31,9 +31,9 @@ generate_export_header(mvnav_core BASE_NAME mvnav EXPORT_MACRO_NAME MVNAV_API
 
 # Output files (atomic ".part" commits, FIFOs and devices written in place): POSIX, no FFmpeg.
 # Calibration files (ROS camera_info, OpenCV YAML): yaml-cpp, private to the library.
-# Trajectory files (CSV, TUM) and the simulator's truth CSV.
+# Trajectory files (CSV, TUM, KITTI), the simulator's truth CSV, batches; frame streams, symlinks.
 add_library(mvnav_io src/io/output_target.cpp src/io/camera_info.cpp src/io/trajectory_writer.cpp
-  src/io/truth_csv.cpp src/io/batch.cpp)
+  src/io/truth_csv.cpp src/io/batch.cpp src/io/frame_stream.cpp src/io/symlink.cpp)
 mvnav_setup_library(mvnav_io io)
 target_link_libraries(mvnav_io PUBLIC mvnav_core PRIVATE fmt::fmt ${MVNAV_YAML_CPP_TARGET})
 list(APPEND exported mvnav_io)
@@ -52,12 +52,14 @@ if(MVNAV_WITH_FFMPEG)
     src/av/image_io.cpp
     src/av/interval_encoder.cpp
     src/av/interval_odometry.cpp
+    src/av/live_cliff_watch.cpp
     src/av/live_source.cpp
     src/av/mv_encoder.cpp
     src/av/mv_source.cpp
     src/av/odometry_session.cpp
     src/av/picture_files.cpp
     src/av/polled_input.cpp
+    src/av/record.cpp
     src/av/util.cpp
     src/av/v4l2_controls.cpp
     src/av/video_writer.cpp)

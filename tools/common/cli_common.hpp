@@ -30,6 +30,29 @@ using OutputError = mvnav::OutputError;
 /// mvnav::Interrupted gives interrupted_exit_code() (interrupt.hpp: 130 SIGINT, 143 SIGTERM).
 int run_tool(CLI::App& app, int argc, char** argv, const std::function<int()>& body);
 
+/// What a tool's app is made from.
+struct ToolInfo {
+  const char* name;         ///< the app's name, and the prefix of its messages ("mvnav-cliff")
+  const char* description;  ///< the --help text
+  /// --config's help; nullptr: the tool reads no setup file.
+  const char* config_help = nullptr;
+  /// FFmpeg's own log off (the tools that decode or encode).
+  bool quiet_ffmpeg = true;
+};
+
+/// A tool's app, made the same way for every tool: FFmpeg's log off, --version and (with
+/// config_help) --config. main() adds its flags to app(), then returns run().
+class ToolApp {
+ public:
+  explicit ToolApp(const ToolInfo& info);
+  [[nodiscard]] CLI::App& app() noexcept { return app_; }
+  /// run_tool() on the app.
+  int run(int argc, char** argv, const std::function<int()>& body) { return run_tool(app_, argc, argv, body); }
+
+ private:
+  CLI::App app_;
+};
+
 /// Splits "a,b,c" at commas (no trimming of inner text beyond surrounding blanks).
 [[nodiscard]] std::vector<std::string> split_commas(std::string_view text);
 

@@ -354,14 +354,13 @@ void add_picture_flags(CLI::App& app, PictureFlags& f) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  mvnav::av::set_ffmpeg_log_quiet(true);
-  CLI::App app{"mvnav-odom: visual odometry from the motion vectors of a recorded video.\n"
-               "INPUT is a video (any file or URL FFmpeg opens whose codec exports motion vectors:\n"
-               "h264, mpeg4, mpeg1/2video, h263) or a motion-vector log written by --dump-mvs.\n"
-               "Per-frame CSV (or TUM) on stdout or -o; a summary on stderr.",
-               "mvnav-odom"};
-  app.set_version_flag("--version", MVNAV_VERSION_STRING);
-  mvnav::tools::add_config_flag(app, "setup file (TOML: key = value per flag, e.g. height-cm = 31)");
+  constexpr const char* kHelp = R"(mvnav-odom: visual odometry from the motion vectors of a recorded video.
+INPUT is a video (any file or URL FFmpeg opens whose codec exports motion vectors:
+h264, mpeg4, mpeg1/2video, h263) or a motion-vector log written by --dump-mvs.
+Per-frame CSV (or TUM, KITTI) on stdout or -o; a summary on stderr. Several INPUTs with
+--output-dir: a batch (one trajectory each, summary.csv and summary.md).)";
+  mvnav::tools::ToolApp tool({"mvnav-odom", kHelp, "setup file (TOML: key = value per flag, e.g. height-cm = 31)"});
+  CLI::App& app = tool.app();
   Options opt;
   app.add_option("INPUT", opt.inputs,
                  "video file, URL or motion-vector log (.csv); several: a batch (needs --output-dir)")
@@ -381,11 +380,8 @@ int main(int argc, char** argv) {
   app.add_option("--dump-mvs", opt.dump_mvs,
                  "also write every frame's motion vectors to this CSV log ('-' = stdout); format: mv_log.hpp "
                  "(version 2, with texture centroids, for --method planar)");
-  app.add_option("--refine-iterations", opt.refine_iterations,
-                 "Lucas-Kanade steps measuring each block's motion on the decoded pictures (0 = the vectors "
-                 "alone, normalised to one frame from the picture types, as for a motion-vector log)")
-      ->check(CLI::Range(0, 10))
-      ->capture_default_str();
+  mvnav::tools::add_refine_flag(app, opt.refine_iterations,
+                                ", normalised to one frame from the picture types, as for a motion-vector log)");
   app.add_option("--max-baseline", opt.max_baseline,
                  "motion under 8 px a frame on the image is measured against the picture up to this many "
                  "frames back (for about 8 px of motion), each frame keeping its own step: rounding and noise "
@@ -393,9 +389,7 @@ int main(int argc, char** argv) {
                  "frame against the previous one)")
       ->check(CLI::Range(0, 15))
       ->capture_default_str();
-  app.add_option("--threads", opt.threads, "decoder slice threads (1 = single-threaded)")
-      ->check(CLI::Range(1, 64))
-      ->capture_default_str();
+  mvnav::tools::add_threads_flag(app, opt.threads);
   app.add_option("--calibrate-distance-cm", opt.calibrate_distance_cm,
                  "true distance of this run, cm: print the fw/bw bias that would have made it exact");
   app.add_option("--calibrate-angle-deg", opt.calibrate_angle_deg,
@@ -404,7 +398,7 @@ int main(int argc, char** argv) {
   mvnav::tools::add_odometry_flags(app, opt.odometry);
   mvnav::tools::add_reference_interval_flags(app, opt.interval);
   add_picture_flags(app, opt.pictures);
-  return mvnav::tools::run_tool(app, argc, argv, [&] {
+  return tool.run(argc, argv, [&] {
     if (opt.inputs.size() > 1 || !opt.output_dir.empty()) return run_batch(opt);
     opt.input = opt.inputs.front();
     if (opt.output == "-" && opt.dump_mvs == "-")
