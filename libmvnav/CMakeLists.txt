@@ -49,6 +49,7 @@ endif()
 
 if(MVNAV_WITH_FFMPEG)
   add_library(mvnav_av
+    src/av/field_input.cpp
     src/av/image_io.cpp
     src/av/interval_encoder.cpp
     src/av/interval_odometry.cpp

@@ -2,6 +2,7 @@
 // through mvnav::av::MvSource, or a --dump-mvs log through MvLogReader) as a Python iterator.
 #include "bindings.hpp"
 
+#include "mvnav/av/field_input.hpp"
 #include "mvnav/av/mv_source.hpp"
 #include "mvnav/error.hpp"
 #include "mvnav/mv_log.hpp"
@@ -96,33 +97,11 @@ std::shared_ptr<Frame> make_frame(std::int64_t index, double time_s, const std::
 
 /// True when the file's first line (after '#' comments) is a motion-vector log header; the
 /// tools tell a log from a video the same way (tools/common/field_input.cpp, not in the library).
-bool looks_like_mv_log(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return false;
-  std::string first;
-  std::getline(in, first);
-  while (in && !first.empty() && first.front() == '#') std::getline(in, first);
-  return is_mv_log_header(first);
-}
-
 /// Frames of a video or a motion-vector log, in display order.
 class MvReader {
  public:
-  MvReader(const std::string& path, bool picture, int threads) : path_(path), picture_(picture) {
-    std::error_code ec;
-    const bool is_file = std::filesystem::is_regular_file(path, ec);
-    if (is_file && std::filesystem::file_size(path, ec) == 0)
-      throw FormatError(fmt::format("'{}' is empty (0 bytes); expected a video or a motion-vector log", path));
-    if (is_file && looks_like_mv_log(path)) {
-      log_file_ = std::make_unique<std::ifstream>(path, std::ios::binary);
-      if (!*log_file_) throw IoError(fmt::format("cannot open '{}'", path));
-      log_.emplace(*log_file_, path);
-      return;
-    }
-    av::SourceOptions o;
-    o.threads = threads;
-    video_.emplace(av::MvSource::open(path, o));
-  }
+  MvReader(const std::string& path, bool picture, int threads)
+      : path_(path), picture_(picture), input_(std::in_place, path, threads) {}
 
   /// The next frame, or nullptr at the end. Decodes without the GIL.
   std::shared_ptr<Frame> next() {
@@ -131,12 +110,10 @@ class MvReader {
     {
       py::gil_scoped_release unlocked;
       const std::lock_guard lock(mutex_);  // one decoder: calls from several threads take turns
-      if (video_) {
+      if (input_) {
         GrayImage luma;
-        got = video_->next(f->field, picture_ ? &luma : nullptr);
-        if (got && picture_) f->picture = std::move(luma);
-      } else if (log_) {
-        got = log_->next(f->field);
+        got = input_->next(f->field, picture_ && input_->is_video() ? &luma : nullptr);
+        if (got && picture_ && input_->is_video()) f->picture = std::move(luma);
       }
       if (got) ++frames_;
     }
@@ -146,30 +123,27 @@ class MvReader {
   void close() {
     py::gil_scoped_release unlocked;
     const std::lock_guard lock(mutex_);
-    video_.reset();
-    log_.reset();
-    log_file_.reset();
+    input_.reset();
   }
 
   const std::string& path() const noexcept { return path_; }
-  bool is_video() const noexcept { return video_.has_value(); }
-  std::string codec_name() const { return video_ ? video_->codec_name() : std::string{}; }
-  int width_px() const { return video_ ? video_->width_px() : 0; }
-  int height_px() const { return video_ ? video_->height_px() : 0; }
-  double frame_rate_hz() const { return video_ ? video_->frame_rate_hz() : 0.0; }
+  // A log's size and rate are not known up front: 0, as before its first frame.
+  bool is_video() const noexcept { return input_ && input_->is_video(); }
+  std::string codec_name() const { return is_video() ? input_->codec_name() : std::string{}; }
+  int width_px() const { return is_video() ? input_->width_px() : 0; }
+  int height_px() const { return is_video() ? input_->height_px() : 0; }
+  double frame_rate_hz() const { return is_video() ? input_->frame_rate_hz() : 0.0; }
   std::optional<std::int64_t> frames_total() const {
-    return video_ ? video_->progress().frames_total : std::nullopt;
+    return is_video() ? input_->progress().frames_total : std::nullopt;
   }
   std::int64_t frames_read() const noexcept { return frames_; }
-  std::int64_t corrupt_packets() const { return video_ ? video_->corrupt_packets() : 0; }
+  std::int64_t corrupt_packets() const { return is_video() ? input_->corrupt_packets() : 0; }
 
  private:
   std::string path_;
   bool picture_;
   std::mutex mutex_;
-  std::optional<av::MvSource> video_;
-  std::unique_ptr<std::ifstream> log_file_;
-  std::optional<MvLogReader> log_;
+  std::optional<av::FieldInput> input_;
   std::int64_t frames_ = 0;
 };
 

@@ -1,7 +1,8 @@
 #pragma once
-/// @file field_input.hpp  Tools' input: a video (through mvnav::av::MvSource) or a
-/// motion-vector log, told apart by the log's header line. And OutputFile: a file that
-/// only appears under its name once complete.
+/// @file field_input.hpp  Tools' input (mvnav::av::FieldInput: a video or a motion-vector
+/// log), their input flags, and OutputFile: a file that only appears under its name once
+/// complete.
+#include "mvnav/av/field_input.hpp"
 #include "mvnav/av/mv_source.hpp"
 #include "mvnav/io/output_target.hpp"
 #include "mvnav/motion_field.hpp"
@@ -18,36 +19,8 @@
 
 namespace mvnav::tools {
 
-/// Motion fields from a video or a motion-vector log.
-class FieldInput {
- public:
-  /// Throws mvnav::Error kinds naming `path` when it cannot be read.
-  FieldInput(const std::string& path, int threads);
-  bool next(MotionField& out);
-  /// Same; for a video, `luma` (when given) also receives the frame's luma plane. A log
-  /// has no pictures: `luma` is left untouched.
-  bool next(MotionField& out, GrayImage* luma);
-  /// True when the input is a video (it has pictures), false for a motion-vector log.
-  [[nodiscard]] bool is_video() const noexcept { return video_.has_value(); }
-  [[nodiscard]] mvnav::av::Progress progress() const;
-  /// FFmpeg's codec name of a video ("mpeg4", "h264", ...); empty for a motion-vector log.
-  [[nodiscard]] std::string codec_name() const;
-  /// "mpeg4 video" or "motion-vector log".
-  [[nodiscard]] std::string description() const;
-  [[nodiscard]] int width_px() const noexcept { return width_px_; }
-  [[nodiscard]] int height_px() const noexcept { return height_px_; }
-  [[nodiscard]] double frame_rate_hz() const noexcept;
-
- private:
-  std::string path_;
-  std::optional<mvnav::av::MvSource> video_;
-  std::unique_ptr<std::ifstream> log_file_;
-  std::optional<MvLogReader> log_;
-  std::int64_t frames_ = 0;
-  int width_px_ = 0;
-  int height_px_ = 0;
-  double last_time_s_ = 0.0;
-};
+/// Motion fields from a video or a motion-vector log (the library's).
+using FieldInput = mvnav::av::FieldInput;
 
 /// Adds --threads, the slice threads of a video input's decoder (1..64, default shown).
 void add_threads_flag(CLI::App& app, int& threads);
