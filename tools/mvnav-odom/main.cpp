@@ -283,6 +283,8 @@ int run_batch(const Options& opt) {
   if (opt.output != "-" || !opt.dump_mvs.empty() || opt.pictures.any())
     throw ConfigError("with several inputs -o, --dump-mvs and the picture flags do not apply: each input's "
                       "trajectory goes to --output-dir");
+  if (opt.calibrate_distance_cm || opt.calibrate_angle_deg)
+    throw ConfigError("--calibrate-* calibrates from one run of known length: give one input, without --output-dir");
   validate_flags(opt);
   std::error_code ec;
   std::filesystem::create_directories(opt.output_dir, ec);

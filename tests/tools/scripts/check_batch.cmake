@@ -57,3 +57,9 @@ execute_process(COMMAND ${ODOM} ${WORK}/in/run_a.mp4 ${WORK}/in/run_b.mp4 RESULT
 if(NOT rc EQUAL 2 OR NOT err MATCHES "--output-dir")
   message(FATAL_ERROR "two inputs without --output-dir: exit ${rc}: ${err}")
 endif()
+# A calibration needs one run of known length: refused in a batch.
+execute_process(COMMAND ${ODOM} ${WORK}/in/run_a.mp4 ${WORK}/in/run_b.mp4 --output-dir ${WORK}/cal --method thesis
+                        --calibrate-distance-cm 100 RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "--calibrate-\\* calibrates from one run")
+  message(FATAL_ERROR "a batch with --calibrate-distance-cm: exit ${rc}: ${err}")
+endif()
