@@ -2,6 +2,7 @@
 # The foreign-encoder matrix: simulated floor runs encoded by ffmpeg's own encoders (not
 # ours), analysed by the default `mvnav-odom FILE` with no flags. Run by hand:
 #   tests/bench/foreign_encoders.sh BUILD_DIR OUT_DIR [quick|full] [extra mvnav-odom flags...]
+# ENCODERS="mpeg4_bf2 x264_medium": only those encodes; ODOM=: another mvnav-odom build.
 # Needs the ffmpeg command (Debian package ffmpeg; tests/bench/README.md). Prints one row per
 # run and a summary per encoder; writes OUT_DIR/foreign_encoders.csv.
 set -euo pipefail
@@ -39,6 +40,7 @@ for c in "${cases[@]}"; do
                                          END { printf "%.4f %.4f %.4f %.4f\n", d, yaw, px, py }' "$dir/truth.csv")
     for e in "${encs[@]}"; do
       IFS='|' read -r ename eargs <<<"$e"
+      [ -z "${ENCODERS:-}" ] || [[ " $ENCODERS " == *" $ename "* ]] || continue
       vid=$dir/$ename.mp4
       # shellcheck disable=SC2086
       [ -s "$vid" ] || ffmpeg -v error -y -framerate "$fps" -i "$dir/frames/frame_%05d.png" -pix_fmt yuv420p $eargs "$vid"

@@ -6,6 +6,7 @@
 #include "mvnav/pose2.hpp"
 
 #include <cmath>
+#include <numbers>
 
 namespace {
 
@@ -87,4 +88,39 @@ TEST_CASE("long baseline: a long measurement that disagrees with the one-frame f
   mvnav::LongBaselineParams bad;
   bad.max_frames = 16;
   CHECK_THROWS_AS(mvnav::LongBaseline(bad), mvnav::ConfigError);
+}
+
+TEST_CASE("long baseline: an anchor measured over poor B-frames corrects what they carried", "[core][long_baseline]") {
+  // A turn of 1.5 deg a frame; the two B-frames before the anchor under-read it (0.3 deg each).
+  const double deg = std::numbers::pi / 180.0;
+  const mvnav::Pose2 step{0.0, 0.0, 1.5 * deg}, poor{0.0, 0.0, 0.3 * deg};
+  mvnav::LongBaseline lb;
+  mvnav::Pose2 pose{};
+  for (int k = 0; k < 6; ++k) lb.record(pose = mvnav::compose(pose, step), 10.0);
+  const mvnav::Pose2 key = pose;
+  for (int k = 0; k < 2; ++k) lb.record(pose = mvnav::compose(pose, poor), 10.0);
+  const mvnav::PlanarStep seed = fit(poor, 2.0);  // what the B-frames carried
+  const mvnav::Pose2 truth{0.0, 0.0, 4.5 * deg};  // key -> anchor, 3 frames
+  mvnav::PlanarStep out;
+  // Most of the field agrees (90 of 100 blocks): taken although the seed predicts far less,
+  // and the anchor's step brings the pose to key * truth.
+  REQUIRE(lb.anchor_step(3, fit(truth, 30.0, 90), seed, 100, out));
+  const mvnav::Pose2 end = mvnav::compose(pose, mvnav::Pose2{out.forward_m, out.lateral_m, out.yaw_rad});
+  CHECK(end.yaw_rad == Approx(mvnav::compose(key, truth).yaw_rad).margin(1e-12));
+  CHECK(out.yaw_rad == Approx(3.9 * deg).margin(1e-12));  // 4.5 - 0.3 - 0.3
+  CHECK(out.model_motion_px == Approx(10.0));
+  // Without a consensus it must agree with the carried motion within half of it.
+  CHECK_FALSE(lb.anchor_step(3, fit(truth, 30.0, 55), seed, 100, out));
+  CHECK(lb.anchor_step(3, fit({0.0, 0.0, 1.0 * deg}, 30.0, 40), fit({0.0, 0.0, 0.4 * deg}, 2.0), 100, out));
+  CHECK_FALSE(lb.anchor_step(3, fit(truth, 30.0, 15), seed, 16, out));  // fewer than min_inliers
+  CHECK_FALSE(lb.anchor_step(9, fit(truth, 30.0, 90), seed, 100, out));  // beyond the history
+  // What the B-frames carry on after the anchor: the anchor span's mean step.
+  mvnav::PlanarOdometry odo(mvnav::CameraSetup{});
+  mvnav::PlanarStep big = fit({0.0, 0.0, 3.9 * deg}, 30.0);
+  odo.apply(big);
+  odo.carry(mvnav::step_fraction(fit(truth, 30.0), 3));
+  mvnav::PlanarStep intra;
+  intra.status = mvnav::PlanarStatus::kIntraFrame;
+  CHECK(odo.apply(intra).yaw_rad == Approx(1.5 * deg).margin(1e-12));
+  CHECK(odo.turn_rad() == Approx(5.4 * deg).margin(1e-12));
 }

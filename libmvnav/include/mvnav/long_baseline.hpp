@@ -24,6 +24,16 @@ struct MVNAV_API LongBaselineParams {
   /// A long measurement whose step differs from the one-frame fit by more than this (either
   /// translation component, m) or 0.2 deg is a wrong match and not used.
   double max_disagreement_m = 0.002;
+  /// An I/P frame's measurement against the last I/P picture may differ from what the
+  /// B-frames between carried by this share of the predicted motion (plus the limits above).
+  double anchor_tolerance_share = 0.5;
+  /// See LongBaseline::anchor_step(), 0..1.
+  double anchor_consensus_share = 0.6;
+  /// Fast motion (slow_motion_px or more a frame) without B-frames: every
+  /// ceil(key_motion_px / motion) frames (2..max_key_frames) a frame is measured against the
+  /// picture that many frames back, as an anchor; 0 = never.
+  double key_motion_px = 40.0;
+  int max_key_frames = 3;
   /// Longest baseline, frames (2..15; the pictures a MotionNormaliser keeps bound it).
   int max_frames = 12;
   /// A long measurement with fewer inliers is not used (the one-frame step is), (>= 1).
@@ -48,6 +58,14 @@ class MVNAV_API LongBaseline {
   /// field; false when it is not to be trusted (no estimate, few inliers, or it disagrees
   /// with the one-frame fit).
   [[nodiscard]] bool step(int d, const PlanarStep& measured, const PlanarStep& one_frame, PlanarStep& out) const;
+  /// The same for an I/P frame measured against the last I/P picture `d` frames back, over
+  /// B-frames that carried `seed` on: the check against the seed is proportional (the
+  /// carried steps may be off by a share of the motion), a match a floor period away still
+  /// fails it.
+  /// A fit whose inliers are at least anchor_consensus_share of the field's `field_blocks`
+  /// (and min_inliers) is taken without that check.
+  [[nodiscard]] bool anchor_step(int d, const PlanarStep& measured, const PlanarStep& seed, std::size_t field_blocks,
+                                 PlanarStep& out) const;
   /// The pose after the current frame's step was applied, and that step's image motion
   /// (PlanarStep::model_motion_px; NaN: unknown). Call once per frame, in order.
   void record(const Pose2& pose, double step_motion_px);

@@ -29,6 +29,7 @@ enum class StepPath : std::uint8_t {
   kDecoded,       ///< the decoded vectors, divided by their reference distance (no pictures)
   kRefined,       ///< vectors measured on the decoded pictures
   kLongBaseline,  ///< a slow frame measured against a picture several frames back
+  kAnchor,        ///< an I/P frame after B-frames measured against the previous I/P picture
 };
 [[nodiscard]] MVNAV_API const char* to_string(StepPath path) noexcept;
 
@@ -79,6 +80,8 @@ class MVNAV_API OdometryPipeline {
   [[nodiscard]] std::int64_t frames() const noexcept { return frames_; }
   /// Frames whose step came from a longer baseline.
   [[nodiscard]] std::int64_t long_steps() const noexcept { return long_steps_; }
+  /// I/P frames whose step came from a measurement against the previous I/P picture.
+  [[nodiscard]] std::int64_t anchor_steps() const noexcept { return anchor_steps_; }
   /// Vector normalisation summed over the stream.
   [[nodiscard]] const RefineStats& refine_totals() const noexcept { return normaliser_.totals(); }
   [[nodiscard]] std::int64_t refined_fields() const noexcept { return normaliser_.fields(); }
@@ -91,7 +94,16 @@ class MVNAV_API OdometryPipeline {
   [[nodiscard]] bool usable_picture(const MotionField& raw, const GrayImage* picture) const noexcept;
   [[nodiscard]] std::optional<Pose2> last_planar_step() const;
   /// Planar, with pictures: the one-frame fit, replaced by a longer baseline's when slow.
-  [[nodiscard]] PlanarStep measure_planar(const GrayImage& picture, int top_px);
+  [[nodiscard]] PlanarStep measure_planar(const MotionField& raw, const GrayImage& picture, int top_px);
+  /// A slow frame measured against a picture several frames back (LongBaseline::baseline());
+  /// false when not slow or refused.
+  [[nodiscard]] bool measure_long(const GrayImage& picture, int top_px, const PlanarStep& one, PlanarStep& out);
+  /// Records an I/P frame; true when B-frames came between it and the last one, or (fast
+  /// motion without B-frames) a key picture a few frames back is due.
+  bool anchor_due(const MotionField& raw, const PlanarStep& one);
+  /// That I/P frame measured against the last I/P picture; false when refused.
+  [[nodiscard]] bool measure_anchor(const MotionField& raw, const GrayImage& picture, int top_px,
+                                    const PlanarStep& one, PlanarStep& out);
   void apply_planar(const PlanarStep& step);
   void apply_thesis(const MotionField& field);
 
@@ -108,6 +120,12 @@ class MVNAV_API OdometryPipeline {
   PipelineFrame frame_;
   std::int64_t frames_ = 0;
   std::int64_t long_steps_ = 0;
+  std::int64_t anchor_steps_ = 0;
+  std::int64_t last_anchor_ = -1;  // frame index of the last I/P frame
+  std::int64_t last_anchor_before_ = -1;  // the picture an anchor is measured against
+  std::int64_t last_key_ = -1;            // the last key picture of fast motion without B-frames
+  PlanarStep anchor_velocity_{};   // the last anchor span's motion per frame
+  double key_motion_px_ = 0.0;     // its image motion, px
   std::int64_t frames_with_pictures_ = 0;
 };
 

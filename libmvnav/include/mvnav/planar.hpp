@@ -199,6 +199,9 @@ class MVNAV_API PlanarOdometry {
   /// Accumulates a step from measure() (in display order): an intra frame repeats the
   /// previous step, a step without an estimate is a zero step. Returns the step applied.
   const PlanarStep& apply(PlanarStep step);
+  /// Makes `step` the one an intra frame repeats and last_step() reports, pose untouched:
+  /// after a step that also corrected earlier ones, the motion per frame to carry on.
+  void carry(const PlanarStep& step) noexcept { last_ = step; }
 
   [[nodiscard]] const PlanarStep& last_step() const noexcept { return last_; }
   /// Accumulated signed forward travel, m.

@@ -19,6 +19,14 @@ void LongBaselineParams::validate() const {
     throw ConfigError(fmt::format("LongBaselineParams::max_frames {}: expected 2..15", max_frames));
   if (!(max_disagreement_m > 0.0 && std::isfinite(max_disagreement_m)))
     throw ConfigError(fmt::format("LongBaselineParams::max_disagreement_m {}: expected > 0", max_disagreement_m));
+  if (!(anchor_consensus_share >= 0.0 && anchor_consensus_share <= 1.0))
+    throw ConfigError(fmt::format("LongBaselineParams::anchor_consensus_share {}: expected 0..1", anchor_consensus_share));
+  if (!(anchor_tolerance_share >= 0.0 && std::isfinite(anchor_tolerance_share)))
+    throw ConfigError(fmt::format("LongBaselineParams::anchor_tolerance_share {}: expected >= 0", anchor_tolerance_share));
+  if (!(key_motion_px >= 0.0 && std::isfinite(key_motion_px)))
+    throw ConfigError(fmt::format("LongBaselineParams::key_motion_px {}: expected >= 0", key_motion_px));
+  if (max_key_frames < 2 || max_key_frames > max_frames)
+    throw ConfigError(fmt::format("LongBaselineParams::max_key_frames {}: expected 2..max_frames", max_key_frames));
   if (min_inliers < 1) throw ConfigError(fmt::format("LongBaselineParams::min_inliers {}: expected >= 1", min_inliers));
 }
 
@@ -60,6 +68,30 @@ bool LongBaseline::step(int d, const PlanarStep& measured, const PlanarStep& one
   out = measured;
   out.forward_m = s.x_m, out.lateral_m = s.y_m, out.yaw_rad = s.yaw_rad;
   // The long field's image motion and covariance are d frames'; one frame's share of both.
+  out.model_motion_px = measured.model_motion_px / d;
+  out.covariance = measured.covariance / d;
+  return true;
+}
+
+bool LongBaseline::anchor_step(int d, const PlanarStep& measured, const PlanarStep& seed, std::size_t field_blocks,
+                               PlanarStep& out) const {
+  if (d < 2 || d > history() || measured.status != PlanarStatus::kOk || measured.inliers < params_.min_inliers)
+    return false;
+  const Pose2& key = poses_[static_cast<std::size_t>(d - 1)];
+  const Pose2 predicted = this->predicted(d, seed);
+  const double share = params_.anchor_tolerance_share;
+  // Most of a well measured field agreeing on one motion stands on its own: the B-frames'
+  // carried steps are the poorer guess then.
+  const bool consensus = measured.inliers >= params_.min_inliers &&
+                         static_cast<double>(measured.inliers) >= params_.anchor_consensus_share * static_cast<double>(field_blocks);
+  const bool agrees = std::hypot(measured.forward_m - predicted.x_m, measured.lateral_m - predicted.y_m) <=
+                          params_.max_disagreement_m + share * std::hypot(predicted.x_m, predicted.y_m) &&
+                      std::abs(wrap_angle_rad(measured.yaw_rad - predicted.yaw_rad)) <=
+                          0.2 * std::numbers::pi / 180.0 + share * std::abs(predicted.yaw_rad);
+  if (!consensus && !agrees) return false;
+  const Pose2 s = compose(poses_.front().inverse(), compose(key, Pose2{measured.forward_m, measured.lateral_m, measured.yaw_rad}));
+  out = measured;
+  out.forward_m = s.x_m, out.lateral_m = s.y_m, out.yaw_rad = s.yaw_rad;
   out.model_motion_px = measured.model_motion_px / d;
   out.covariance = measured.covariance / d;
   return true;

@@ -116,7 +116,7 @@ std::string refine_summary(const OdometryPipeline& pipeline) {
       dist += fmt::format("{}{} {:.1f} %", dist.empty() ? "" : ", ", d, 100.0 * n / rs.used);
   return fmt::format(
       "vectors: {} decoded, {} used ({} measured on the pictures, {:.1f} %, {} of them from the previous frame's "
-      "motion, {} found by search), {} future not used{}{}{}; reference distance in frames: {}",
+      "motion, {} found by search), {} future not used{}{}{}{}; reference distance in frames: {}",
       rs.vectors_in, rs.used, rs.refined, rs.used > 0 ? 100.0 * rs.refined / rs.used : 0.0, rs.predicted, rs.rescued,
       rs.future_dropped,
       rs.searched > 0 || rs.unmeasured_dropped > 0
@@ -124,6 +124,9 @@ std::string refine_summary(const OdometryPipeline& pipeline) {
                         rs.searched, rs.unmeasured_dropped)
           : "",
       long_steps > 0 ? fmt::format(", {} slow steps measured over several frames", long_steps) : "",
+      pipeline.anchor_steps() > 0
+          ? fmt::format(", {} I/P steps measured against the last I/P picture", pipeline.anchor_steps())
+          : "",
       rs.no_reference > 0 ? fmt::format(", {} without their reference picture", rs.no_reference) : "",
       dist.empty() ? "none" : dist);
 }

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 
 namespace mvnav {
 
@@ -14,6 +15,7 @@ const char* to_string(StepPath path) noexcept {
     case StepPath::kDecoded: return "decoded";
     case StepPath::kRefined: return "refined";
     case StepPath::kLongBaseline: return "long-baseline";
+    case StepPath::kAnchor: return "anchor";
   }
   return "?";
 }
@@ -54,16 +56,71 @@ std::optional<Pose2> OdometryPipeline::last_planar_step() const {
   return Pose2{ls.forward_m, ls.lateral_m, ls.yaw_rad};
 }
 
-PlanarStep OdometryPipeline::measure_planar(const GrayImage& picture, int top_px) {
-  const PlanarStep one = planar_->measure(field_);
-  const int d = long_baseline_->baseline(one);
-  if (d < 2 || !normaliser_.measure_back(d, long_baseline_->predicted(d, one), long_field_, top_px)) return one;
+bool OdometryPipeline::anchor_due(const MotionField& raw, const PlanarStep& one) {
+  const bool anchor = raw.type() == PictureType::kI || raw.type() == PictureType::kP;
+  if (!anchor) return false;
+  const std::int64_t d = raw.frame_index() - last_anchor_;
+  const bool after_b = last_anchor_ >= 0 && d >= 2 && d <= long_baseline_->history();
+  last_anchor_before_ = last_anchor_;
+  last_anchor_ = raw.frame_index();
+  if (after_b) return true;
+  // No B-frames: every few frames of fast motion, an I/P frame is measured against the key
+  // picture a few frames back, which bounds how far one-frame errors add up.
+  const LongBaselineParams& lp = long_baseline_->params();
+  // A frame or two reading far too little (rows the codec copied) must not end the keys: the
+  // last key span's motion counts too.
+  const double one_px = one.status == PlanarStatus::kOk ? one.model_motion_px : planar_->last_step().model_motion_px;
+  const double px = std::max(std::isfinite(one_px) ? one_px : 0.0, key_motion_px_);
+  if (lp.key_motion_px <= 0 || !(px >= lp.slow_motion_px) || last_key_ < 0) {
+    last_key_ = raw.frame_index();
+    return false;
+  }
+  const int n = std::clamp(static_cast<int>(std::ceil(lp.key_motion_px / px)), 2, lp.max_key_frames);
+  const std::int64_t k = raw.frame_index() - last_key_;
+  if (k < n) return false;
+  last_key_ = raw.frame_index();
+  if (k > long_baseline_->history()) return false;
+  last_anchor_before_ = raw.frame_index() - k;
+  return true;
+}
+
+bool OdometryPipeline::measure_anchor(const MotionField& raw, const GrayImage& picture, int top_px,
+                                      const PlanarStep& one, PlanarStep& out) {
+  const int d = static_cast<int>(raw.frame_index() - last_anchor_before_);
+  // Seeded by the poses since the key picture and this frame's fit (or, without an estimate,
+  // the motion carried on).
+  const PlanarStep& seed = one.status == PlanarStatus::kOk ? one : planar_->last_step();
+  if (!normaliser_.measure_back(d, long_baseline_->predicted(d, seed), long_field_, top_px)) return false;
   if (params_.planar.use_texture_centroids) compute_texture_centroids(picture.view(), long_field_, top_px);
-  PlanarStep st;
-  if (!long_baseline_->step(d, planar_->measure(long_field_), one, st)) return one;
+  const PlanarStep measured = planar_->measure(long_field_);
+  if (!long_baseline_->anchor_step(d, measured, seed, long_field_.size(), out)) return false;
+  anchor_velocity_ = step_fraction(measured, d);
+  key_motion_px_ = anchor_velocity_.model_motion_px;
+  ++anchor_steps_;
+  frame_.path = StepPath::kAnchor;
+  return true;
+}
+
+bool OdometryPipeline::measure_long(const GrayImage& picture, int top_px, const PlanarStep& one, PlanarStep& out) {
+  const int d = long_baseline_->baseline(one);
+  if (d < 2 || !normaliser_.measure_back(d, long_baseline_->predicted(d, one), long_field_, top_px)) return false;
+  if (params_.planar.use_texture_centroids) compute_texture_centroids(picture.view(), long_field_, top_px);
+  if (!long_baseline_->step(d, planar_->measure(long_field_), one, out)) return false;
   ++long_steps_;
   frame_.path = StepPath::kLongBaseline;
-  return st;
+  return true;
+}
+
+PlanarStep OdometryPipeline::measure_planar(const MotionField& raw, const GrayImage& picture, int top_px) {
+  const PlanarStep one = planar_->measure(field_);
+  const bool anchor = anchor_due(raw, one);
+  PlanarStep st;
+  if (measure_long(picture, top_px, one, st)) return st;
+  // An I/P frame after B-frames (or a key frame of fast motion): measured against the last
+  // I/P (key) picture, it corrects what the frames between read; at a low rate those may be
+  // copies and blends that match nothing well.
+  if (anchor && measure_anchor(raw, picture, top_px, one, st)) return st;
+  return one;
 }
 
 void OdometryPipeline::apply_planar(const PlanarStep& step) {
@@ -117,7 +174,9 @@ const PipelineFrame& OdometryPipeline::push(const MotionField& raw, const GrayIm
     frame_.field = &raw;
     apply_planar(step_fraction(planar_->measure(raw), std::max(1, frame_.refine.typical_distance())));
   } else if (long_baseline_) {
-    apply_planar(measure_planar(*picture, top_px));
+    apply_planar(measure_planar(raw, *picture, top_px));
+    // The anchor's step also corrected what the B-frames carried: carry on its span's mean.
+    if (frame_.path == StepPath::kAnchor) planar_->carry(anchor_velocity_);
   } else {
     apply_planar(planar_->measure(field_));
   }

@@ -71,28 +71,61 @@ std::uint32_t block_sad(const ImageView& cur, const ImageView& ref, const Rect& 
   return sad;
 }
 
+/// Bilinear weights in 1/128: fx, fy the sub-pixel position, 0..128.
 struct Weights {
-  std::int32_t w00, w10, w01, w11;  // bilinear, 1/65536
+  std::int32_t fx, fy;
 };
 
-// The inner loops, on x86-64 also built for AVX2 (chosen at load time): twice the lanes of SSE2.
+/// One row of a block's Lucas-Kanade sums at a sub-pixel position: the reference sampled
+/// bilinearly (rows q0, q1) in 1/16 grey levels, its difference e from the block (iv, 1/16),
+/// and sum gx*e, gy*e, e*e. Horizontal then vertical interpolation: every product fits 16 bits
+/// until the vertical one, so SSE2 takes 8 pixels per instruction; the tail is the same
+/// integer arithmetic, so results do not depend on the instruction set.
+void lk_row_sums(const std::uint8_t* q0, const std::uint8_t* q1, const std::int16_t* gx, const std::int16_t* gy,
+                 const std::int16_t* iv, int w, Weights k, std::int32_t& bx_out, std::int32_t& by_out,
+                 std::int32_t& e2_out) {
+  std::int32_t bx = 0, by = 0, e2 = 0;
+  int x = 0;
+#if defined(__SSE2__)
+  const __m128i zero = _mm_setzero_si128();
+  const __m128i a0 = _mm_set1_epi16(static_cast<std::int16_t>(128 - k.fx)), a1 = _mm_set1_epi16(static_cast<std::int16_t>(k.fx));
+  const __m128i wy = _mm_set1_epi32((k.fy << 16) | (128 - k.fy));  // (128 - fy, fy) pairs
+  const __m128i half = _mm_set1_epi32(512);
+  __m128i sbx = zero, sby = zero, se2 = zero;
+  const auto load8 = [&](const std::uint8_t* p) {
+    return _mm_unpacklo_epi8(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p)), zero);
+  };
+  for (; x + 8 <= w; x += 8) {
+    const __m128i h0 = _mm_add_epi16(_mm_mullo_epi16(load8(q0 + x), a0), _mm_mullo_epi16(load8(q0 + x + 1), a1));
+    const __m128i h1 = _mm_add_epi16(_mm_mullo_epi16(load8(q1 + x), a0), _mm_mullo_epi16(load8(q1 + x + 1), a1));
+    const __m128i lo = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(_mm_unpacklo_epi16(h0, h1), wy), half), 10);
+    const __m128i hi = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(_mm_unpackhi_epi16(h0, h1), wy), half), 10);
+    const __m128i e = _mm_sub_epi16(_mm_packs_epi32(lo, hi), _mm_loadu_si128(reinterpret_cast<const __m128i*>(iv + x)));
+    sbx = _mm_add_epi32(sbx, _mm_madd_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(gx + x)), e));
+    sby = _mm_add_epi32(sby, _mm_madd_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(gy + x)), e));
+    se2 = _mm_add_epi32(se2, _mm_madd_epi16(e, e));
+  }
+  const auto hsum = [](__m128i v) {
+    v = _mm_add_epi32(v, _mm_shuffle_epi32(v, _MM_SHUFFLE(1, 0, 3, 2)));
+    v = _mm_add_epi32(v, _mm_shuffle_epi32(v, _MM_SHUFFLE(2, 3, 0, 1)));
+    return _mm_cvtsi128_si32(v);
+  };
+  bx = hsum(sbx), by = hsum(sby), e2 = hsum(se2);
+#endif
+  for (; x < w; ++x) {
+    const std::int32_t h0 = (128 - k.fx) * q0[x] + k.fx * q0[x + 1], h1 = (128 - k.fx) * q1[x] + k.fx * q1[x + 1];
+    const std::int32_t e = (((128 - k.fy) * h0 + k.fy * h1 + 512) >> 10) - iv[x];
+    bx += gx[x] * e, by += gy[x] * e, e2 += e * e;
+  }
+  bx_out = bx, by_out = by, e2_out = e2;
+}
+
+// The preparation loop, on x86-64 also built for AVX2 (chosen at load time).
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #define MVNAV_AVX2_CLONE __attribute__((target_clones("avx2", "default")))
 #else
 #define MVNAV_AVX2_CLONE
 #endif
-
-MVNAV_AVX2_CLONE void lk_row_sums(
-    const std::uint8_t* q0, const std::uint8_t* q1, const std::int16_t* gx, const std::int16_t* gy,
-    const std::int16_t* iv, int w, Weights k, std::int32_t& bx_out, std::int32_t& by_out, std::int32_t& e2_out) {
-  std::int32_t bx = 0, by = 0, e2 = 0;
-  for (int x = 0; x < w; ++x) {
-    const std::int32_t rv = (k.w00 * q0[x] + k.w10 * q0[x + 1] + k.w01 * q1[x] + k.w11 * q1[x + 1] + 2048) >> 12;
-    const std::int32_t e = rv - iv[x];
-    bx += gx[x] * e, by += gy[x] * e, e2 += e * e;
-  }
-  bx_out = bx, by_out = by, e2_out = e2;
-}
 
 struct BlockMoments {
   std::int32_t hxx = 0, hxy = 0, hyy = 0, s = 0, s2 = 0;  // 16x16 px of 8 bits: no overflow
@@ -162,11 +195,12 @@ class BlockLk {
       const double bx = static_cast<double>(sums.bx) / 32.0, by = static_cast<double>(sums.by) / 32.0;
       const double sx = -(c * bx - b * by) / det, sy = -(a * by - b * bx) / det;
       dx += sx, dy += sy;
-      if (!(std::hypot(dx - x0, dy - y0) <= p.max_correction_px)) return false;
+      const double cx = dx - x0, cy = dy - y0;
+      if (!(cx * cx + cy * cy <= p.max_correction_px * p.max_correction_px)) return false;
     }
     // A wrong seed also settles somewhere on fine texture: accept only a position where the
-    // reference explains most of the block.
-    if (!evaluate(ref, dx, dy, sums)) return false;
+    // reference explains most of the block. The last step's start stands for its end (one
+    // evaluation less per block; the step is a fraction of a pixel by then).
     return residual_ok(sums, p);
   }
 
@@ -185,9 +219,7 @@ class BlockLk {
   bool evaluate(const ImageView& ref, double dx, double dy, Sums& out) const {
     const double fxd = std::floor(dx), fyd = std::floor(dy);
     const int ix = static_cast<int>(fxd), iy = static_cast<int>(fyd);
-    const int fx = static_cast<int>(std::lround((dx - fxd) * 256.0)), fy = static_cast<int>(std::lround((dy - fyd) * 256.0));
-    // Weights in 1/256, products in 1/65536; >> 12 leaves 1/16 grey levels.
-    const int w00 = (256 - fx) * (256 - fy), w10 = fx * (256 - fy), w01 = (256 - fx) * fy, w11 = fx * fy;
+    const Weights k{static_cast<int>(std::lround((dx - fxd) * 128.0)), static_cast<int>(std::lround((dy - fyd) * 128.0))};
     const std::ptrdiff_t rs = ref.stride[0];
     out = Sums{};
     const int sx0 = xa_ + ix, sy0 = ya_ + iy;
@@ -202,14 +234,14 @@ class BlockLk {
       const std::int16_t* iv = iv_.data() + static_cast<std::ptrdiff_t>(y) * w_;
       std::int32_t bx = 0, by = 0, e2 = 0;  // per row: |e| < 4096, |g| < 512, 16 px wide
       if (inside) {
-        lk_row_sums(q0, q1, gx, gy, iv, w_, Weights{w00, w10, w01, w11}, bx, by, e2);
+        lk_row_sums(q0, q1, gx, gy, iv, w_, k, bx, by, e2);
         out.used += static_cast<std::size_t>(w_);
       } else {
         for (int x = 0; x < w_; ++x) {
           if (sx0 + x < 0 || sx0 + x + 1 >= ref.width_px) continue;
-          const std::int32_t rv = (w00 * q0[x] + w10 * q0[x + 1] + w01 * q1[x] + w11 * q1[x + 1] + 2048) >> 12;
-          const std::int32_t e = rv - iv[x];
-          bx += gx[x] * e, by += gy[x] * e, e2 += e * e;
+          std::int32_t rx = 0, ry = 0, re2 = 0;
+          lk_row_sums(q0 + x, q1 + x, gx + x, gy + x, iv + x, 1, k, rx, ry, re2);
+          bx += rx, by += ry, e2 += re2;
           ++out.used;
         }
       }
