@@ -101,3 +101,49 @@ TEST_CASE("PNG round trip through libavcodec", "[av]") {
   const auto brick = mvnav::av::read_image_gray(std::string(MVNAV_TESTDATA_DIR) + "/textures/brick.png");
   CHECK(brick.width_px > 0);
 }
+
+TEST_CASE("decoding ahead in a second thread gives the same frames and the same errors", "[av][bad-input]") {
+  const std::string full = tmp("ahead.mp4");
+  mvnav::testing::write_test_video(full, "mpeg4", 160, 128, 30);
+  mvnav::av::SourceOptions ahead;
+  ahead.decode_ahead_frames = 3;
+  auto a = mvnav::av::MvSource::open(full);
+  auto b = mvnav::av::MvSource::open(full, ahead);
+  mvnav::MotionField fa, fb;
+  mvnav::GrayImage la, lb;
+  int frames = 0;
+  while (a.next(fa, &la)) {
+    REQUIRE(b.next(fb, (frames % 2 == 0) ? &lb : nullptr));  // luma asked for or not
+    CHECK(fa.frame_index() == fb.frame_index());
+    CHECK(fa.type() == fb.type());
+    CHECK(fa.time_s() == fb.time_s());
+    REQUIRE(fa.size() == fb.size());
+    for (std::size_t i = 0; i < fa.size(); ++i) {
+      CHECK(fa.vectors()[i].motion_x == fb.vectors()[i].motion_x);
+      CHECK(fa.vectors()[i].motion_y == fb.vectors()[i].motion_y);
+    }
+    if (frames % 2 == 0) CHECK(la.pixels == lb.pixels);
+    ++frames;
+    CHECK(b.progress().frames_done == frames);
+  }
+  CHECK(frames == 30);
+  CHECK_FALSE(b.next(fb, &lb));
+  CHECK_FALSE(b.next(fb, &lb));
+  // A truncated file: the error after the frames before it, naming the file.
+  const std::string avi = tmp("ahead.avi");
+  mvnav::testing::write_test_video(avi, "mpeg4", 160, 128, 30);
+  const std::string cut = tmp("ahead_cut.avi");
+  mvnav::testing::write_truncated_copy(avi, cut, 0.5);
+  auto c = mvnav::av::MvSource::open(cut, ahead);
+  int got = 0;
+  CHECK_THROWS_WITH(([&] { while (c.next(fb)) ++got; }()), Catch::Contains("ahead_cut.avi"));
+  CHECK(got > 0);
+  auto d = mvnav::av::MvSource::open(cut);
+  int inline_got = 0;
+  CHECK_THROWS(([&] { while (d.next(fa)) ++inline_got; }()));
+  CHECK(got == inline_got);
+  // Destroyed while its thread waits for room: joins, no hang.
+  { auto e = mvnav::av::MvSource::open(full, ahead); }
+  ahead.decode_ahead_frames = -1;
+  CHECK_THROWS_AS(mvnav::av::MvSource::open(full, ahead), mvnav::ConfigError);
+}

@@ -12,7 +12,13 @@ extern "C" {
 
 #include <algorithm>
 #include <array>
+#include <atomic>
+#include <condition_variable>
 #include <cstring>
+#include <deque>
+#include <exception>
+#include <mutex>
+#include <thread>
 
 namespace mvnav::av {
 
@@ -67,6 +73,8 @@ int refuse_nested_open(AVFormatContext*, AVIOContext**, const char*, int, AVDict
 void check_source_options(const SourceOptions& options) {
   if (options.threads < 1 || options.threads > 64)
     throw ConfigError(fmt::format("decoder threads must be 1..64, got {}", options.threads));
+  if (options.decode_ahead_frames < 0 || options.decode_ahead_frames > 64)
+    throw ConfigError(fmt::format("decode-ahead frames must be 0..64, got {}", options.decode_ahead_frames));
   if (!(options.fallback_frame_rate_hz > 0.0))
     throw ConfigError("fallback frame rate must be positive");
 }
@@ -88,13 +96,50 @@ struct MvSource::Impl {
   bool start_known = false;
   std::int64_t frames_done = 0;
   std::optional<std::int64_t> frames_total;
-  std::int64_t corrupt_packets = 0;
+  std::atomic<std::int64_t> corrupt_packets = 0;  // read by progress() while a thread decodes
   std::int64_t packets_read = 0;
   bool flushing = false;
   bool finished = false;
 
+  /// Frames decoded by a second thread (SourceOptions::decode_ahead_frames).
+  struct Ahead {
+    struct Slot {
+      MotionField field;
+      GrayImage luma;
+    };
+    std::mutex m;
+    std::condition_variable can_put, can_take;
+    std::deque<Slot> ready;
+    std::vector<Slot> spare;  // buffers handed back, reused
+    std::size_t capacity = 1;
+    bool done = false, stop = false;
+    std::exception_ptr error;
+    std::atomic<std::int64_t> delivered = 0;
+    std::thread worker;
+  };
+  std::unique_ptr<Ahead> ahead;
+
+  Impl() = default;
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
+  ~Impl() { stop_ahead(); }
+
   /// Opens `url` (or the bytes behind `avio`, when set) and its decoder.
   void open(const SourceOptions& options);
+  /// Decodes the next frame in this thread (what next() does without decode-ahead).
+  bool decode(MotionField& out, GrayImage* luma);
+  void start_ahead(int frames);
+  void run_ahead();
+  bool take_ahead(MotionField& out, GrayImage* luma);
+  void stop_ahead() noexcept {
+    if (!ahead || !ahead->worker.joinable()) return;
+    {
+      const std::lock_guard lock(ahead->m);
+      ahead->stop = true;
+    }
+    ahead->can_put.notify_all();
+    ahead->worker.join();
+  }
 
   void fill(MotionField& out, GrayImage* luma) {
     const AVFrame* f = frame.get();
@@ -207,6 +252,7 @@ MvSource MvSource::open(const std::string& url, const SourceOptions& options) {
   auto impl = std::make_unique<Impl>();
   impl->url = url;
   impl->open(options);
+  if (options.decode_ahead_frames > 0) impl->start_ahead(options.decode_ahead_frames);
   return MvSource(std::move(impl));
 }
 
@@ -225,11 +271,79 @@ MvSource MvSource::open_memory(std::span<const std::uint8_t> data, const SourceO
     throw std::bad_alloc();
   }
   impl->open(options);
+  if (options.decode_ahead_frames > 0) impl->start_ahead(options.decode_ahead_frames);
   return MvSource(std::move(impl));
 }
 
+void MvSource::Impl::start_ahead(int frames) {
+  ahead = std::make_unique<Ahead>();
+  ahead->capacity = static_cast<std::size_t>(frames);
+  ahead->worker = std::thread([this] { run_ahead(); });
+}
+
+void MvSource::Impl::run_ahead() {
+  Ahead& a = *ahead;
+  while (true) {
+    Ahead::Slot slot;
+    {
+      std::unique_lock lock(a.m);
+      a.can_put.wait(lock, [&] { return a.stop || a.ready.size() < a.capacity; });
+      if (a.stop) return;
+      if (!a.spare.empty()) slot = std::move(a.spare.back()), a.spare.pop_back();
+    }
+    bool got = false;
+    std::exception_ptr error;
+    try {
+      got = decode(slot.field, &slot.luma);
+    } catch (...) {
+      error = std::current_exception();
+    }
+    {
+      const std::lock_guard lock(a.m);
+      if (got) {
+        a.ready.push_back(std::move(slot));
+      } else {
+        a.done = true;
+        a.error = error;
+      }
+    }
+    a.can_take.notify_one();
+    if (!got) return;
+  }
+}
+
+bool MvSource::Impl::take_ahead(MotionField& out, GrayImage* luma) {
+  Ahead& a = *ahead;
+  Ahead::Slot slot;
+  {
+    std::unique_lock lock(a.m);
+    a.can_take.wait(lock, [&] { return !a.ready.empty() || a.done; });
+    if (a.ready.empty()) {
+      // The decoder's error surfaces after the frames before it, as without the thread.
+      if (std::exception_ptr e = std::exchange(a.error, nullptr)) std::rethrow_exception(e);
+      return false;
+    }
+    slot = std::move(a.ready.front());
+    a.ready.pop_front();
+  }
+  std::swap(out, slot.field);
+  if (luma != nullptr) std::swap(*luma, slot.luma);
+  ++a.delivered;
+  {
+    const std::lock_guard lock(a.m);
+    a.spare.push_back(std::move(slot));
+  }
+  a.can_put.notify_one();
+  return true;
+}
+
 bool MvSource::next(MotionField& out, GrayImage* luma) {
-  Impl& s = *impl_;
+  if (impl_->ahead) return impl_->take_ahead(out, luma);
+  return impl_->decode(out, luma);
+}
+
+bool MvSource::Impl::decode(MotionField& out, GrayImage* luma) {
+  Impl& s = *this;
   if (s.finished) return false;
   AVCodecContext* dec = s.decoder.get();
   while (true) {
@@ -294,7 +408,9 @@ std::string MvSource::codec_name() const { return avcodec_get_name(impl_->decode
 int MvSource::width_px() const noexcept { return impl_->decoder->width; }
 int MvSource::height_px() const noexcept { return impl_->decoder->height; }
 double MvSource::frame_rate_hz() const noexcept { return impl_->frame_rate_hz; }
-Progress MvSource::progress() const noexcept { return {impl_->frames_done, impl_->frames_total}; }
+Progress MvSource::progress() const noexcept {
+  return {impl_->ahead ? impl_->ahead->delivered.load() : impl_->frames_done, impl_->frames_total};
+}
 std::int64_t MvSource::corrupt_packets() const noexcept { return impl_->corrupt_packets; }
 
 }  // namespace mvnav::av

@@ -25,6 +25,9 @@ struct SourceOptions {
   std::string input_format{};
   /// Demuxer options, e.g. {"video_size","320x240"}, {"framerate","10"}, {"input_format","h264"}.
   std::vector<std::pair<std::string, std::string>> demuxer_options{};
+  /// Frames a second thread decodes ahead of next() (0 = none: decoded in next()). For
+  /// recordings, so decoding and analysis overlap; a live source would only add latency.
+  int decode_ahead_frames = 0;
   /// Frame rate assumed when the stream has no usable timestamps or rate, Hz.
   double fallback_frame_rate_hz = 25.0;
 };
@@ -41,7 +44,8 @@ struct Progress {
 [[nodiscard]] MVNAV_API bool codec_exports_motion_vectors(std::string_view codec_name) noexcept;
 
 /// A decoder yielding one MotionField per decoded frame, in display order.
-/// Move-only; not thread-safe (use one per thread).
+/// Move-only; not thread-safe (use one per thread; with decode_ahead_frames it runs its own
+/// decoding thread, joined when it is destroyed).
 class MVNAV_API MvSource {
  public:
   /// Opens `url` and its first video stream.
