@@ -34,7 +34,6 @@ FieldInput::FieldInput(const std::string& path, int threads) : path_(path) {
   }
   SourceOptions o;
   o.threads = threads;
-  o.decode_ahead_frames = 4;  // a recording: decoding overlaps the analysis of the frame before
   video_.emplace(MvSource::open(path, o));
   width_px_ = video_->width_px();
   height_px_ = video_->height_px();
