@@ -15,6 +15,7 @@
 #include "mvnav/vodometry.hpp"
 
 #include <cstdint>
+#include <deque>
 #include <optional>
 
 namespace mvnav {
@@ -97,7 +98,8 @@ class MVNAV_API OdometryPipeline {
   [[nodiscard]] PlanarStep measure_planar(const MotionField& raw, const GrayImage& picture, int top_px);
   /// A slow frame measured against a picture several frames back (LongBaseline::baseline());
   /// false when not slow or refused.
-  [[nodiscard]] bool measure_long(const GrayImage& picture, int top_px, const PlanarStep& one, PlanarStep& out);
+  [[nodiscard]] bool measure_long(const MotionField& raw, const GrayImage& picture, int top_px, const PlanarStep& one,
+                                  PlanarStep& out);
   /// Records an I/P frame; true when B-frames came between it and the last one, or (fast
   /// motion without B-frames) a key picture a few frames back is due.
   bool anchor_due(const MotionField& raw, const PlanarStep& one);
@@ -123,7 +125,8 @@ class MVNAV_API OdometryPipeline {
   std::int64_t anchor_steps_ = 0;
   std::int64_t last_anchor_ = -1;  // frame index of the last I/P frame
   std::int64_t last_anchor_before_ = -1;  // the picture an anchor is measured against
-  std::int64_t last_key_ = -1;            // the last key picture of fast motion without B-frames
+  std::int64_t last_key_ = -1;
+  std::deque<std::int64_t> recent_anchors_;  // I/P frames of a stream with B-frames, newest first            // the last key picture of fast motion without B-frames
   PlanarStep anchor_velocity_{};   // the last anchor span's motion per frame
   double key_motion_px_ = 0.0;     // its image motion, px
   std::int64_t frames_with_pictures_ = 0;

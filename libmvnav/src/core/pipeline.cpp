@@ -63,6 +63,8 @@ bool OdometryPipeline::anchor_due(const MotionField& raw, const PlanarStep& one)
   const bool after_b = last_anchor_ >= 0 && d >= 2 && d <= long_baseline_->history();
   last_anchor_before_ = last_anchor_;
   last_anchor_ = raw.frame_index();
+  if (after_b || !recent_anchors_.empty()) recent_anchors_.push_front(raw.frame_index());  // B streams only
+  if (recent_anchors_.size() > 8) recent_anchors_.pop_back();
   if (after_b) return true;
   // No B-frames: every few frames of fast motion, an I/P frame is measured against the key
   // picture a few frames back, which bounds how far one-frame errors add up.
@@ -101,8 +103,16 @@ bool OdometryPipeline::measure_anchor(const MotionField& raw, const GrayImage& p
   return true;
 }
 
-bool OdometryPipeline::measure_long(const GrayImage& picture, int top_px, const PlanarStep& one, PlanarStep& out) {
-  const int d = long_baseline_->baseline(one);
+bool OdometryPipeline::measure_long(const MotionField& raw, const GrayImage& picture, int top_px,
+                                    const PlanarStep& one, PlanarStep& out) {
+  int d = long_baseline_->baseline(one);
+  // With B-frames, the key is the first I/P picture at least that far back: better coded.
+  if (d >= 2)
+    for (const std::int64_t a : recent_anchors_)
+      if (const std::int64_t k = raw.frame_index() - a; k >= d) {
+        if (k <= long_baseline_->history()) d = static_cast<int>(k);
+        break;
+      }
   if (d < 2 || !normaliser_.measure_back(d, long_baseline_->predicted(d, one), long_field_, top_px)) return false;
   if (params_.planar.use_texture_centroids) compute_texture_centroids(picture.view(), long_field_, top_px);
   if (!long_baseline_->step(d, planar_->measure(long_field_), one, out)) return false;
@@ -115,7 +125,7 @@ PlanarStep OdometryPipeline::measure_planar(const MotionField& raw, const GrayIm
   const PlanarStep one = planar_->measure(field_);
   const bool anchor = anchor_due(raw, one);
   PlanarStep st;
-  if (measure_long(picture, top_px, one, st)) return st;
+  if (measure_long(raw, picture, top_px, one, st)) return st;
   // An I/P frame after B-frames (or a key frame of fast motion): measured against the last
   // I/P (key) picture, it corrects what the frames between read; at a low rate those may be
   // copies and blends that match nothing well.
