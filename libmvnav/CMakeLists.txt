@@ -33,7 +33,7 @@ generate_export_header(mvnav_core BASE_NAME mvnav EXPORT_MACRO_NAME MVNAV_API
 # Calibration files (ROS camera_info, OpenCV YAML): yaml-cpp, private to the library.
 # Trajectory files (CSV, TUM, KITTI), the simulator's truth CSV, batches; frame streams, symlinks.
 add_library(mvnav_io src/io/output_target.cpp src/io/camera_info.cpp src/io/trajectory_writer.cpp
-  src/io/truth_csv.cpp src/io/batch.cpp src/io/frame_stream.cpp src/io/symlink.cpp)
+  src/io/truth_csv.cpp src/io/batch.cpp src/io/output_file.cpp src/io/frame_stream.cpp src/io/symlink.cpp)
 mvnav_setup_library(mvnav_io io)
 target_link_libraries(mvnav_io PUBLIC mvnav_core PRIVATE fmt::fmt ${MVNAV_YAML_CPP_TARGET})
 list(APPEND exported mvnav_io)
@@ -57,6 +57,7 @@ if(MVNAV_WITH_FFMPEG)
     src/av/live_source.cpp
     src/av/mv_encoder.cpp
     src/av/mv_source.cpp
+    src/av/odometry_job.cpp
     src/av/odometry_session.cpp
     src/av/picture_files.cpp
     src/av/polled_input.cpp

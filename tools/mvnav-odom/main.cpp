@@ -1,30 +1,28 @@
-// mvnav-odom: visual odometry of a recorded video or motion-vector log. Flags, wiring and
-// printing: the run is mvnav::av::OdometrySession, its pictures mvnav::viz::OdometryPictures.
+// mvnav-odom: visual odometry of a recorded video, a motion-vector log or a camera. Flags,
+// wiring and printing: the run is mvnav::av::OdometryJob (a batch run_odometry_batch), its
+// pictures mvnav::viz::OdometryPictures.
 #include "camera_options.hpp"
 #include "cli_common.hpp"
 #include "field_input.hpp"
+#include "interrupt.hpp"
+#include "live_options.hpp"
 #include "odometry_options.hpp"
 #include "setup_file.hpp"
 #include "snapshot_options.hpp"
 
-#include "mvnav/av/ffmpeg_log.hpp"
-#include "mvnav/av/odometry_session.hpp"
+#include "mvnav/av/odometry_job.hpp"
 #include "mvnav/av/picture_files.hpp"
 #include "mvnav/error.hpp"
 #include "mvnav/io/batch.hpp"
 #include "mvnav/io/trajectory_writer.hpp"
 #include "mvnav/io/truth_csv.hpp"
 #include "mvnav/long_baseline.hpp"
-#include "mvnav/mv_log.hpp"
 #include "mvnav/viz/odometry_pictures.hpp"
-#include "mvnav/version.hpp"
 
 #include <fmt/format.h>
 
-#include <atomic>
-#include <chrono>
+#include <algorithm>
 #include <filesystem>
-#include <thread>
 #include <optional>
 #include <string>
 #include <vector>
@@ -58,43 +56,15 @@ struct Options {
   int max_baseline = mvnav::LongBaselineParams{}.max_frames;
   std::optional<double> calibrate_distance_cm;
   std::optional<double> calibrate_angle_deg;
+  bool live = false;             ///< INPUT through the live path (always for /dev/ paths)
+  std::int64_t frames = 0;       ///< stop after this many frames (0 = all)
+  double duration_s = 0.0;       ///< stop at this stream time (0 = the end)
+  mvnav::tools::LiveFlags live_flags;
   mvnav::tools::CameraFlags camera;
   mvnav::tools::OdometryFlags odometry;
   mvnav::tools::ReferenceIntervalFlags interval;
   PictureFlags pictures;
 };
-
-mvnav::io::TrajectoryFormat trajectory_format(const std::string& name) {
-  if (name == "tum") return mvnav::io::TrajectoryFormat::kTum;
-  if (name == "kitti") return mvnav::io::TrajectoryFormat::kKitti;
-  return mvnav::io::TrajectoryFormat::kCsv;
-}
-
-/// The --calibrate-* biases of a thesis run.
-void print_calibration(const Options& opt, const mvnav::VOdometryParams& p, double distance_m, double turn_rad) {
-  if (opt.calibrate_distance_cm) {
-    const double measured_cm = distance_m * 100.0, truth = *opt.calibrate_distance_cm;
-    const bool fw = truth > 0;
-    const auto bias = mvnav::corrected_bias(measured_cm, truth, fw ? p.fw_bias : p.bw_bias);
-    if (!bias)
-      throw ConfigError(fmt::format("--calibrate-distance-cm {}: the run measured {:.3f} cm, cannot calibrate a bias "
-                                    "from it (needs the same sign and a non-zero distance)",
-                                    truth, measured_cm));
-    fmt::print(stderr, "calibration: measured {:.2f} cm, true {:.2f} cm -> {} = {:.4f} (setup file: {} = {:.4f})\n",
-               measured_cm, truth, fw ? "--fw-bias" : "--bw-bias", *bias, fw ? "fw-bias" : "bw-bias", *bias);
-  }
-  if (opt.calibrate_angle_deg) {
-    const double measured_deg = mvnav::rad_to_deg(turn_rad), truth = *opt.calibrate_angle_deg;
-    const auto bias = mvnav::corrected_bias(measured_deg, truth, p.turn_bias);
-    if (!bias)
-      throw ConfigError(fmt::format("--calibrate-angle-deg {}: the run measured {:.3f} deg, cannot calibrate a bias "
-                                    "from it (needs the same sign and a non-zero angle)",
-                                    truth, measured_deg));
-    fmt::print(stderr, "calibration: measured {:.2f} deg, true {:.2f} deg -> --turn-bias = {:.4f} (setup file: "
-               "turn-bias = {:.4f})\n",
-               measured_deg, truth, *bias, *bias);
-  }
-}
 
 /// Flag errors before any input is opened or output written.
 void validate_flags(const Options& opt) {
@@ -103,17 +73,15 @@ void validate_flags(const Options& opt) {
   if (opt.interval.automatic()) mvnav::ReferenceIntervalParams{.max_interval = opt.interval.max_interval}.validate();
 }
 
-/// Whether the input is a video; refuses a log for the re-encoder path, and a lens file for
-/// another frame size, before any output.
-bool checked_input(const Options& opt, const mvnav::tools::FieldInput& input) {
+/// Whether the input is a video; refuses a log for the re-encoder path before any output.
+bool checked_input(const Options& opt, const mvnav::av::FieldInput& input) {
   if (opt.interval.reencodes() && !input.is_video())
     throw ConfigError(fmt::format("{} needs a video input: '{}' is a motion-vector log (it has no pictures to "
                                   "re-encode)",
                                   opt.interval.reference_interval != "1"
                                       ? "--reference-interval " + opt.interval.reference_interval
                                       : std::string("--me-range-px"),
-                                  opt.input));
-  if (input.width_px() > 0 && input.height_px() > 0) (void)opt.camera.to_setup(input.width_px(), input.height_px());
+                                  input.path()));
   return input.is_video();
 }
 
@@ -137,6 +105,25 @@ mvnav::av::OdometrySessionParams session_params(const Options& opt, const mvnav:
   e.controller = mvnav::ReferenceIntervalParams{.max_interval = opt.interval.max_interval};
   e.me_range_px = opt.interval.me_range_px;
   return p;
+}
+
+/// The library job's parameters; a camera (or --live) input is read through the live path,
+/// which Ctrl-C ends with complete output.
+mvnav::av::OdometryJobParams job_params(const Options& opt, const mvnav::VOdometryParams& thesis) {
+  mvnav::av::OdometryJobParams p{.input = {.threads = opt.threads, .max_frames = opt.frames, .max_duration_s = opt.duration_s},
+                                 .session = session_params(opt, thesis), .output = opt.output,
+                                 .format = mvnav::io::trajectory_format(opt.format), .dump_mvs = opt.dump_mvs,
+                                 // The planar method writes a version 2 log: its fields carry texture centroids.
+                                 .dump_texture_centroids = opt.odometry.method == "planar"};
+  if (!opt.live && !mvnav::av::FieldInput::is_device_path(opt.input)) return p;
+  mvnav::tools::install_interrupt_handlers();
+  p.input.live = opt.live_flags.to_options();
+  p.input.live->interrupt = mvnav::tools::interrupt_flag();
+  return p;
+}
+
+mvnav::CameraForSize camera_for(const Options& opt) {
+  return [camera = opt.camera](int w, int h) { return camera.to_setup(w, h); };
 }
 
 /// The pictures: what is painted is mvnav::viz, the files mvnav::av; the plot a text file.
@@ -181,11 +168,8 @@ class Pictures {
                                            pictures_.last_frame_index()));
     files_.finish();
     const auto name = std::filesystem::path(input_path_).filename().string();
-    if (const auto svg = pictures_.map_svg(fmt::format("mvnav-odom: {}", name), truth_)) {
-      mvnav::tools::OutputFile out(flags_.plot);
-      out.stream() << *svg;
-      out.commit();
-    }
+    if (const auto svg = pictures_.map_svg(fmt::format("mvnav-odom: {}", name), truth_))
+      mvnav::io::write_text_file(flags_.plot, *svg);
   }
 
  private:
@@ -196,88 +180,54 @@ class Pictures {
   std::vector<mvnav::Pose2> truth_;
 };
 
-/// One run: the input, the library's session and the outputs.
+/// One run: the library's job, its pictures, the summary.
 class OdomRun {
  public:
   explicit OdomRun(const Options& opt)
       : opt_(opt),
         thesis_(opt.odometry.to_params()),
-        input_((validate_flags(opt), opt.input), opt.threads),
-        pictures_(opt.pictures, opt.input, checked_input(opt, input_)),
-        out_(opt.output),
-        dump_(opt.dump_mvs),
-        writer_(out_.stream(), trajectory_format(opt.format)),
-        progress_(!opt.quiet && mvnav::tools::stderr_is_terminal()) {
-    // The planar method writes a version 2 log: its fields carry texture centroids.
-    if (dump_.active()) mv_writer_.emplace(dump_.stream(), opt.odometry.method == "planar");
-    session_.emplace([&opt](int w, int h) { return opt.camera.to_setup(w, h); }, session_params(opt, thesis_),
-                     mvnav::av::StreamInfo{opt.input, input_.width_px(), input_.height_px(), input_.frame_rate_hz(),
-                                           input_.codec_name()});
-  }
+        job_((validate_flags(opt), opt.input), camera_for(opt), with_pictures(job_params(opt, thesis_))),
+        progress_(!opt.quiet && mvnav::tools::stderr_is_terminal()) {}
 
   int run() {
-    const auto t0 = std::chrono::steady_clock::now();
-    const auto sink = [this](const mvnav::OdometryRunFrame& f, const mvnav::GrayImage& picture) {
-      if (mv_writer_) mv_writer_->write(*f.raw);
-      writer_.write(f.row);
-      if (rows_) rows_->push_back(f.row);
-      pictures_.add(f, picture, session_->run(), input_.frame_rate_hz());
-    };
-    mvnav::MotionField raw;
-    mvnav::GrayImage luma;
-    while (input_.next(raw, input_.is_video() ? &luma : nullptr)) {
-      session_->push(raw, input_.is_video() ? &luma : nullptr, sink);
-      const auto p = input_.progress();
-      progress_.update(p.frames_done, p.frames_total ? *p.frames_total : -1);
-    }
-    session_->finish(sink);
+    job_.run([this](const mvnav::OdometryRunFrame& f, const mvnav::GrayImage& picture) {
+      pictures_->add(f, picture, job_.result(), job_.input().frame_rate_hz());
+    }, [this](const mvnav::av::Progress& p) { progress_.update(p.frames_done, p.frames_total ? *p.frames_total : -1); });
     progress_.finish();
-    pictures_.finish();
-    out_.commit();
-    dump_.commit();
-    if (!opt_.quiet) print_summary(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    const mvnav::OdometryRun& r = session_->run();
+    pictures_->finish();
+    job_.commit();
+    if (!opt_.quiet) fmt::print(stderr, "{}\n", job_.summary());
+    for (const std::string& line : opt_.quiet ? std::vector<std::string>{} : job_.notes())
+      fmt::print(stderr, "mvnav-odom: {}\n", line);
+    if (mvnav::tools::interrupted())
+      fmt::print(stderr, "mvnav-odom: interrupted ({}); the output is complete\n", mvnav::tools::interrupt_signal_name());
+    const mvnav::OdometryRun& r = job_.result();
     if (r.planar() && (opt_.calibrate_distance_cm || opt_.calibrate_angle_deg))
       throw ConfigError("--calibrate-* applies to --method thesis (the planar method takes no biases)");
-    if (!r.planar()) print_calibration(opt_, thesis_, r.distance_m(), r.turn_rad());
+    if (!r.planar())
+      mvnav::report_bias_calibration(thesis_, r.distance_m(), r.turn_rad(), opt_.calibrate_distance_cm,
+                                     opt_.calibrate_angle_deg, [](const std::string& l) { fmt::print(stderr, "{}\n", l); });
     return mvnav::tools::kExitOk;
   }
 
-  /// Batch: keep every row (to score against a truth file).
-  void keep_rows(std::vector<mvnav::OdometryRow>* rows) { rows_ = rows; }
-  [[nodiscard]] const mvnav::OdometryRun& result() const { return session_->run(); }
-
  private:
-  void print_summary(double secs) const {
-    const mvnav::OdometryRun& r = session_->run();
-    fmt::print(stderr,
-               "{}: {} frames ({} {}x{}), distance {:.2f} cm, angle {:.2f} deg, end pose x {:.2f} cm y {:.2f} cm "
-               "yaw {:.2f} deg, {:.0f} frames/s{}\n",
-               opt_.input, r.frames(), input_.description(), input_.width_px(), input_.height_px(),
-               r.distance_m() * 100, mvnav::rad_to_deg(r.turn_rad()), r.pose().x_m * 100, r.pose().y_m * 100,
-               mvnav::rad_to_deg(r.pose().yaw_rad), secs > 0 ? static_cast<double>(r.frames()) / secs : 0.0,
-               session_->reencode_summary(input_.progress().frames_done));
-    // Which path the steps took: refined on the pictures, or the decoded vectors as they are.
-    if (r.pipeline() != nullptr && r.pipeline()->refined_fields() > 0)
-      fmt::print(stderr, "mvnav-odom: {}\n", mvnav::refine_summary(*r.pipeline()));
-    if (const std::string w = r.search_limit().warning(opt_.input); !w.empty()) fmt::print(stderr, "mvnav-odom: {}\n", w);
+  /// The pictures are checked against the opened input before any output is opened.
+  mvnav::av::OdometryJobParams with_pictures(mvnav::av::OdometryJobParams p) {
+    p.check_input = [this](const mvnav::av::FieldInput& in) {
+      pictures_.emplace(opt_.pictures, opt_.input, checked_input(opt_, in));
+      if (const auto* live = in.live()) mvnav::tools::print_live_setup("mvnav-odom", *live);
+    };
+    return p;
   }
 
   const Options& opt_;
   mvnav::VOdometryParams thesis_;
-  mvnav::tools::FieldInput input_;
-  Pictures pictures_;
-  mvnav::tools::OutputFile out_;
-  mvnav::tools::OutputFile dump_;
-  mvnav::io::TrajectoryWriter writer_;
+  std::optional<Pictures> pictures_;  // made by the job's input check, so before job_
+  mvnav::av::OdometryJob job_;
   mvnav::tools::ProgressLine progress_;
-  std::optional<mvnav::MvLogWriter> mv_writer_;
-  std::optional<mvnav::av::OdometrySession> session_;
-  std::vector<mvnav::OdometryRow>* rows_ = nullptr;
 };
 
-/// Many recordings: each through its own OdomRun on a worker, its trajectory in --output-dir,
-/// a truth file next to it scored; one progress line; the summary as CSV and Markdown.
+/// Many recordings (mvnav::av::run_odometry_batch): one progress line, the summary.
 int run_batch(const Options& opt) {
   if (opt.output_dir.empty()) throw ConfigError("several inputs need --output-dir DIR (one trajectory file each)");
   if (opt.output != "-" || !opt.dump_mvs.empty() || opt.pictures.any())
@@ -286,48 +236,13 @@ int run_batch(const Options& opt) {
   if (opt.calibrate_distance_cm || opt.calibrate_angle_deg)
     throw ConfigError("--calibrate-* calibrates from one run of known length: give one input, without --output-dir");
   validate_flags(opt);
-  std::error_code ec;
-  std::filesystem::create_directories(opt.output_dir, ec);
-  if (ec) throw mvnav::OutputError(fmt::format("--output-dir '{}': cannot create it: {}", opt.output_dir, ec.message()));
-  const char* ext = opt.format == "csv" ? ".csv" : opt.format == "tum" ? ".tum" : ".kitti.txt";
-  std::vector<mvnav::io::BatchEntry> entries(opt.inputs.size());
-  std::atomic<int> done{0};
-  const int jobs = opt.jobs > 0 ? opt.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  mvnav::io::run_jobs(jobs, opt.inputs.size(), [&](std::size_t i) {
-    mvnav::io::BatchEntry& e = entries[i];
-    e.file = opt.inputs[i];
-    try {
-      Options one = opt;
-      one.input = opt.inputs[i];
-      one.quiet = true;
-      one.output = (std::filesystem::path(opt.output_dir) / (std::filesystem::path(one.input).stem().string() + ext)).string();
-      std::vector<mvnav::OdometryRow> rows;
-      OdomRun run(one);
-      run.keep_rows(&rows);
-      (void)run.run();
-      const mvnav::OdometryRun& r = run.result();
-      e.frames = r.frames();
-      e.distance_m = r.distance_m();
-      e.turn_rad = r.turn_rad();
-      e.end_pose = r.pose();
-      if (const auto truth = mvnav::io::truth_file_next_to(one.input))
-        e.score = mvnav::io::score_against_truth(rows, mvnav::io::read_truth_csv(truth->string()), truth->string());
-    } catch (const std::exception& ex) {
-      e.error = ex.what();
-    }
-  }, [&](std::size_t) {
-    fmt::print(stderr, "\rmvnav-odom: {} of {} recordings done", ++done, opt.inputs.size());
-  });
-  fmt::print(stderr, "\n");
-  for (const auto& [name, text] : {std::pair{"summary.csv", mvnav::io::batch_summary_csv(entries)},
-                                   std::pair{"summary.md", mvnav::io::batch_summary_markdown(entries)}}) {
-    mvnav::tools::OutputFile out((std::filesystem::path(opt.output_dir) / name).string());
-    out.stream() << text;
-    out.commit();
-  }
-  fmt::print(stderr, "{}", mvnav::io::batch_summary_markdown(entries));
-  int failed = 0;
-  for (const auto& e : entries) failed += e.error.empty() ? 0 : 1;
+  mvnav::av::OdometryJobParams job = job_params(opt, opt.odometry.to_params());
+  job.check_input = [&opt](const mvnav::av::FieldInput& in) { (void)checked_input(opt, in); };
+  const auto entries = mvnav::av::run_odometry_batch(
+      opt.inputs, {.output_dir = opt.output_dir, .jobs = opt.jobs}, camera_for(opt), job,
+      [](std::size_t done, std::size_t total) { fmt::print(stderr, "\rmvnav-odom: {} of {} recordings done", done, total); });
+  fmt::print(stderr, "\n{}", mvnav::io::batch_summary_markdown(entries));
+  const auto failed = std::count_if(entries.begin(), entries.end(), [](const auto& e) { return !e.error.empty(); });
   if (failed > 0) fmt::print(stderr, "mvnav-odom: {} of {} recordings failed (see the error column)\n", failed, entries.size());
   return failed > 0 ? mvnav::tools::kExitInput : mvnav::tools::kExitOk;
 }
@@ -353,19 +268,35 @@ void add_picture_flags(CLI::App& app, PictureFlags& f) {
       ->group(g);
 }
 
+void add_camera_input_flags(CLI::App& app, Options& opt) {
+  const std::string g = "Live input";
+  app.add_flag("--live", opt.live,
+               "read INPUT through the live path, as mvnav-cliff does: a camera, FIFO, pipe or URL (a file: every "
+               "frame; --realtime paces it). A path under /dev/ always is; Ctrl-C ends the run with complete output")
+      ->group(g);
+  app.add_option("--frames", opt.frames, "stop after this many frames (0 = all)")
+      ->check(CLI::NonNegativeNumber)->capture_default_str()->group(g);
+  app.add_option("--duration-s", opt.duration_s, "stop at this much stream time, s (0 = the input's end or Ctrl-C)")
+      ->check(CLI::NonNegativeNumber)->capture_default_str()->group(g);
+  mvnav::tools::add_live_flags(app, opt.live_flags);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  constexpr const char* kHelp = R"(mvnav-odom: visual odometry from the motion vectors of a recorded video.
+  constexpr const char* kHelp = R"(mvnav-odom: visual odometry from the motion vectors of a recorded video or a camera.
 INPUT is a video (any file or URL FFmpeg opens whose codec exports motion vectors:
-h264, mpeg4, mpeg1/2video, h263) or a motion-vector log written by --dump-mvs.
-Per-frame CSV (or TUM, KITTI) on stdout or -o; a summary on stderr. Several INPUTs with
---output-dir: a batch (one trajectory each, summary.csv and summary.md).)";
+h264, mpeg4, mpeg1/2video, h263), a motion-vector log written by --dump-mvs, or a camera
+(/dev/videoN; --live for a FIFO, pipe or URL read as a camera). Per-frame CSV (or TUM, KITTI)
+on stdout or -o; a summary on stderr. Several INPUTs with --output-dir: a batch (one
+trajectory each, summary.csv and summary.md). A camera run ends at --frames, --duration-s or
+Ctrl-C (exit 0, the output complete); a camera lost mid-run is exit 3 and the rows written so
+far end with '# incomplete: ...'.)";
   mvnav::tools::ToolApp tool({"mvnav-odom", kHelp, "setup file (TOML: key = value per flag, e.g. height-cm = 31)"});
   CLI::App& app = tool.app();
   Options opt;
   app.add_option("INPUT", opt.inputs,
-                 "video file, URL or motion-vector log (.csv); several: a batch (needs --output-dir)")
+                 "video file, URL, motion-vector log (.csv) or camera (/dev/videoN); several: a batch (needs --output-dir)")
       ->required();
   app.add_option("--output-dir", opt.output_dir,
                  "batch: write each input's trajectory here (NAME.csv/.tum/.kitti.txt) and summary.csv, summary.md "
@@ -400,6 +331,7 @@ Per-frame CSV (or TUM, KITTI) on stdout or -o; a summary on stderr. Several INPU
   mvnav::tools::add_odometry_flags(app, opt.odometry);
   mvnav::tools::add_reference_interval_flags(app, opt.interval);
   add_picture_flags(app, opt.pictures);
+  add_camera_input_flags(app, opt);
   return tool.run(argc, argv, [&] {
     if (opt.inputs.size() > 1 || !opt.output_dir.empty()) return run_batch(opt);
     opt.input = opt.inputs.front();

@@ -137,4 +137,14 @@ class MVNAV_API OdometryRun {
 /// measurement, or one of the other sign than the truth.
 [[nodiscard]] MVNAV_API std::optional<double> corrected_bias(double measured, double truth, double bias_in_use);
 
+/// The calibration of a thesis run over a known distance or turn (mvnav-odom's
+/// --calibrate-distance-cm and --calibrate-angle-deg): for each truth given, one line to
+/// `print`, "calibration: measured .. cm, true .. cm -> --fw-bias = B (setup file: fw-bias =
+/// B)" (bw-bias for a backward run, turn-bias for a turn), in the tools' flag and setup-file
+/// names. `params`: the biases the run used. Throws ConfigError naming the flag when the run
+/// cannot tell (corrected_bias), after printing the lines before it.
+MVNAV_API void report_bias_calibration(const VOdometryParams& params, double distance_m, double turn_rad,
+                                       std::optional<double> true_distance_cm, std::optional<double> true_angle_deg,
+                                       const std::function<void(const std::string&)>& print);
+
 }  // namespace mvnav

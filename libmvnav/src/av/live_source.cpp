@@ -92,6 +92,7 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
   int width = 0, height = 0;
   std::optional<std::int64_t> frames_total;
   std::string stream_desc;
+  std::string vectors_codec;  // the codec whose vectors are delivered: the stream's or the encoder's
   std::optional<MvEncoder> encoder;
   std::string encoder_name;                // kept: the encoder may be re-opened on the reader thread
   std::atomic<int> me_range{0};            // the encoder's current search range, px
@@ -275,6 +276,7 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
     const AVCodecID codec_id = st->codecpar->codec_id;
     const char* codec_name = avcodec_get_name(codec_id);
     reencode = options.force_reencode || !codec_exports_motion_vectors(codec_name);
+    vectors_codec = reencode ? options.encoder.codec : codec_name;
     const AVCodec* codec = avcodec_find_decoder(codec_id);
     if (codec == nullptr) throw DecodeError(fmt::format("{}: no decoder for its codec '{}'", label, codec_name));
     decoder.reset(avcodec_alloc_context3(codec));
@@ -626,6 +628,8 @@ void LiveSource::finish() {
 }
 
 const std::string& LiveSource::input() const noexcept { return impl_->input; }
+std::string LiveSource::codec_name() const { return impl_->vectors_codec; }
+
 std::string LiveSource::description() const {
   const Impl& s = *impl_;
   return fmt::format("{}{}: {}, {}", s.camera ? "v4l2 " : "", s.label, s.stream_desc,

@@ -133,4 +133,31 @@ std::optional<double> corrected_bias(double measured, double truth, double bias_
   return calibrate_bias(measured, truth) * bias_in_use;
 }
 
+void report_bias_calibration(const VOdometryParams& p, double distance_m, double turn_rad,
+                             std::optional<double> true_distance_cm, std::optional<double> true_angle_deg,
+                             const std::function<void(const std::string&)>& print) {
+  if (true_distance_cm) {
+    const double measured_cm = distance_m * 100.0, truth = *true_distance_cm;
+    const bool fw = truth > 0;
+    const auto bias = corrected_bias(measured_cm, truth, fw ? p.fw_bias : p.bw_bias);
+    if (!bias)
+      throw ConfigError(fmt::format("--calibrate-distance-cm {}: the run measured {:.3f} cm, cannot calibrate a bias "
+                                    "from it (needs the same sign and a non-zero distance)",
+                                    truth, measured_cm));
+    print(fmt::format("calibration: measured {:.2f} cm, true {:.2f} cm -> {} = {:.4f} (setup file: {} = {:.4f})",
+                      measured_cm, truth, fw ? "--fw-bias" : "--bw-bias", *bias, fw ? "fw-bias" : "bw-bias", *bias));
+  }
+  if (true_angle_deg) {
+    const double measured_deg = rad_to_deg(turn_rad), truth = *true_angle_deg;
+    const auto bias = corrected_bias(measured_deg, truth, p.turn_bias);
+    if (!bias)
+      throw ConfigError(fmt::format("--calibrate-angle-deg {}: the run measured {:.3f} deg, cannot calibrate a bias "
+                                    "from it (needs the same sign and a non-zero angle)",
+                                    truth, measured_deg));
+    print(fmt::format("calibration: measured {:.2f} deg, true {:.2f} deg -> --turn-bias = {:.4f} (setup file: "
+                      "turn-bias = {:.4f})",
+                      measured_deg, truth, *bias, *bias));
+  }
+}
+
 }  // namespace mvnav

@@ -1,6 +1,7 @@
 #include "mvnav/io/trajectory_writer.hpp"
 
 #include "mvnav/camera.hpp"
+#include "mvnav/error.hpp"
 
 #include <fmt/format.h>
 
@@ -8,6 +9,13 @@
 #include <iterator>
 
 namespace mvnav::io {
+
+TrajectoryFormat trajectory_format(std::string_view name) {
+  if (name == "csv") return TrajectoryFormat::kCsv;
+  if (name == "tum") return TrajectoryFormat::kTum;
+  if (name == "kitti") return TrajectoryFormat::kKitti;
+  throw ConfigError(fmt::format("trajectory format '{}': expected csv, tum or kitti", name));
+}
 
 const char* trajectory_header(TrajectoryFormat format) noexcept {
   if (format == TrajectoryFormat::kCsv)

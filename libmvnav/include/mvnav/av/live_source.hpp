@@ -271,6 +271,9 @@ class MVNAV_API LiveSource {
   [[nodiscard]] std::string description() const;
   /// One line per automatic camera control (empty for files and URLs).
   [[nodiscard]] const std::vector<std::string>& control_report() const noexcept;
+  /// FFmpeg's name of the codec whose vectors are delivered: the stream's, or the encoder's
+  /// when raw frames are re-encoded ("mpeg4", "h264", ...).
+  [[nodiscard]] std::string codec_name() const;
   [[nodiscard]] bool is_camera() const noexcept;
   /// True when raw frames go through the encoder (false: vectors decoded directly).
   [[nodiscard]] bool reencodes() const noexcept;

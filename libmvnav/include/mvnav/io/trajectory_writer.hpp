@@ -10,10 +10,14 @@
 
 #include <ostream>
 #include <string>
+#include <string_view>
 
 namespace mvnav::io {
 
 enum class TrajectoryFormat { kCsv, kTum, kKitti };
+
+/// The format named "csv", "tum" or "kitti". Throws ConfigError for another name.
+[[nodiscard]] MVNAV_API TrajectoryFormat trajectory_format(std::string_view name);
 
 /// The header line of a format, with its line end (empty for KITTI).
 [[nodiscard]] MVNAV_API const char* trajectory_header(TrajectoryFormat format) noexcept;
