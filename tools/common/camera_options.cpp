@@ -75,6 +75,10 @@ CameraSetup CameraFlags::to_setup(int width_px, int height_px) const {
   return setup_for(width_px, height_px, info);
 }
 
+CameraForSize CameraFlags::for_size() const {
+  return [flags = *this](int width_px, int height_px) { return flags.to_setup(width_px, height_px); };
+}
+
 void CameraFlags::validate() const {
   const io::CameraInfo* info = lens();
   (void)setup_for(info ? info->width_px : 320, info ? info->height_px : 240, info);

@@ -3,6 +3,7 @@
 /// their names; settable on the command line or in the --config setup file.
 #include "mvnav/camera.hpp"
 #include "mvnav/io/camera_info.hpp"
+#include "mvnav/odometry_run.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -30,6 +31,8 @@ struct CameraFlags {
   /// ConfigError naming the flag; with camera_info, also for a frame size other than the
   /// calibrated one, and the reader's errors (prefixed with --camera-info).
   [[nodiscard]] CameraSetup to_setup(int width_px, int height_px) const;
+  /// to_setup() of a copy of these flags, for the library's runs (mvnav::CameraForSize).
+  [[nodiscard]] CameraForSize for_size() const;
   /// Checks the flags and reads camera_info before the input's size is known: the setup of
   /// a 320x240 frame, or of the calibrated size with camera_info. Throws as to_setup.
   void validate() const;

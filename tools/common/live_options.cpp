@@ -2,6 +2,7 @@
 
 #include "cli_common.hpp"
 #include "flag_group.hpp"
+#include "interrupt.hpp"
 
 #include <tuple>
 
@@ -43,6 +44,13 @@ mvnav::av::LiveOptions LiveFlags::to_options() const {
   named("--open-timeout-s", open_timeout_s, [&] { mvnav::av::LiveOptions t; t.open_timeout_s = open_timeout_s; t.validate(); });
   named("--codec/--quality/--gop", codec, [&] { o.encoder.validate(); });
   o.validate();
+  return o;
+}
+
+mvnav::av::LiveOptions LiveFlags::to_interruptible_options() const {
+  mvnav::av::LiveOptions o = to_options();
+  install_interrupt_handlers();
+  o.interrupt = interrupt_flag();
   return o;
 }
 

@@ -25,6 +25,9 @@ struct LiveFlags {
 
   /// The library options (validated; ConfigError names the flag).
   [[nodiscard]] mvnav::av::LiveOptions to_options() const;
+  /// The same, ended by SIGINT/SIGTERM: installs the tools' handlers and sets
+  /// LiveOptions::interrupt to their flag (interrupt.hpp).
+  [[nodiscard]] mvnav::av::LiveOptions to_interruptible_options() const;
 };
 
 /// Adds --realtime, --size, --fps, --pixel-format, --input-format, --stall-timeout-s,

@@ -31,6 +31,21 @@ int ReferenceIntervalFlags::fixed_interval() const {
   return n;
 }
 
+void ReferenceIntervalFlags::validate() const {
+  (void)fixed_interval();
+  if (automatic()) ReferenceIntervalParams{.max_interval = max_interval}.validate();
+}
+
+std::optional<av::IntervalEncoderOptions> ReferenceIntervalFlags::encoder_options() const {
+  if (!reencodes()) return std::nullopt;
+  av::IntervalEncoderOptions e;
+  e.automatic = automatic();
+  e.fixed_interval = fixed_interval();
+  e.controller = ReferenceIntervalParams{.max_interval = max_interval};
+  e.me_range_px = me_range_px;
+  return e;
+}
+
 void add_reference_interval_flags(CLI::App& app, ReferenceIntervalFlags& f) {
   const FlagGroup group(app, "Reference interval and search range");
   group.with_default("--reference-interval", f.reference_interval, R"(camera frames between the pictures the encoder

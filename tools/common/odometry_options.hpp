@@ -1,10 +1,12 @@
 #pragma once
 /// @file odometry_options.hpp  The odometry method's flags (VOdometryParams), shared by the
 /// tools and settable in the --config setup file.
+#include "mvnav/av/interval_encoder.hpp"
 #include "mvnav/vodometry.hpp"
 
 #include <CLI/CLI.hpp>
 
+#include <optional>
 #include <string>
 
 namespace mvnav::tools {
@@ -39,6 +41,10 @@ struct ReferenceIntervalFlags {
   [[nodiscard]] bool automatic() const { return reference_interval == "auto"; }
   /// The fixed interval (1 for auto). Throws ConfigError naming --reference-interval.
   [[nodiscard]] int fixed_interval() const;
+  /// Checks the interval and, for auto, the controller's params (ConfigError).
+  void validate() const;
+  /// The re-encoder's options; nullopt when nothing is re-encoded.
+  [[nodiscard]] std::optional<av::IntervalEncoderOptions> encoder_options() const;
 };
 
 /// Adds --reference-interval, --max-interval, --me-range-px, --search-range-px

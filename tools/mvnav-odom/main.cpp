@@ -66,13 +66,6 @@ struct Options {
   PictureFlags pictures;
 };
 
-/// Flag errors before any input is opened or output written.
-void validate_flags(const Options& opt) {
-  opt.camera.validate();
-  (void)opt.interval.fixed_interval();
-  if (opt.interval.automatic()) mvnav::ReferenceIntervalParams{.max_interval = opt.interval.max_interval}.validate();
-}
-
 /// Whether the input is a video; refuses a log for the re-encoder path before any output.
 bool checked_input(const Options& opt, const mvnav::av::FieldInput& input) {
   if (opt.interval.reencodes() && !input.is_video())
@@ -85,45 +78,28 @@ bool checked_input(const Options& opt, const mvnav::av::FieldInput& input) {
   return input.is_video();
 }
 
-mvnav::av::OdometrySessionParams session_params(const Options& opt, const mvnav::VOdometryParams& thesis) {
-  mvnav::av::OdometrySessionParams p;
-  mvnav::OdometryPipelineParams& pp = p.run.pipeline;
-  pp.method = opt.odometry.method == "planar" ? mvnav::OdometryMethod::kPlanar : mvnav::OdometryMethod::kThesis;
-  pp.thesis = thesis;
-  // The planar fit uses more of the image by default (0.4); an explicit --eval-top-fraction wins.
-  if (thesis.eval_top_fraction != mvnav::VOdometryParams{}.eval_top_fraction)
-    pp.planar.eval_top_fraction = thesis.eval_top_fraction;
-  pp.planar.drop_leaving_blocks = thesis.drop_leaving_blocks;
+/// The library job's parameters (flags checked first); a camera (or --live) input is read
+/// through the live path, which Ctrl-C ends with complete output.
+mvnav::av::OdometryJobParams job_params(const Options& opt) {
+  const mvnav::VOdometryParams thesis = opt.odometry.to_params();
+  opt.camera.validate();
+  opt.interval.validate();
+  const auto method = opt.odometry.method == "planar" ? mvnav::OdometryMethod::kPlanar : mvnav::OdometryMethod::kThesis;
+  mvnav::av::OdometryJobParams p{
+      .input = {.threads = opt.threads, .max_frames = opt.frames, .max_duration_s = opt.duration_s},
+      .session = {.run = {.pipeline = mvnav::odometry_pipeline_params(method, thesis),
+                          .search_range_px = opt.interval.search_range_px,
+                          .planar_uses = opt.pictures.wants_frames()},
+                  .reencode = opt.interval.encoder_options()},
+      .output = opt.output, .format = mvnav::io::trajectory_format(opt.format), .dump_mvs = opt.dump_mvs,
+      // The planar method writes a version 2 log: its fields carry texture centroids.
+      .dump_texture_centroids = method == mvnav::OdometryMethod::kPlanar};
+  mvnav::OdometryPipelineParams& pp = p.session.run.pipeline;
   pp.refine.iterations = opt.refine_iterations;
   pp.max_baseline_frames = opt.max_baseline;
-  pp.thesis_debug = p.run.planar_uses = opt.pictures.wants_frames();
-  p.run.search_range_px = opt.interval.search_range_px;
-  if (!opt.interval.reencodes()) return p;
-  mvnav::av::IntervalEncoderOptions& e = p.reencode.emplace();
-  e.automatic = opt.interval.automatic();
-  e.fixed_interval = opt.interval.fixed_interval();
-  e.controller = mvnav::ReferenceIntervalParams{.max_interval = opt.interval.max_interval};
-  e.me_range_px = opt.interval.me_range_px;
+  pp.thesis_debug = opt.pictures.wants_frames();
+  if (opt.live || mvnav::av::FieldInput::is_device_path(opt.input)) p.input.live = opt.live_flags.to_interruptible_options();
   return p;
-}
-
-/// The library job's parameters; a camera (or --live) input is read through the live path,
-/// which Ctrl-C ends with complete output.
-mvnav::av::OdometryJobParams job_params(const Options& opt, const mvnav::VOdometryParams& thesis) {
-  mvnav::av::OdometryJobParams p{.input = {.threads = opt.threads, .max_frames = opt.frames, .max_duration_s = opt.duration_s},
-                                 .session = session_params(opt, thesis), .output = opt.output,
-                                 .format = mvnav::io::trajectory_format(opt.format), .dump_mvs = opt.dump_mvs,
-                                 // The planar method writes a version 2 log: its fields carry texture centroids.
-                                 .dump_texture_centroids = opt.odometry.method == "planar"};
-  if (!opt.live && !mvnav::av::FieldInput::is_device_path(opt.input)) return p;
-  mvnav::tools::install_interrupt_handlers();
-  p.input.live = opt.live_flags.to_options();
-  p.input.live->interrupt = mvnav::tools::interrupt_flag();
-  return p;
-}
-
-mvnav::CameraForSize camera_for(const Options& opt) {
-  return [camera = opt.camera](int w, int h) { return camera.to_setup(w, h); };
 }
 
 /// The pictures: what is painted is mvnav::viz, the files mvnav::av; the plot a text file.
@@ -143,8 +119,7 @@ class Pictures {
     if (!flags_.truth.empty() && flags_.plot.empty())
       throw ConfigError("--truth is drawn on the --plot map: give --plot FILE.svg too");
     mvnav::tools::check_snapshot_flags(flags_);
-    if (!flags_.truth.empty())
-      for (const mvnav::io::TruthRow& r : mvnav::io::read_truth_csv(flags_.truth)) truth_.push_back(r.pose);
+    if (!flags_.truth.empty()) truth_ = mvnav::io::read_truth_poses(flags_.truth);
   }
 
   void add(const mvnav::OdometryRunFrame& frame, const mvnav::GrayImage& picture, const mvnav::OdometryRun& run,
@@ -162,10 +137,7 @@ class Pictures {
 
   /// Completes the overlay, writes the plot; a requested snapshot not in the input is an error.
   void finish() {
-    if (!pictures_.missing_snapshots().empty())
-      throw mvnav::FormatError(fmt::format("--snapshot {}: '{}' has no such frame (its frames are 0..{})",
-                                           *pictures_.missing_snapshots().begin(), input_path_,
-                                           pictures_.last_frame_index()));
+    pictures_.check_snapshots_taken(input_path_);
     files_.finish();
     const auto name = std::filesystem::path(input_path_).filename().string();
     if (const auto svg = pictures_.map_svg(fmt::format("mvnav-odom: {}", name), truth_))
@@ -185,8 +157,7 @@ class OdomRun {
  public:
   explicit OdomRun(const Options& opt)
       : opt_(opt),
-        thesis_(opt.odometry.to_params()),
-        job_((validate_flags(opt), opt.input), camera_for(opt), with_pictures(job_params(opt, thesis_))),
+        job_(opt.input, opt.camera.for_size(), with_pictures(job_params(opt))),
         progress_(!opt.quiet && mvnav::tools::stderr_is_terminal()) {}
 
   int run() {
@@ -196,17 +167,11 @@ class OdomRun {
     progress_.finish();
     pictures_->finish();
     job_.commit();
-    if (!opt_.quiet) fmt::print(stderr, "{}\n", job_.summary());
-    for (const std::string& line : opt_.quiet ? std::vector<std::string>{} : job_.notes())
-      fmt::print(stderr, "mvnav-odom: {}\n", line);
+    if (!opt_.quiet) fmt::print(stderr, "{}", job_.summary("mvnav-odom: "));
     if (mvnav::tools::interrupted())
       fmt::print(stderr, "mvnav-odom: interrupted ({}); the output is complete\n", mvnav::tools::interrupt_signal_name());
-    const mvnav::OdometryRun& r = job_.result();
-    if (r.planar() && (opt_.calibrate_distance_cm || opt_.calibrate_angle_deg))
-      throw ConfigError("--calibrate-* applies to --method thesis (the planar method takes no biases)");
-    if (!r.planar())
-      mvnav::report_bias_calibration(thesis_, r.distance_m(), r.turn_rad(), opt_.calibrate_distance_cm,
-                                     opt_.calibrate_angle_deg, [](const std::string& l) { fmt::print(stderr, "{}\n", l); });
+    mvnav::report_bias_calibration(job_.result(), opt_.calibrate_distance_cm, opt_.calibrate_angle_deg,
+                                   [](const std::string& line) { fmt::print(stderr, "{}\n", line); });
     return mvnav::tools::kExitOk;
   }
 
@@ -221,7 +186,6 @@ class OdomRun {
   }
 
   const Options& opt_;
-  mvnav::VOdometryParams thesis_;
   std::optional<Pictures> pictures_;  // made by the job's input check, so before job_
   mvnav::av::OdometryJob job_;
   mvnav::tools::ProgressLine progress_;
@@ -235,11 +199,10 @@ int run_batch(const Options& opt) {
                       "trajectory goes to --output-dir");
   if (opt.calibrate_distance_cm || opt.calibrate_angle_deg)
     throw ConfigError("--calibrate-* calibrates from one run of known length: give one input, without --output-dir");
-  validate_flags(opt);
-  mvnav::av::OdometryJobParams job = job_params(opt, opt.odometry.to_params());
+  mvnav::av::OdometryJobParams job = job_params(opt);
   job.check_input = [&opt](const mvnav::av::FieldInput& in) { (void)checked_input(opt, in); };
   const auto entries = mvnav::av::run_odometry_batch(
-      opt.inputs, {.output_dir = opt.output_dir, .jobs = opt.jobs}, camera_for(opt), job,
+      opt.inputs, {.output_dir = opt.output_dir, .jobs = opt.jobs}, opt.camera.for_size(), job,
       [](std::size_t done, std::size_t total) { fmt::print(stderr, "\rmvnav-odom: {} of {} recordings done", done, total); });
   fmt::print(stderr, "\n{}", mvnav::io::batch_summary_markdown(entries));
   const auto failed = std::count_if(entries.begin(), entries.end(), [](const auto& e) { return !e.error.empty(); });
@@ -272,7 +235,9 @@ void add_camera_input_flags(CLI::App& app, Options& opt) {
   const std::string g = "Live input";
   app.add_flag("--live", opt.live,
                "read INPUT through the live path, as mvnav-cliff does: a camera, FIFO, pipe or URL (a file: every "
-               "frame; --realtime paces it). A path under /dev/ always is; Ctrl-C ends the run with complete output")
+               "frame; --realtime paces it). A path under /dev/ (/dev/videoN) always is. The run ends at --frames, "
+               "--duration-s or Ctrl-C (exit 0, output complete); an input lost mid-run is exit 3, the rows so far "
+               "ending '# incomplete: ...'")
       ->group(g);
   app.add_option("--frames", opt.frames, "stop after this many frames (0 = all)")
       ->check(CLI::NonNegativeNumber)->capture_default_str()->group(g);
@@ -285,13 +250,10 @@ void add_camera_input_flags(CLI::App& app, Options& opt) {
 
 int main(int argc, char** argv) {
   constexpr const char* kHelp = R"(mvnav-odom: visual odometry from the motion vectors of a recorded video or a camera.
-INPUT is a video (any file or URL FFmpeg opens whose codec exports motion vectors:
-h264, mpeg4, mpeg1/2video, h263), a motion-vector log written by --dump-mvs, or a camera
-(/dev/videoN; --live for a FIFO, pipe or URL read as a camera). Per-frame CSV (or TUM, KITTI)
-on stdout or -o; a summary on stderr. Several INPUTs with --output-dir: a batch (one
-trajectory each, summary.csv and summary.md). A camera run ends at --frames, --duration-s or
-Ctrl-C (exit 0, the output complete); a camera lost mid-run is exit 3 and the rows written so
-far end with '# incomplete: ...'.)";
+INPUT is a video (any file or URL FFmpeg opens whose codec exports motion vectors: h264,
+mpeg4, mpeg1/2video, h263), a motion-vector log written by --dump-mvs, or a camera (see
+--live). Per-frame CSV (or TUM, KITTI) on stdout or -o; a summary on stderr. Several INPUTs
+with --output-dir: a batch (one trajectory each, summary.csv and summary.md).)";
   mvnav::tools::ToolApp tool({"mvnav-odom", kHelp, "setup file (TOML: key = value per flag, e.g. height-cm = 31)"});
   CLI::App& app = tool.app();
   Options opt;

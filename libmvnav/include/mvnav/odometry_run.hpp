@@ -141,10 +141,11 @@ class MVNAV_API OdometryRun {
 /// --calibrate-distance-cm and --calibrate-angle-deg): for each truth given, one line to
 /// `print`, "calibration: measured .. cm, true .. cm -> --fw-bias = B (setup file: fw-bias =
 /// B)" (bw-bias for a backward run, turn-bias for a turn), in the tools' flag and setup-file
-/// names. `params`: the biases the run used. Throws ConfigError naming the flag when the run
-/// cannot tell (corrected_bias), after printing the lines before it.
-MVNAV_API void report_bias_calibration(const VOdometryParams& params, double distance_m, double turn_rad,
-                                       std::optional<double> true_distance_cm, std::optional<double> true_angle_deg,
+/// names; nothing without a truth. Throws ConfigError naming the flag for a planar run (it
+/// takes no biases) and when the run cannot tell (corrected_bias), after printing the lines
+/// before it.
+MVNAV_API void report_bias_calibration(const OdometryRun& run, std::optional<double> true_distance_cm,
+                                       std::optional<double> true_angle_deg,
                                        const std::function<void(const std::string&)>& print);
 
 }  // namespace mvnav

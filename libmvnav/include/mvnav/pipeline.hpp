@@ -46,6 +46,12 @@ struct MVNAV_API OdometryPipelineParams {
   void validate() const;
 };
 
+/// The pipeline params of `method` from the thesis params a caller sets (as the tools' flags
+/// do): the planar fit takes their drop_leaving_blocks, and their evaluated area only when it
+/// was changed from its default (the planar fit's own default uses more of the image).
+[[nodiscard]] MVNAV_API OdometryPipelineParams odometry_pipeline_params(OdometryMethod method,
+                                                                        const VOdometryParams& thesis);
+
 /// One frame's result; pointers valid until the next push().
 struct PipelineFrame {
   std::int64_t frame_index = 0;

@@ -78,17 +78,20 @@ const FieldInput& OdometryJob::input() const noexcept { return impl_->input; }
 const OdometrySession& OdometryJob::session() const noexcept { return *impl_->session; }
 const std::vector<OdometryRow>& OdometryJob::rows() const noexcept { return impl_->rows; }
 
-std::string OdometryJob::summary() const {
+std::string OdometryJob::summary(std::string_view note_prefix) const {
   const Impl& m = *impl_;
   const OdometryRun& r = result();
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - m.started).count();
   const std::string source = m.input.is_live() ? std::string("live input") : m.input.description();
-  return fmt::format("{}: {} frames ({} {}x{}), distance {:.2f} cm, angle {:.2f} deg, end pose x {:.2f} cm y {:.2f} cm "
-                     "yaw {:.2f} deg, {:.0f} frames/s{}",
+  std::string text = fmt::format(
+      "{}: {} frames ({} {}x{}), distance {:.2f} cm, angle {:.2f} deg, end pose x {:.2f} cm y {:.2f} cm "
+      "yaw {:.2f} deg, {:.0f} frames/s{}\n",
                      m.name, r.frames(), source, m.input.width_px(), m.input.height_px(), r.distance_m() * 100,
                      rad_to_deg(r.turn_rad()), r.pose().x_m * 100, r.pose().y_m * 100, rad_to_deg(r.pose().yaw_rad),
                      secs > 0 ? static_cast<double>(r.frames()) / secs : 0.0,
                      m.session->reencode_summary(m.input.progress().frames_done));
+  for (const std::string& line : notes()) text += fmt::format("{}{}\n", note_prefix, line);
+  return text;
 }
 
 std::vector<std::string> OdometryJob::notes() const {

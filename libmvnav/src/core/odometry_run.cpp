@@ -133,11 +133,13 @@ std::optional<double> corrected_bias(double measured, double truth, double bias_
   return calibrate_bias(measured, truth) * bias_in_use;
 }
 
-void report_bias_calibration(const VOdometryParams& p, double distance_m, double turn_rad,
-                             std::optional<double> true_distance_cm, std::optional<double> true_angle_deg,
-                             const std::function<void(const std::string&)>& print) {
+void report_bias_calibration(const OdometryRun& run, std::optional<double> true_distance_cm,
+                             std::optional<double> true_angle_deg, const std::function<void(const std::string&)>& print) {
+  if (run.planar() && (true_distance_cm || true_angle_deg))
+    throw ConfigError("--calibrate-* applies to --method thesis (the planar method takes no biases)");
+  const VOdometryParams& p = run.params().pipeline.thesis;
   if (true_distance_cm) {
-    const double measured_cm = distance_m * 100.0, truth = *true_distance_cm;
+    const double measured_cm = run.distance_m() * 100.0, truth = *true_distance_cm;
     const bool fw = truth > 0;
     const auto bias = corrected_bias(measured_cm, truth, fw ? p.fw_bias : p.bw_bias);
     if (!bias)
@@ -148,7 +150,7 @@ void report_bias_calibration(const VOdometryParams& p, double distance_m, double
                       measured_cm, truth, fw ? "--fw-bias" : "--bw-bias", *bias, fw ? "fw-bias" : "bw-bias", *bias));
   }
   if (true_angle_deg) {
-    const double measured_deg = rad_to_deg(turn_rad), truth = *true_angle_deg;
+    const double measured_deg = rad_to_deg(run.turn_rad()), truth = *true_angle_deg;
     const auto bias = corrected_bias(measured_deg, truth, p.turn_bias);
     if (!bias)
       throw ConfigError(fmt::format("--calibrate-angle-deg {}: the run measured {:.3f} deg, cannot calibrate a bias "

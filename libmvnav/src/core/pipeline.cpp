@@ -18,6 +18,15 @@ const char* to_string(StepPath path) noexcept {
   return "?";
 }
 
+OdometryPipelineParams odometry_pipeline_params(OdometryMethod method, const VOdometryParams& thesis) {
+  OdometryPipelineParams p;
+  p.method = method;
+  p.thesis = thesis;
+  if (thesis.eval_top_fraction != VOdometryParams{}.eval_top_fraction) p.planar.eval_top_fraction = thesis.eval_top_fraction;
+  p.planar.drop_leaving_blocks = thesis.drop_leaving_blocks;
+  return p;
+}
+
 void OdometryPipelineParams::validate() const {
   if (method != OdometryMethod::kPlanar && method != OdometryMethod::kThesis)
     throw ConfigError(fmt::format("odometry pipeline: unknown method {}", static_cast<int>(method)));

@@ -78,4 +78,10 @@ std::vector<TruthRow> read_truth_csv(const std::string& path) {
   return rows;
 }
 
+std::vector<Pose2> read_truth_poses(const std::string& path) {
+  std::vector<Pose2> poses;
+  for (const TruthRow& r : read_truth_csv(path)) poses.push_back(r.pose);
+  return poses;
+}
+
 }  // namespace mvnav::io

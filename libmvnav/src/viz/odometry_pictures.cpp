@@ -1,6 +1,9 @@
 #include "mvnav/viz/odometry_pictures.hpp"
 
+#include "mvnav/error.hpp"
 #include "mvnav/geometry.hpp"
+
+#include <fmt/format.h>
 
 namespace mvnav::viz {
 
@@ -70,6 +73,12 @@ std::optional<std::string> OdometryPictures::map_svg(const std::string& title, c
   map.estimate = path_;
   map.truth = truth;
   return trajectory_map_svg(map);
+}
+
+void OdometryPictures::check_snapshots_taken(const std::string& input) const {
+  if (pending_snapshots_.empty()) return;
+  throw FormatError(fmt::format("--snapshot {}: '{}' has no such frame (its frames are 0..{})",
+                                *pending_snapshots_.begin(), input, last_frame_index_));
 }
 
 }  // namespace mvnav::viz

@@ -16,6 +16,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace mvnav::av {
@@ -68,8 +69,9 @@ class MVNAV_API OdometryJob {
   /// Every row, with OdometryJobParams::keep_rows (else empty).
   [[nodiscard]] const std::vector<OdometryRow>& rows() const noexcept;
   /// "<input>: N frames (<description> WxH), distance .. cm, angle .. deg, end pose x .. cm
-  /// y .. cm yaw .. deg, F frames/s" and the re-encoding's part; after run().
-  [[nodiscard]] std::string summary() const;
+  /// y .. cm yaw .. deg, F frames/s" and the re-encoding's part, then each of notes()
+  /// after `note_prefix`; every line ends in a newline. After run().
+  [[nodiscard]] std::string summary(std::string_view note_prefix = "") const;
   /// The summary's further lines: how the vectors were measured, a search-range warning.
   [[nodiscard]] std::vector<std::string> notes() const;
 

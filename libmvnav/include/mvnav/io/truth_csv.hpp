@@ -22,5 +22,7 @@ struct TruthRow {
 /// others ignored). Throws IoError (cannot open) or FormatError naming the file, line and
 /// column (missing column, non-numeric or non-finite value, no rows, frames not increasing).
 [[nodiscard]] MVNAV_API std::vector<TruthRow> read_truth_csv(const std::string& path);
+/// The poses of read_truth_csv(path), in its order (e.g. to draw the true path).
+[[nodiscard]] MVNAV_API std::vector<Pose2> read_truth_poses(const std::string& path);
 
 }  // namespace mvnav::io

@@ -75,6 +75,9 @@ class MVNAV_API OdometryPictures {
 
   /// Snapshot frames not seen so far (ascending).
   [[nodiscard]] const std::set<std::int64_t>& missing_snapshots() const noexcept { return pending_snapshots_; }
+  /// Throws FormatError naming the first snapshot frame `input` did not have (the tools'
+  /// --snapshot) and its frame range; nothing when every one was taken.
+  void check_snapshots_taken(const std::string& input) const;
   /// The index of the last frame added (-1 before any).
   [[nodiscard]] std::int64_t last_frame_index() const noexcept { return last_frame_index_; }
   /// The trajectory map of the path so far (start pose first) against `truth` (may be
