@@ -53,10 +53,15 @@ OdometryJob::~OdometryJob() = default;
 void OdometryJob::run(const FrameHook& hook, const ProgressHook& progress) {
   Impl& m = *impl_;
   m.started = std::chrono::steady_clock::now();
-  const auto sink = [&m, &hook](const OdometryRunFrame& f, const GrayImage& picture) {
+  const bool live = m.input.is_live();
+  const auto sink = [&m, &hook, live](const OdometryRunFrame& f, const GrayImage& picture) {
     if (m.mv_writer) m.mv_writer->write(*f.raw);
     m.writer.write(f.row);
     if (m.params.keep_rows) m.rows.push_back(f.row);
+    if (live) {  // a camera run lasts: whoever reads the output sees each frame as it comes
+      m.out.stream().flush();
+      if (m.mv_writer) m.dump.stream().flush();
+    }
     if (hook) hook(f, picture);
   };
   MotionField raw;
