@@ -71,6 +71,10 @@ void OdometryJob::run(const FrameHook& hook, const ProgressHook& progress) {
     m.session->push(raw, picture, sink);
     if (progress) progress(m.input.progress());
   }
+  // Stopped before its first frame: nothing was measured, which is not an empty recording.
+  const std::atomic<bool>* stop = m.params.input.live ? m.params.input.live->interrupt : nullptr;
+  if (stop != nullptr && stop->load() && !m.session->run().started())
+    throw Interrupted(fmt::format("'{}' was interrupted before its first frame", m.name));
   m.session->finish(sink);
 }
 

@@ -56,7 +56,8 @@ class MVNAV_API OdometryJob {
   OdometryJob& operator=(const OdometryJob&) = delete;
 
   /// Reads the input to its end (or its frame, duration or interrupt limit) and finishes the
-  /// session. A live input's rows are flushed frame by frame. Throws as FieldInput::next and OdometrySession; what was written is then kept,
+  /// session. A live input's rows are flushed frame by frame; one interrupted before its
+  /// first frame throws Interrupted. Throws as FieldInput::next and OdometrySession; what was written is then kept,
   /// marked incomplete, when the job is destroyed (io::OutputFile).
   void run(const FrameHook& hook = {}, const ProgressHook& progress = {});
   /// Makes the outputs complete (after run(), and after whatever else must succeed first).
