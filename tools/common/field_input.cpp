@@ -1,16 +1,5 @@
 #include "field_input.hpp"
 
-#include "cli_common.hpp"
-
-#include "mvnav/error.hpp"
-
-#include <fmt/format.h>
-
-#include <cstdio>
-#include <exception>
-#include <filesystem>
-#include <iostream>
-
 namespace mvnav::tools {
 
 void add_refine_flag(CLI::App& app, int& iterations, const std::string& after_zero) {

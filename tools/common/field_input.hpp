@@ -1,5 +1,5 @@
 #pragma once
-/// @file field_input.hpp  Tools' input (mvnav::av::FieldInput: a video or a motion-vector
+/// @file field_input.hpp  Tools' input (mvnav::av::FieldInput: a video, a motion-vector
 /// log or a camera), their input flags, and OutputFile (mvnav::io::OutputFile).
 #include "mvnav/av/field_input.hpp"
 #include "mvnav/av/mv_source.hpp"
@@ -18,7 +18,7 @@
 
 namespace mvnav::tools {
 
-/// Motion fields from a video or a motion-vector log (the library's).
+/// Motion fields from a video, a motion-vector log or a camera (the library's).
 using FieldInput = mvnav::av::FieldInput;
 
 /// Adds --threads, the slice threads of a video input's decoder (1..64, default shown).
