@@ -128,3 +128,33 @@ TEST_CASE("search limit: steps near the range are counted and warned about", "[c
                                         Catch::Contains("search range (16 px)"));
   CHECK(m.warning("clip.mp4", 0.5).empty());
 }
+
+TEST_CASE("odometry run: pipeline params follow the thesis params' evaluated area only when it was set",
+          "[core][odometry_run]") {
+  mvnav::VOdometryParams thesis;
+  const auto defaults = mvnav::odometry_pipeline_params(mvnav::OdometryMethod::kPlanar, thesis);
+  CHECK(defaults.method == mvnav::OdometryMethod::kPlanar);
+  CHECK(defaults.planar.eval_top_fraction == mvnav::PlanarParams{}.eval_top_fraction);
+  thesis.eval_top_fraction = 0.3;
+  thesis.drop_leaving_blocks = !thesis.drop_leaving_blocks;
+  const auto set = mvnav::odometry_pipeline_params(mvnav::OdometryMethod::kThesis, thesis);
+  CHECK(set.method == mvnav::OdometryMethod::kThesis);
+  CHECK(set.planar.eval_top_fraction == 0.3);
+  CHECK(set.thesis.eval_top_fraction == 0.3);
+  CHECK(set.planar.drop_leaving_blocks == thesis.drop_leaving_blocks);
+}
+
+TEST_CASE("odometry run: the bias calibration report", "[core][odometry_run]") {
+  std::vector<std::string> lines;
+  const auto print = [&lines](const std::string& l) { lines.push_back(l); };
+  mvnav::OdometryRun planar = make_run(mvnav::OdometryMethod::kPlanar);
+  mvnav::report_bias_calibration(planar, std::nullopt, std::nullopt, print);
+  CHECK(lines.empty());
+  CHECK_THROWS_WITH(mvnav::report_bias_calibration(planar, 100.0, std::nullopt, print),
+                    Catch::Matchers::Contains("applies to --method thesis"));
+  // A run that measured nothing cannot tell a bias.
+  mvnav::OdometryRun thesis = make_run(mvnav::OdometryMethod::kThesis);
+  CHECK_THROWS_WITH(mvnav::report_bias_calibration(thesis, 100.0, std::nullopt, print),
+                    Catch::Matchers::Contains("--calibrate-distance-cm 100: the run measured 0.000 cm"));
+  CHECK(lines.empty());
+}

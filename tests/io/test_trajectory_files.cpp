@@ -78,3 +78,10 @@ TEST_CASE("truth CSV: bad files are refused naming the file, line and column", "
   CHECK_THROWS_WITH(mvnav::io::read_truth_csv(write_file("truth_empty.csv", "frame,time_s,x_cm,y_cm,yaw_deg\n")),
                     Contains("holds a header but no rows"));
 }
+
+TEST_CASE("trajectory format by name: csv, tum, kitti; another name refused", "[io][trajectory]") {
+  CHECK(mvnav::io::trajectory_format("csv") == mvnav::io::TrajectoryFormat::kCsv);
+  CHECK(mvnav::io::trajectory_format("tum") == mvnav::io::TrajectoryFormat::kTum);
+  CHECK(mvnav::io::trajectory_format("kitti") == mvnav::io::TrajectoryFormat::kKitti);
+  CHECK_THROWS_AS(mvnav::io::trajectory_format("xml"), mvnav::ConfigError);
+}
