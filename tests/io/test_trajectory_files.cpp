@@ -79,7 +79,7 @@ TEST_CASE("truth CSV: bad files are refused naming the file, line and column", "
                     Contains("holds a header but no rows"));
 }
 
-TEST_CASE("trajectory format by name: csv, tum, kitti; another name refused", "[io][trajectory]") {
+TEST_CASE("trajectory format by name: csv, tum, kitti, another name refused", "[io][trajectory]") {
   CHECK(mvnav::io::trajectory_format("csv") == mvnav::io::TrajectoryFormat::kCsv);
   CHECK(mvnav::io::trajectory_format("tum") == mvnav::io::TrajectoryFormat::kTum);
   CHECK(mvnav::io::trajectory_format("kitti") == mvnav::io::TrajectoryFormat::kKitti);
