@@ -118,6 +118,7 @@ class Pipeline {
 
   [[nodiscard]] std::int64_t frames() const noexcept { return pipeline_ ? pipeline_->frames() : 0; }
   [[nodiscard]] std::int64_t long_steps() const noexcept { return pipeline_ ? pipeline_->long_steps() : 0; }
+  [[nodiscard]] std::int64_t anchor_steps() const noexcept { return pipeline_ ? pipeline_->anchor_steps() : 0; }
   [[nodiscard]] RefineStats refine_totals() const { return pipeline_ ? pipeline_->refine_totals() : RefineStats{}; }
   /// The setup in use (the first frame's size), or the one given before the first frame.
   [[nodiscard]] std::optional<CameraSetup> setup() const {
@@ -335,6 +336,8 @@ void bind_pipeline(py::module_& m) {
           "The fail-safe PANIC while no frame arrives (on the frames' clock), or None.")
       .def_property_readonly("frames", &Pipeline::frames)
       .def_property_readonly("long_steps", &Pipeline::long_steps, "frames whose step came from a longer baseline")
+      .def_property_readonly("anchor_steps", &Pipeline::anchor_steps,
+                             "I/P frames measured against the last I/P (or key) picture")
       .def_property_readonly("refine_totals", &Pipeline::refine_totals)
       .def_property_readonly("setup", &Pipeline::setup)
       .def_property_readonly("method", &Pipeline::method)

@@ -36,10 +36,10 @@ struct Clip {
   double path_m = 0.0;
 };
 
-/// A carpet run at 10 fps: 0.5 s still, `seconds` at (v, w), 0.5 s still.
-Clip render(double v_m_s, double w_deg_s, double seconds) {
+/// A carpet run at `fps`: 0.5 s still, `seconds` at (v, w), 0.5 s still.
+Clip render(double v_m_s, double w_deg_s, double seconds, double fps = 10.0) {
   sim::SimParams sp;
-  sp.frame_rate_hz = 10.0;
+  sp.frame_rate_hz = fps;
   sp.sensor.noise_sigma_levels = 1.0;
   sim::Simulator simulator(sp, sim::Trajectory({{v_m_s, w_deg_s * kDeg, seconds}}, 0.5, 0.5),
                            sim::make_procedural_surface(sim::SurfaceKind::kCarpet, 7, 1024));
@@ -55,7 +55,7 @@ Clip render(double v_m_s, double w_deg_s, double seconds) {
 }
 
 /// The default analysis of a file: the library's odometry pipeline, what `mvnav-odom FILE` runs.
-Pose2 analyse(const std::string& path, int& frames, int& b_frames) {
+Pose2 analyse(const std::string& path, int& frames, int& b_frames, std::int64_t* anchor_steps = nullptr) {
   auto src = av::MvSource::open(path);
   std::optional<OdometryPipeline> odo;
   MotionField raw;
@@ -67,6 +67,7 @@ Pose2 analyse(const std::string& path, int& frames, int& b_frames) {
     ++frames;
     if (raw.type() == PictureType::kB) ++b_frames;
   }
+  if (anchor_steps != nullptr) *anchor_steps = odo->anchor_steps();
   return odo->last().pose;
 }
 
@@ -110,6 +111,31 @@ TEST_CASE("vector_refine: B-frame clips and their P-only twins agree, with the t
       CAPTURE(encodes[twin + 1].name, v, w);
       CHECK(std::hypot(ends[twin + 1].x_m - ends[twin].x_m, ends[twin + 1].y_m - ends[twin].y_m) < 0.003 * clip.path_m);
     }
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("odometry pipeline: a fast turn at 30 fps through low-rate B-frames and copied rows", "[sim][refine]") {
+  // 1.5 deg a frame at FFmpeg's default 200 kb/s: the encoders put scene-cut I-frames and
+  // copies in the turn. Anchors (with B-frames) and key frames (without) measured against
+  // the last I/P or key picture bring each run to its angle (the same turn in the
+  // foreign-encoder bench read 131 deg of 180 through mpeg4 -bf 2 before them).
+  av::set_ffmpeg_log_quiet(true);
+  const std::string dir =
+      (std::filesystem::temp_directory_path() / ("mvnav_anchors_" + std::to_string(::getpid()))).string();
+  std::filesystem::create_directories(dir);
+  const Clip clip = render(0.0, 45.0, 4.0, 30.0);
+  for (const auto& [name, options] : {std::pair<std::string, std::vector<std::pair<std::string, std::string>>>{
+                                          "mpeg4 -bf 2", {{"bf", "2"}, {"b", "200k"}}},
+                                      {"mpeg4", {{"bf", "0"}, {"b", "200k"}}}}) {
+    const std::string path = dir + "/turn.mp4";
+    testing::write_gray_video(path, "mpeg4", clip.frames, 30, options);
+    int frames = 0, b_frames = 0;
+    std::int64_t anchors = 0;
+    const Pose2 end = analyse(path, frames, b_frames, &anchors);
+    CAPTURE(name, end.yaw_rad / kDeg, clip.truth_end.yaw_rad / kDeg, anchors, b_frames);
+    CHECK(anchors > 10);
+    CHECK(std::abs(wrap_angle_rad(end.yaw_rad - clip.truth_end.yaw_rad)) < 0.01 * std::numbers::pi);  // 1 % of 180 deg
   }
   std::filesystem::remove_all(dir);
 }
