@@ -43,12 +43,14 @@ file(GLOB MVNAV_SIM_SOURCES CONFIGURE_DEPENDS src/sim/*.cpp)
 if(MVNAV_SIM_SOURCES)
   add_library(mvnav_sim ${MVNAV_SIM_SOURCES})
   mvnav_setup_library(mvnav_sim sim)
-  target_link_libraries(mvnav_sim PUBLIC mvnav_core PRIVATE fmt::fmt)
+  # PRIVATE io: the closed loop's camera streams its frames (camera_stream.hpp).
+  target_link_libraries(mvnav_sim PUBLIC mvnav_core PRIVATE mvnav_io fmt::fmt)
   list(APPEND exported mvnav_sim)
 endif()
 
 if(MVNAV_WITH_FFMPEG)
   add_library(mvnav_av
+    src/av/cliff_session.cpp
     src/av/field_input.cpp
     src/av/image_io.cpp
     src/av/interval_encoder.cpp
@@ -61,11 +63,14 @@ if(MVNAV_WITH_FFMPEG)
     src/av/picture_files.cpp
     src/av/polled_input.cpp
     src/av/record.cpp
+    src/av/sim_recording.cpp
     src/av/util.cpp
     src/av/v4l2_controls.cpp
     src/av/video_writer.cpp)
   mvnav_setup_library(mvnav_av av)
-  target_link_libraries(mvnav_av PUBLIC mvnav_core PRIVATE mvnav_io fmt::fmt PkgConfig::FFMPEG)
+  # PUBLIC sim: a simulated run's recording (sim_recording.hpp) encodes its frames; PUBLIC
+  # viz: a live watch's session (cliff_session.hpp) feeds its pictures.
+  target_link_libraries(mvnav_av PUBLIC mvnav_core mvnav_sim mvnav_viz PRIVATE mvnav_io fmt::fmt PkgConfig::FFMPEG)
   list(APPEND exported mvnav_av)
 endif()
 

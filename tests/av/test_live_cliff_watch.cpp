@@ -60,6 +60,7 @@ struct FakeRobot final : mvnav::WatchedRobot {
   int services = 0;
   int starts = 0;
   int stops = 0;
+  int halts = 0;  // stop() calls (an interrupted run)
   bool forward = false;
   bool estop = false;
   double near_view_m = 0.0;
@@ -71,6 +72,7 @@ struct FakeRobot final : mvnav::WatchedRobot {
     return estop;
   }
   void start_driving() override { ++starts; }
+  void stop() noexcept override { ++halts; }
 };
 
 mvnav::av::LiveOptions lossless() {

@@ -162,3 +162,20 @@ TEST_CASE("OutputTarget: refuses a directory, a missing directory and a symlink 
   CHECK(none.kind() == OutputKind::kNone);
   none.commit();  // nothing to do
 }
+
+TEST_CASE("check_output_path: a FIFO or a file in an existing directory; else named", "[io][output]") {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(MVNAV_TEST_TMP_DIR) / "check_output_path";
+  fs::create_directories(dir);
+  CHECK_NOTHROW(mvnav::io::check_output_path((dir / "new.raw").string(), "--render-to"));
+  CHECK_NOTHROW(mvnav::io::check_output_path("relative_name.raw", "--render-to"));
+  CHECK_THROWS_WITH(mvnav::io::check_output_path(dir.string(), "--render-to"),
+                    "--render-to '" + dir.string() + "': is a directory");
+  const std::string missing = (dir / "nowhere" / "x.raw").string();
+  CHECK_THROWS_WITH(mvnav::io::check_output_path(missing, "--out"),
+                    "--out '" + missing + "': directory '" + (dir / "nowhere").string() + "' does not exist");
+  const std::string fifo = (dir / "frames.fifo").string();
+  fs::remove(fifo);
+  REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+  CHECK_NOTHROW(mvnav::io::check_output_path(fifo, "--render-to"));
+}

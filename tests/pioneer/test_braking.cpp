@@ -37,3 +37,10 @@ TEST_CASE("braking: parameters are validated", "[pioneer][braking]") {
   p.margin_m = -0.1;
   CHECK_THROWS_WITH(p.validate(), Catch::Contains("margin"));
 }
+
+TEST_CASE("braking: the stop modes by name", "[pioneer][braking]") {
+  CHECK(mvnav::pioneer::panic_stop_from_string("stop") == mvnav::pioneer::PanicStop::kStop);
+  CHECK(mvnav::pioneer::panic_stop_from_string("estop") == mvnav::pioneer::PanicStop::kEStop);
+  CHECK(mvnav::pioneer::panic_stop_from_string("auto") == mvnav::pioneer::PanicStop::kAuto);
+  CHECK_FALSE(mvnav::pioneer::panic_stop_from_string("E_STOP").has_value());
+}

@@ -111,3 +111,16 @@ TEST_CASE("RobotLink: a lost link is an error, and a bad braking rule is refused
   CHECK_THROWS_AS(RobotLink(std::make_unique<SimRobotPort>(other), bad), mvnav::ConfigError);
   CHECK_THROWS_AS(RobotLink(std::unique_ptr<SerialPort>{}, RobotLinkParams{}), mvnav::ConfigError);
 }
+
+TEST_CASE("RobotLink: its log row is the wheel log's row of its own state", "[pioneer][robot-link]") {
+  SimRobot robot;
+  SimRobotPort* port = nullptr;
+  auto link = link_to(robot, port, 0.30);
+  link->start_driving();
+  run(*link, *port, 1000ms);
+  const mvnav::VOdometry visual(mvnav::CameraSetup{});
+  const mvnav::WatchedRobot& watched = *link;
+  CHECK(watched.log_row(7, 0.7, visual) ==
+        format_wheel_log_row(7, 0.7, 0.0, 0.0, link->state(), link->commanded_forward()));
+  CHECK(link->state().distance_m > 0.0);
+}

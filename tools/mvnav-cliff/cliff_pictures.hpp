@@ -1,20 +1,15 @@
 #pragma once
 /// @file cliff_pictures.hpp  mvnav-cliff's pictures: the --overlay (video) and --snapshot /
-/// --snapshot-every (PNG) flags, handed to the library's picture thread
-/// (mvnav/viz/cliff_pictures.hpp: it never delays a decision; frames it cannot keep up with
-/// are left out and counted), and its outcome as the tool's errors, warnings and summary.
+/// --snapshot-every (PNG) flags, for the library's picture thread (mvnav/viz/watch_pictures.hpp:
+/// it never delays a decision; frames it cannot keep up with are left out and counted).
 #include "snapshot_options.hpp"
 
-#include "mvnav/av/live_source.hpp"
-#include "mvnav/cliff_watch.hpp"
 #include "mvnav/viz/cliff_pictures.hpp"
 
 #include <CLI/CLI.hpp>
 
-#include <cstdint>
-#include <optional>
+#include <memory>
 #include <string>
-#include <vector>
 
 namespace mvnav::tools {
 
@@ -29,30 +24,10 @@ struct CliffPictureFlags : SnapshotFlags {
 /// Adds the flags (group "Pictures").
 void add_cliff_picture_flags(CLI::App& app, CliffPictureFlags& flags);
 
-class CliffPictures {
- public:
-  /// Checks the flags (ConfigError; OutputError for a missing --snapshot-dir).
-  CliffPictures(const CliffPictureFlags& flags, std::string input_path);
-
-  [[nodiscard]] bool active() const noexcept { return flags_.any(); }
-  /// Starts the picture thread for the watch's camera and layout.
-  void start(const CliffWatch& watch, double frame_rate_hz);
-  /// After each frame's decision and row: hands the frame over when wanted (moves its luma out).
-  void offer(av::LiveFrame& frame, const OdometryStep& step, const CliffWatch& watch, const PrecipiceReport& report);
-  /// Completes the pictures. Throws OutputError when a picture could not be written or a
-  /// snapshot frame was dropped, FormatError when a snapshot frame was past the run's end.
-  void finish();
-  /// finish() for runs that end in an error or a stop: problems become warnings on stderr.
-  void finish_quietly() noexcept;
-  /// One line for the run's summary ("" without pictures).
-  [[nodiscard]] std::string summary() const;
-
- private:
-  [[nodiscard]] std::string message(const viz::SnapshotProblem& p, std::int64_t last_frame) const;
-  CliffPictureFlags flags_;
-  std::string input_path_;
-  std::optional<viz::CliffPictures> pictures_;
-  std::vector<std::string> written_;
-};
+/// The library's picture parameters from the flags.
+[[nodiscard]] viz::CliffPictureParams picture_params(const CliffPictureFlags& flags);
+/// Where the pictures go: the --overlay video and the snapshots named by the flags.
+[[nodiscard]] std::unique_ptr<viz::PictureSink> picture_files(const CliffPictureFlags& flags,
+                                                              const std::string& input_path, double frame_rate_hz);
 
 }  // namespace mvnav::tools

@@ -26,9 +26,7 @@ void add_robot_flags(CLI::App& app, RobotFlags& f) {
 pioneer::RobotLinkParams RobotFlags::to_params() const {
   pioneer::RobotLinkParams p;
   p.drive_m_s = drive_cm_s / 100.0;
-  p.braking.mode = panic_stop == "estop" ? pioneer::PanicStop::kEStop
-                   : panic_stop == "stop" ? pioneer::PanicStop::kStop
-                                          : pioneer::PanicStop::kAuto;
+  p.braking.mode = pioneer::panic_stop_from_string(panic_stop).value_or(pioneer::PanicStop::kAuto);
   p.braking.decel_m_s2 = decel_mm_s2 / 1000.0;
   return p;
 }

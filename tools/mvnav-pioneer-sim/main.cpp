@@ -16,8 +16,8 @@
 #include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <memory>
 #include <numbers>
-#include <optional>
 #include <string>
 
 namespace {
@@ -62,8 +62,8 @@ int run(const Options& o) {
   if (o.max_seconds < 0.0) throw ConfigError(fmt::format("--max-seconds {}: expected >= 0 (0 = no limit)", o.max_seconds));
   SimRobot robot(so);  // validates (ConfigError names the field)
   // The closed loop's camera: frames rendered from the robot's true pose (render.hpp).
-  std::optional<mvnav::tools::RenderedCamera> camera;
-  if (!o.render.render_to.empty() || !o.render.truth.empty()) camera.emplace(o.render, so.start_pose);
+  std::unique_ptr<mvnav::sim::CameraStream> camera;
+  if (!o.render.render_to.empty() || !o.render.truth.empty()) camera = mvnav::tools::make_camera(o.render, so.start_pose);
   std::signal(SIGPIPE, SIG_IGN);  // a FIFO reader that goes away is an EPIPE, handled there
 
   mvnav::pioneer::PtyServer pty;
@@ -87,27 +87,29 @@ int run(const Options& o) {
   serve.exit_after_close = o.exit_after_close;
   serve.max_seconds = o.max_seconds;
   serve.stop = &g_stop;
+  // What the camera samples of the robot: its true pose and speed, and the set point.
+  const auto sample = [](const SimRobot& r) {
+    return mvnav::sim::RobotSample{r.time_s(), r.true_pose(), r.vel_setpoint_m_s(), r.true_vel_m_s()};
+  };
   if (camera) {
     serve.next_due_s = [&] { return camera->next_frame_s(); };
-    serve.on_turn = [&](const SimRobot& r) { camera->service(r); };
+    serve.on_turn = [&](const SimRobot& r) { camera->service(sample(r)); };
   }
   const mvnav::pioneer::PtyServeResult served = pty.serve(robot, serve);
   if (served.end == mvnav::pioneer::PtyServeEnd::kMaxSeconds)
-    std::fprintf(stderr, "mvnav-pioneer-sim: --max-seconds %.1f reached\n", o.max_seconds);
+    fmt::print(stderr, "mvnav-pioneer-sim: --max-seconds {:.1f} reached\n", o.max_seconds);
   if (!o.pose_out.empty()) write_pose(o.pose_out, robot);
-  if (camera) std::fprintf(stderr, "mvnav-pioneer-sim: %s\n", camera->finish(robot).c_str());
+  if (camera) fmt::print(stderr, "mvnav-pioneer-sim: {}\n", mvnav::tools::finish_camera(*camera, o.render, sample(robot)));
   if (!o.link.empty()) mvnav::io::remove_symlink_to(o.link, pty.slave_name());
   const auto& s = robot.stats();
-  std::fprintf(stderr, "%s",
-               fmt::format("mvnav-pioneer-sim: {:.1f} s, {} sessions, {} packets in ({} bad), {} SIPs out, {} watchdog "
-                           "trips, true pose x_mm={:.1f} y_mm={:.1f} heading_deg={:.2f}{}\n",
-                           robot.time_s(), s.sessions_opened, s.packets_received, s.bad_packets_received, s.sips_sent,
-                           s.watchdog_trips, robot.true_pose().x_m * 1000.0, robot.true_pose().y_m * 1000.0,
-                           robot.true_pose().yaw_rad / kDeg,
-                           served.writes_dropped
-                               ? fmt::format(", {} writes dropped (nobody reading)", served.writes_dropped)
-                               : std::string())
-                   .c_str());
+  fmt::print(stderr,
+             "mvnav-pioneer-sim: {:.1f} s, {} sessions, {} packets in ({} bad), {} SIPs out, {} watchdog trips, true pose "
+             "x_mm={:.1f} y_mm={:.1f} heading_deg={:.2f}{}\n",
+             robot.time_s(), s.sessions_opened, s.packets_received, s.bad_packets_received, s.sips_sent,
+             s.watchdog_trips, robot.true_pose().x_m * 1000.0, robot.true_pose().y_m * 1000.0,
+             robot.true_pose().yaw_rad / kDeg,
+             served.writes_dropped ? fmt::format(", {} writes dropped (nobody reading)", served.writes_dropped)
+                                   : std::string());
   return mvnav::tools::kExitOk;
 }
 

@@ -5,10 +5,10 @@
 #include "field_input.hpp"
 #include "flag_group.hpp"
 
-#include "mvnav/av/image_io.hpp"
+#include "mvnav/av/sim_recording.hpp"
 #include "mvnav/error.hpp"
+#include "mvnav/io/output_target.hpp"
 #include "mvnav/sim/procedural.hpp"
-#include "mvnav/sim/simulator.hpp"
 
 #include <fmt/format.h>
 
@@ -29,32 +29,18 @@ std::shared_ptr<const sim::Surface> make_floor(const RenderFlags& f) {
     std::error_code ec;
     if (!fs::is_regular_file(f.texture, ec))
       throw IoError(fmt::format("--texture '{}': no such file (expected a PNG image)", f.texture));
-    try {
-      return sim::make_image_surface(av::read_image_gray(f.texture), f.texel_cm / 100.0);
-    } catch (const mvnav::Error& e) {
-      throw FormatError(fmt::format("--texture '{}': not a readable image (expected a PNG): {}", f.texture, e.what()));
-    }
+    return sim::make_image_surface(av::read_floor_texture(f.texture, "--texture"), f.texel_cm / 100.0);
   }
-  const auto kind = sim::surface_kind_from_string(f.surface);
-  if (!kind) throw ConfigError(fmt::format("--surface '{}': expected carpet, tiles, glossy or paper", f.surface));
-  return sim::make_procedural_surface(*kind, f.seed);
+  return sim::make_procedural_surface(sim::parse_surface_kind(f.surface, "--surface"), f.seed);
 }
 
 /// --render-to and --truth name a file or FIFO in an existing directory.
 void check_output_paths(const RenderFlags& f) {
+  io::check_output_path(f.render_to, "--render-to");
   std::error_code ec;
-  const fs::file_status st = fs::status(f.render_to, ec);
-  if (!fs::is_fifo(st)) {
-    if (fs::is_directory(st)) throw OutputError(fmt::format("--render-to '{}': is a directory", f.render_to));
-    const fs::path dir = fs::path(f.render_to).parent_path();
-    if (!dir.empty() && !fs::is_directory(dir, ec))
-      throw OutputError(fmt::format("--render-to '{}': directory '{}' does not exist", f.render_to, dir.string()));
-  }
-  if (!f.truth.empty()) {
-    const fs::path dir = fs::path(f.truth).parent_path();
-    if (!dir.empty() && !fs::is_directory(dir, ec))
-      throw OutputError(fmt::format("--truth '{}': directory '{}' does not exist", f.truth, dir.string()));
-  }
+  const fs::path dir = fs::path(f.truth).parent_path();
+  if (!f.truth.empty() && !dir.empty() && !fs::is_directory(dir, ec))
+    throw OutputError(fmt::format("--truth '{}': directory '{}' does not exist", f.truth, dir.string()));
 }
 
 }  // namespace
@@ -112,7 +98,7 @@ void add_render_flags(CLI::App& app, RenderFlags& f) {
       ->type_name("AT_S,FOR_S");
 }
 
-RenderedCamera::RenderedCamera(const RenderFlags& flags, const Pose2& start_pose) : flags_(flags) {
+std::unique_ptr<sim::CameraStream> make_camera(const RenderFlags& flags, const Pose2& start_pose) {
   if (!flags.truth.empty() && flags.render_to.empty()) throw ConfigError("--truth needs --render-to");
   if (flags.truth == "-") throw ConfigError("--truth -: stdout carries the pty path; give a file name");
   const auto [width, height] = parse_frame_size(flags.size);
@@ -135,43 +121,17 @@ RenderedCamera::RenderedCamera(const RenderFlags& flags, const Pose2& start_pose
   p.sensor.noise_sigma_levels = flags.noise_sigma;
   p.validate();
   check_output_paths(flags);  // before the (slow) floor is built
-  camera_.emplace(p, make_floor(flags), start_pose);
-  out_.emplace(flags.render_to);
+  return std::make_unique<sim::CameraStream>(p, make_floor(flags), start_pose, flags.render_to, "--render-to");
 }
 
-void RenderedCamera::service(const pioneer::SimRobot& robot) {
-  try {
-    out_->service();
-    const sim::RobotSample now{robot.time_s(), robot.true_pose(), robot.vel_setpoint_m_s(), robot.true_vel_m_s()};
-    if (const GrayImage* frame = camera_->capture(now, out_->ready())) out_->write(frame->pixels);
-  } catch (const OutputError& e) {
-    throw OutputError(fmt::format("--render-to {}", e.what()));
-  }
-}
-
-std::string RenderedCamera::finish(const pioneer::SimRobot& robot) {
-  service(robot);  // the final pose counts for the crossing check
-  // Give a slow reader a moment for the frame in flight, then close (EOF for the reader).
-  out_->close();
-  if (!flags_.truth.empty()) {
-    OutputFile out(flags_.truth);
-    out.stream() << sim::camera_truth_csv_header() << '\n';
-    for (const sim::CameraTruth& r : camera_->truth()) out.stream() << sim::format_camera_truth_row(r) << '\n';
+std::string finish_camera(sim::CameraStream& camera, const RenderFlags& flags, const sim::RobotSample& now) {
+  camera.finish(now);
+  if (!flags.truth.empty()) {
+    OutputFile out(flags.truth);
+    camera.write_truth_csv(out.stream());
     out.commit();
   }
-  const sim::RobotCameraStats& st = camera_->stats();
-  const Pose2 p = camera_->local(robot.true_pose());
-  std::string s = fmt::format("render: {} frames written, {} not delivered{}{}; final pose x_cm={:.1f} y_cm={:.1f} "
-                              "yaw_deg={:.2f} ({})",
-                              st.delivered, st.undelivered,
-                              st.withheld > 0 ? fmt::format(" ({} withheld by --camera-stall)", st.withheld) : "",
-                              out_->error().empty() ? "" : fmt::format(" (output closed: {})", out_->error()),
-                              p.x_m * 100, p.y_m * 100, p.yaw_rad * kRadToDeg,
-                              robot.true_vel_m_s() == 0.0 ? "at rest" : "still moving");
-  if (camera_->has_edge())
-    s += fmt::format(", camera-to-edge {:.1f} cm{}, crossed the edge: {}", camera_->edge_distance_m(p) * 100,
-                     robot.true_vel_m_s() == 0.0 ? " at the final stop" : " (not stopped)", st.crossed ? "yes" : "no");
-  return s;
+  return camera.summary(now, "--camera-stall");
 }
 
 }  // namespace mvnav::tools

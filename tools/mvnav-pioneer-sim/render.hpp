@@ -1,20 +1,19 @@
 #pragma once
 /// @file render.hpp  mvnav-pioneer-sim --render-to: the camera of the closed loop. In real
 /// time at --fps, what the thesis camera sees of the floor from the SimRobot's TRUE pose
-/// (mvnav/sim/robot_camera.hpp), as raw gray8 frames (WxH bytes each, no header) to a FIFO
+/// (mvnav/sim/camera_stream.hpp), as raw gray8 frames (WxH bytes each, no header) to a FIFO
 /// or a file; on exit, the truth CSV (complete files only: .part then rename) and a
 /// one-line summary.
 #include "camera_options.hpp"
 
-#include "mvnav/io/frame_stream.hpp"
-#include "mvnav/pioneer/sim_robot.hpp"
 #include "mvnav/pose2.hpp"
+#include "mvnav/sim/camera_stream.hpp"
 #include "mvnav/sim/renderer.hpp"
-#include "mvnav/sim/robot_camera.hpp"
 
 #include <CLI/CLI.hpp>
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -55,27 +54,14 @@ struct RenderFlags {
 /// and "Floor").
 void add_render_flags(CLI::App& app, RenderFlags& flags);
 
-/// The closed loop's camera from the flags: the library's sim::RobotCamera, its frames
-/// written to --render-to without blocking (mvnav::io::FrameStream), the truth CSV and the
-/// summary line. Not thread-safe.
-class RenderedCamera {
- public:
-  /// Validates the flags (ConfigError naming the flag), checks the output paths (IoError,
-  /// OutputError naming them), builds the floor and opens the output when it can: a FIFO
-  /// once a reader has it. `start_pose`: the robot's; the floor and edge are fixed to it.
-  RenderedCamera(const RenderFlags& flags, const Pose2& start_pose);
+/// The closed loop's camera from the flags: the library's sim::CameraStream, its frames
+/// written to --render-to without blocking. Validates the flags (ConfigError naming the
+/// flag), checks the output paths (IoError, OutputError naming them), builds the floor and
+/// opens the output when it can: a FIFO once a reader has it. `start_pose`: the robot's;
+/// the floor and edge are fixed to it.
+[[nodiscard]] std::unique_ptr<sim::CameraStream> make_camera(const RenderFlags& flags, const Pose2& start_pose);
 
-  /// Time of the next frame on the robot clock, s.
-  [[nodiscard]] double next_frame_s() const noexcept { return camera_->next_frame_s(); }
-  /// Every loop turn: a frame when one is due, and the output pushed without blocking.
-  void service(const pioneer::SimRobot& robot);
-  /// Writes the truth CSV and returns the summary line (no line end).
-  std::string finish(const pioneer::SimRobot& robot);
-
- private:
-  RenderFlags flags_;
-  std::optional<sim::RobotCamera> camera_;
-  std::optional<io::FrameStream> out_;
-};
+/// The last frame, then the --truth CSV; returns the summary line (no line end).
+std::string finish_camera(sim::CameraStream& camera, const RenderFlags& flags, const sim::RobotSample& now);
 
 }  // namespace mvnav::tools

@@ -7,13 +7,13 @@
 #include "setup_file.hpp"
 
 #include "mvnav/av/ffmpeg_log.hpp"
-#include "mvnav/av/image_io.hpp"
 #include "mvnav/av/mv_encoder.hpp"
+#include "mvnav/av/sim_recording.hpp"
 #include "mvnav/error.hpp"
-#include "mvnav/mv_log.hpp"
 #include "mvnav/sim/procedural.hpp"
 #include "mvnav/sim/run.hpp"
 #include "mvnav/sim/simulator.hpp"
+#include "mvnav/sim/spec.hpp"
 #include "mvnav/version.hpp"
 
 #include <fmt/format.h>
@@ -30,9 +30,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using mvnav::ConfigError;
-using mvnav::tools::parse_double;
 using mvnav::tools::parse_frame_size;
-using mvnav::tools::split_commas;
 
 struct Options {
   std::vector<std::string> segments;
@@ -68,87 +66,16 @@ struct Options {
   bool quiet = false;
 };
 
-/// Numbers of a comma-separated flag value, with its flag and field names in every error.
-std::vector<double> parse_fields(const std::string& flag, const std::string& text, const std::vector<std::string>& names,
-                                 std::size_t required) {
-  const std::vector<std::string> parts = split_commas(text);
-  std::string expected;
-  for (std::size_t i = 0; i < names.size(); ++i)
-    expected += (i ? "," : "") + (i < required ? names[i] : "[" + names[i] + "]");
-  if (parts.size() < required || parts.size() > names.size())
-    throw ConfigError(fmt::format("{} '{}': expected {} ({} comma-separated number{}), got {} field{}", flag, text,
-                                  expected, required == names.size() ? fmt::format("{}", required)
-                                                                     : fmt::format("{} to {}", required, names.size()),
-                                  names.size() == 1 ? "" : "s", parts.size(), parts.size() == 1 ? "" : "s"));
-  std::vector<double> v;
-  for (std::size_t i = 0; i < parts.size(); ++i)
-    v.push_back(parse_double(parts[i], fmt::format("{} '{}': {} (field {} of {})", flag, text, names[i], i + 1, expected)));
-  return v;
-}
-
-mvnav::sim::Segment parse_segment(const std::string& text) {
-  const auto v = parse_fields("--segment", text, {"V_CM_S", "W_DEG_S", "SECONDS"}, 3);
-  if (!(v[2] > 0.0))
-    throw ConfigError(fmt::format("--segment '{}': SECONDS must be a positive duration, got {}", text, v[2]));
-  if (std::abs(v[0]) > 1000.0)
-    throw ConfigError(fmt::format("--segment '{}': V_CM_S must be within +-1000 cm/s, got {}", text, v[0]));
-  if (std::abs(v[1]) > 3600.0)
-    throw ConfigError(fmt::format("--segment '{}': W_DEG_S must be within +-3600 deg/s, got {}", text, v[1]));
-  return {v[0] / 100.0, mvnav::deg_to_rad(v[1]), v[2]};
-}
-
-mvnav::sim::FloorRect parse_rect(const std::string& text) {
-  const auto v = parse_fields("--rect", text, {"X_CM", "Y_CM", "LENGTH_CM", "WIDTH_CM", "ANGLE_DEG", "GREY"}, 4);
-  if (!(v[2] > 0.0 && v[3] > 0.0))
-    throw ConfigError(fmt::format("--rect '{}': LENGTH_CM and WIDTH_CM must be positive", text));
-  mvnav::sim::FloorRect r;
-  r.center_x_m = v[0] / 100.0;
-  r.center_y_m = v[1] / 100.0;
-  r.length_m = v[2] / 100.0;
-  r.width_m = v[3] / 100.0;
-  if (v.size() > 4) r.angle_rad = mvnav::deg_to_rad(v[4]);
-  if (v.size() > 5) {
-    if (!(v[5] >= 0.0 && v[5] <= 255.0))
-      throw ConfigError(fmt::format("--rect '{}': GREY must be a grey level 0..255, got {}", text, v[5]));
-    r.reflectance = static_cast<float>(v[5] / 255.0);
-  }
-  return r;
-}
-
-mvnav::sim::GlareSpot parse_glare(const std::string& text) {
-  const auto v = parse_fields("--glare", text, {"U_PX", "V_PX", "RADIUS_PX", "STRENGTH"}, 4);
-  if (!(v[2] > 0.0)) throw ConfigError(fmt::format("--glare '{}': RADIUS_PX must be positive, got {}", text, v[2]));
-  if (!(v[3] >= 0.0 && v[3] <= 1000.0))
-    throw ConfigError(fmt::format("--glare '{}': STRENGTH must be 0..1000 grey levels, got {}", text, v[3]));
-  return {v[0], v[1], v[2], v[3]};
-}
-
 /// The floor surface from --texture or --surface. Texture problems name the flag and file.
 std::shared_ptr<const mvnav::sim::Surface> make_surface(const Options& opt) {
   if (!opt.texture.empty()) {
     if (!(opt.texel_cm > 0.0 && opt.texel_cm <= 100.0))
       throw ConfigError(fmt::format("--texel-cm {}: expected a texel size in (0, 100] cm", opt.texel_cm));
-    std::error_code ec;
-    if (!fs::exists(opt.texture, ec))
-      throw mvnav::IoError(fmt::format("--texture '{}': no such file (expected a PNG image)", opt.texture));
-    if (fs::is_directory(opt.texture, ec))
-      throw mvnav::IoError(fmt::format("--texture '{}': is a directory (expected a PNG image)", opt.texture));
-    mvnav::GrayImage img;
-    try {
-      img = mvnav::av::read_image_gray(opt.texture);
-    } catch (const mvnav::FormatError& e) {
-      throw mvnav::FormatError(fmt::format("--texture '{}': not a readable image (expected a PNG): {}", opt.texture,
-                                           e.what()));
-    } catch (const mvnav::Error& e) {
-      throw mvnav::IoError(fmt::format("--texture '{}': cannot read it: {}", opt.texture, e.what()));
-    }
-    return mvnav::sim::make_image_surface(img, opt.texel_cm / 100.0);
+    return mvnav::sim::make_image_surface(mvnav::av::read_floor_texture(opt.texture, "--texture"), opt.texel_cm / 100.0);
   }
-  const auto kind = mvnav::sim::surface_kind_from_string(opt.surface);
-  if (!kind) throw ConfigError(fmt::format("--surface '{}': expected carpet, tiles, glossy or paper", opt.surface));
-  return mvnav::sim::make_procedural_surface(*kind, opt.seed, opt.surface_size_px);
+  return mvnav::sim::make_procedural_surface(mvnav::sim::parse_surface_kind(opt.surface, "--surface"), opt.seed,
+                                             opt.surface_size_px);
 }
-
 
 void check_output_dir(const std::string& flag, const std::string& path) {
   if (path.empty() || path == "-") return;
@@ -168,7 +95,7 @@ mvnav::sim::SimParams make_sim_params(const Options& opt, int width, int height)
   params.scene.camera = opt.camera.to_setup(width, height);
   params.scene.quality.samples_u = opt.supersample;
   params.scene.quality.max_samples_v = 4 * opt.supersample;
-  for (const std::string& r : opt.rects) params.scene.rects.push_back(parse_rect(r));
+  for (const std::string& r : opt.rects) params.scene.rects.push_back(mvnav::sim::parse_rect(r, "--rect"));
   if (opt.edge_distance_cm) {
     mvnav::sim::FloorEdge e;
     e.distance_m = *opt.edge_distance_cm / 100.0;
@@ -188,7 +115,7 @@ mvnav::sim::SimParams make_sim_params(const Options& opt, int width, int height)
   params.sensor.exposure_fraction = opt.exposure;
   params.sensor.blur_subframes = opt.blur_subframes;
   params.sensor.flicker_amplitude = opt.flicker;
-  if (!opt.glare.empty()) params.sensor.glare = parse_glare(opt.glare);
+  if (!opt.glare.empty()) params.sensor.glare = mvnav::sim::parse_glare(opt.glare, "--glare");
   params.validate();
   return params;
 }
@@ -233,28 +160,18 @@ std::optional<mvnav::av::MvEncoder> make_encoder(const Options& opt, int width, 
   return encoder;
 }
 
-/// Renders, encodes and writes every frame (mvnav::sim::SimRun).
-void simulate(const Options& opt, mvnav::sim::SimRun& run, bool with_edge, std::optional<mvnav::av::MvEncoder>& encoder) {
+/// Renders, encodes and writes every frame (mvnav::av::record_simulation).
+void simulate(const Options& opt, mvnav::sim::SimRun& run, std::optional<mvnav::av::MvEncoder>& encoder) {
   mvnav::tools::OutputFile truth_file(opt.truth);
   mvnav::tools::OutputFile mv_file(opt.mv_log);
-  std::optional<mvnav::MvLogWriter> mv_writer;
-  if (mv_file.active()) mv_writer.emplace(mv_file.stream());
-  if (truth_file.active()) truth_file.stream() << mvnav::sim::truth_csv_header(with_edge) << '\n';
   mvnav::tools::ProgressLine progress(!opt.quiet && mvnav::tools::stderr_is_terminal());
-  mvnav::MotionField field;
-  mvnav::sim::FrameSink sink;
-  if (encoder) {
-    sink.encode = [&](const mvnav::GrayImage& frame) { encoder->encode(frame.view(), field); };
-    sink.finish_encoding = [&] { encoder->finish(); };
-  }
-  sink.write = [&](std::int64_t i, const mvnav::GrayImage& frame, const mvnav::sim::FrameTruth& truth) {
-    if (mv_writer) mv_writer->write(field);
-    if (truth_file.active()) truth_file.stream() << mvnav::sim::format_truth_row(truth, with_edge) << '\n';
-    if (!opt.frames_dir.empty())
-      mvnav::av::write_png_gray((fs::path(opt.frames_dir) / fmt::format("frame_{:05d}.png", i)).string(), frame);
-  };
-  sink.progress = [&](std::int64_t done, std::int64_t total) { progress.update(done, total); };
-  run.run(sink);
+  mvnav::av::SimRecording out;
+  out.encoder = encoder ? &*encoder : nullptr;
+  out.truth = truth_file.active() ? &truth_file.stream() : nullptr;
+  out.mv_log = mv_file.active() ? &mv_file.stream() : nullptr;
+  out.frames_dir = opt.frames_dir;
+  out.progress = [&](std::int64_t done, std::int64_t total) { progress.update(done, total); };
+  mvnav::av::record_simulation(run, out);
   progress.finish();
   truth_file.commit();
   mv_file.commit();
@@ -282,7 +199,7 @@ void print_summary(const Options& opt, mvnav::sim::SimRun& run, const mvnav::sim
 
 int run(const Options& opt) {
   std::vector<mvnav::sim::Segment> segments;
-  for (const std::string& s : opt.segments) segments.push_back(parse_segment(s));
+  for (const std::string& s : opt.segments) segments.push_back(mvnav::sim::parse_segment(s, "--segment"));
   for (const auto& [flag, v] : {std::pair{"--still-before-s", opt.still_before_s}, {"--still-after-s", opt.still_after_s}})
     if (!(v >= 0.0 && v <= 1e5)) throw ConfigError(fmt::format("{} {}: expected a time >= 0 s", flag, v));
   const auto [width, height] = parse_frame_size(opt.size);
@@ -297,7 +214,7 @@ int run(const Options& opt) {
   std::optional<mvnav::av::MvEncoder> encoder = make_encoder(opt, width, height);
   // The floor and the simulator (after the outputs: encoder settings fail fast).
   mvnav::sim::SimRun sim(params, trajectory, [&opt] { return make_surface(opt); });
-  simulate(opt, sim, params.scene.edge.has_value(), encoder);
+  simulate(opt, sim, encoder);
   if (!opt.quiet) print_summary(opt, sim, trajectory, width, height, encoder);
   return mvnav::tools::kExitOk;
 }

@@ -36,6 +36,14 @@ class MVNAV_API WatchedRobot {
   virtual bool panic_stop(double near_view_m) = 0;
   /// The first frame arrived and raised no PANIC: drive (no-op for a robot only to be stopped).
   virtual void start_driving() = 0;
+  /// Stops the robot now (an interrupted run), best effort; no-op when already stopped.
+  virtual void stop() noexcept = 0;
+  /// The robot's own odometry next to the watch's visual one, one row of a log kept beside
+  /// the watch's (no line end); "" when it keeps none.
+  [[nodiscard]] virtual std::string log_row(std::int64_t /*frame*/, double /*time_s*/,
+                                            const VOdometry& /*visual*/) const {
+    return {};
+  }
 };
 
 struct CliffWatchParams {
@@ -110,5 +118,9 @@ class MVNAV_API CliffWatch {
 /// reason, latency_ms (3 decimals).
 [[nodiscard]] MVNAV_API std::string format_cliff_row(std::int64_t frame, double time_s, std::string_view motion,
                                            const PrecipiceReport& report, double latency_ms);
+/// The row that ends the CSV of a run whose input was lost mid-run: `frame` (the one that
+/// never came), motion LOST, the last report's watching and warning, PANIC for "input lost".
+[[nodiscard]] MVNAV_API std::string format_cliff_lost_row(std::int64_t frame, double time_s,
+                                                          const PrecipiceReport& last, double latency_ms);
 
 }  // namespace mvnav

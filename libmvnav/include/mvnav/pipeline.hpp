@@ -16,6 +16,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <string_view>
 
 namespace mvnav {
 
@@ -23,6 +24,9 @@ enum class OdometryMethod : std::uint8_t {
   kPlanar,  ///< robust rigid fit of the floor-projected vectors (planar.hpp)
   kThesis,  ///< the thesis' majority-vote classifier and lookup table (vodometry.hpp)
 };
+/// "planar" or "thesis" as a person typed it; throws ConfigError "<label> <name>: expected
+/// planar or thesis" for anything else.
+[[nodiscard]] MVNAV_API OdometryMethod parse_odometry_method(std::string_view name, std::string_view label);
 
 /// Which path a frame's step took.
 enum class StepPath : std::uint8_t {

@@ -80,4 +80,9 @@ std::string format_cliff_row(std::int64_t frame, double time_s, std::string_view
                      to_string(r.state), to_string(r.reason), latency_ms);
 }
 
+std::string format_cliff_lost_row(std::int64_t frame, double time_s, const PrecipiceReport& last, double latency_ms) {
+  return fmt::format("{},{:.6f},LOST,{:d},{:d},1,PANIC,input lost,{:.3f}", frame, time_s, last.watching, last.warning,
+                     latency_ms);
+}
+
 }  // namespace mvnav

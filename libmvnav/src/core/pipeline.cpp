@@ -9,6 +9,12 @@
 
 namespace mvnav {
 
+OdometryMethod parse_odometry_method(std::string_view name, std::string_view label) {
+  if (name == "planar") return OdometryMethod::kPlanar;
+  if (name == "thesis") return OdometryMethod::kThesis;
+  throw ConfigError(fmt::format("{} {}: expected planar or thesis", label, name));
+}
+
 const char* to_string(StepPath path) noexcept {
   switch (path) {
     case StepPath::kDecoded: return "decoded";

@@ -106,4 +106,14 @@ void write_whole_file(const std::string& path, const void* data, std::size_t siz
   target.commit();
 }
 
+void check_output_path(const std::string& path, std::string_view label) {
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (fs::is_fifo(st)) return;
+  if (fs::is_directory(st)) throw OutputError(fmt::format("{} '{}': is a directory", label, path));
+  const fs::path dir = fs::path(path).parent_path();
+  if (!dir.empty() && !fs::is_directory(dir, ec))
+    throw OutputError(fmt::format("{} '{}': directory '{}' does not exist", label, path, dir.string()));
+}
+
 }  // namespace mvnav::io

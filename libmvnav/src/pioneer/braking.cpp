@@ -9,6 +9,13 @@
 
 namespace mvnav::pioneer {
 
+std::optional<PanicStop> panic_stop_from_string(std::string_view name) noexcept {
+  if (name == "stop") return PanicStop::kStop;
+  if (name == "estop") return PanicStop::kEStop;
+  if (name == "auto") return PanicStop::kAuto;
+  return std::nullopt;
+}
+
 void BrakingParams::validate() const {
   if (mode != PanicStop::kStop && mode != PanicStop::kEStop && mode != PanicStop::kAuto)
     throw ConfigError(fmt::format("braking: unknown panic stop mode {}", static_cast<int>(mode)));

@@ -75,4 +75,8 @@ std::string format_wheel_log_row(std::int64_t frame, double time_s, double visua
                      wheel.pose.yaw_rad * kDeg, wheel.distance_m * 100.0, wheel.vel_m_s * 100.0, commanded_forward);
 }
 
+std::string RobotLink::log_row(std::int64_t frame, double time_s, const VOdometry& visual) const {
+  return format_wheel_log_row(frame, time_s, visual.distance_m(), visual.turn_rad(), state(), commanded_forward());
+}
+
 }  // namespace mvnav::pioneer

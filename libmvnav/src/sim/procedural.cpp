@@ -124,6 +124,12 @@ std::optional<SurfaceKind> surface_kind_from_string(std::string_view name) noexc
   return std::nullopt;
 }
 
+SurfaceKind parse_surface_kind(std::string_view name, std::string_view label) {
+  const auto kind = surface_kind_from_string(name);
+  if (!kind) throw ConfigError(fmt::format("{} '{}': expected carpet, tiles, glossy or paper", label, name));
+  return *kind;
+}
+
 void CarpetParams::validate() const {
   check_size(size_px, "carpet surface");
   check_positive(texel_m, "carpet surface", "texel size (m)");

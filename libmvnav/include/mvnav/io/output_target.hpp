@@ -11,6 +11,7 @@
 
 #include <cstddef>
 #include <string>
+#include <string_view>
 
 namespace mvnav::io {
 
@@ -60,5 +61,10 @@ class MVNAV_API OutputTarget {
 /// Writes `size` bytes as the whole of `path` through an OutputTarget (atomic for a file,
 /// in place for a FIFO or device). Throws mvnav::OutputError naming `path`.
 MVNAV_API void write_whole_file(const std::string& path, const void* data, std::size_t size);
+
+/// Checks, before any slow work, that an output could be written at `path`: a FIFO, or a
+/// path that is not a directory and whose directory exists. Throws mvnav::OutputError
+/// "<label> '<path>': is a directory" or "<label> '<path>': directory '<dir>' does not exist".
+MVNAV_API void check_output_path(const std::string& path, std::string_view label);
 
 }  // namespace mvnav::io

@@ -5,6 +5,8 @@
 #include "mvnav/pioneer/driver.hpp"
 
 #include <cstdint>
+#include <optional>
+#include <string_view>
 
 namespace mvnav::pioneer {
 
@@ -18,6 +20,9 @@ enum class PanicStop : std::uint8_t {
   /// needs more than that cannot be safe.
   kAuto,
 };
+
+/// "stop", "estop" or "auto"; nullopt for anything else.
+[[nodiscard]] MVNAV_API std::optional<PanicStop> panic_stop_from_string(std::string_view name) noexcept;
 
 struct MVNAV_API BrakingParams {
   PanicStop mode = PanicStop::kAuto;

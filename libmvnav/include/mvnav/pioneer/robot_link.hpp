@@ -58,7 +58,9 @@ class MVNAV_API RobotLink final : public WatchedRobot {
   /// idempotent: false without a command once stopped. @return true if E_STOP was sent.
   bool panic_stop(double near_view_m) override;
   /// STOP now (Ctrl-C, end of run), best effort; no-op when already stopped.
-  void stop() noexcept;
+  void stop() noexcept override;
+  /// format_wheel_log_row() of this robot.
+  [[nodiscard]] std::string log_row(std::int64_t frame, double time_s, const VOdometry& visual) const override;
   /// The robot's wheel odometry (from its SIPs).
   [[nodiscard]] const RobotState& state() const noexcept { return driver_->state(); }
   /// Stop commands sent so far.
@@ -80,5 +82,6 @@ class MVNAV_API RobotLink final : public WatchedRobot {
 [[nodiscard]] MVNAV_API std::string format_wheel_log_row(std::int64_t frame, double time_s, double visual_distance_m,
                                                double visual_turn_rad, const RobotState& wheel,
                                                bool commanded_forward);
+
 
 }  // namespace mvnav::pioneer

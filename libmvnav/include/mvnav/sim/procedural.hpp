@@ -27,6 +27,9 @@ enum class SurfaceKind : std::uint8_t {
 [[nodiscard]] MVNAV_API std::string_view to_string(SurfaceKind kind) noexcept;
 /// Inverse of to_string(); nullopt for an unknown name.
 [[nodiscard]] MVNAV_API std::optional<SurfaceKind> surface_kind_from_string(std::string_view name) noexcept;
+/// surface_kind_from_string() for a name a person typed: throws ConfigError "<label>
+/// '<name>': expected carpet, tiles, glossy or paper" for an unknown one.
+[[nodiscard]] MVNAV_API SurfaceKind parse_surface_kind(std::string_view name, std::string_view label);
 
 /// Carpet: sum of periodic value-noise octaves from 1 to 128 texels, finest strongest.
 struct MVNAV_API CarpetParams {
