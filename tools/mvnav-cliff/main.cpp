@@ -1,7 +1,7 @@
-// mvnav-cliff: live precipice detection. Camera / URL / file -> the library's live watch
-// (mvnav::av::LiveCliffWatch over a CliffWatch: odometry step, PrecipiceDetector, stalls,
-// the robot's stop), one CSV row per decision. Flags, wiring and the outputs: rows, status,
-// the endings (input end, PANIC, loss, interrupt) and their summaries.
+// mvnav-cliff: live precipice detection. Camera / URL / file -> the library's run of a watch
+// (mvnav::av::CliffSession: LiveCliffWatch over a CliffWatch, its rows, the robot's stop),
+// one CSV row per decision. Flags, files and messages here: status, the endings (input end,
+// PANIC, loss, interrupt) and their summaries.
 #include "camera_options.hpp"
 #include "cli_common.hpp"
 #include "cliff_pictures.hpp"
