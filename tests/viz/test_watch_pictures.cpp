@@ -72,5 +72,6 @@ TEST_CASE("describe: why a still is missing, in the caller's words", "[viz][watc
         "--snapshot 4: frame 4 never reached the detector: the live input dropped it because processing fell behind "
         "(pace a file with --realtime)");
   CHECK(picture_summary({}, {}) ==
-        "pictures: 0 overlay frames, 0 snapshots, 0 frames left out (picture thread behind), painting median 0.0 ms/frame");
+        "pictures: 0 overlay frames, 0 snapshots, 0 frames left out (picture thread behind), painting median 0.0 "
+        "ms/frame");
 }

@@ -103,8 +103,8 @@ int run(const Options& o) {
   if (!o.link.empty()) mvnav::io::remove_symlink_to(o.link, pty.slave_name());
   const auto& s = robot.stats();
   fmt::print(stderr,
-             "mvnav-pioneer-sim: {:.1f} s, {} sessions, {} packets in ({} bad), {} SIPs out, {} watchdog trips, true pose "
-             "x_mm={:.1f} y_mm={:.1f} heading_deg={:.2f}{}\n",
+             "mvnav-pioneer-sim: {:.1f} s, {} sessions, {} packets in ({} bad), {} SIPs out, {} watchdog trips, "
+             "true pose x_mm={:.1f} y_mm={:.1f} heading_deg={:.2f}{}\n",
              robot.time_s(), s.sessions_opened, s.packets_received, s.bad_packets_received, s.sips_sent,
              s.watchdog_trips, robot.true_pose().x_m * 1000.0, robot.true_pose().y_m * 1000.0,
              robot.true_pose().yaw_rad / kDeg,

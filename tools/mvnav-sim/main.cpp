@@ -71,7 +71,8 @@ std::shared_ptr<const mvnav::sim::Surface> make_surface(const Options& opt) {
   if (!opt.texture.empty()) {
     if (!(opt.texel_cm > 0.0 && opt.texel_cm <= 100.0))
       throw ConfigError(fmt::format("--texel-cm {}: expected a texel size in (0, 100] cm", opt.texel_cm));
-    return mvnav::sim::make_image_surface(mvnav::av::read_floor_texture(opt.texture, "--texture"), opt.texel_cm / 100.0);
+    return mvnav::sim::make_image_surface(mvnav::av::read_floor_texture(opt.texture, "--texture"),
+                                          opt.texel_cm / 100.0);
   }
   return mvnav::sim::make_procedural_surface(mvnav::sim::parse_surface_kind(opt.surface, "--surface"), opt.seed,
                                              opt.surface_size_px);

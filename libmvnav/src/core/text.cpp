@@ -14,7 +14,8 @@ std::vector<std::string> split_commas(std::string_view text) {
   std::size_t start = 0;
   while (true) {
     const std::size_t comma = text.find(',', start);
-    std::string_view part = text.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
+    const std::size_t length = comma == std::string_view::npos ? std::string_view::npos : comma - start;
+    std::string_view part = text.substr(start, length);
     while (!part.empty() && (part.front() == ' ' || part.front() == '\t')) part.remove_prefix(1);
     while (!part.empty() && (part.back() == ' ' || part.back() == '\t')) part.remove_suffix(1);
     out.emplace_back(part);
