@@ -5,6 +5,8 @@
 #include "mvnav/error.hpp"
 #include "mvnav/viz/watch_pictures.hpp"
 
+#include <fmt/format.h>
+
 #include <memory>
 #include <string>
 #include <vector>
@@ -18,7 +20,7 @@ namespace {
 class NullSink final : public PictureSink {
  public:
   void video_frame(const RgbImage&) override {}
-  std::string still(std::int64_t frame_index, const RgbImage&) override { return "s" + std::to_string(frame_index); }
+  std::string still(std::int64_t frame_index, const RgbImage&) override { return fmt::format("s{}", frame_index); }
   std::string finish_video() override { return ""; }
   void abandon_video() noexcept override {}
 };
