@@ -30,7 +30,9 @@ function(mvnav_add_test_dir dir)
   target_link_libraries(${target} PRIVATE mvnav_test_main ${ARG_LIBS} fmt::fmt)
   target_compile_definitions(${target} PRIVATE ${MVNAV_TEST_DEFS})
   mvnav_enable_warnings(${target})
-  catch_discover_tests(${target} TEST_PREFIX "${dir}: " PROPERTIES TIMEOUT ${MVNAV_TEST_TIMEOUT})
+  # --warn NoTests: a name ctest cannot carry (a ';' splits it) would otherwise match nothing and pass.
+  catch_discover_tests(${target} TEST_PREFIX "${dir}: " EXTRA_ARGS --warn NoTests
+                       PROPERTIES TIMEOUT ${MVNAV_TEST_TIMEOUT})
 endfunction()
 
 mvnav_add_test_dir(core LIBS mvnav::core)

@@ -3,6 +3,7 @@
 // the input's end, the first PANIC with stop_on_panic, an interrupt (the robot stopped
 // first), a loss (the LOST row, the source's error).
 #include "catch.hpp"
+#include "sliding_clip.hpp"
 #include "test_media.hpp"
 
 #include "mvnav/av/cliff_session.hpp"
@@ -24,30 +25,7 @@ using End = mvnav::av::CliffRunOutcome::End;
 
 std::string tmp(const std::string& name) { return std::string(MVNAV_TEST_TMP_DIR) + "/cliffsession_" + name; }
 
-/// A 320x240 clip at 10 fps of a textured floor sliding down the picture (driving forward).
-std::string make_clip(const std::string& name, int frames) {
-  const std::string path = tmp(name);
-  if (std::filesystem::exists(path)) return path;
-  const int w = 320, h = 240, dy = 3;
-  mvnav::av::EncoderOptions eo;
-  eo.width_px = w;
-  eo.height_px = h;
-  eo.frame_rate_hz = 10.0;
-  eo.output_path = path;
-  mvnav::av::MvEncoder enc(eo);
-  mvnav::GrayImage img(w, h);
-  for (int i = 0; i < frames; ++i) {
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
-        const double v = y - i * dy;
-        img.at(x, y) = static_cast<std::uint8_t>(128 + 50 * std::sin(x * 0.37 + std::sin(v * 0.11) * 3) +
-                                                 40 * std::cos(v * 0.29 + x * 0.05));
-      }
-    (void)enc.encode(img.view());
-  }
-  enc.finish();
-  return path;
-}
+std::string make_clip(const std::string& name, int frames) { return mvnav::testing::sliding_floor_clip(tmp(name), frames); }
 
 /// Keeps a log row per frame and counts stops.
 struct LoggingRobot final : mvnav::WatchedRobot {
@@ -105,11 +83,13 @@ TEST_CASE("CliffSession: a row per decision, the robot's log beside it, to the i
   CHECK(s->stats().frames_dropped == 0);
 }
 
-TEST_CASE("CliffSession: stop_on_panic ends at the first PANIC; the robot's rows come with the frames",
+TEST_CASE("CliffSession: stop_on_panic ends at the first PANIC, the robot's rows come with the frames",
           "[av][cliff-session]") {
-  // The robot says it drives forward, so the clip's first frame (no vectors) is PANIC.
+  // The floor stops dead within a frame after 10 frames of driving: no forward motion while
+  // the robot says it drives is PANIC ("view lost", fail-safe).
+  const std::string clip = mvnav::testing::sliding_floor_clip(tmp("panic_stop.mp4"), 20, 10);
   LoggingRobot robot;
-  auto whole = session(make_clip("panic.mp4", 20));
+  auto whole = session(clip);
   std::ostringstream log;
   mvnav::av::CliffRunOptions o;
   o.robot = &robot;
@@ -117,12 +97,13 @@ TEST_CASE("CliffSession: stop_on_panic ends at the first PANIC; the robot's rows
   REQUIRE(whole->run(o).end == End::kEnded);
   const std::int64_t first = whole->watch().counts().first_panic_frame;
   REQUIRE(first >= 0);
+  CHECK(first >= 10);  // at the stop, not while it drove
   const std::vector<std::string> logged = lines_of(log.str());
   REQUIRE(logged.size() == 20);
   CHECK(logged.front() == "robot 0");
   CHECK(logged.back() == "robot 19");
 
-  auto s = session(make_clip("panic.mp4", 20));
+  auto s = session(clip);
   std::ostringstream csv;
   o.csv = &csv;
   o.robot_log = nullptr;

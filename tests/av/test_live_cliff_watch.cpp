@@ -4,6 +4,7 @@
 // the robot and hands back the source's error; the interrupt ends the watch; and the recording
 // of a live source (record.hpp) keeps what it read.
 #include "catch.hpp"
+#include "sliding_clip.hpp"
 #include "test_media.hpp"
 
 #include "mvnav/av/ffmpeg_log.hpp"
@@ -29,31 +30,7 @@ using Kind = LiveCliffEvent::Kind;
 
 std::string tmp(const std::string& name) { return std::string(MVNAV_TEST_TMP_DIR) + "/cliffwatch_" + name; }
 
-/// A 320x240 clip at 10 fps of a textured floor sliding down the picture, as it does when
-/// the robot drives forward.
-std::string make_clip(const std::string& name, int frames) {
-  const std::string path = tmp(name);
-  if (std::filesystem::exists(path)) return path;
-  const int w = 320, h = 240, dy = 3;
-  mvnav::av::EncoderOptions eo;
-  eo.width_px = w;
-  eo.height_px = h;
-  eo.frame_rate_hz = 10.0;
-  eo.output_path = path;
-  mvnav::av::MvEncoder enc(eo);
-  mvnav::GrayImage img(w, h);
-  for (int i = 0; i < frames; ++i) {
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
-        const double v = y - i * dy;  // content moves down by dy per frame
-        img.at(x, y) = static_cast<std::uint8_t>(128 + 50 * std::sin(x * 0.37 + std::sin(v * 0.11) * 3) +
-                                                 40 * std::cos(v * 0.29 + x * 0.05));
-      }
-    (void)enc.encode(img.view());
-  }
-  enc.finish();
-  return path;
-}
+std::string make_clip(const std::string& name, int frames) { return mvnav::testing::sliding_floor_clip(tmp(name), frames); }
 
 /// Records what the watch asked of it.
 struct FakeRobot final : mvnav::WatchedRobot {
@@ -163,7 +140,7 @@ TEST_CASE("LiveCliffWatch: the interrupt flag ends the watch", "[av][cliff-watch
   CHECK(watch.counts().frames == 1);
 }
 
-TEST_CASE("record: every frame to the caller, the video complete; --seconds and a loss end it",
+TEST_CASE("record: every frame to the caller, the video complete, --seconds and a loss end it",
           "[av][record]") {
   mvnav::av::set_ffmpeg_log_quiet(true);
   const std::string clip = make_clip("fwd.mp4", 25);

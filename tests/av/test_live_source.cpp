@@ -164,7 +164,7 @@ TEST_CASE("a realtime file behind a slow consumer: newest frames, drops counted,
   CHECK(ms(got.back().captured - got.front().captured) > 700.0);
 }
 
-TEST_CASE("direct decode gives MvSource's fields; re-encoding gives the known motion", "[av][live]") {
+TEST_CASE("direct decode gives MvSource's fields, re-encoding gives the known motion", "[av][live]") {
   mvnav::av::set_ffmpeg_log_quiet(true);
   const std::string clip = make_clip("shift.mp4", 160, 128, 12, 25.0, 2);
   std::vector<mvnav::MotionField> reference;

@@ -98,7 +98,7 @@ TEST_CASE("camera setup validation names the field", "[core][camera]") {
   CHECK_THROWS_WITH(s.validate(), Catch::Contains("lateral offset"));
 }
 
-TEST_CASE("a camera looking steeply or straight down is a valid setup; the thesis method refuses it",
+TEST_CASE("a camera looking steeply or straight down is a valid setup, the thesis method refuses it",
           "[core][camera]") {
   mvnav::CameraSetup s;
   s.axis_distance_m = 0.05;  // the bottom row sees the floor behind the camera's foot point

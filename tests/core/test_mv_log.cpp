@@ -132,7 +132,7 @@ TEST_CASE("is_mv_log_header tells a log from anything else", "[core][mvlog]") {
   CHECK_FALSE(mvnav::is_mv_log_header("frame,time_s"));
 }
 
-TEST_CASE("version 2 logs carry texture centroids; version 1 drops them", "[core][mvlog]") {
+TEST_CASE("version 2 logs carry texture centroids, version 1 drops them", "[core][mvlog]") {
   auto fields = random_fields(7, 60);
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> off(-8.0f, 8.0f);

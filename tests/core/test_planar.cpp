@@ -230,7 +230,7 @@ TEST_CASE("planar: vectors that measure the motion off their block centre are ex
   CHECK(mvnav::estimate_planar(none, lut).forward_m == centre.forward_m);
 }
 
-TEST_CASE("planar: the free 3-DOF model recovers any rigid step to 1e-6; the default holds slips to its prior",
+TEST_CASE("planar: the free 3-DOF model recovers any rigid step to 1e-6, the default holds slips to its prior",
           "[core][planar]") {
   const mvnav::CameraSetup s{};
   const mvnav::CameraModel cam(s);

@@ -293,7 +293,7 @@ TEST_CASE("precipice: the trench: PANIC although WATCHING has recovered", "[core
   CHECK(p.state == CliffState::kPanic);
 }
 
-TEST_CASE("precipice: PANIC only while FORWARD; flags are frozen otherwise", "[core][precipice]") {
+TEST_CASE("precipice: PANIC only while FORWARD, flags are frozen otherwise", "[core][precipice]") {
   const mvnav::CameraModel cam{mvnav::CameraSetup{}};
   mvnav::PrecipiceDetector det(cam.setup(), PrecipiceParams::thesis());
   const double dx = 0.02;

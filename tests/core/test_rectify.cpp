@@ -190,7 +190,7 @@ TEST_CASE("rectify: without the lens model the same fields read wrong", "[core][
   CHECK(std::abs(st.forward_m - 0.02) > 2e-4);  // > 1 %
 }
 
-TEST_CASE("rectify: an ideal camera passes through; a real one needs the rectifier", "[core][rectify]") {
+TEST_CASE("rectify: an ideal camera passes through, a real one needs the rectifier", "[core][rectify]") {
   const CameraSetup ideal;
   mvnav::FieldRectifier id(ideal);
   CHECK(id.is_identity());

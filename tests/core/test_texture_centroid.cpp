@@ -58,7 +58,7 @@ TEST_CASE("texture centroids: a bar puts the point on the bar, a flat block at t
   CHECK(c[2].dy_px == Approx(0.0).margin(1e-5));
 }
 
-TEST_CASE("texture centroids: symmetric texture gives the centre; sizes are checked", "[core][centroid]") {
+TEST_CASE("texture centroids: symmetric texture gives the centre, sizes are checked", "[core][centroid]") {
   mvnav::GrayImage img(48, 48, 0);
   for (int y = 0; y < 48; ++y)
     for (int x = 0; x < 48; ++x) img.at(x, y) = static_cast<std::uint8_t>(((x / 2 + y / 2) % 2) * 200 + 20);

@@ -278,7 +278,7 @@ TEST_CASE("vector_refine: a motion beyond both seeds' reach, in an intra frame, 
   CHECK(st0.refined < 10);
 }
 
-TEST_CASE("vector_refine: a field whose pictures match nowhere carries no motion; one that matches does",
+TEST_CASE("vector_refine: a field whose pictures match nowhere carries no motion, one that matches does",
           "[core][refine]") {
   const int W = 320, H = 240;
   auto noise = [&](std::uint32_t seed, int shift) {  // the texture shifted `shift` px to the right

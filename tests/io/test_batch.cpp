@@ -48,7 +48,7 @@ TEST_CASE("batch: run_jobs runs every index once on any number of threads", "[io
   REQUIRE_THROWS_AS(mvnav::io::run_jobs(0, 3, [](std::size_t) {}), mvnav::ConfigError);
 }
 
-TEST_CASE("batch: a job that throws does not stop the others; the first error comes back", "[io][batch]") {
+TEST_CASE("batch: a job that throws does not stop the others, the first error comes back", "[io][batch]") {
   std::vector<std::atomic<int>> hits(10);
   try {
     mvnav::io::run_jobs(2, hits.size(), [&](std::size_t i) {

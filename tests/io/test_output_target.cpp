@@ -163,7 +163,7 @@ TEST_CASE("OutputTarget: refuses a directory, a missing directory and a symlink 
   none.commit();  // nothing to do
 }
 
-TEST_CASE("check_output_path: a FIFO or a file in an existing directory; else named", "[io][output]") {
+TEST_CASE("check_output_path: a FIFO or a file in an existing directory, else named", "[io][output]") {
   namespace fs = std::filesystem;
   const fs::path dir = fs::path(MVNAV_TEST_TMP_DIR) / "check_output_path";
   fs::create_directories(dir);

@@ -167,7 +167,7 @@ TEST_CASE("turning on the spot: the heading matches the commanded rotation", "[p
   CHECK(driver.state().pose.yaw_rad == Approx(robot.true_pose().yaw_rad).margin(0.002));
 }
 
-TEST_CASE("keep-alive: polling keeps the watchdog quiet; a stalled caller lets it stop the robot", "[pioneer][driver]") {
+TEST_CASE("keep-alive: polling keeps the watchdog quiet, a stalled caller lets it stop the robot", "[pioneer][driver]") {
   SimRobot robot;
   SimRobotPort port(robot);
   PioneerDriver driver(port, on_clock(port.clock()));

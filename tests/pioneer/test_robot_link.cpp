@@ -85,7 +85,7 @@ TEST_CASE("RobotLink: E_STOP when a gentle stop would not end short of the view"
   CHECK(robot.true_vel_m_s() == 0.0);
 }
 
-TEST_CASE("RobotLink: a robot only to be stopped is never driven; the link stops the robot on the way out",
+TEST_CASE("RobotLink: a robot only to be stopped is never driven, the link stops the robot on the way out",
           "[pioneer][robot-link]") {
   SimRobot robot;
   SimRobotPort* port = nullptr;

@@ -49,7 +49,7 @@ TEST_CASE("routines: drive_for drives its time, stop_and_close leaves the robot 
   CHECK(robot.true_distance_m() == Approx(0.40).margin(0.03));
 }
 
-TEST_CASE("routines: the interrupt ends a drive early; stop_and_wait waits for rest", "[pioneer][routines]") {
+TEST_CASE("routines: the interrupt ends a drive early, stop_and_wait waits for rest", "[pioneer][routines]") {
   SimRobot robot;
   SimRobotPort port(robot);
   PioneerDriver d(port, on_clock(port));

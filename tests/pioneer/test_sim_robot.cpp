@@ -97,7 +97,7 @@ TEST_CASE("a SIP every 100 ms while open, none before OPEN or after CLOSE", "[pi
   }
 }
 
-TEST_CASE("motors stay disabled until ENABLE 1; acceleration is limited", "[pioneer][sim]") {
+TEST_CASE("motors stay disabled until ENABLE 1, acceleration is limited", "[pioneer][sim]") {
   SimRobot robot;  // TransAccel 300 mm/s^2
   open_session(robot);
   send(robot, encode_command(Command::kVel, 300));

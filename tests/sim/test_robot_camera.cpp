@@ -62,7 +62,7 @@ TEST_CASE("RobotCamera: a frame per slot on the robot clock, from the true pose"
   CHECK(cam.stats().undelivered == 0);
 }
 
-TEST_CASE("RobotCamera: missed slots are skipped; a busy output and the stall fault deliver nothing",
+TEST_CASE("RobotCamera: missed slots are skipped, a busy output and the stall fault deliver nothing",
           "[sim][robot-camera]") {
   RobotCameraParams p;
   p.stall_at_s = 1.0;

@@ -127,7 +127,7 @@ TEST_CASE("cliff overlay of a hand-built report: patch shading, bars, nothing el
   }
 }
 
-TEST_CASE("cliff overlay: every bar red on a fail-safe PANIC; a palette is honoured", "[viz][cliff]") {
+TEST_CASE("cliff overlay: every bar red on a fail-safe PANIC, a palette is honoured", "[viz][cliff]") {
   const LookupTable lut{CameraSetup{}};
   const PrecipiceLayout pl = PrecipiceLayout::for_frame(320, 240);
   CliffPalette pal;

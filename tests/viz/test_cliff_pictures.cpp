@@ -136,7 +136,7 @@ TEST_CASE("CliffPictures: with a video every frame is painted, and the stills as
   CHECK(pictures.finish().written == out.written);  // idempotent
 }
 
-TEST_CASE("CliffPictures: stills only; a frame never offered and one past the end are problems",
+TEST_CASE("CliffPictures: stills only, a frame never offered and one past the end are problems",
           "[viz][cliff-pictures]") {
   Rig rig;
   CliffPictureParams p;
