@@ -3,7 +3,7 @@
 //
 //   build/tests/bench/mvnav_bench_flow_peer VIDEO... [--truth FILE] [--csv FILE]
 //   build/tests/bench/mvnav_bench_flow_peer --runs-dir DIR [--encoders a,b,...] [--csv FILE]
-//       [--methods ours,farneback,lk,dis_fast,dis_medium] [--direction backward|forward]
+//       [--methods ours_pipeline,ours,farneback,lk,dis_fast,dis_medium] [--direction backward|forward]
 //       [--farneback-levels N] [--trace FILE]
 //
 // Built only when OpenCV (core, imgproc, video) is found; OpenCV is a bench-only package
@@ -16,8 +16,11 @@
 //
 // Per input, each frame is decoded once (MvSource: the motion field and the luma), and every
 // method measures that frame's motion in turn, so all timings are taken side by side:
-//  ours        the default path of mvnav-odom: MotionNormaliser (vector_refine.hpp) on the
-//              decoded field and luma, then compute_texture_centroids() on the result;
+//  ours_pipeline  mvnav-odom's whole default path: OdometryPipeline (the measurement below,
+//              long baselines for slow frames, anchors and key frames); its time includes
+//              its planar fits;
+//  ours        the default path's one-frame measurement: MotionNormaliser (vector_refine.hpp)
+//              on the decoded field and luma, then compute_texture_centroids() on the result;
 //  ours_iter0  the same with RefineParams::iterations = 0 (mvnav-odom --refine-iterations 0:
 //              the decoded vectors with their reference identified, no Lucas-Kanade; asked
 //              for with --methods, not in the default list);
@@ -58,6 +61,7 @@
 #include "mvnav/av/mv_source.hpp"
 #include "mvnav/camera.hpp"
 #include "mvnav/io/output_target.hpp"
+#include "mvnav/pipeline.hpp"
 #include "mvnav/planar.hpp"
 #include "mvnav/texture_centroid.hpp"
 #include "mvnav/vector_refine.hpp"
@@ -80,6 +84,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace {
@@ -178,14 +183,15 @@ Truth read_truth(const std::string& path) {
 // ---------------------------------------------------------------------------------------------
 // Methods
 
-enum class MethodId { kOurs, kOursIter0, kFarneback, kLk, kDisFast, kDisMedium };
+enum class MethodId { kOursPipeline, kOurs, kOursIter0, kFarneback, kLk, kDisFast, kDisMedium };
 
 struct MethodInfo {
   MethodId id;
   const char* name;
 };
 
-constexpr MethodInfo kMethods[] = {{MethodId::kOurs, "ours"},
+constexpr MethodInfo kMethods[] = {{MethodId::kOursPipeline, "ours_pipeline"},
+                                   {MethodId::kOurs, "ours"},
                                    {MethodId::kOursIter0, "ours_iter0"},
                                    {MethodId::kFarneback, "farneback"},
                                    {MethodId::kLk, "lk"},
@@ -249,6 +255,10 @@ class Runner {
       setup.height_px = raw.height_px();
       po_.emplace(setup, params_);
     }
+    if (info_.id == MethodId::kOursPipeline) {
+      process_pipeline(raw, luma, prev != nullptr);
+      return;
+    }
     const int top_px = static_cast<int>(params_.eval_top_fraction * raw.height_px());
     const auto t0 = Clock::now();
     if (info_.id == MethodId::kOurs || info_.id == MethodId::kOursIter0) {
@@ -279,7 +289,11 @@ class Runner {
     trace_input_ = std::move(input);
   }
 
-  [[nodiscard]] const mvnav::PlanarOdometry& odometry() const { return *po_; }
+  /// Distance (m), turn (rad) and pose at the end.
+  [[nodiscard]] std::tuple<double, double, mvnav::Pose2> end() const {
+    if (pipeline_) return {pipeline_->last().distance_m, pipeline_->last().turn_rad, pipeline_->last().pose};
+    return {po_->distance_m(), po_->turn_rad(), po_->pose()};
+  }
   [[nodiscard]] const std::vector<double>& flow_us() const { return flow_us_; }
   [[nodiscard]] const std::vector<double>& planar_us() const { return planar_us_; }
   [[nodiscard]] double median_used() const {
@@ -289,6 +303,25 @@ class Runner {
   [[nodiscard]] int ok_steps() const { return ok_; }
 
  private:
+  /// mvnav-odom's whole default path (OdometryPipeline: the measurement above plus long
+  /// baselines, anchors and key frames); its time is counted as flow, the fit included.
+  void process_pipeline(const mvnav::MotionField& raw, const mvnav::GrayImage& luma, bool counted) {
+    if (!pipeline_) {
+      mvnav::CameraSetup setup;
+      setup.width_px = raw.width_px();
+      setup.height_px = raw.height_px();
+      pipeline_.emplace(setup);
+    }
+    const auto t0 = Clock::now();
+    const mvnav::PipelineFrame& f = pipeline_->push(raw, &luma);
+    if (counted) {
+      flow_us_.push_back(us_since(t0));
+      planar_us_.push_back(0.0);
+      used_.push_back(f.planar.used);
+    }
+    if (f.planar.status == mvnav::PlanarStatus::kOk) ++ok_;
+  }
+
   void peer_field(const mvnav::MotionField& raw, const mvnav::GrayImage& luma, const mvnav::GrayImage* prev,
                   int top_px) {
     const int w = raw.width_px(), h = raw.height_px();
@@ -336,6 +369,7 @@ class Runner {
   int farneback_levels_ = 3;
   mvnav::PlanarParams params_{};  // the defaults, for every method
   std::optional<mvnav::PlanarOdometry> po_;
+  std::optional<mvnav::OdometryPipeline> pipeline_;
   mvnav::MotionNormaliser normaliser_;
   mvnav::MotionField field_;
   cv::Ptr<cv::DISOpticalFlow> dis_;
@@ -414,12 +448,12 @@ InputResult run_input(const Input& in, const Options& opt, std::string* trace) {
     Result res;
     res.method = r.info().name;
     res.frames = frames;
-    const mvnav::PlanarOdometry& po = r.odometry();
-    res.distance_cm = 100.0 * po.distance_m();
-    res.angle_deg = po.turn_rad() * 180.0 / std::numbers::pi;
-    res.x_cm = 100.0 * po.pose().x_m;
-    res.y_cm = 100.0 * po.pose().y_m;
-    res.yaw_deg = po.pose().yaw_rad * 180.0 / std::numbers::pi;
+    const auto [distance_m, turn_rad, pose] = r.end();
+    res.distance_cm = 100.0 * distance_m;
+    res.angle_deg = turn_rad * 180.0 / std::numbers::pi;
+    res.x_cm = 100.0 * pose.x_m;
+    res.y_cm = 100.0 * pose.y_m;
+    res.yaw_deg = pose.yaw_rad * 180.0 / std::numbers::pi;
     res.error_pct = error_pct(ir.truth, res);
     res.flow_us = median(r.flow_us());
     res.planar_us = median(r.planar_us());
@@ -466,14 +500,15 @@ std::vector<Input> collect_inputs(const Options& opt) {
 int usage(const char* argv0, int code) {
   fmt::print(code == 0 ? stdout : stderr,
              "usage: {} VIDEO... [--truth FILE] | --runs-dir DIR [--encoders a,b,...]\n"
-             "       [--methods ours,farneback,lk,dis_fast,dis_medium] [--direction backward|forward] [--csv FILE]\n"
+             "       [--methods ours_pipeline,ours,farneback,lk,...] [--direction backward|forward] [--csv FILE]\n"
              "  VIDEO          a video with its truth NAME_truth.csv beside it (mvnav-sim --truth)\n"
              "  --truth FILE   the truth of every VIDEO given\n"
              "  --runs-dir DIR every DIR/*/ENCODER.mp4 with DIR/*/truth.csv (tests/bench/foreign_encoders.sh)\n"
              "  --encoders     with --runs-dir: only these file stems\n"
              "  --direction    backward (default): flow current -> previous at the block centre;\n"
              "                 forward: minus the flow previous -> current (first-order, biased)\n"
-             "  --methods      ours_iter0 also: ours with RefineParams::iterations = 0 (mvnav-odom\n"
+             "  --methods      ours_pipeline: mvnav-odom's whole default path (OdometryPipeline)\n"
+             "                 ours_iter0 also: ours with RefineParams::iterations = 0 (mvnav-odom\n"
              "                 --refine-iterations 0: decoded vectors, reference identified, no Lucas-Kanade)\n"
              "  --farneback-levels N  pyramid levels above the base (default 3, OpenCV's sample)\n"
              "  --csv FILE     one row per input and method\n"
@@ -486,7 +521,7 @@ int usage(const char* argv0, int code) {
 
 int main(int argc, char** argv) {
   Options opt;
-  std::string methods = "ours,farneback,lk,dis_fast,dis_medium";
+  std::string methods = "ours_pipeline,ours,farneback,lk,dis_fast,dis_medium";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
