@@ -278,6 +278,44 @@ TEST_CASE("vector_refine: a motion beyond both seeds' reach, in an intra frame, 
   CHECK(st0.refined < 10);
 }
 
+TEST_CASE("vector_refine: measure_back searches the whole picture only when asked", "[core][refine]") {
+  // The current picture shows what the key picture showed 34 px left and 6 px up; the
+  // prediction (a standstill) leads every block 34 px away from its match.
+  const int W = 320, H = 240, S = 80;
+  const NoiseTexture tex(W + S, H + S, 4242);
+  const int mx = -34, my = -6;
+  mvnav::GrayImage key(W, H), cur(W, H);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      key.at(x, y) = tex.at(x + 10, y + 10);
+      cur.at(x, y) = tex.at(x + 10 + mx, y + 10 + my);
+    }
+  mvnav::CameraSetup setup;
+  setup.width_px = W, setup.height_px = H;
+  for (const bool search : {true, false}) {
+    mvnav::MotionNormaliser norm;
+    norm.set_camera(setup);
+    MotionField raw(W, H), out;
+    raw.reset(0, 0.0, PictureType::kI, W, H);
+    (void)norm.process(raw, &key, out);
+    raw.reset(1, 0.1, PictureType::kI, W, H);
+    (void)norm.process(raw, &cur, out);
+    MotionField back;
+    const bool measured = norm.measure_back(1, mvnav::Pose2{}, back, 0, search);
+    int right = 0;
+    for (const auto& o : back.vectors())
+      right += std::abs(o.motion_px().x() - mx) < 0.1 && std::abs(o.motion_px().y() - my) < 0.1;
+    INFO("whole-picture search " << search << ": " << back.size() << " blocks, " << right << " at the motion");
+    if (search) {
+      CHECK(measured);
+      CHECK(right >= 15 * 16);  // all but the left columns, whose match is outside the key picture
+    } else {
+      CHECK_FALSE(measured);  // nothing found: the caller keeps its one-frame step
+      CHECK(back.empty());
+    }
+  }
+}
+
 TEST_CASE("vector_refine: a field whose pictures match nowhere carries no motion, one that matches does",
           "[core][refine]") {
   const int W = 320, H = 240;

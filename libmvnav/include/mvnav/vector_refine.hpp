@@ -155,8 +155,10 @@ class MVNAV_API MotionNormaliser {
   /// before it: every block from the flow `predicted` (that frame seen from the current one,
   /// as a PlanarStep's pose) foretells, no vectors; the motion spans all those frames
   /// (LongBaseline). False, `out` untouched, when that picture is not kept or no camera is set;
-  /// false with `out` empty when nothing could be measured.
-  bool measure_back(int frames_back, const Pose2& predicted, MotionField& out, int top_v_px = 0);
+  /// false with `out` empty when nothing could be measured. `whole_picture_search`: where the
+  /// prediction leads most blocks nowhere, search the whole picture (RefineParams::search_radius_px).
+  bool measure_back(int frames_back, const Pose2& predicted, MotionField& out, int top_v_px = 0,
+                    bool whole_picture_search = true);
   /// The camera for last_step's predictions (its frame size must be the fields').
   void set_camera(const CameraSetup& setup) { camera_.emplace(setup); }
   /// Sums over every field processed.

@@ -128,7 +128,10 @@ bool OdometryPipeline::measure_long(const MotionField& raw, const GrayImage& pic
         if (k <= long_baseline_->history()) d = static_cast<int>(k);
         break;
       }
-  if (d < 2 || !normaliser_.measure_back(d, long_baseline_->predicted(d, one), long_field_, top_px)) return false;
+  // No whole-picture search: a slow frame's fit predicts its motion to a pixel or two, so where
+  // that finds nothing (a cut, the camera covered) the search finds nothing either, at ~40k SADs.
+  if (d < 2 || !normaliser_.measure_back(d, long_baseline_->predicted(d, one), long_field_, top_px, false))
+    return false;
   if (params_.planar.use_texture_centroids) compute_texture_centroids(picture.view(), long_field_, top_px);
   if (!long_baseline_->step(d, planar_->measure(long_field_), one, out)) return false;
   ++long_steps_;

@@ -802,7 +802,8 @@ void predicted_flow(const CameraModel& camera, const Pose2& step, std::int64_t f
     }
 }
 
-bool MotionNormaliser::measure_back(int frames_back, const Pose2& predicted, MotionField& out, int top_v_px) {
+bool MotionNormaliser::measure_back(int frames_back, const Pose2& predicted, MotionField& out, int top_v_px,
+                                    bool whole_picture_search) {
   if (!camera_ || ring_.empty() || frames_back < 1 || static_cast<std::size_t>(frames_back) >= ring_.size()) return false;
   const auto& [index, current] = ring_.front();
   const auto& [key_index, key] = ring_[static_cast<std::size_t>(frames_back)];
@@ -814,7 +815,9 @@ bool MotionNormaliser::measure_back(int frames_back, const Pose2& predicted, Mot
   predicted_flow(*camera_, predicted, index, predicted_);
   // The key picture stands in as the previous one: refine_field measures against distance 1.
   const std::array<PastPicture, 1> past = {PastPicture{index - 1, key.view()}};
-  (void)refine_field(raw, current.view(), past, 1, params_, out, top_v_px, &predicted_);
+  RefineParams p = params_;
+  if (!whole_picture_search) p.search_radius_px = 0;
+  (void)refine_field(raw, current.view(), past, 1, p, out, top_v_px, &predicted_);
   return !out.empty();
 }
 
