@@ -6,7 +6,9 @@
 #include "mvnav/pose2.hpp"
 
 #include <cmath>
+#include <algorithm>
 #include <numbers>
+#include <vector>
 
 namespace {
 
@@ -71,6 +73,47 @@ TEST_CASE("long baseline: steps from long measurements telescope to the measured
     lb.record(d >= 2 ? mvnav::compose(prev, mvnav::Pose2{out.forward_m, out.lateral_m, out.yaw_rad}) : truth.back(),
               1.0);
   }
+}
+
+TEST_CASE("long baseline: a crawl the kept frames do not reach is measured against the held key",
+          "[core][long_baseline]") {
+  // 0.25 px and 0.1 mm a frame: 12 kept frames move the image 3 px, the target is 8 px.
+  mvnav::LongBaseline lb;
+  const mvnav::Pose2 step{0.0001, 0.0, 0.0};
+  std::vector<mvnav::Pose2> truth{mvnav::Pose2{}};
+  lb.record(truth.back(), 0.25);
+  REQUIRE(lb.key_due(0.25));  // no key yet
+  lb.hold_key();
+  CHECK(lb.key_frames_back() == 1);
+  CHECK_FALSE(lb.key_due(0.25));
+  CHECK_FALSE(lb.key_due(9.0));  // not slow: never a key
+  int refreshed_at = -1;
+  for (int i = 1; i < 100; ++i) {
+    truth.push_back(mvnav::compose(truth.back(), step));
+    const mvnav::PlanarStep one = fit(mvnav::Pose2{step.x_m * 0.5, 0.0, 0.0}, 0.25);  // reads half
+    const int d = lb.baseline(one);
+    const int expect = i <= 12 ? std::min(i, 12) : lb.key_frames_back();
+    CHECK(d == (i < 2 ? 0 : expect));
+    mvnav::PlanarStep out = one;
+    if (i > 12 && refreshed_at < 0) {
+      // Against the key (frame 0): the long fit's exact motion gives the exact step and pose.
+      CHECK(d == i);
+      const mvnav::Pose2 t = mvnav::compose(truth[static_cast<std::size_t>(i - d)].inverse(), truth.back());
+      REQUIRE(lb.step(d, fit(t, 0.25 * d), one, out));
+      CHECK(out.forward_m == Approx(step.x_m).epsilon(0.01));
+    } else {
+      out = fit(step, 0.25);  // measured elsewhere: the true step
+    }
+    lb.record(mvnav::compose(truth[truth.size() - 2], mvnav::Pose2{out.forward_m, out.lateral_m, out.yaw_rad}), 0.25);
+    if (refreshed_at < 0 && lb.key_due(0.25)) refreshed_at = i;
+  }
+  CHECK(refreshed_at == 64);  // 16 px of motion since the key: 64 frames of 0.25 px
+  // A step of unknown size ends the key.
+  lb.record(truth.back(), std::nan(""));
+  CHECK(lb.key_frames_back() == 0);
+  mvnav::LongBaselineParams bad;
+  bad.key_refresh_motion_px = 4.0;  // below the target
+  CHECK_THROWS_AS(mvnav::LongBaseline(bad), mvnav::ConfigError);
 }
 
 TEST_CASE("long baseline: a long measurement that disagrees with the one-frame fit is refused", "[core][long_baseline]") {

@@ -38,6 +38,11 @@ struct MVNAV_API LongBaselineParams {
   int max_frames = 12;
   /// A long measurement with fewer inliers is not used (the one-frame step is), (>= 1).
   int min_inliers = 20;
+  /// Slower still (the max_frames kept do not reach target_motion_px): one key picture is held
+  /// beyond them, for up to this many frames (0 = none; max_frames..1000), and a new one taken
+  /// once the image has moved key_refresh_motion_px since it (>= target_motion_px).
+  int max_key_age_frames = 300;
+  double key_refresh_motion_px = 16.0;
   /// Throws ConfigError naming the field when a value is out of range.
   void validate() const;
 };
@@ -49,7 +54,8 @@ class MVNAV_API LongBaseline {
   [[nodiscard]] const LongBaselineParams& params() const noexcept { return params_; }
   /// Frames back to measure the current frame against given its one-frame fit: the shortest
   /// baseline whose steps (this one and the recorded ones) move the image target_motion_px,
-  /// or the longest kept; 0 = none (not slow, no estimate, or under 2 frames of history).
+  /// else the held key when it is older, else the longest kept; 0 = none (not slow, no
+  /// estimate, or under 2 frames of history).
   [[nodiscard]] int baseline(const PlanarStep& one_frame) const noexcept;
   /// The pose of the current frame seen from the frame `d` back, predicted with the one-frame
   /// step (the seed of the long measurement). Precondition: 1 <= d <= history.
@@ -69,12 +75,25 @@ class MVNAV_API LongBaseline {
   /// The pose after the current frame's step was applied, and that step's image motion
   /// (PlanarStep::model_motion_px; NaN: unknown). Call once per frame, in order.
   void record(const Pose2& pose, double step_motion_px);
+  /// After record(): whether the frame just recorded should become the held key (a slow
+  /// step, and no key, or one the image moved key_refresh_motion_px from, or too old).
+  [[nodiscard]] bool key_due(double step_motion_px) const noexcept;
+  /// The frame just recorded becomes the held key (its picture is the caller's to keep).
+  void hold_key();
+  /// Frames back to the held key (1 = the frame just recorded); 0 = none.
+  [[nodiscard]] int key_frames_back() const noexcept { return key_age_ >= 0 ? key_age_ + 1 : 0; }
   /// Forgets the history (a gap, a new stream).
-  void reset() noexcept { poses_.clear(), motions_.clear(); }
+  void reset() noexcept { poses_.clear(), motions_.clear(), key_age_ = -1; }
   [[nodiscard]] int history() const noexcept { return static_cast<int>(poses_.size()); }
 
  private:
+  /// The pose `d` frames back (the kept history or the held key); nullptr when unknown.
+  [[nodiscard]] const Pose2* pose_back(int d) const noexcept;
+
   LongBaselineParams params_;
+  Pose2 key_pose_{};
+  int key_age_ = -1;         // frames since the held key was recorded; -1 = none
+  double key_motion_px_ = 0; // image motion since it
   std::deque<Pose2> poses_;     // poses_[k]: the pose of the frame k + 1 back
   std::deque<double> motions_;  // motions_[k]: the image motion of that frame's step, px
 };

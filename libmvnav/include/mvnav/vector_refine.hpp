@@ -151,14 +151,17 @@ class MVNAV_API MotionNormaliser {
   /// `block_stride` overrides RefineParams::block_stride for this field.
   const RefineStats& process(const MotionField& raw, const GrayImage* picture, MotionField& out, int top_v_px = 0,
                              const Pose2* last_step = nullptr, int block_stride = 1);
-  /// The picture process() took last, measured against the kept picture `frames_back` frames
-  /// before it: every block from the flow `predicted` (that frame seen from the current one,
+  /// The picture process() took last, measured against the kept (or held) picture
+  /// `frames_back` frames before it: every block from the flow `predicted` (that frame seen from the current one,
   /// as a PlanarStep's pose) foretells, no vectors; the motion spans all those frames
   /// (LongBaseline). False, `out` untouched, when that picture is not kept or no camera is set;
   /// false with `out` empty when nothing could be measured. `whole_picture_search`: where the
   /// prediction leads most blocks nowhere, search the whole picture (RefineParams::search_radius_px).
   bool measure_back(int frames_back, const Pose2& predicted, MotionField& out, int top_v_px = 0,
                     bool whole_picture_search = true);
+  /// Keeps the picture process() took last beyond the history, as a key for measure_back()
+  /// (one at a time: it replaces the last). False when there is none.
+  bool hold_key();
   /// The camera for last_step's predictions (its frame size must be the fields').
   void set_camera(const CameraSetup& setup) { camera_.emplace(setup); }
   /// Sums over every field processed.
@@ -171,6 +174,8 @@ class MVNAV_API MotionNormaliser {
   ReferenceTracker tracker_;
   std::deque<std::pair<std::int64_t, GrayImage>> ring_;  // most recent first
   std::vector<PastPicture> past_;
+  GrayImage held_;  // hold_key()'s picture, the frame held_index_ (-1: none)
+  std::int64_t held_index_ = -1;
   MotionField previous_;  // the last output field (one frame of motion per block)
   MotionField predicted_;
   std::optional<CameraModel> camera_;

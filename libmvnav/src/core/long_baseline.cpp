@@ -28,6 +28,30 @@ void LongBaselineParams::validate() const {
   if (max_key_frames < 2 || max_key_frames > max_frames)
     throw ConfigError(fmt::format("LongBaselineParams::max_key_frames {}: expected 2..max_frames", max_key_frames));
   if (min_inliers < 1) throw ConfigError(fmt::format("LongBaselineParams::min_inliers {}: expected >= 1", min_inliers));
+  if (max_key_age_frames != 0 && (max_key_age_frames < max_frames || max_key_age_frames > 1000))
+    throw ConfigError(fmt::format("LongBaselineParams::max_key_age_frames {}: expected 0 or max_frames..1000",
+                                  max_key_age_frames));
+  if (!(key_refresh_motion_px >= target_motion_px && std::isfinite(key_refresh_motion_px)))
+    throw ConfigError(fmt::format("LongBaselineParams::key_refresh_motion_px {}: expected >= target_motion_px",
+                                  key_refresh_motion_px));
+}
+
+const Pose2* LongBaseline::pose_back(int d) const noexcept {
+  if (d >= 1 && d <= history()) return &poses_[static_cast<std::size_t>(d - 1)];
+  if (d >= 1 && d == key_frames_back()) return &key_pose_;
+  return nullptr;
+}
+
+bool LongBaseline::key_due(double step_motion_px) const noexcept {
+  if (params_.max_key_age_frames == 0 || !(step_motion_px < params_.slow_motion_px)) return false;
+  return key_age_ < 0 || key_motion_px_ >= params_.key_refresh_motion_px || key_age_ + 1 >= params_.max_key_age_frames;
+}
+
+void LongBaseline::hold_key() {
+  if (poses_.empty()) return;
+  key_pose_ = poses_.front();
+  key_age_ = 0;
+  key_motion_px_ = 0.0;
 }
 
 LongBaseline::LongBaseline(const LongBaselineParams& params) : params_(params) { params_.validate(); }
@@ -44,21 +68,26 @@ int LongBaseline::baseline(const PlanarStep& one_frame) const noexcept {
     sum += m;
     ++d;
   }
+  // Not far enough, for want of history: the held key, when it lies further back.
+  if (sum < params_.target_motion_px && d == std::min(history(), params_.max_frames) && key_frames_back() > d &&
+      std::isfinite(key_motion_px_))
+    return key_frames_back();
   return d >= 2 ? d : 0;
 }
 
 Pose2 LongBaseline::predicted(int d, const PlanarStep& one_frame) const {
-  if (d < 1 || d > history()) throw ConfigError(fmt::format("LongBaseline::predicted: {} frames back, history {}", d, history()));
-  const Pose2& key = poses_[static_cast<std::size_t>(d - 1)];
+  const Pose2* kp = pose_back(d);
+  if (kp == nullptr) throw ConfigError(fmt::format("LongBaseline::predicted: {} frames back, history {}", d, history()));
+  const Pose2& key = *kp;
   const Pose2 prev_pose = poses_.front();
   return compose(key.inverse(), compose(prev_pose, Pose2{one_frame.forward_m, one_frame.lateral_m, one_frame.yaw_rad}));
 }
 
 bool LongBaseline::step(int d, const PlanarStep& measured, const PlanarStep& one_frame, PlanarStep& out) const {
-  if (d < 2 || d > history() || measured.status != PlanarStatus::kOk || measured.inliers < params_.min_inliers)
+  const Pose2* kp = pose_back(d);
+  if (d < 2 || kp == nullptr || measured.status != PlanarStatus::kOk || measured.inliers < params_.min_inliers)
     return false;
-  const Pose2& key = poses_[static_cast<std::size_t>(d - 1)];
-  const Pose2 pose = compose(key, Pose2{measured.forward_m, measured.lateral_m, measured.yaw_rad});
+  const Pose2 pose = compose(*kp, Pose2{measured.forward_m, measured.lateral_m, measured.yaw_rad});
   const Pose2 s = compose(poses_.front().inverse(), pose);
   // A match a period away on a repeating floor (bricks, tiles) passes every other check.
   if (std::abs(s.x_m - one_frame.forward_m) > params_.max_disagreement_m ||
@@ -98,6 +127,12 @@ bool LongBaseline::anchor_step(int d, const PlanarStep& measured, const PlanarSt
 }
 
 void LongBaseline::record(const Pose2& pose, double step_motion_px) {
+  if (key_age_ >= 0) {
+    ++key_age_;
+    key_motion_px_ += step_motion_px;  // a step of unknown size (NaN) ends the key's use
+    if (!std::isfinite(key_motion_px_) || (params_.max_key_age_frames > 0 && key_age_ >= params_.max_key_age_frames))
+      key_age_ = -1;
+  }
   poses_.push_front(pose);
   motions_.push_front(step_motion_px);
   if (static_cast<int>(poses_.size()) > params_.max_frames) poses_.pop_back(), motions_.pop_back();

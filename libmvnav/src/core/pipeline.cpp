@@ -158,7 +158,14 @@ void OdometryPipeline::apply_planar(const PlanarStep& step) {
   frame_.pose = planar_->pose();
   frame_.distance_m = planar_->distance_m();
   frame_.turn_rad = planar_->turn_rad();
-  if (long_baseline_) long_baseline_->record(planar_->pose(), st.model_motion_px);
+  if (!long_baseline_) return;
+  long_baseline_->record(planar_->pose(), st.model_motion_px);
+  // Slower than the kept pictures reach: this frame becomes the key picture held beyond them
+  // (with B-frames an I/P picture: better coded).
+  const bool coded_well = recent_anchors_.empty() || frame_.type == PictureType::kI || frame_.type == PictureType::kP;
+  if (frame_.path != StepPath::kDecoded && coded_well && long_baseline_->key_due(st.model_motion_px) &&
+      normaliser_.hold_key())
+    long_baseline_->hold_key();
 }
 
 void OdometryPipeline::apply_thesis(const MotionField& field) {

@@ -804,21 +804,33 @@ void predicted_flow(const CameraModel& camera, const Pose2& step, std::int64_t f
 
 bool MotionNormaliser::measure_back(int frames_back, const Pose2& predicted, MotionField& out, int top_v_px,
                                     bool whole_picture_search) {
-  if (!camera_ || ring_.empty() || frames_back < 1 || static_cast<std::size_t>(frames_back) >= ring_.size()) return false;
+  if (!camera_ || ring_.empty() || frames_back < 1) return false;
   const auto& [index, current] = ring_.front();
-  const auto& [key_index, key] = ring_[static_cast<std::size_t>(frames_back)];
-  if (index - key_index != frames_back || camera_->setup().width_px != current.width_px ||
-      camera_->setup().height_px != current.height_px)
+  const GrayImage* key = nullptr;
+  if (const auto k = static_cast<std::size_t>(frames_back); k < ring_.size() && index - ring_[k].first == frames_back)
+    key = &ring_[k].second;
+  else if (held_index_ >= 0 && index - held_index_ == frames_back)
+    key = &held_;
+  if (key == nullptr || camera_->setup().width_px != current.width_px || camera_->setup().height_px != current.height_px)
     return false;
   MotionField raw(current.width_px, current.height_px);
   raw.reset(index, previous_.time_s(), PictureType::kP, current.width_px, current.height_px);
   predicted_flow(*camera_, predicted, index, predicted_);
   // The key picture stands in as the previous one: refine_field measures against distance 1.
-  const std::array<PastPicture, 1> past = {PastPicture{index - 1, key.view()}};
+  const std::array<PastPicture, 1> past = {PastPicture{index - 1, key->view()}};
   RefineParams p = params_;
   if (!whole_picture_search) p.search_radius_px = 0;
   (void)refine_field(raw, current.view(), past, 1, p, out, top_v_px, &predicted_);
   return !out.empty();
+}
+
+bool MotionNormaliser::hold_key() {
+  if (ring_.empty()) return false;
+  held_index_ = ring_.front().first;
+  held_.width_px = ring_.front().second.width_px;
+  held_.height_px = ring_.front().second.height_px;
+  held_.pixels.assign(ring_.front().second.pixels.begin(), ring_.front().second.pixels.end());
+  return true;
 }
 
 const RefineStats& MotionNormaliser::process(const MotionField& raw, const GrayImage* picture, MotionField& out,
@@ -828,6 +840,7 @@ const RefineStats& MotionNormaliser::process(const MotionField& raw, const GrayI
   const bool usable = picture != nullptr && picture->width_px == raw.width_px() && picture->height_px == raw.height_px();
   if (!usable) {
     ring_.clear();
+    held_index_ = -1;
     have_previous_ = false;
     last_ = normalise_field(raw, guess, out);
   } else {
