@@ -189,13 +189,13 @@ const PipelineFrame& OdometryPipeline::push(const MotionField& raw, const GrayIm
   const std::optional<Pose2> last = last_planar_step();
   if (pic && frames_with_pictures_++ == 0) normaliser_.set_camera(setup_);
   // Slow by the last step: the long measurement carries the step, this field only chooses,
-  // seeds and checks it, from every other block.
+  // seeds and checks it, from every third block (every other: the same accuracy, 10 % more time).
   const bool slow = long_baseline_ && pic && long_baseline_->baseline(planar_->last_step()) >= 2;
   frame_ = PipelineFrame{};
   frame_.frame_index = raw.frame_index();
   frame_.time_s = raw.time_s();
   frame_.type = raw.type();
-  frame_.refine = normaliser_.process(raw, pic ? picture : nullptr, field_, top_px, last ? &*last : nullptr, slow ? 2 : 1);
+  frame_.refine = normaliser_.process(raw, pic ? picture : nullptr, field_, top_px, last ? &*last : nullptr, slow ? 3 : 1);
   frame_.path = pic ? StepPath::kRefined : StepPath::kDecoded;
   frame_.field = &field_;
   ++frames_;
