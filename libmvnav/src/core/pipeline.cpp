@@ -129,7 +129,7 @@ bool OdometryPipeline::measure_long(const MotionField& raw, const GrayImage& pic
         break;
       }
   // No whole-picture search: a slow frame's fit predicts its motion to a pixel or two, so where
-  // that finds nothing (a cut, the camera covered) the search finds nothing either, at ~40k SADs.
+  // that finds nothing (a cut, the camera covered) the costly search finds nothing either.
   if (d < 2 || !normaliser_.measure_back(d, long_baseline_->predicted(d, one), long_field_, top_px, false))
     return false;
   if (params_.planar.use_texture_centroids) compute_texture_centroids(picture.view(), long_field_, top_px);
@@ -189,7 +189,7 @@ const PipelineFrame& OdometryPipeline::push(const MotionField& raw, const GrayIm
   const std::optional<Pose2> last = last_planar_step();
   if (pic && frames_with_pictures_++ == 0) normaliser_.set_camera(setup_);
   // Slow by the last step: the long measurement carries the step, this field only chooses,
-  // seeds and checks it, from every third block (every other: the same accuracy, 10 % more time).
+  // seeds and checks it, from every third block (docs/decisions.md: no less accurate than every other).
   const bool slow = long_baseline_ && pic && long_baseline_->baseline(planar_->last_step()) >= 2;
   frame_ = PipelineFrame{};
   frame_.frame_index = raw.frame_index();
