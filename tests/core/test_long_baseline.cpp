@@ -92,8 +92,8 @@ TEST_CASE("long baseline: a crawl the kept frames do not reach is measured again
     truth.push_back(mvnav::compose(truth.back(), step));
     const mvnav::PlanarStep one = fit(mvnav::Pose2{step.x_m * 0.5, 0.0, 0.0}, 0.25);  // reads half
     const int d = lb.baseline(one);
-    const int expect = i <= 12 ? std::min(i, 12) : lb.key_frames_back();
-    CHECK(d == (i < 2 ? 0 : expect));
+    // The kept frames up to 12, then the key (frame 0) until it is 16 px back, then 12 again.
+    CHECK(d == (i < 2 ? 0 : i <= 64 ? i : 12));
     mvnav::PlanarStep out = one;
     if (i > 12 && refreshed_at < 0) {
       // Against the key (frame 0): the long fit's exact motion gives the exact step and pose.
@@ -108,9 +108,37 @@ TEST_CASE("long baseline: a crawl the kept frames do not reach is measured again
     if (refreshed_at < 0 && lb.key_due(0.25)) refreshed_at = i;
   }
   CHECK(refreshed_at == 64);  // 16 px of motion since the key: 64 frames of 0.25 px
-  // A step of unknown size ends the key.
+  CHECK(lb.key_frames_back() == 100);
+  CHECK(lb.baseline(fit(step, 0.25)) == 12);  // a key 25 px back is left: the longest kept
+  lb.hold_key();
+  CHECK(lb.key_frames_back() == 1);
+  CHECK(lb.baseline(fit(step, 0.25)) == 12);  // the kept frames reach further than the new key
+  for (int k = 0; k < 12; ++k) lb.record(truth.back(), 0.25);
+  CHECK(lb.baseline(fit(step, 0.25)) == 13);
+  // A fast step: the kept frames reach the target, the key is not used.
+  lb.record(truth.back(), 7.5);
+  CHECK(lb.baseline(fit(step, 0.25)) == 3);  // 0.25 + 7.5 + 0.25 px
+  // A step of unknown size ends the key; so do drop_key() and reset().
   lb.record(truth.back(), std::nan(""));
   CHECK(lb.key_frames_back() == 0);
+  lb.hold_key();
+  lb.drop_key();
+  CHECK(lb.key_frames_back() == 0);
+  lb.hold_key();
+  lb.reset();
+  CHECK(lb.key_frames_back() == 0);
+  CHECK(lb.history() == 0);
+  // A key is dropped once it is max_key_age_frames old.
+  mvnav::LongBaselineParams young;
+  young.max_key_age_frames = 20;
+  mvnav::LongBaseline aging(young);
+  aging.record(truth.back(), 0.25);
+  aging.hold_key();
+  for (int k = 1; k < 20; ++k) aging.record(truth.back(), 0.1);
+  CHECK(aging.key_frames_back() == 20);
+  CHECK(aging.key_due(0.1));  // its last frame: a new one is due
+  aging.record(truth.back(), 0.1);
+  CHECK(aging.key_frames_back() == 0);
   mvnav::LongBaselineParams bad;
   bad.key_refresh_motion_px = 4.0;  // below the target
   CHECK_THROWS_AS(mvnav::LongBaseline(bad), mvnav::ConfigError);

@@ -308,12 +308,52 @@ TEST_CASE("vector_refine: measure_back searches the whole picture only when aske
     INFO("whole-picture search " << search << ": " << back.size() << " blocks, " << right << " at the motion");
     if (search) {
       CHECK(measured);
-      CHECK(right >= 15 * 16);  // all but the left columns, whose match is outside the key picture
+      CHECK(right >= 17 * 14);  // all but the left columns and the top row, whose match is outside the key
     } else {
       CHECK_FALSE(measured);  // nothing found: the caller keeps its one-frame step
       CHECK(back.empty());
     }
   }
+}
+
+TEST_CASE("vector_refine: a held key picture is measured against beyond the kept ones", "[core][refine]") {
+  // One picture kept (history 1); the key (frame 0) is held, frame 1 is unrelated, frame 2 shows
+  // what the key showed 34 px left and 6 px up.
+  const int W = 320, H = 240, S = 80;
+  const NoiseTexture tex(W + S, H + S, 4242), other(W, H, 99);
+  const int mx = -34, my = -6;
+  mvnav::GrayImage key(W, H), middle(W, H), cur(W, H);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      key.at(x, y) = tex.at(x + 10, y + 10);
+      middle.at(x, y) = other.at(x, y);
+      cur.at(x, y) = tex.at(x + 10 + mx, y + 10 + my);
+    }
+  mvnav::CameraSetup setup;
+  setup.width_px = W, setup.height_px = H;
+  mvnav::MotionNormaliser norm({}, 1);
+  norm.set_camera(setup);
+  CHECK_FALSE(norm.hold_key());  // no picture yet
+  MotionField raw(W, H), out, back;
+  raw.reset(0, 0.0, PictureType::kI, W, H);
+  (void)norm.process(raw, &key, out);
+  REQUIRE(norm.hold_key());
+  raw.reset(1, 0.1, PictureType::kI, W, H);
+  (void)norm.process(raw, &middle, out);
+  raw.reset(2, 0.2, PictureType::kI, W, H);
+  (void)norm.process(raw, &cur, out);
+  CHECK_FALSE(norm.measure_back(1, mvnav::Pose2{}, back, 0, true));  // frame 1 is not kept
+  REQUIRE(norm.measure_back(2, mvnav::Pose2{}, back, 0, true));
+  int right = 0;
+  for (const auto& o : back.vectors())
+    right += std::abs(o.motion_px().x() - mx) < 0.1 && std::abs(o.motion_px().y() - my) < 0.1;
+  CHECK(right >= 17 * 14);
+  // A field without a picture forgets the key.
+  raw.reset(3, 0.3, PictureType::kP, W, H);
+  (void)norm.process(raw, nullptr, out);
+  raw.reset(4, 0.4, PictureType::kI, W, H);
+  (void)norm.process(raw, &cur, out);
+  CHECK_FALSE(norm.measure_back(4, mvnav::Pose2{}, back, 0, true));
 }
 
 TEST_CASE("vector_refine: a field whose pictures match nowhere carries no motion, one that matches does",

@@ -58,7 +58,7 @@ class MVNAV_API LongBaseline {
   /// estimate, or under 2 frames of history).
   [[nodiscard]] int baseline(const PlanarStep& one_frame) const noexcept;
   /// The pose of the current frame seen from the frame `d` back, predicted with the one-frame
-  /// step (the seed of the long measurement). Precondition: 1 <= d <= history.
+  /// step (the seed of the long measurement). Precondition: 1 <= d <= history, or d = key_frames_back().
   [[nodiscard]] Pose2 predicted(int d, const PlanarStep& one_frame) const;
   /// The current frame's step (`out`) from `measured` = T(i - d -> i), the fit of the long
   /// field; false when it is not to be trusted (no estimate, few inliers, or it disagrees
@@ -80,6 +80,8 @@ class MVNAV_API LongBaseline {
   [[nodiscard]] bool key_due(double step_motion_px) const noexcept;
   /// The frame just recorded becomes the held key (its picture is the caller's to keep).
   void hold_key();
+  /// Forgets the held key (its picture is gone, or frames were skipped).
+  void drop_key() noexcept { key_age_ = -1; }
   /// Frames back to the held key (1 = the frame just recorded); 0 = none.
   [[nodiscard]] int key_frames_back() const noexcept { return key_age_ >= 0 ? key_age_ + 1 : 0; }
   /// Forgets the history (a gap, a new stream).

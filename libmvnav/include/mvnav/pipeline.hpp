@@ -134,6 +134,7 @@ class MVNAV_API OdometryPipeline {
   std::int64_t long_steps_ = 0;
   std::int64_t anchor_steps_ = 0;
   std::int64_t last_anchor_ = -1;  // frame index of the last I/P frame
+  std::int64_t last_frame_index_ = -1;
   std::int64_t last_anchor_before_ = -1;  // the picture an anchor is measured against
   std::int64_t last_key_ = -1;
   std::deque<std::int64_t> recent_anchors_;  // I/P frames of a stream with B-frames, newest first            // the last key picture of fast motion without B-frames

@@ -49,8 +49,8 @@ FieldInput::FieldInput(const std::string& path, const FieldInputOptions& options
   }
   SourceOptions o;
   o.threads = options.threads;
-  // A recording: decoding overlaps the analysis of the frame before (same output, less wall time;
-  // docs/decisions.md, 2026-12-22).
+  // A recording: decoding overlaps the analysis of the frame before (the same rows, less wall
+  // time; docs/decisions.md, 2026-12-22).
   o.decode_ahead_frames = 4;
   video_.emplace(MvSource::open(path, o));
   width_px_ = video_->width_px();

@@ -92,6 +92,7 @@ struct MvSource::Impl {
   int stream_index = -1;
   AVRational time_base{0, 1};
   double frame_rate_hz = 25.0;
+  int width_px = 0, height_px = 0;  // as opened
   std::int64_t start_pts = AV_NOPTS_VALUE;
   bool start_known = false;
   std::int64_t frames_done = 0;
@@ -244,6 +245,9 @@ void MvSource::Impl::open(const SourceOptions& options) {
   if (rate.num <= 0 || rate.den <= 0) rate = stream->r_frame_rate;
   frame_rate_hz = (rate.num > 0 && rate.den > 0) ? av_q2d(rate) : options.fallback_frame_rate_hz;
   if (stream->nb_frames > 0) frames_total = stream->nb_frames;
+  // Read here, not from the decoder later: a decode-ahead thread may be writing to it then.
+  width_px = decoder->width;
+  height_px = decoder->height;
 }
 
 MvSource MvSource::open(const std::string& url, const SourceOptions& options) {
@@ -405,8 +409,8 @@ std::optional<MotionField> MvSource::next() {
 
 const std::string& MvSource::url() const noexcept { return impl_->url; }
 std::string MvSource::codec_name() const { return avcodec_get_name(impl_->decoder->codec_id); }
-int MvSource::width_px() const noexcept { return impl_->decoder->width; }
-int MvSource::height_px() const noexcept { return impl_->decoder->height; }
+int MvSource::width_px() const noexcept { return impl_->width_px; }
+int MvSource::height_px() const noexcept { return impl_->height_px; }
 double MvSource::frame_rate_hz() const noexcept { return impl_->frame_rate_hz; }
 Progress MvSource::progress() const noexcept {
   return {impl_->ahead ? impl_->ahead->delivered.load() : impl_->frames_done, impl_->frames_total};

@@ -70,7 +70,7 @@ int LongBaseline::baseline(const PlanarStep& one_frame) const noexcept {
   }
   // Not far enough, for want of history: the held key, when it lies further back.
   if (sum < params_.target_motion_px && d == std::min(history(), params_.max_frames) && key_frames_back() > d &&
-      std::isfinite(key_motion_px_))
+      key_motion_px_ < params_.key_refresh_motion_px)  // not a key left far behind by a fast spell
     return key_frames_back();
   return d >= 2 ? d : 0;
 }
@@ -104,9 +104,10 @@ bool LongBaseline::step(int d, const PlanarStep& measured, const PlanarStep& one
 
 bool LongBaseline::anchor_step(int d, const PlanarStep& measured, const PlanarStep& seed, std::size_t field_blocks,
                                PlanarStep& out) const {
-  if (d < 2 || d > history() || measured.status != PlanarStatus::kOk || measured.inliers < params_.min_inliers)
+  const Pose2* kp = pose_back(d);
+  if (d < 2 || kp == nullptr || measured.status != PlanarStatus::kOk || measured.inliers < params_.min_inliers)
     return false;
-  const Pose2& key = poses_[static_cast<std::size_t>(d - 1)];
+  const Pose2& key = *kp;
   const Pose2 predicted = this->predicted(d, seed);
   const double share = params_.anchor_tolerance_share;
   // Most of a well measured field agreeing on one motion stands on its own: the B-frames'

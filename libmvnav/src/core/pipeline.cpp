@@ -163,7 +163,8 @@ void OdometryPipeline::apply_planar(const PlanarStep& step) {
   // Slower than the kept pictures reach: this frame becomes the key picture held beyond them
   // (with B-frames an I/P picture: better coded).
   const bool coded_well = recent_anchors_.empty() || frame_.type == PictureType::kI || frame_.type == PictureType::kP;
-  if (frame_.path != StepPath::kDecoded && coded_well && long_baseline_->key_due(st.model_motion_px) &&
+  if (frame_.path != StepPath::kDecoded && coded_well && st.status == PlanarStatus::kOk &&
+      long_baseline_->key_due(st.model_motion_px) &&
       normaliser_.hold_key())
     long_baseline_->hold_key();
 }
@@ -188,6 +189,10 @@ const PipelineFrame& OdometryPipeline::push(const MotionField& raw, const GrayIm
   // The second seed of each block: the flow the last planar step predicts.
   const std::optional<Pose2> last = last_planar_step();
   if (pic && frames_with_pictures_++ == 0) normaliser_.set_camera(setup_);
+  // The held key picture is gone without a picture, and is counted in frames: a gap ends it.
+  if (long_baseline_ && (!pic || (last_frame_index_ >= 0 && raw.frame_index() != last_frame_index_ + 1)))
+    long_baseline_->drop_key();
+  last_frame_index_ = raw.frame_index();
   // Slow by the last step: the long measurement carries the step, this field only chooses,
   // seeds and checks it, from every third block (docs/decisions.md: no less accurate than every other).
   const bool slow = long_baseline_ && pic && long_baseline_->baseline(planar_->last_step()) >= 2;

@@ -809,7 +809,8 @@ bool MotionNormaliser::measure_back(int frames_back, const Pose2& predicted, Mot
   const GrayImage* key = nullptr;
   if (const auto k = static_cast<std::size_t>(frames_back); k < ring_.size() && index - ring_[k].first == frames_back)
     key = &ring_[k].second;
-  else if (held_index_ >= 0 && index - held_index_ == frames_back)
+  else if (k >= ring_.size() && held_index_ >= 0 && index - held_index_ == frames_back &&
+           held_.width_px == current.width_px && held_.height_px == current.height_px)
     key = &held_;
   if (key == nullptr || camera_->setup().width_px != current.width_px || camera_->setup().height_px != current.height_px)
     return false;
