@@ -2,6 +2,7 @@
 // through it gives the same fields, pictures and odometry rows as read directly; the frame
 // and duration limits end either early; a missing camera is an IoError naming the device.
 #include "catch.hpp"
+#include "read_all.hpp"
 #include "test_media.hpp"
 
 #include "mvnav/av/ffmpeg_log.hpp"
@@ -23,21 +24,6 @@ std::string clip() {
   return path;
 }
 
-struct Read {
-  std::vector<mvnav::MotionField> fields;
-  std::vector<mvnav::GrayImage> lumas;
-};
-
-Read read_all(mvnav::av::FieldInput& in) {
-  Read r;
-  mvnav::MotionField f;
-  mvnav::GrayImage luma;
-  while (in.next(f, &luma)) {
-    r.fields.push_back(f);
-    r.lumas.push_back(luma);
-  }
-  return r;
-}
 
 mvnav::av::FieldInputOptions live_options() {
   mvnav::av::FieldInputOptions o;
@@ -58,7 +44,7 @@ TEST_CASE("FieldInput through LiveSource gives a file's fields and pictures", "[
   CHECK(live.codec_name() == plain.codec_name());
   CHECK(live.width_px() == plain.width_px());
   CHECK(live.frame_rate_hz() == Approx(plain.frame_rate_hz()));
-  const Read a = read_all(plain), b = read_all(live);
+  const ReadFields a = read_all(plain), b = read_all(live);
   REQUIRE(a.fields.size() == static_cast<std::size_t>(kFrames));
   REQUIRE(b.fields.size() == a.fields.size());
   for (std::size_t i = 0; i < a.fields.size(); ++i) {
@@ -79,7 +65,7 @@ TEST_CASE("FieldInput's frame and duration limits end a run early", "[av][field_
     CHECK(read_all(in).fields.size() == 7);
     mvnav::av::FieldInputOptions d = through_live ? live_options() : mvnav::av::FieldInputOptions{};
     mvnav::av::FieldInput probe(clip(), d);
-    const Read all = read_all(probe);
+    const ReadFields all = read_all(probe);
     d.max_duration_s = all.fields.at(5).time_s();  // frames 0..4 start before it
     mvnav::av::FieldInput timed(clip(), d);
     CHECK(read_all(timed).fields.size() == 5);

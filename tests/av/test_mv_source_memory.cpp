@@ -5,6 +5,7 @@
 #include "mvnav/av/ffmpeg_log.hpp"
 #include "mvnav/av/mv_source.hpp"
 #include "mvnav/error.hpp"
+#include "read_all.hpp"
 #include "test_media.hpp"
 
 #include <cstdint>
@@ -22,21 +23,6 @@ std::vector<std::uint8_t> slurp(const std::string& path) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-struct Decoded {
-  std::vector<mvnav::MotionField> fields;
-  std::vector<mvnav::GrayImage> lumas;
-};
-
-Decoded drain(mvnav::av::MvSource& src) {
-  Decoded d;
-  mvnav::MotionField f;
-  mvnav::GrayImage luma;
-  while (src.next(f, &luma)) {
-    d.fields.push_back(f);
-    d.lumas.push_back(luma);
-  }
-  return d;
-}
 
 }  // namespace
 
@@ -55,8 +41,8 @@ TEST_CASE("open_memory gives the fields and pictures open gives for the same fil
       CHECK(from_memory.width_px() == 96);
       CHECK(from_memory.height_px() == 64);
       CHECK(from_memory.frame_rate_hz() == from_file.frame_rate_hz());
-      const Decoded a = drain(from_file);
-      const Decoded b = drain(from_memory);
+      const ReadFields a = read_all(from_file);
+      const ReadFields b = read_all(from_memory);
       REQUIRE(a.fields.size() >= 19);  // mp4: FFmpeg leaves out the last frame of these files
       CHECK(b.fields == a.fields);
       REQUIRE(b.lumas.size() == a.lumas.size());
@@ -85,7 +71,7 @@ TEST_CASE("open_memory refuses empty, text and truncated bytes naming the source
   cut.resize(cut.size() / 2);
   const auto read_cut = [&] {
     auto src = mvnav::av::MvSource::open_memory(cut, {}, "half.avi");
-    (void)drain(src);
+    (void)read_all(src);
   };
   CHECK_THROWS_AS(read_cut(), mvnav::Error);
   CHECK_THROWS_WITH(read_cut(), Catch::Contains("half.avi"));
@@ -113,12 +99,12 @@ TEST_CASE("a playlist in memory does not open the files it names", "[av][memory]
   hls.input_format = "hls";
   {
     auto src = mvnav::av::MvSource::open(playlist_path, hls);
-    CHECK(drain(src).fields.size() == 10);
+    CHECK(read_all(src).fields.size() == 10);
   }
   const std::vector<std::uint8_t> bytes(playlist.begin(), playlist.end());
   const auto read_memory = [&] {
     auto src = mvnav::av::MvSource::open_memory(bytes, hls, "playlist");
-    return drain(src).fields.size();
+    return read_all(src).fields.size();
   };
   CHECK_THROWS_AS(read_memory(), mvnav::Error);
 }

@@ -76,6 +76,20 @@ class NoiseTexture {
   std::vector<std::uint8_t> n_;
 };
 
+/// Two 320x240 pictures of box-filtered noise: what `current` shows at (x, y), `previous`
+/// showed (mx, my) px away.
+struct ShiftedPair {
+  mvnav::GrayImage previous{320, 240}, current{320, 240};
+  ShiftedPair(std::uint32_t seed, int mx, int my) {
+    const NoiseTexture tex(320 + 80, 240 + 80, seed);
+    for (int y = 0; y < 240; ++y)
+      for (int x = 0; x < 320; ++x) {
+        previous.at(x, y) = tex.at(x + 10, y + 10);
+        current.at(x, y) = tex.at(x + 10 + mx, y + 10 + my);
+      }
+  }
+};
+
 struct Pattern {
   std::string name;
   std::string types;  // display order, e.g. "IBBPBBP"
@@ -237,15 +251,10 @@ TEST_CASE("vector_refine: a motion beyond both seeds' reach, in an intra frame, 
           "[core][refine]") {
   // Box-filtered noise; what the current picture shows at (x, y) the previous one showed
   // 34 px left and 6 px up (a 3 deg/frame turn starting at once, in an I-frame at 10 fps).
-  const int W = 320, H = 240, S = 80;
-  const NoiseTexture tex(W + S, H + S, 777);
+  const int W = 320, H = 240;
   const int mx = -34, my = -6;  // current -> previous picture, px
-  mvnav::GrayImage prev(W, H), cur(W, H);
-  for (int y = 0; y < H; ++y)
-    for (int x = 0; x < W; ++x) {
-      prev.at(x, y) = tex.at(x + 10, y + 10);
-      cur.at(x, y) = tex.at(x + 10 + mx, y + 10 + my);
-    }
+  const ShiftedPair pair(777, mx, my);
+  const mvnav::GrayImage &prev = pair.previous, &cur = pair.current;
   MotionField raw(W, H);
   raw.reset(5, 0.5, PictureType::kI, W, H);
   // The seed a standstill predicts: zero motion everywhere.
@@ -281,15 +290,10 @@ TEST_CASE("vector_refine: a motion beyond both seeds' reach, in an intra frame, 
 TEST_CASE("vector_refine: measure_back searches the whole picture only when asked", "[core][refine]") {
   // The current picture shows what the key picture showed 34 px left and 6 px up; the
   // prediction (a standstill) leads every block 34 px away from its match.
-  const int W = 320, H = 240, S = 80;
-  const NoiseTexture tex(W + S, H + S, 4242);
+  const int W = 320, H = 240;
   const int mx = -34, my = -6;
-  mvnav::GrayImage key(W, H), cur(W, H);
-  for (int y = 0; y < H; ++y)
-    for (int x = 0; x < W; ++x) {
-      key.at(x, y) = tex.at(x + 10, y + 10);
-      cur.at(x, y) = tex.at(x + 10 + mx, y + 10 + my);
-    }
+  const ShiftedPair pair(4242, mx, my);
+  const mvnav::GrayImage &key = pair.previous, &cur = pair.current;
   mvnav::CameraSetup setup;
   setup.width_px = W, setup.height_px = H;
   for (const bool search : {true, false}) {
@@ -319,16 +323,14 @@ TEST_CASE("vector_refine: measure_back searches the whole picture only when aske
 TEST_CASE("vector_refine: a held key picture is measured against beyond the kept ones", "[core][refine]") {
   // One picture kept (history 1); the key (frame 0) is held, frame 1 is unrelated, frame 2 shows
   // what the key showed 34 px left and 6 px up.
-  const int W = 320, H = 240, S = 80;
-  const NoiseTexture tex(W + S, H + S, 4242), other(W, H, 99);
+  const int W = 320, H = 240;
   const int mx = -34, my = -6;
-  mvnav::GrayImage key(W, H), middle(W, H), cur(W, H);
+  const ShiftedPair pair(4242, mx, my);
+  const mvnav::GrayImage &key = pair.previous, &cur = pair.current;
+  const NoiseTexture other(W, H, 99);
+  mvnav::GrayImage middle(W, H);
   for (int y = 0; y < H; ++y)
-    for (int x = 0; x < W; ++x) {
-      key.at(x, y) = tex.at(x + 10, y + 10);
-      middle.at(x, y) = other.at(x, y);
-      cur.at(x, y) = tex.at(x + 10 + mx, y + 10 + my);
-    }
+    for (int x = 0; x < W; ++x) middle.at(x, y) = other.at(x, y);
   mvnav::CameraSetup setup;
   setup.width_px = W, setup.height_px = H;
   mvnav::MotionNormaliser norm({}, 1);
