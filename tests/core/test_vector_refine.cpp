@@ -1,4 +1,5 @@
 #include "catch.hpp"
+#include "lk_block_sums.hpp"
 #include "synthetic_field.hpp"
 
 #include "mvnav/camera.hpp"
@@ -10,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -431,4 +433,53 @@ TEST_CASE("vector_refine: where the decoded vector and the predicted motion both
   (void)mvnav::refine_field(raw, cur.view(), past, 1, no_search, out, 0, nullptr);
   REQUIRE(out.size() >= 1);
   CHECK(out.vectors()[0].motion_px().x() == Approx(mx + period).margin(0.05));
+}
+
+TEST_CASE("Lucas-Kanade block sums: the SIMD versions equal the portable one", "[core][refine]") {
+  // 20 x 40 bytes around a 16x16 block and its reference, random and full-swing (0/255: the
+  // largest gradients and differences, which the 32-bit lanes must hold), 1..16 rows, every
+  // sub-pixel weight from 0 to 128.
+  namespace d = mvnav::detail;
+  constexpr int kStride = 40;
+  std::vector<std::uint8_t> cur(static_cast<std::size_t>(kStride * 20)), ref(cur.size());
+  std::uint32_t state = 7u;
+  auto rnd = [&state] { return (state = state * 1664525u + 1013904223u) >> 24; };
+  std::int64_t largest_e2 = 0;
+  for (int trial = 0; trial < 24; ++trial) {
+    for (std::size_t i = 0; i < cur.size(); ++i) {
+      cur[i] = static_cast<std::uint8_t>(trial % 2 == 0 ? rnd() : ((rnd() & 1) != 0 ? 255 : 0));
+      ref[i] = static_cast<std::uint8_t>(trial % 3 == 0 ? 255 - cur[i] : rnd());
+    }
+    const std::uint8_t* p = cur.data() + kStride + 1;
+    for (int rows = 1; rows <= 16; rows += trial % 5 + 1) {
+      INFO("trial " << trial << " rows " << rows);
+      std::vector<std::int16_t> g[3], h[3];
+      for (auto& v : g) v.assign(256, 0);
+      for (auto& v : h) v.assign(256, 0);
+      d::LkMoments want_m, got_m;
+      d::lk_prepare16_scalar(p, kStride, rows, g[0].data(), g[1].data(), g[2].data(), want_m);
+      d::lk_prepare16(p, kStride, rows, h[0].data(), h[1].data(), h[2].data(), got_m, d::cpu_has_avx2());
+      CHECK(got_m == want_m);
+      for (int k = 0; k < 3; ++k) CHECK(h[k] == g[k]);
+#if defined(MVNAV_CENTROID_X86)
+      d::lk_prepare16_sse2(p, kStride, rows, h[0].data(), h[1].data(), h[2].data(), got_m);
+      CHECK(got_m == want_m);
+      for (int k = 0; k < 3; ++k) CHECK(h[k] == g[k]);
+#endif
+      for (const int fx : {0, 1, 37, 64, 127, 128})
+        for (const int fy : {0, 5, 64, 100, 128}) {
+          const d::LkWeights w{fx, fy};
+          const std::uint8_t* q = ref.data() + 1 + trial % 3;
+          const d::LkSums want = d::lk_evaluate16_scalar(q, kStride, rows, g[0].data(), g[1].data(), g[2].data(), w);
+          largest_e2 = std::max(largest_e2, want.e2);
+          CHECK(d::lk_evaluate16(q, kStride, rows, g[0].data(), g[1].data(), g[2].data(), w, d::cpu_has_avx2()) == want);
+#if defined(MVNAV_CENTROID_X86)
+          CHECK(d::lk_evaluate16_sse2(q, kStride, rows, g[0].data(), g[1].data(), g[2].data(), w) == want);
+          if (d::cpu_has_avx2())
+            CHECK(d::lk_evaluate16_avx2(q, kStride, rows, g[0].data(), g[1].data(), g[2].data(), w) == want);
+#endif
+        }
+    }
+  }
+  CHECK(largest_e2 > (std::int64_t{1} << 31));  // beyond one 32-bit sum: the lanes' split was exercised
 }

@@ -1,5 +1,6 @@
 #include "mvnav/vector_refine.hpp"
 
+#include "lk_block_sums.hpp"
 #include "mvnav/error.hpp"
 
 #include <fmt/format.h>
@@ -71,10 +72,7 @@ std::uint32_t block_sad(const ImageView& cur, const ImageView& ref, const Rect& 
   return sad;
 }
 
-/// Bilinear weights in 1/128: fx, fy the sub-pixel position, 0..128.
-struct Weights {
-  std::int32_t fx, fy;
-};
+using Weights = detail::LkWeights;
 
 /// One row of a block's Lucas-Kanade sums at a sub-pixel position: the reference sampled
 /// bilinearly (rows q0, q1) in 1/16 grey levels, its difference e from the block (iv, 1/16),
@@ -127,9 +125,7 @@ void lk_row_sums(const std::uint8_t* q0, const std::uint8_t* q1, const std::int1
 #define MVNAV_AVX2_CLONE
 #endif
 
-struct BlockMoments {
-  std::int32_t hxx = 0, hxy = 0, hyy = 0, s = 0, s2 = 0;  // 16x16 px of 8 bits: no overflow
-};
+using BlockMoments = detail::LkMoments;
 
 /// One row of a block: twice the gradients, the grey levels in 1/16, and the sums of their
 /// products.
@@ -166,10 +162,15 @@ class BlockLk {
     if (gx_.size() < n_) gx_.resize(n_), gy_.resize(n_), iv_.resize(n_);
     BlockMoments m;
     const std::ptrdiff_t st = cur.stride[0];
-    for (int y = 0; y < h_; ++y) {
-      const std::uint8_t* row = cur.data[0] + static_cast<std::ptrdiff_t>(ya_ + y) * st + xa_;
-      const std::ptrdiff_t o = static_cast<std::ptrdiff_t>(y) * w_;
-      lk_prepare_row(row, st, w_, gx_.data() + o, gy_.data() + o, iv_.data() + o, m);
+    if (w_ == 16) {
+      detail::lk_prepare16(cur.data[0] + static_cast<std::ptrdiff_t>(ya_) * st + xa_, st, h_, gx_.data(), gy_.data(),
+                           iv_.data(), m, avx2_);
+    } else {
+      for (int y = 0; y < h_; ++y) {
+        const std::uint8_t* row = cur.data[0] + static_cast<std::ptrdiff_t>(ya_ + y) * st + xa_;
+        const std::ptrdiff_t o = static_cast<std::ptrdiff_t>(y) * w_;
+        lk_prepare_row(row, st, w_, gx_.data() + o, gy_.data() + o, iv_.data() + o, m);
+      }
     }
     const std::int32_t hxx = m.hxx, hxy = m.hxy, hyy = m.hyy, s = m.s, s2 = m.s2;
     const double n = static_cast<double>(n_);
@@ -224,6 +225,12 @@ class BlockLk {
     out = Sums{};
     const int sx0 = xa_ + ix, sy0 = ya_ + iy;
     const bool inside = sx0 >= 0 && sy0 >= 0 && sx0 + w_ + 1 <= ref.width_px && sy0 + h_ + 1 <= ref.height_px;
+    if (inside && w_ == 16) {  // the common block: whole-block SIMD sums
+      const detail::LkSums t = detail::lk_evaluate16(ref.data[0] + static_cast<std::ptrdiff_t>(sy0) * rs + sx0, rs, h_,
+                                                     gx_.data(), gy_.data(), iv_.data(), k, avx2_);
+      out.bx = t.bx, out.by = t.by, out.e2 = t.e2, out.used = n_;
+      return true;
+    }
     for (int y = 0; y < h_; ++y) {
       const int sy = sy0 + y;
       if (!inside && (sy < 0 || sy + 1 >= ref.height_px)) continue;
@@ -251,6 +258,7 @@ class BlockLk {
   }
 
   std::vector<std::int16_t> gx_, gy_, iv_;
+  bool avx2_ = detail::cpu_has_avx2();
   int xa_ = 0, ya_ = 0, w_ = 0, h_ = 0;
   std::size_t n_ = 0;
   double hxx_ = 0, hxy_ = 0, hyy_ = 0, variance_ = 0;
@@ -599,8 +607,10 @@ class RefinePass {
       seed_b = &snapped;
     }
     const std::uint32_t sad_a = seed_a == nullptr ? kNone : known_sad_a != kNone ? known_sad_a : sad_at(r, *seed_a);
+    // (with one seed its match only orders it first: not computed)
     const std::uint32_t sad_b = seed_b == nullptr                                   ? kNone
-                                : seed_a != nullptr && pel(*seed_a) == pel(*seed_b) ? sad_a
+                                : seed_a == nullptr                                 ? 0
+                                : pel(*seed_a) == pel(*seed_b)                      ? sad_a
                                                                                     : sad_at(r, *seed_b);
     const Measured m = lk_from_seeds(r, seed_a, seed_b, sad_a, sad_b);
     if (!m.ok) {
@@ -784,12 +794,13 @@ MotionNormaliser::MotionNormaliser(const RefineParams& params, int history_frame
 void predicted_flow(const CameraModel& camera, const Pose2& step, std::int64_t frame_index, MotionField& out) {
   const auto& s = camera.setup();
   out.reset(frame_index, 0.0, PictureType::kP, s.width_px, s.height_px);
+  const double cs = std::cos(step.yaw_rad), sn = std::sin(step.yaw_rad);  // step.transform(), once
   for (int r = 0; r < out.mb_rows(); ++r)
     for (int c = 0; c < out.mb_cols(); ++c) {
       const Eigen::Vector2d dst(c * 16 + 8, r * 16 + 8);
       const auto p_cur = camera.floor_point_robot(dst);
       if (!p_cur) continue;
-      const Eigen::Vector2d p_prev = step.transform(*p_cur);
+      const Eigen::Vector2d p_prev(step.x_m + cs * p_cur->x() - sn * p_cur->y(), step.y_m + sn * p_cur->x() + cs * p_cur->y());
       const auto ref = camera.project_robot({p_prev.x(), p_prev.y(), 0.0});
       if (!ref || ref->x() < 0 || ref->y() < 0 || ref->x() >= s.width_px || ref->y() >= s.height_px) continue;
       BlockVector v;
