@@ -10,6 +10,7 @@
 #include "mvnav/vector_refine.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -456,13 +457,16 @@ TEST_CASE("Lucas-Kanade block sums: the SIMD versions equal the portable one", "
       std::vector<std::int16_t> g[3], h[3];
       for (auto& v : g) v.assign(256, 0);
       for (auto& v : h) v.assign(256, 0);
+      // The window's lanes: all 16, an edge block's 15 (either side), an 8-px block's 8.
+      const d::LkLanes lanes = std::array<d::LkLanes, 5>{{{0, 16}, {1, 15}, {0, 15}, {8, 8}, {3, 7}}}[static_cast<std::size_t>(trial % 5)];
       d::LkMoments want_m, got_m;
-      d::lk_prepare16_scalar(p, kStride, rows, g[0].data(), g[1].data(), g[2].data(), want_m);
-      d::lk_prepare16(p, kStride, rows, h[0].data(), h[1].data(), h[2].data(), got_m, d::cpu_has_avx2());
+      d::lk_prepare16_scalar(p, kStride, rows, lanes, g[0].data(), g[1].data(), g[2].data(), want_m);
+      d::lk_prepare16(p, kStride, rows, lanes, h[0].data(), h[1].data(), h[2].data(), got_m, d::cpu_has_avx2());
       CHECK(got_m == want_m);
       for (int k = 0; k < 3; ++k) CHECK(h[k] == g[k]);
+      if (lanes.width < 16) CHECK(g[2][static_cast<std::size_t>(lanes.lead == 0 ? 15 : 0)] == 0);  // outside: 0
 #if defined(MVNAV_CENTROID_X86)
-      d::lk_prepare16_sse2(p, kStride, rows, h[0].data(), h[1].data(), h[2].data(), got_m);
+      d::lk_prepare16_sse2(p, kStride, rows, lanes, h[0].data(), h[1].data(), h[2].data(), got_m);
       CHECK(got_m == want_m);
       for (int k = 0; k < 3; ++k) CHECK(h[k] == g[k]);
 #endif
@@ -470,13 +474,15 @@ TEST_CASE("Lucas-Kanade block sums: the SIMD versions equal the portable one", "
         for (const int fy : {0, 5, 64, 100, 128}) {
           const d::LkWeights w{fx, fy};
           const std::uint8_t* q = ref.data() + 1 + trial % 3;
-          const d::LkSums want = d::lk_evaluate16_scalar(q, kStride, rows, g[0].data(), g[1].data(), g[2].data(), w);
+          const d::LkSums want =
+              d::lk_evaluate16_scalar(q, kStride, rows, lanes, g[0].data(), g[1].data(), g[2].data(), w);
           largest_e2 = std::max(largest_e2, want.e2);
-          CHECK(d::lk_evaluate16(q, kStride, rows, g[0].data(), g[1].data(), g[2].data(), w, d::cpu_has_avx2()) == want);
+          CHECK(d::lk_evaluate16(q, kStride, rows, lanes, g[0].data(), g[1].data(), g[2].data(), w,
+                                 d::cpu_has_avx2()) == want);
 #if defined(MVNAV_CENTROID_X86)
-          CHECK(d::lk_evaluate16_sse2(q, kStride, rows, g[0].data(), g[1].data(), g[2].data(), w) == want);
+          CHECK(d::lk_evaluate16_sse2(q, kStride, rows, lanes, g[0].data(), g[1].data(), g[2].data(), w) == want);
           if (d::cpu_has_avx2())
-            CHECK(d::lk_evaluate16_avx2(q, kStride, rows, g[0].data(), g[1].data(), g[2].data(), w) == want);
+            CHECK(d::lk_evaluate16_avx2(q, kStride, rows, lanes, g[0].data(), g[1].data(), g[2].data(), w) == want);
 #endif
         }
     }

@@ -27,15 +27,25 @@ struct LkWeights {
   std::int32_t fx = 0, fy = 0;
 };
 
+/// Which of a 16-px window's columns belong to the block: `width` of them from `lead`
+/// (lead + width <= 16); the others are stored as 0 and add nothing to any sum. Blocks at the
+/// picture's left and right edges (15 px: the outer column has no gradient) and 8-px blocks
+/// take the fast path so.
+struct LkLanes {
+  int lead = 0, width = 16;
+  [[nodiscard]] bool has(int x) const noexcept { return x >= lead && x < lead + width; }
+};
+
 /// Gradients (twice: central differences), grey levels in 1/16 and the moments of a block of
-/// `rows` rows 16 px wide at `p` (its top-left pixel; every pixel's four neighbours in the
-/// picture); gx, gy, iv take 16 values a row.
-inline void lk_prepare16_scalar(const std::uint8_t* p, std::ptrdiff_t st, int rows, std::int16_t* gx,
+/// `rows` rows in the 16-px window at `p` (its top-left pixel; every pixel's four neighbours in
+/// the picture); gx, gy, iv take 16 values a row.
+inline void lk_prepare16_scalar(const std::uint8_t* p, std::ptrdiff_t st, int rows, LkLanes lanes, std::int16_t* gx,
                                 std::int16_t* gy, std::int16_t* iv, LkMoments& m) noexcept {
   m = LkMoments{};
   for (int y = 0; y < rows; ++y, p += st)
     for (int x = 0; x < 16; ++x) {
-      const std::int32_t ax = p[x + 1] - p[x - 1], ay = p[x + st] - p[x - st], v = p[x];
+      const bool in = lanes.has(x);
+      const std::int32_t ax = in ? p[x + 1] - p[x - 1] : 0, ay = in ? p[x + st] - p[x - st] : 0, v = in ? p[x] : 0;
       gx[16 * y + x] = static_cast<std::int16_t>(ax);
       gy[16 * y + x] = static_cast<std::int16_t>(ay);
       iv[16 * y + x] = static_cast<std::int16_t>(v << 4);
@@ -46,11 +56,13 @@ inline void lk_prepare16_scalar(const std::uint8_t* p, std::ptrdiff_t st, int ro
 /// The sums at sub-pixel weights `k` with the reference block's top-left pixel at `q` (rows
 /// `rows` + 1 and 17 columns read): the reference interpolated horizontally then vertically,
 /// ((128 - fy) h0 + fy h1 + 512) >> 10 with h = (128 - fx) q[x] + fx q[x + 1].
-inline LkSums lk_evaluate16_scalar(const std::uint8_t* q, std::ptrdiff_t rs, int rows, const std::int16_t* gx,
-                                   const std::int16_t* gy, const std::int16_t* iv, LkWeights k) noexcept {
+inline LkSums lk_evaluate16_scalar(const std::uint8_t* q, std::ptrdiff_t rs, int rows, LkLanes lanes,
+                                   const std::int16_t* gx, const std::int16_t* gy, const std::int16_t* iv,
+                                   LkWeights k) noexcept {
   LkSums s;
   for (int y = 0; y < rows; ++y, q += rs)
     for (int x = 0; x < 16; ++x) {
+      if (!lanes.has(x)) continue;
       const std::int32_t h0 = (128 - k.fx) * q[x] + k.fx * q[x + 1];
       const std::int32_t h1 = (128 - k.fx) * q[x + rs] + k.fx * q[x + rs + 1];
       const std::int32_t e = (((128 - k.fy) * h0 + k.fy * h1 + 512) >> 10) - iv[16 * y + x];
@@ -64,9 +76,19 @@ inline LkSums lk_evaluate16_scalar(const std::uint8_t* q, std::ptrdiff_t rs, int
 // 64 products (SSE2) of |g| <= 255 by |e| <= 4080, or of e^2 <= 4080^2 (1.07e9 < 2^31).
 // Horizontal interpolation in 16 bits (at most 128 * 255), vertical by pmaddwd pairs.
 
-inline void lk_prepare16_sse2(const std::uint8_t* p, std::ptrdiff_t st, int rows, std::int16_t* gx,
+/// The lanes' mask, 16-bit lanes: all ones in the block's columns.
+inline void lk_lane_masks_sse2(LkLanes lanes, __m128i mask[2]) noexcept {
+  const __m128i before = _mm_set1_epi16(static_cast<std::int16_t>(lanes.lead - 1));
+  const __m128i after = _mm_set1_epi16(static_cast<std::int16_t>(lanes.lead + lanes.width));
+  const __m128i idx[2] = {_mm_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7), _mm_setr_epi16(8, 9, 10, 11, 12, 13, 14, 15)};
+  for (int h = 0; h < 2; ++h) mask[h] = _mm_and_si128(_mm_cmpgt_epi16(idx[h], before), _mm_cmplt_epi16(idx[h], after));
+}
+
+inline void lk_prepare16_sse2(const std::uint8_t* p, std::ptrdiff_t st, int rows, LkLanes lanes, std::int16_t* gx,
                               std::int16_t* gy, std::int16_t* iv, LkMoments& m) noexcept {
   const __m128i zero = _mm_setzero_si128(), one = _mm_set1_epi16(1);
+  __m128i mask[2];
+  lk_lane_masks_sse2(lanes, mask);
   __m128i hxx = zero, hxy = zero, hyy = zero, s = zero, s2 = zero;
   const auto lo = [&](__m128i v) { return _mm_unpacklo_epi8(v, zero); };
   const auto hi = [&](__m128i v) { return _mm_unpackhi_epi8(v, zero); };
@@ -76,9 +98,11 @@ inline void lk_prepare16_sse2(const std::uint8_t* p, std::ptrdiff_t st, int rows
     const __m128i u = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p - st));
     const __m128i d = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + st));
     const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
-    const __m128i ax[2] = {_mm_sub_epi16(lo(r), lo(l)), _mm_sub_epi16(hi(r), hi(l))};
-    const __m128i ay[2] = {_mm_sub_epi16(lo(d), lo(u)), _mm_sub_epi16(hi(d), hi(u))};
-    const __m128i v[2] = {lo(c), hi(c)};
+    const __m128i ax[2] = {_mm_and_si128(_mm_sub_epi16(lo(r), lo(l)), mask[0]),
+                           _mm_and_si128(_mm_sub_epi16(hi(r), hi(l)), mask[1])};
+    const __m128i ay[2] = {_mm_and_si128(_mm_sub_epi16(lo(d), lo(u)), mask[0]),
+                           _mm_and_si128(_mm_sub_epi16(hi(d), hi(u)), mask[1])};
+    const __m128i v[2] = {_mm_and_si128(lo(c), mask[0]), _mm_and_si128(hi(c), mask[1])};
     for (int h = 0; h < 2; ++h) {
       const std::ptrdiff_t o = 16 * y + 8 * h;
       _mm_storeu_si128(reinterpret_cast<__m128i*>(gx + o), ax[h]);
@@ -98,9 +122,12 @@ inline void lk_prepare16_sse2(const std::uint8_t* p, std::ptrdiff_t st, int rows
   m = LkMoments{total(0), total(1), total(2), total(3), total(4)};
 }
 
-inline LkSums lk_evaluate16_sse2(const std::uint8_t* q, std::ptrdiff_t rs, int rows, const std::int16_t* gx,
-                                 const std::int16_t* gy, const std::int16_t* iv, LkWeights k) noexcept {
+inline LkSums lk_evaluate16_sse2(const std::uint8_t* q, std::ptrdiff_t rs, int rows, LkLanes lanes,
+                                 const std::int16_t* gx, const std::int16_t* gy, const std::int16_t* iv,
+                                 LkWeights k) noexcept {
   const __m128i zero = _mm_setzero_si128();
+  __m128i mask[2];
+  lk_lane_masks_sse2(lanes, mask);
   const __m128i a0 = _mm_set1_epi16(static_cast<std::int16_t>(128 - k.fx)), a1 = _mm_set1_epi16(static_cast<std::int16_t>(k.fx));
   const __m128i wy = _mm_set1_epi32((k.fy << 16) | (128 - k.fy));  // (128 - fy, fy) pairs
   const __m128i half = _mm_set1_epi32(512);
@@ -117,7 +144,8 @@ inline LkSums lk_evaluate16_sse2(const std::uint8_t* q, std::ptrdiff_t rs, int r
       const __m128i lo = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(_mm_unpacklo_epi16(h0, h1), wy), half), 10);
       const __m128i hi = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(_mm_unpackhi_epi16(h0, h1), wy), half), 10);
       const std::ptrdiff_t o = 16 * y + x;
-      const __m128i e = _mm_sub_epi16(_mm_packs_epi32(lo, hi), _mm_loadu_si128(reinterpret_cast<const __m128i*>(iv + o)));
+      const __m128i e = _mm_and_si128(
+          _mm_sub_epi16(_mm_packs_epi32(lo, hi), _mm_loadu_si128(reinterpret_cast<const __m128i*>(iv + o))), mask[x / 8]);
       sbx = _mm_add_epi32(sbx, _mm_madd_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(gx + o)), e));
       sby = _mm_add_epi32(sby, _mm_madd_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(gy + o)), e));
       se2 = _mm_add_epi32(se2, _mm_madd_epi16(e, e));
@@ -138,15 +166,21 @@ __attribute__((target("avx2"))) inline __m256i lk_load16_avx2(const std::uint8_t
   return _mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a)));
 }
 
+__attribute__((target("avx2"))) inline __m256i lk_lane_mask_avx2(LkLanes lanes) noexcept {
+  const __m256i idx = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  return _mm256_and_si256(_mm256_cmpgt_epi16(idx, _mm256_set1_epi16(static_cast<std::int16_t>(lanes.lead - 1))),
+                          _mm256_cmpgt_epi16(_mm256_set1_epi16(static_cast<std::int16_t>(lanes.lead + lanes.width)), idx));
+}
+
 __attribute__((target("avx2"))) inline void lk_prepare16_avx2(const std::uint8_t* p, std::ptrdiff_t st, int rows,
-                                                              std::int16_t* gx, std::int16_t* gy, std::int16_t* iv,
-                                                              LkMoments& m) noexcept {
-  const __m256i one = _mm256_set1_epi16(1);
+                                                              LkLanes lanes, std::int16_t* gx, std::int16_t* gy,
+                                                              std::int16_t* iv, LkMoments& m) noexcept {
+  const __m256i one = _mm256_set1_epi16(1), mask = lk_lane_mask_avx2(lanes);
   __m256i hxx = _mm256_setzero_si256(), hxy = hxx, hyy = hxx, s = hxx, s2 = hxx;
   for (int y = 0; y < rows; ++y, p += st) {
-    const __m256i ax = _mm256_sub_epi16(lk_load16_avx2(p + 1), lk_load16_avx2(p - 1));
-    const __m256i ay = _mm256_sub_epi16(lk_load16_avx2(p + st), lk_load16_avx2(p - st));
-    const __m256i v = lk_load16_avx2(p);
+    const __m256i ax = _mm256_and_si256(_mm256_sub_epi16(lk_load16_avx2(p + 1), lk_load16_avx2(p - 1)), mask);
+    const __m256i ay = _mm256_and_si256(_mm256_sub_epi16(lk_load16_avx2(p + st), lk_load16_avx2(p - st)), mask);
+    const __m256i v = _mm256_and_si256(lk_load16_avx2(p), mask);
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(gx + 16 * y), ax);
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(gy + 16 * y), ay);
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(iv + 16 * y), _mm256_slli_epi16(v, 4));
@@ -166,8 +200,10 @@ __attribute__((target("avx2"))) inline void lk_prepare16_avx2(const std::uint8_t
 }
 
 __attribute__((target("avx2"))) inline LkSums lk_evaluate16_avx2(const std::uint8_t* q, std::ptrdiff_t rs, int rows,
-                                                                 const std::int16_t* gx, const std::int16_t* gy,
-                                                                 const std::int16_t* iv, LkWeights k) noexcept {
+                                                                 LkLanes lanes, const std::int16_t* gx,
+                                                                 const std::int16_t* gy, const std::int16_t* iv,
+                                                                 LkWeights k) noexcept {
+  const __m256i mask = lk_lane_mask_avx2(lanes);
   const __m256i a0 = _mm256_set1_epi16(static_cast<std::int16_t>(128 - k.fx));
   const __m256i a1 = _mm256_set1_epi16(static_cast<std::int16_t>(k.fx));
   const __m256i wy = _mm256_set1_epi32((k.fy << 16) | (128 - k.fy));
@@ -180,8 +216,9 @@ __attribute__((target("avx2"))) inline LkSums lk_evaluate16_avx2(const std::uint
     const __m256i h1 = _mm256_add_epi16(_mm256_mullo_epi16(lk_load16_avx2(q), a0), _mm256_mullo_epi16(lk_load16_avx2(q + 1), a1));
     const __m256i lo = _mm256_srai_epi32(_mm256_add_epi32(_mm256_madd_epi16(_mm256_unpacklo_epi16(h0, h1), wy), half), 10);
     const __m256i hi = _mm256_srai_epi32(_mm256_add_epi32(_mm256_madd_epi16(_mm256_unpackhi_epi16(h0, h1), wy), half), 10);
-    const __m256i e = _mm256_sub_epi16(_mm256_packs_epi32(lo, hi),
-                                       _mm256_loadu_si256(reinterpret_cast<const __m256i*>(iv + 16 * y)));
+    const __m256i e = _mm256_and_si256(
+        _mm256_sub_epi16(_mm256_packs_epi32(lo, hi), _mm256_loadu_si256(reinterpret_cast<const __m256i*>(iv + 16 * y))),
+        mask);
     sbx = _mm256_add_epi32(sbx, _mm256_madd_epi16(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(gx + 16 * y)), e));
     sby = _mm256_add_epi32(sby, _mm256_madd_epi16(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(gy + 16 * y)), e));
     se2 = _mm256_add_epi32(se2, _mm256_madd_epi16(e, e));
@@ -200,23 +237,24 @@ __attribute__((target("avx2"))) inline LkSums lk_evaluate16_avx2(const std::uint
 #endif
 
 /// The fastest versions this CPU runs (`avx2`: cpu_has_avx2(), asked once per field).
-inline void lk_prepare16(const std::uint8_t* p, std::ptrdiff_t st, int rows, std::int16_t* gx, std::int16_t* gy,
-                         std::int16_t* iv, LkMoments& m, [[maybe_unused]] bool avx2) noexcept {
+inline void lk_prepare16(const std::uint8_t* p, std::ptrdiff_t st, int rows, LkLanes lanes, std::int16_t* gx,
+                         std::int16_t* gy, std::int16_t* iv, LkMoments& m, [[maybe_unused]] bool avx2) noexcept {
 #if defined(MVNAV_CENTROID_X86)
-  if (avx2) lk_prepare16_avx2(p, st, rows, gx, gy, iv, m);
-  else lk_prepare16_sse2(p, st, rows, gx, gy, iv, m);
+  if (avx2) lk_prepare16_avx2(p, st, rows, lanes, gx, gy, iv, m);
+  else lk_prepare16_sse2(p, st, rows, lanes, gx, gy, iv, m);
 #else
-  lk_prepare16_scalar(p, st, rows, gx, gy, iv, m);
+  lk_prepare16_scalar(p, st, rows, lanes, gx, gy, iv, m);
 #endif
 }
 
-inline LkSums lk_evaluate16(const std::uint8_t* q, std::ptrdiff_t rs, int rows, const std::int16_t* gx,
+inline LkSums lk_evaluate16(const std::uint8_t* q, std::ptrdiff_t rs, int rows, LkLanes lanes, const std::int16_t* gx,
                             const std::int16_t* gy, const std::int16_t* iv, LkWeights k,
                             [[maybe_unused]] bool avx2) noexcept {
 #if defined(MVNAV_CENTROID_X86)
-  return avx2 ? lk_evaluate16_avx2(q, rs, rows, gx, gy, iv, k) : lk_evaluate16_sse2(q, rs, rows, gx, gy, iv, k);
+  return avx2 ? lk_evaluate16_avx2(q, rs, rows, lanes, gx, gy, iv, k)
+              : lk_evaluate16_sse2(q, rs, rows, lanes, gx, gy, iv, k);
 #else
-  return lk_evaluate16_scalar(q, rs, rows, gx, gy, iv, k);
+  return lk_evaluate16_scalar(q, rs, rows, lanes, gx, gy, iv, k);
 #endif
 }
 

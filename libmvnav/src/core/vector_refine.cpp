@@ -159,12 +159,19 @@ class BlockLk {
     w_ = std::min(r.x0 + r.w, W - 1) - xa_, h_ = std::min(r.y0 + r.h, H - 1) - ya_;
     if (w_ <= 0 || h_ <= 0) return false;
     n_ = static_cast<std::size_t>(w_ * h_);
-    if (gx_.size() < n_) gx_.resize(n_), gy_.resize(n_), iv_.resize(n_);
+    // A block up to 16 px wide is taken in a 16-px window inside the picture (the block's
+    // columns in its lanes): whole-block SIMD sums, at the edges too.
+    wx_ = W >= 18 ? std::clamp(xa_, 1, W - 17) : 0;
+    lanes_ = detail::LkLanes{xa_ - wx_, w_};
+    wide_ = W >= 18 && lanes_.lead >= 0 && lanes_.lead + w_ <= 16;
+    row_ = wide_ ? 16 : w_, off_ = wide_ ? lanes_.lead : 0;
+    const std::size_t stored = static_cast<std::size_t>(row_ * h_);
+    if (gx_.size() < stored) gx_.resize(stored), gy_.resize(stored), iv_.resize(stored);
     BlockMoments m;
     const std::ptrdiff_t st = cur.stride[0];
-    if (w_ == 16) {
-      detail::lk_prepare16(cur.data[0] + static_cast<std::ptrdiff_t>(ya_) * st + xa_, st, h_, gx_.data(), gy_.data(),
-                           iv_.data(), m, avx2_);
+    if (wide_) {
+      detail::lk_prepare16(cur.data[0] + static_cast<std::ptrdiff_t>(ya_) * st + wx_, st, h_, lanes_, gx_.data(),
+                           gy_.data(), iv_.data(), m, avx2_);
     } else {
       for (int y = 0; y < h_; ++y) {
         const std::uint8_t* row = cur.data[0] + static_cast<std::ptrdiff_t>(ya_ + y) * st + xa_;
@@ -225,9 +232,9 @@ class BlockLk {
     out = Sums{};
     const int sx0 = xa_ + ix, sy0 = ya_ + iy;
     const bool inside = sx0 >= 0 && sy0 >= 0 && sx0 + w_ + 1 <= ref.width_px && sy0 + h_ + 1 <= ref.height_px;
-    if (inside && w_ == 16) {  // the common block: whole-block SIMD sums
-      const detail::LkSums t = detail::lk_evaluate16(ref.data[0] + static_cast<std::ptrdiff_t>(sy0) * rs + sx0, rs, h_,
-                                                     gx_.data(), gy_.data(), iv_.data(), k, avx2_);
+    if (const int wsx = wx_ + ix; wide_ && wsx >= 0 && sy0 >= 0 && wsx + 17 <= ref.width_px && sy0 + h_ + 1 <= ref.height_px) {
+      const detail::LkSums t = detail::lk_evaluate16(ref.data[0] + static_cast<std::ptrdiff_t>(sy0) * rs + wsx, rs, h_,
+                                                     lanes_, gx_.data(), gy_.data(), iv_.data(), k, avx2_);
       out.bx = t.bx, out.by = t.by, out.e2 = t.e2, out.used = n_;
       return true;
     }
@@ -236,9 +243,10 @@ class BlockLk {
       if (!inside && (sy < 0 || sy + 1 >= ref.height_px)) continue;
       const std::uint8_t* q0 = ref.data[0] + static_cast<std::ptrdiff_t>(sy) * rs + sx0;
       const std::uint8_t* q1 = q0 + rs;
-      const std::int16_t* gx = gx_.data() + static_cast<std::ptrdiff_t>(y) * w_;
-      const std::int16_t* gy = gy_.data() + static_cast<std::ptrdiff_t>(y) * w_;
-      const std::int16_t* iv = iv_.data() + static_cast<std::ptrdiff_t>(y) * w_;
+      const std::ptrdiff_t o = static_cast<std::ptrdiff_t>(y) * row_ + off_;
+      const std::int16_t* gx = gx_.data() + o;
+      const std::int16_t* gy = gy_.data() + o;
+      const std::int16_t* iv = iv_.data() + o;
       std::int32_t bx = 0, by = 0, e2 = 0;  // per row: |e| < 4096, |g| < 512, 16 px wide
       if (inside) {
         lk_row_sums(q0, q1, gx, gy, iv, w_, k, bx, by, e2);
@@ -259,6 +267,9 @@ class BlockLk {
 
   std::vector<std::int16_t> gx_, gy_, iv_;
   bool avx2_ = detail::cpu_has_avx2();
+  bool wide_ = false;         // stored 16 a row in the window at wx_ (else w_ a row)
+  detail::LkLanes lanes_;
+  int wx_ = 0, row_ = 0, off_ = 0;
   int xa_ = 0, ya_ = 0, w_ = 0, h_ = 0;
   std::size_t n_ = 0;
   double hxx_ = 0, hxy_ = 0, hyy_ = 0, variance_ = 0;
