@@ -489,3 +489,34 @@ TEST_CASE("Lucas-Kanade block sums: the SIMD versions equal the portable one", "
   }
   CHECK(largest_e2 > (std::int64_t{1} << 31));  // beyond one 32-bit sum: the lanes' split was exercised
 }
+
+TEST_CASE("SearchOdds: searches that keep failing are made in every kProbe-th field, one that helps resets", "[core][refine]") {
+  using mvnav::RefineStats;
+  using mvnav::SearchOdds;
+  SearchOdds odds;
+  RefineStats missed, helped, none;
+  missed.search_tried = 1;
+  helped.search_tried = 1;
+  helped.searched = 1;
+  // Fields without a search (the seeds measured enough) count neither way.
+  for (int i = 0; i < 20; ++i) {
+    REQUIRE(odds.worth());
+    odds.record(none);
+  }
+  for (int i = 0; i < SearchOdds::kMisses; ++i) {
+    REQUIRE(odds.worth());
+    odds.record(missed);
+  }
+  int asked = 0, granted = 0;
+  for (; asked < 4 * SearchOdds::kProbe; ++asked)
+    if (odds.worth()) {
+      ++granted;
+      odds.record(missed);
+    }
+  CHECK(granted == 4);  // one in kProbe
+  // A probe that helps: every field searches again.
+  while (!odds.worth()) {
+  }
+  odds.record(helped);
+  for (int i = 0; i < SearchOdds::kMisses; ++i) CHECK(odds.worth());
+}

@@ -138,6 +138,7 @@ class MVNAV_API OdometryPipeline {
   std::int64_t last_anchor_before_ = -1;  // the picture an anchor is measured against
   std::int64_t last_key_ = -1;
   std::deque<std::int64_t> recent_anchors_;  // I/P frames of a stream with B-frames, newest first            // the last key picture of fast motion without B-frames
+  SearchOdds anchor_search_odds_;  // anchors after B-frames
   PlanarStep anchor_velocity_{};   // the last anchor span's motion per frame
   double key_motion_px_ = 0.0;     // its image motion, px
   std::int64_t frames_with_pictures_ = 0;

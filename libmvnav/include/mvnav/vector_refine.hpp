@@ -93,6 +93,7 @@ struct MVNAV_API RefineStats {
   int textured = 0;         ///< blocks with texture enough to be measured on the pictures
   int unmeasured_dropped = 0;  ///< decoded vectors left out: unmeasured in a field measured enough
   int searched = 0;         ///< fields measured again from a coarse search of the whole picture
+  int search_tried = 0;     ///< fields where that search was made (searched: where it measured more)
   int future_dropped = 0;   ///< future vectors left out
   int no_reference = 0;     ///< past vectors whose reference picture was not available (dropped)
   /// How many used vectors referenced the picture d frames back (index d, 1..kMaxDistance).
@@ -137,6 +138,24 @@ MVNAV_API RefineStats refine_field(const MotionField& raw, const ImageView& curr
 MVNAV_API void predicted_flow(const CameraModel& camera, const Pose2& step, std::int64_t frame_index, MotionField& out);
 
 /// The stateful wrapper a stream needs: the reference tracker and the recent pictures.
+/// Whole-picture searches (RefineParams::search_radius_px) of one kind of field that keep
+/// measuring no more than the seeds did (pictures that match nowhere, as low-rate B-frames,
+/// where each search costs ten fields' work) are made less often: after kMisses in a row, in
+/// every kProbe-th field of that kind, until one helps again.
+class SearchOdds {
+ public:
+  static constexpr int kMisses = 4, kProbe = 8;
+  /// Whether this field of the kind gets the search (counts the fields asked about).
+  [[nodiscard]] bool worth() noexcept { return misses_ < kMisses || ++skipped_ % kProbe == 0; }
+  /// The field's outcome: a search made that measured more, or not.
+  void record(const RefineStats& st) noexcept {
+    if (st.search_tried > 0) misses_ = st.searched > 0 ? 0 : misses_ + 1;
+  }
+
+ private:
+  int misses_ = 0, skipped_ = 0;
+};
+
 /// Feed every field in display order; a field without a picture (a log) is normalised from
 /// the picture types alone.
 class MVNAV_API MotionNormaliser {
@@ -166,6 +185,8 @@ class MVNAV_API MotionNormaliser {
   void set_camera(const CameraSetup& setup) { camera_.emplace(setup); }
   /// Sums over every field processed.
   [[nodiscard]] const RefineStats& totals() const noexcept { return totals_; }
+  /// The last measure_back()'s statistics.
+  [[nodiscard]] const RefineStats& last_back() const noexcept { return back_; }
   [[nodiscard]] std::int64_t fields() const noexcept { return fields_; }
 
  private:
@@ -180,7 +201,9 @@ class MVNAV_API MotionNormaliser {
   MotionField predicted_;
   std::optional<CameraModel> camera_;
   bool have_previous_ = false;
+  SearchOdds b_search_odds_;  // B-frames' fields
   RefineStats last_;
+  RefineStats back_;  // measure_back()'s
   RefineStats totals_;
   std::array<double, RefineStats::kMaxDistance + 1> recent_{};  // decaying counts per reference distance
   std::int64_t fields_ = 0;

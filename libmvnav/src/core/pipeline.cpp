@@ -107,7 +107,13 @@ bool OdometryPipeline::measure_anchor(const MotionField& raw, const GrayImage& p
   // Seeded by the poses since the key picture and this frame's fit (or, without an estimate,
   // the motion carried on).
   const PlanarStep& seed = one.status == PlanarStatus::kOk ? one : planar_->last_step();
-  if (!normaliser_.measure_back(d, long_baseline_->predicted(d, seed), long_field_, top_px)) return false;
+  // After B-frames, searches that keep failing are made less often (SearchOdds): the frame
+  // keeps its own field's step then. Key frames of P-only streams always search.
+  const bool b_stream = !recent_anchors_.empty();
+  const bool search = !b_stream || anchor_search_odds_.worth();
+  const bool back = normaliser_.measure_back(d, long_baseline_->predicted(d, seed), long_field_, top_px, search);
+  if (b_stream && search) anchor_search_odds_.record(normaliser_.last_back());
+  if (!back) return false;
   if (params_.planar.use_texture_centroids) compute_texture_centroids(picture.view(), long_field_, top_px);
   const PlanarStep measured = planar_->measure(long_field_);
   if (!long_baseline_->anchor_step(d, measured, seed, long_field_.size(), out)) return false;

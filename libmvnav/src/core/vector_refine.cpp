@@ -42,20 +42,27 @@ bool inside(const ImageView& img, int x0, int y0, int w, int h) noexcept {
 }
 
 /// Sum of absolute differences between the block of `cur` at r and that of `ref` moved by
-/// (ox, oy) whole pixels; reads outside `ref` repeat its border, as codecs extend it.
-std::uint32_t block_sad(const ImageView& cur, const ImageView& ref, const Rect& r, int ox, int oy) noexcept {
+/// (ox, oy) whole pixels; reads outside `ref` repeat its border, as codecs extend it. With a
+/// `bound`, a whole macroblock's sum may stop early at some partial sum >= bound: a search
+/// keeping only sums below its best so far chooses the same.
+std::uint32_t block_sad(const ImageView& cur, const ImageView& ref, const Rect& r, int ox, int oy,
+                        std::uint32_t bound = std::numeric_limits<std::uint32_t>::max()) noexcept {
   std::uint32_t sad = 0;
   if (inside(ref, r.x0 + ox, r.y0 + oy, r.w, r.h) && inside(cur, r.x0, r.y0, r.w, r.h)) {
 #if defined(__SSE2__)
     if (r.w == 16) {  // the common case, a whole macroblock: 16 pixels per instruction
       __m128i acc = _mm_setzero_si128();
+      const auto total = [&acc] {
+        return static_cast<std::uint32_t>(_mm_cvtsi128_si32(acc) + _mm_cvtsi128_si32(_mm_srli_si128(acc, 8)));
+      };
       for (int y = 0; y < r.h; ++y) {
         const auto* a = cur.data[0] + static_cast<std::ptrdiff_t>(r.y0 + y) * cur.stride[0] + r.x0;
         const auto* b = ref.data[0] + static_cast<std::ptrdiff_t>(r.y0 + oy + y) * ref.stride[0] + r.x0 + ox;
         acc = _mm_add_epi64(acc, _mm_sad_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a)),
                                               _mm_loadu_si128(reinterpret_cast<const __m128i*>(b))));
+        if ((y & 3) == 3 && total() >= bound) break;  // every 4 rows: most candidates end within 8
       }
-      return static_cast<std::uint32_t>(_mm_cvtsi128_si32(acc) + _mm_cvtsi128_si32(_mm_srli_si128(acc, 8)));
+      return total();
     }
 #endif
     for (int y = 0; y < r.h; ++y) {
@@ -479,7 +486,15 @@ double band_mad(const Quarter& cur, const Quarter& ref, int y0, int y1, int dx, 
   for (int y = ya; y < yb; ++y) {
     const std::uint8_t* a = &cur.px[static_cast<std::size_t>(y * cur.w)];
     const std::uint8_t* b = &ref.px[static_cast<std::size_t>((y + dy) * ref.w + dx)];
-    for (int x = xa; x < xb; ++x) sad += std::abs(int{a[x]} - int{b[x]});
+    int x = xa;
+#if defined(__SSE2__)
+    __m128i acc = _mm_setzero_si128();  // 16 pixels per instruction, the same integer sum
+    for (; x + 16 <= xb; x += 16)
+      acc = _mm_add_epi64(acc, _mm_sad_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a + x)),
+                                            _mm_loadu_si128(reinterpret_cast<const __m128i*>(b + x))));
+    sad += _mm_cvtsi128_si32(acc) + _mm_cvtsi128_si32(_mm_srli_si128(acc, 8));
+#endif
+    for (; x < xb; ++x) sad += std::abs(int{a[x]} - int{b[x]});
   }
   return static_cast<double>(sad) / static_cast<double>(n);
 }
@@ -551,7 +566,7 @@ class RefinePass {
     Eigen::Vector2i at = centre;
     for (int oy = -radius; oy <= radius; oy += step)
       for (int ox = -radius; ox <= radius; ox += step)
-        if (const std::uint32_t sd = block_sad(current_, *prev_, r, centre.x() + ox, centre.y() + oy); sd < best)
+        if (const std::uint32_t sd = block_sad(current_, *prev_, r, centre.x() + ox, centre.y() + oy, best); sd < best)
           best = sd, at = {centre.x() + ox, centre.y() + oy};
     return at;
   }
@@ -565,6 +580,12 @@ class RefinePass {
     const Eigen::Vector2i b = best_pixel(r, grid, 1, 1, best);
     dx = b.x(), dy = b.y();
     return lk_.refine(*prev_, params_, dx, dy);
+  }
+
+  /// The rescue costs ~300 SADs a block: in a pass where it seldom finds a match (pictures
+  /// that match nowhere, as low-rate B-frames), it stops after a few tries.
+  [[nodiscard]] bool rescue_worthwhile() const noexcept {
+    return rescue_tries_ < kRescueProbe || rescue_hits_ * 8 >= rescue_tries_;
   }
 
   struct Measured {
@@ -589,7 +610,11 @@ class RefinePass {
           break;
         }
       }
-      if (!m.ok && params_.rescue_radius_px > 0 && snap_ > 0) m.rescued = m.ok = rescue(r, *seeds[0], m.dx, m.dy);
+      if (!m.ok && params_.rescue_radius_px > 0 && snap_ > 0 && rescue_worthwhile()) {
+        m.rescued = m.ok = rescue(r, *seeds[0], m.dx, m.dy);
+        ++rescue_tries_;
+        rescue_hits_ += m.ok ? 1 : 0;
+      }
     }
     if (m.ok && !m.from_b && seed_b != nullptr && std::hypot(seed_b->x() - m.dx, seed_b->y() - m.dy) > 0.5) {
       // The decoded vector led to a match, but the predicted motion is elsewhere: where that
@@ -748,6 +773,8 @@ class RefinePass {
   MotionField kept_;         // decoded vectors not measured, but matching where they point
   std::vector<int> kept_d_;  // their reference distances
   std::vector<char> covered_;
+  static constexpr int kRescueProbe = 24;  // rescues tried before their hit rate counts
+  int rescue_tries_ = 0, rescue_hits_ = 0;
 };
 
 RefineStats refine_pass(const MotionField& raw, const ImageView& current, const PicturesByDistance& by_d,
@@ -788,6 +815,7 @@ RefineStats refine_field(const MotionField& raw, const ImageView& current, std::
   searched.assign_rows(raw.mb_cols(), rows);
   MotionField again;
   RefineStats st2 = refine_pass(raw, current, by_d, guess_distance, params, again, top_v_px, searched, 3);
+  st.search_tried = st2.search_tried = 1;
   if (st2.refined <= st.refined) return st;
   st2.searched = 1;
   out = std::move(again);
@@ -843,7 +871,7 @@ bool MotionNormaliser::measure_back(int frames_back, const Pose2& predicted, Mot
   const std::array<PastPicture, 1> past = {PastPicture{index - 1, key->view()}};
   RefineParams p = params_;
   if (!whole_picture_search) p.search_radius_px = 0;
-  (void)refine_field(raw, current.view(), past, 1, p, out, top_v_px, &predicted_);
+  back_ = refine_field(raw, current.view(), past, 1, p, out, top_v_px, &predicted_);
   return !out.empty();
 }
 
@@ -888,7 +916,12 @@ const RefineStats& MotionNormaliser::process(const MotionField& raw, const GrayI
     }
     RefineParams p = params_;
     p.block_stride = block_stride;
+    // B-frames only: an I/P field the search would have found is lost, a B-frame's motion the
+    // next I/P frame measures again (against the last I/P picture).
+    const bool b = raw.type() == PictureType::kB;
+    if (b && !b_search_odds_.worth()) p.search_radius_px = 0;
     last_ = refine_field(raw, picture->view(), past_, guess, p, out, top_v_px, seeds);
+    if (b) b_search_odds_.record(last_);
     previous_ = out;
     have_previous_ = true;
     // Keep this picture as a reference for the next ones (reusing the oldest buffer).
@@ -924,6 +957,7 @@ const RefineStats& MotionNormaliser::process(const MotionField& raw, const GrayI
   totals_.textured += last_.textured;
   totals_.unmeasured_dropped += last_.unmeasured_dropped;
   totals_.searched += last_.searched;
+  totals_.search_tried += last_.search_tried;
   totals_.future_dropped += last_.future_dropped;
   totals_.no_reference += last_.no_reference;
   for (std::size_t d = 0; d < last_.by_distance.size(); ++d) totals_.by_distance[d] += last_.by_distance[d];
