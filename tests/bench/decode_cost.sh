@@ -3,8 +3,10 @@
 # -flags2 +export_mvs -i FILE -f null -` then `mvnav-odom FILE`, PAIRS times per file; medians
 # and their ratio. Run by hand (needs the ffmpeg command, tests/bench/bench-packages.txt):
 #   tests/bench/decode_cost.sh build/tools/mvnav-odom [PAIRS] FILE...
-# A long clip: e.g. ffmpeg -stream_loop 65 -framerate 10 -i DIR/frame_%05d.png -pix_fmt yuv420p
-#   -c:v mpeg4 long.mp4 on the frames of a foreign_encoders.sh run (4,026 frames from 61).
+# A long clip: 4,011 frames of one continuous run, e.g. a slow straight run or a fast arc,
+#   build/tools/mvnav-sim -q --segment 10,0,400 (or 15,15,400) --fps 10 --surface carpet --frames-dir D
+#   ffmpeg -framerate 10 -i D/frame_%05d.png -pix_fmt yuv420p -c:v mpeg4 [-bf 2] mpeg4.mp4 (or -c:v libx264 [-bf 0]);
+# or the frames of a foreign_encoders.sh run looped (-stream_loop 65: 4,026 frames from 61, a cut every 61).
 set -euo pipefail
 odom=$1; shift
 pairs=5
