@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 using mvnav::MotionField;
@@ -490,33 +491,36 @@ TEST_CASE("Lucas-Kanade block sums: the SIMD versions equal the portable one", "
   CHECK(largest_e2 > (std::int64_t{1} << 31));  // beyond one 32-bit sum: the lanes' split was exercised
 }
 
-TEST_CASE("SearchOdds: searches that keep failing are made in every kProbe-th field, one that helps resets", "[core][refine]") {
+TEST_CASE("SearchOdds: searches that keep failing are made in every probe-th field, one that helps resets", "[core][refine]") {
   using mvnav::RefineStats;
   using mvnav::SearchOdds;
-  SearchOdds odds;
   RefineStats missed, helped, none;
   missed.search_tried = 1;
   helped.search_tried = 1;
   helped.searched = 1;
-  // Fields without a search (the seeds measured enough) count neither way.
-  for (int i = 0; i < 20; ++i) {
-    REQUIRE(odds.worth());
-    odds.record(none);
-  }
-  for (int i = 0; i < SearchOdds::kMisses; ++i) {
-    REQUIRE(odds.worth());
-    odds.record(missed);
-  }
-  int asked = 0, granted = 0;
-  for (; asked < 4 * SearchOdds::kProbe; ++asked)
-    if (odds.worth()) {
-      ++granted;
+  for (const auto& [misses, probe] : {std::pair{4, 8}, std::pair{8, 4}}) {
+    INFO("misses " << misses << " probe " << probe);
+    SearchOdds odds(misses, probe);
+    // Fields without a search (the seeds measured enough) count neither way.
+    for (int i = 0; i < 20; ++i) {
+      REQUIRE(odds.worth());
+      odds.record(none);
+    }
+    for (int i = 0; i < misses; ++i) {
+      REQUIRE(odds.worth());
       odds.record(missed);
     }
-  CHECK(granted == 4);  // one in kProbe
-  // A probe that helps: every field searches again.
-  while (!odds.worth()) {
+    int granted = 0;
+    for (int asked = 0; asked < 4 * probe; ++asked)
+      if (odds.worth()) {
+        ++granted;
+        odds.record(missed);
+      }
+    CHECK(granted == 4);  // one in probe
+    // A probe that helps: every field searches again.
+    while (!odds.worth()) {
+    }
+    odds.record(helped);
+    for (int i = 0; i < misses; ++i) CHECK(odds.worth());
   }
-  odds.record(helped);
-  for (int i = 0; i < SearchOdds::kMisses; ++i) CHECK(odds.worth());
 }

@@ -139,6 +139,9 @@ class MVNAV_API OdometryPipeline {
   std::int64_t last_key_ = -1;
   std::deque<std::int64_t> recent_anchors_;  // I/P frames of a stream with B-frames, newest first            // the last key picture of fast motion without B-frames
   SearchOdds anchor_search_odds_;  // anchors after B-frames
+  // Key frames of P-only streams: a search skipped there loses that key's correction, so
+  // only after longer runs of misses, probing more often.
+  SearchOdds key_search_odds_{8, 4};
   PlanarStep anchor_velocity_{};   // the last anchor span's motion per frame
   double key_motion_px_ = 0.0;     // its image motion, px
   std::int64_t frames_with_pictures_ = 0;

@@ -140,19 +140,20 @@ MVNAV_API void predicted_flow(const CameraModel& camera, const Pose2& step, std:
 /// The stateful wrapper a stream needs: the reference tracker and the recent pictures.
 /// Whole-picture searches (RefineParams::search_radius_px) of one kind of field that keep
 /// measuring no more than the seeds did (pictures that match nowhere, as low-rate B-frames,
-/// where each search costs ten fields' work) are made less often: after kMisses in a row, in
-/// every kProbe-th field of that kind, until one helps again.
+/// where each search costs ten fields' work) are made less often: after `misses` in a row, in
+/// every `probe`-th field of that kind, until one helps again.
 class SearchOdds {
  public:
-  static constexpr int kMisses = 4, kProbe = 8;
+  SearchOdds(int misses = 4, int probe = 8) noexcept : max_misses_(misses), probe_(probe < 1 ? 1 : probe) {}
   /// Whether this field of the kind gets the search (counts the fields asked about).
-  [[nodiscard]] bool worth() noexcept { return misses_ < kMisses || ++skipped_ % kProbe == 0; }
+  [[nodiscard]] bool worth() noexcept { return misses_ < max_misses_ || ++skipped_ % probe_ == 0; }
   /// The field's outcome: a search made that measured more, or not.
   void record(const RefineStats& st) noexcept {
     if (st.search_tried > 0) misses_ = st.searched > 0 ? 0 : misses_ + 1;
   }
 
  private:
+  int max_misses_, probe_;
   int misses_ = 0, skipped_ = 0;
 };
 

@@ -107,12 +107,12 @@ bool OdometryPipeline::measure_anchor(const MotionField& raw, const GrayImage& p
   // Seeded by the poses since the key picture and this frame's fit (or, without an estimate,
   // the motion carried on).
   const PlanarStep& seed = one.status == PlanarStatus::kOk ? one : planar_->last_step();
-  // After B-frames, searches that keep failing are made less often (SearchOdds): the frame
-  // keeps its own field's step then. Key frames of P-only streams always search.
-  const bool b_stream = !recent_anchors_.empty();
-  const bool search = !b_stream || anchor_search_odds_.worth();
+  // Searches that keep failing are made less often (SearchOdds): the frame keeps its own
+  // field's step then.
+  SearchOdds& odds = recent_anchors_.empty() ? key_search_odds_ : anchor_search_odds_;
+  const bool search = odds.worth();
   const bool back = normaliser_.measure_back(d, long_baseline_->predicted(d, seed), long_field_, top_px, search);
-  if (b_stream && search) anchor_search_odds_.record(normaliser_.last_back());
+  if (search) odds.record(normaliser_.last_back());
   if (!back) return false;
   if (params_.planar.use_texture_centroids) compute_texture_centroids(picture.view(), long_field_, top_px);
   const PlanarStep measured = planar_->measure(long_field_);
