@@ -83,41 +83,13 @@ using Weights = detail::LkWeights;
 
 /// One row of a block's Lucas-Kanade sums at a sub-pixel position: the reference sampled
 /// bilinearly (rows q0, q1) in 1/16 grey levels, its difference e from the block (iv, 1/16),
-/// and sum gx*e, gy*e, e*e. Horizontal then vertical interpolation: every product fits 16 bits
-/// until the vertical one, so SSE2 takes 8 pixels per instruction; the tail is the same
-/// integer arithmetic, so results do not depend on the instruction set.
+/// and sum gx*e, gy*e, e*e. The portable path of the few blocks whose 16-px window leaves the
+/// picture (lk_block_sums.hpp has the SIMD one): the same integer arithmetic, the same sums.
 void lk_row_sums(const std::uint8_t* q0, const std::uint8_t* q1, const std::int16_t* gx, const std::int16_t* gy,
                  const std::int16_t* iv, int w, Weights k, std::int32_t& bx_out, std::int32_t& by_out,
                  std::int32_t& e2_out) {
   std::int32_t bx = 0, by = 0, e2 = 0;
-  int x = 0;
-#if defined(__SSE2__)
-  const __m128i zero = _mm_setzero_si128();
-  const __m128i a0 = _mm_set1_epi16(static_cast<std::int16_t>(128 - k.fx)), a1 = _mm_set1_epi16(static_cast<std::int16_t>(k.fx));
-  const __m128i wy = _mm_set1_epi32((k.fy << 16) | (128 - k.fy));  // (128 - fy, fy) pairs
-  const __m128i half = _mm_set1_epi32(512);
-  __m128i sbx = zero, sby = zero, se2 = zero;
-  const auto load8 = [&](const std::uint8_t* p) {
-    return _mm_unpacklo_epi8(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p)), zero);
-  };
-  for (; x + 8 <= w; x += 8) {
-    const __m128i h0 = _mm_add_epi16(_mm_mullo_epi16(load8(q0 + x), a0), _mm_mullo_epi16(load8(q0 + x + 1), a1));
-    const __m128i h1 = _mm_add_epi16(_mm_mullo_epi16(load8(q1 + x), a0), _mm_mullo_epi16(load8(q1 + x + 1), a1));
-    const __m128i lo = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(_mm_unpacklo_epi16(h0, h1), wy), half), 10);
-    const __m128i hi = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(_mm_unpackhi_epi16(h0, h1), wy), half), 10);
-    const __m128i e = _mm_sub_epi16(_mm_packs_epi32(lo, hi), _mm_loadu_si128(reinterpret_cast<const __m128i*>(iv + x)));
-    sbx = _mm_add_epi32(sbx, _mm_madd_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(gx + x)), e));
-    sby = _mm_add_epi32(sby, _mm_madd_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(gy + x)), e));
-    se2 = _mm_add_epi32(se2, _mm_madd_epi16(e, e));
-  }
-  const auto hsum = [](__m128i v) {
-    v = _mm_add_epi32(v, _mm_shuffle_epi32(v, _MM_SHUFFLE(1, 0, 3, 2)));
-    v = _mm_add_epi32(v, _mm_shuffle_epi32(v, _MM_SHUFFLE(2, 3, 0, 1)));
-    return _mm_cvtsi128_si32(v);
-  };
-  bx = hsum(sbx), by = hsum(sby), e2 = hsum(se2);
-#endif
-  for (; x < w; ++x) {
+  for (int x = 0; x < w; ++x) {
     const std::int32_t h0 = (128 - k.fx) * q0[x] + k.fx * q0[x + 1], h1 = (128 - k.fx) * q1[x] + k.fx * q1[x + 1];
     const std::int32_t e = (((128 - k.fy) * h0 + k.fy * h1 + 512) >> 10) - iv[x];
     bx += gx[x] * e, by += gy[x] * e, e2 += e * e;
