@@ -137,7 +137,6 @@ MVNAV_API RefineStats refine_field(const MotionField& raw, const ImageView& curr
 /// frame seen from the current one (PlanarStep's forward, lateral, yaw).
 MVNAV_API void predicted_flow(const CameraModel& camera, const Pose2& step, std::int64_t frame_index, MotionField& out);
 
-/// The stateful wrapper a stream needs: the reference tracker and the recent pictures.
 /// Whole-picture searches (RefineParams::search_radius_px) of one kind of field that keep
 /// measuring no more than the seeds did (pictures that match nowhere, as low-rate B-frames,
 /// where each search costs ten fields' work) are made less often: after `misses` in a row, in
@@ -157,6 +156,7 @@ class SearchOdds {
   int misses_ = 0, skipped_ = 0;
 };
 
+/// The stateful wrapper a stream needs: the reference tracker and the recent pictures.
 /// Feed every field in display order; a field without a picture (a log) is normalised from
 /// the picture types alone.
 class MVNAV_API MotionNormaliser {
@@ -186,7 +186,7 @@ class MVNAV_API MotionNormaliser {
   void set_camera(const CameraSetup& setup) { camera_.emplace(setup); }
   /// Sums over every field processed.
   [[nodiscard]] const RefineStats& totals() const noexcept { return totals_; }
-  /// The last measure_back()'s statistics.
+  /// The last measure_back()'s statistics (all zero when it returned before measuring).
   [[nodiscard]] const RefineStats& last_back() const noexcept { return back_; }
   [[nodiscard]] std::int64_t fields() const noexcept { return fields_; }
 

@@ -826,6 +826,7 @@ void predicted_flow(const CameraModel& camera, const Pose2& step, std::int64_t f
 
 bool MotionNormaliser::measure_back(int frames_back, const Pose2& predicted, MotionField& out, int top_v_px,
                                     bool whole_picture_search) {
+  back_ = RefineStats{};
   if (!camera_ || ring_.empty() || frames_back < 1) return false;
   const auto& [index, current] = ring_.front();
   const GrayImage* key = nullptr;
