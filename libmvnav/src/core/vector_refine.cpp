@@ -42,27 +42,20 @@ bool inside(const ImageView& img, int x0, int y0, int w, int h) noexcept {
 }
 
 /// Sum of absolute differences between the block of `cur` at r and that of `ref` moved by
-/// (ox, oy) whole pixels; reads outside `ref` repeat its border, as codecs extend it. With a
-/// `bound`, a whole macroblock's sum may stop early at some partial sum >= bound: a search
-/// keeping only sums below its best so far chooses the same.
-std::uint32_t block_sad(const ImageView& cur, const ImageView& ref, const Rect& r, int ox, int oy,
-                        std::uint32_t bound = std::numeric_limits<std::uint32_t>::max()) noexcept {
+/// (ox, oy) whole pixels; reads outside `ref` repeat its border, as codecs extend it.
+std::uint32_t block_sad(const ImageView& cur, const ImageView& ref, const Rect& r, int ox, int oy) noexcept {
   std::uint32_t sad = 0;
   if (inside(ref, r.x0 + ox, r.y0 + oy, r.w, r.h) && inside(cur, r.x0, r.y0, r.w, r.h)) {
 #if defined(__SSE2__)
     if (r.w == 16) {  // the common case, a whole macroblock: 16 pixels per instruction
       __m128i acc = _mm_setzero_si128();
-      const auto total = [&acc] {
-        return static_cast<std::uint32_t>(_mm_cvtsi128_si32(acc) + _mm_cvtsi128_si32(_mm_srli_si128(acc, 8)));
-      };
       for (int y = 0; y < r.h; ++y) {
         const auto* a = cur.data[0] + static_cast<std::ptrdiff_t>(r.y0 + y) * cur.stride[0] + r.x0;
         const auto* b = ref.data[0] + static_cast<std::ptrdiff_t>(r.y0 + oy + y) * ref.stride[0] + r.x0 + ox;
         acc = _mm_add_epi64(acc, _mm_sad_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a)),
                                               _mm_loadu_si128(reinterpret_cast<const __m128i*>(b))));
-        if ((y & 3) == 3 && total() >= bound) break;  // every 4 rows: most candidates end within 8
       }
-      return total();
+      return static_cast<std::uint32_t>(_mm_cvtsi128_si32(acc) + _mm_cvtsi128_si32(_mm_srli_si128(acc, 8)));
     }
 #endif
     for (int y = 0; y < r.h; ++y) {
@@ -538,7 +531,7 @@ class RefinePass {
     Eigen::Vector2i at = centre;
     for (int oy = -radius; oy <= radius; oy += step)
       for (int ox = -radius; ox <= radius; ox += step)
-        if (const std::uint32_t sd = block_sad(current_, *prev_, r, centre.x() + ox, centre.y() + oy, best); sd < best)
+        if (const std::uint32_t sd = block_sad(current_, *prev_, r, centre.x() + ox, centre.y() + oy); sd < best)
           best = sd, at = {centre.x() + ox, centre.y() + oy};
     return at;
   }
