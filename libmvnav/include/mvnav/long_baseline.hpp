@@ -34,6 +34,10 @@ struct MVNAV_API LongBaselineParams {
   /// picture that many frames back, as an anchor; 0 = never.
   double key_motion_px = 40.0;
   int max_key_frames = 3;
+  /// With B-frames, an anchor is measured against the last I picture instead of the last I/P
+  /// one when the image moved at most this much since (px; 0 = never); where that is refused,
+  /// against the I/P picture as before.
+  double intra_anchor_motion_px = 40.0;
   /// Longest baseline, frames (2..15; the pictures a MotionNormaliser keeps bound it).
   int max_frames = 12;
   /// A long measurement with fewer inliers is not used (the one-frame step is), (>= 1).

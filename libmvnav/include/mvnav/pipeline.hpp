@@ -113,9 +113,12 @@ class MVNAV_API OdometryPipeline {
   /// Records an I/P frame; true when B-frames came between it and the last one, or (fast
   /// motion without B-frames) a key picture a few frames back is due.
   bool anchor_due(const MotionField& raw, const PlanarStep& one);
-  /// That I/P frame measured against the last I/P picture; false when refused.
+  /// That I/P frame measured against the last I/P picture (or, after B-frames, the last I
+  /// picture when near enough); false when refused.
   [[nodiscard]] bool measure_anchor(const MotionField& raw, const GrayImage& picture, int top_px,
                                     const PlanarStep& one, PlanarStep& out);
+  /// Frames back to the last I picture before `raw` (0: none seen).
+  [[nodiscard]] std::int64_t intra_back(const MotionField& raw) const noexcept;
   void apply_planar(const PlanarStep& step);
   void apply_thesis(const MotionField& field);
 
@@ -137,7 +140,8 @@ class MVNAV_API OdometryPipeline {
   std::int64_t last_frame_index_ = -1;
   std::int64_t last_anchor_before_ = -1;  // the picture an anchor is measured against
   std::int64_t last_key_ = -1;
-  std::deque<std::int64_t> recent_anchors_;  // I/P frames of a stream with B-frames, newest first            // the last key picture of fast motion without B-frames
+  std::int64_t last_intra_ = -1, intra_before_ = -1;  // the last two I frames
+  std::deque<std::int64_t> recent_anchors_;  // I/P frames of a stream with B-frames, newest first
   SearchOdds anchor_search_odds_;  // anchors after B-frames
   // Key frames of P-only streams: a search skipped there loses that key's correction, so
   // only after longer runs of misses, probing more often.

@@ -41,8 +41,15 @@ struct PastPicture {
 };
 
 struct MVNAV_API RefineParams {
-  /// Lucas-Kanade (Gauss-Newton) steps per vector; 0 = identify the reference only.
+  /// Lucas-Kanade (Gauss-Newton) steps per vector at most; 0 = identify the reference only.
   int iterations = 2;
+  /// At most this many steps (or `iterations`, if more) for the measurements against a key
+  /// picture (MotionNormaliser::measure_back: long baselines, anchors), which carry the pose
+  /// from one key to the next: from a seed off by a share of the motion, two steps leave part
+  /// of that error in low-rate pictures (docs/decisions.md), and it adds up over the keys.
+  int key_iterations = 4;
+  /// A block's steps end once one moves it less than this, px (0 = always all steps).
+  double converged_px = 0.02;
   /// A refinement moving the vector further than this is refused (the block is ambiguous
   /// or occluded): the decoded vector is kept, px.
   double max_correction_px = 1.5;

@@ -25,6 +25,8 @@ void LongBaselineParams::validate() const {
     throw ConfigError(fmt::format("LongBaselineParams::anchor_tolerance_share {}: expected >= 0", anchor_tolerance_share));
   if (!(key_motion_px >= 0.0 && std::isfinite(key_motion_px)))
     throw ConfigError(fmt::format("LongBaselineParams::key_motion_px {}: expected >= 0", key_motion_px));
+  if (!(intra_anchor_motion_px >= 0.0 && std::isfinite(intra_anchor_motion_px)))
+    throw ConfigError(fmt::format("LongBaselineParams::intra_anchor_motion_px {}: expected >= 0", intra_anchor_motion_px));
   if (max_key_frames < 2 || max_key_frames > max_frames)
     throw ConfigError(fmt::format("LongBaselineParams::max_key_frames {}: expected 2..max_frames", max_key_frames));
   if (min_inliers < 1) throw ConfigError(fmt::format("LongBaselineParams::min_inliers {}: expected >= 1", min_inliers));

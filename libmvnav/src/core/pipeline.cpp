@@ -73,6 +73,7 @@ std::optional<Pose2> OdometryPipeline::last_planar_step() const {
 
 bool OdometryPipeline::anchor_due(const MotionField& raw, const PlanarStep& one) {
   const bool anchor = raw.type() == PictureType::kI || raw.type() == PictureType::kP;
+  if (raw.type() == PictureType::kI) intra_before_ = last_intra_, last_intra_ = raw.frame_index();
   if (!anchor) return false;
   const std::int64_t d = raw.frame_index() - last_anchor_;
   const bool after_b = last_anchor_ >= 0 && d >= 2 && d <= long_baseline_->history();
@@ -101,23 +102,37 @@ bool OdometryPipeline::anchor_due(const MotionField& raw, const PlanarStep& one)
   return true;
 }
 
+std::int64_t OdometryPipeline::intra_back(const MotionField& raw) const noexcept {
+  const std::int64_t intra = last_intra_ == raw.frame_index() ? intra_before_ : last_intra_;
+  return intra < 0 ? 0 : raw.frame_index() - intra;
+}
+
 bool OdometryPipeline::measure_anchor(const MotionField& raw, const GrayImage& picture, int top_px,
                                       const PlanarStep& one, PlanarStep& out) {
-  const int d = static_cast<int>(raw.frame_index() - last_anchor_before_);
   // Seeded by the poses since the key picture and this frame's fit (or, without an estimate,
   // the motion carried on).
   const PlanarStep& seed = one.status == PlanarStatus::kOk ? one : planar_->last_step();
-  // Searches that keep failing are made less often (SearchOdds): the frame keeps its own
-  // field's step then.
-  SearchOdds& odds = recent_anchors_.empty() ? key_search_odds_ : anchor_search_odds_;
-  const bool search = odds.worth();
-  const bool back = normaliser_.measure_back(d, long_baseline_->predicted(d, seed), long_field_, top_px, search);
-  if (search) odds.record(normaliser_.last_back());
-  if (!back) return false;
-  if (params_.planar.use_texture_centroids) compute_texture_centroids(picture.view(), long_field_, top_px);
-  const PlanarStep measured = planar_->measure(long_field_);
-  if (!long_baseline_->anchor_step(d, measured, seed, long_field_.size(), out)) return false;
-  anchor_velocity_ = step_fraction(measured, d);
+  auto against = [&](int d) {
+    // Searches that keep failing are made less often (SearchOdds): the frame keeps its own
+    // field's step then.
+    SearchOdds& odds = recent_anchors_.empty() ? key_search_odds_ : anchor_search_odds_;
+    const bool search = odds.worth();
+    const bool back = normaliser_.measure_back(d, long_baseline_->predicted(d, seed), long_field_, top_px, search);
+    if (search) odds.record(normaliser_.last_back());
+    if (!back) return false;
+    if (params_.planar.use_texture_centroids) compute_texture_centroids(picture.view(), long_field_, top_px);
+    const PlanarStep measured = planar_->measure(long_field_);
+    if (!long_baseline_->anchor_step(d, measured, seed, long_field_.size(), out)) return false;
+    anchor_velocity_ = step_fraction(measured, d);
+    return true;
+  };
+  // After B-frames the I picture, when near: P pictures carry the coding errors of those
+  // they were predicted from (see measure_long), an I picture only its own.
+  const int d = static_cast<int>(raw.frame_index() - last_anchor_before_);
+  const std::int64_t di = intra_back(raw);
+  const bool intra = !recent_anchors_.empty() && di > d && di <= long_baseline_->history() &&
+                     static_cast<double>(di) * seed.model_motion_px <= long_baseline_->params().intra_anchor_motion_px;
+  if (!(intra && against(static_cast<int>(di))) && !against(d)) return false;
   key_motion_px_ = anchor_velocity_.model_motion_px;
   ++anchor_steps_;
   frame_.path = StepPath::kAnchor;
@@ -134,6 +149,10 @@ bool OdometryPipeline::measure_long(const MotionField& raw, const GrayImage& pic
         if (k <= long_baseline_->history()) d = static_cast<int>(k);
         break;
       }
+  // Better still the last I picture, when far enough and kept: a P picture's detail is copied
+  // from the one before, so its errors add up until the next I-frame (ffmpeg's MPEG-4 at its
+  // default rate: 0.3 px behind the floor three P-frames on; docs/decisions.md).
+  if (const std::int64_t k = intra_back(raw); d >= 2 && k >= d && k <= long_baseline_->history()) d = static_cast<int>(k);
   // No whole-picture search: a slow frame's fit predicts its motion to a pixel or two, so where
   // that finds nothing (a cut, the camera covered) the costly search finds nothing either.
   if (d < 2 || !normaliser_.measure_back(d, long_baseline_->predicted(d, one), long_field_, top_px, false))

@@ -177,6 +177,7 @@ class BlockLk {
       dx += sx, dy += sy;
       const double cx = dx - x0, cy = dy - y0;
       if (!(cx * cx + cy * cy <= p.max_correction_px * p.max_correction_px)) return false;
+      if (sx * sx + sy * sy < p.converged_px * p.converged_px) break;
     }
     // A wrong seed also settles somewhere on fine texture: accept only a position where the
     // reference explains most of the block. The last step's start stands for its end (one
@@ -282,6 +283,10 @@ void push(const MotionField& raw, std::size_t i, const BlockVector& v, MotionFie
 void RefineParams::validate() const {
   if (iterations < 0 || iterations > 10)
     throw ConfigError(fmt::format("RefineParams::iterations {}: expected 0..10", iterations));
+  if (key_iterations < 0 || key_iterations > 10)
+    throw ConfigError(fmt::format("RefineParams::key_iterations {}: expected 0..10", key_iterations));
+  if (!(converged_px >= 0.0 && converged_px <= 1.0))
+    throw ConfigError(fmt::format("RefineParams::converged_px {}: expected [0, 1] px", converged_px));
   if (!(max_correction_px > 0.0 && max_correction_px <= 16.0))
     throw ConfigError(fmt::format("RefineParams::max_correction_px {}: expected (0, 16] px", max_correction_px));
   if (!(min_texture >= 0.0 && std::isfinite(min_texture)))
@@ -837,6 +842,7 @@ bool MotionNormaliser::measure_back(int frames_back, const Pose2& predicted, Mot
   const std::array<PastPicture, 1> past = {PastPicture{index - 1, key->view()}};
   RefineParams p = params_;
   if (!whole_picture_search) p.search_radius_px = 0;
+  p.iterations = std::max(p.iterations, p.key_iterations);
   back_ = refine_field(raw, current.view(), past, 1, p, out, top_v_px, &predicted_);
   return !out.empty();
 }
