@@ -159,6 +159,9 @@ TEST_CASE("long baseline: a long measurement that disagrees with the one-frame f
   mvnav::LongBaselineParams bad;
   bad.max_frames = 16;
   CHECK_THROWS_AS(mvnav::LongBaseline(bad), mvnav::ConfigError);
+  bad = {};
+  bad.intra_anchor_motion_px = -1.0;
+  CHECK_THROWS_AS(mvnav::LongBaseline(bad), mvnav::ConfigError);
 }
 
 TEST_CASE("long baseline: an anchor measured over poor B-frames corrects what they carried", "[core][long_baseline]") {

@@ -524,3 +524,42 @@ TEST_CASE("SearchOdds: searches that keep failing are made in every probe-th fie
     for (int i = 0; i < misses; ++i) CHECK(odds.worth());
   }
 }
+
+TEST_CASE("vector_refine: measurements against a key take more steps, to where the block matches", "[core][refine]") {
+  // The current picture shows what the key showed 1 px right and 1 px down; the prediction (a
+  // standstill) starts every block 1.4 px from its match. Two Gauss-Newton steps leave part of
+  // that on this texture, the key measurement's four steps (or fewer, once converged) not.
+  const ShiftedPair pair(777, 1, 1);
+  mvnav::CameraSetup setup;
+  auto measured = [&](const mvnav::RefineParams& p, double& worst) {
+    mvnav::MotionNormaliser norm(p);
+    norm.set_camera(setup);
+    MotionField raw(320, 240), out, back;
+    raw.reset(0, 0.0, PictureType::kI, 320, 240);
+    (void)norm.process(raw, &pair.previous, out);
+    raw.reset(1, 0.1, PictureType::kI, 320, 240);
+    (void)norm.process(raw, &pair.current, out);
+    REQUIRE(norm.measure_back(1, mvnav::Pose2{}, back, 0, false));
+    std::vector<double> err;
+    for (const auto& o : back.vectors()) err.push_back(std::hypot(o.motion_px().x() - 1.0, o.motion_px().y() - 1.0));
+    std::sort(err.begin(), err.end());
+    worst = err[err.size() * 9 / 10];  // the 90th percentile
+    return back.size();
+  };
+  mvnav::RefineParams two;
+  two.key_iterations = 0;  // the field's own two steps
+  double worst_two = 0.0, worst_key = 0.0;
+  const std::size_t n_two = measured(two, worst_two), n_key = measured({}, worst_key);
+  INFO("two steps: " << n_two << " blocks, 90th percentile error " << worst_two << " px; key steps: " << n_key
+                     << " blocks, " << worst_key << " px");
+  CHECK(n_key >= 250);
+  CHECK(n_key >= n_two);
+  CHECK(worst_key < 0.02);
+  CHECK(worst_key < worst_two / 2);
+  mvnav::RefineParams bad;
+  bad.key_iterations = 11;
+  CHECK_THROWS_AS(mvnav::MotionNormaliser(bad), mvnav::ConfigError);
+  bad = {};
+  bad.converged_px = -0.1;
+  CHECK_THROWS_AS(mvnav::MotionNormaliser(bad), mvnav::ConfigError);
+}

@@ -69,6 +69,8 @@ struct PipelineFrame {
   double distance_m = 0.0; ///< accumulated signed forward travel
   double turn_rad = 0.0;   ///< accumulated turn, counter-clockwise positive, not wrapped
   StepPath path = StepPath::kDecoded;
+  /// kLongBaseline and kAnchor: how many frames back the key picture measured against lay.
+  int key_frames_back = 0;
   RefineStats refine{};    ///< how this field's vectors were normalised
   /// The field analysed: one frame of motion per vector, in the real camera's pixels.
   const MotionField* field = nullptr;

@@ -124,6 +124,7 @@ bool OdometryPipeline::measure_anchor(const MotionField& raw, const GrayImage& p
     const PlanarStep measured = planar_->measure(long_field_);
     if (!long_baseline_->anchor_step(d, measured, seed, long_field_.size(), out)) return false;
     anchor_velocity_ = step_fraction(measured, d);
+    frame_.key_frames_back = d;
     return true;
   };
   // After B-frames the I picture, when near: P pictures carry the coding errors of those
@@ -161,6 +162,7 @@ bool OdometryPipeline::measure_long(const MotionField& raw, const GrayImage& pic
   if (!long_baseline_->step(d, planar_->measure(long_field_), one, out)) return false;
   ++long_steps_;
   frame_.path = StepPath::kLongBaseline;
+  frame_.key_frames_back = d;
   return true;
 }
 
