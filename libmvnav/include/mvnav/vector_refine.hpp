@@ -49,7 +49,7 @@ struct MVNAV_API RefineParams {
   /// of that error in low-rate pictures (docs/decisions.md), and it adds up over the keys.
   int key_iterations = 4;
   /// A block's steps end once one moves it less than this, px (0 = always all steps).
-  double converged_px = 0.02;
+  double converged_px = 0.05;
   /// A refinement moving the vector further than this is refused (the block is ambiguous
   /// or occluded): the decoded vector is kept, px.
   double max_correction_px = 1.5;
