@@ -563,3 +563,44 @@ TEST_CASE("vector_refine: measurements against a key take more steps, to where t
   bad.converged_px = -0.1;
   CHECK_THROWS_AS(mvnav::MotionNormaliser(bad), mvnav::ConfigError);
 }
+
+TEST_CASE("vector_refine: a macroblock's partitions that moved alike are measured as one block", "[core][refine]") {
+  // H.264-style 8x8 partitions over every macroblock of a picture that moved 3 px left and 2 up;
+  // in one macroblock a partition points 3 px elsewhere (a wrong or repeated match).
+  const int W = 320, H = 240, mx = 3, my = 2;
+  const ShiftedPair pair(31337, mx, my);
+  MotionField raw(W, H);
+  raw.reset(1, 0.1, PictureType::kP, W, H);
+  const int odd_col = 7, odd_row = 6;
+  for (int row = 0; row < H / 16; ++row)
+    for (int col = 0; col < W / 16; ++col)
+      for (int q = 0; q < 4; ++q) {
+        mvnav::BlockVector v;
+        v.w = v.h = 8;
+        v.dst_x = static_cast<std::int16_t>(col * 16 + (q % 2) * 8 + 4);
+        v.dst_y = static_cast<std::int16_t>(row * 16 + (q / 2) * 8 + 4);
+        const bool odd = col == odd_col && row == odd_row && q == 3;
+        v.motion_x = (mx + (odd ? 3 : 0)) * 4, v.motion_y = my * 4, v.motion_scale = 4;
+        raw.add(v);
+      }
+  const std::vector<mvnav::PastPicture> past = {{0, pair.previous.view()}};
+  MotionField out;
+  const auto st = mvnav::refine_field(raw, pair.current.view(), past, 1, {}, out, 0);
+  int whole = 0, parts = 0, odd_parts = 0;
+  for (const auto& o : out.vectors()) {
+    (o.w == 16 ? whole : parts) += 1;
+    if (o.w == 8 && o.dst_x / 16 == odd_col && o.dst_y / 16 == odd_row) ++odd_parts;
+    // every measured block at the motion (the odd partition's block too, from its seed 3 px off or dropped)
+    if (o.motion_scale == 0 || o.w != 16) continue;
+    CHECK(o.motion_px().x() == Approx(mx).margin(0.05));
+    CHECK(o.motion_px().y() == Approx(my).margin(0.05));
+    CHECK(o.dst_x % 16 == 8);
+    CHECK(o.dst_y % 16 == 8);
+  }
+  INFO(whole << " whole blocks, " << parts << " partitions, " << st.refined << " refined");
+  // All macroblocks but the odd one (and the edge ones whose match leaves the picture) as one block.
+  CHECK(whole >= (W / 16 - 1) * (H / 16 - 1) - 1);
+  CHECK(whole <= (W / 16) * (H / 16) - 1);
+  CHECK(odd_parts >= 3);  // the odd macroblock's partitions stay apart
+  CHECK(parts == odd_parts);
+}

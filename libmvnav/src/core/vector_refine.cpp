@@ -275,7 +275,7 @@ void start_output(const MotionField& raw, MotionField& out) {
 
 void push(const MotionField& raw, std::size_t i, const BlockVector& v, MotionField& out) {
   out.add(v);
-  if (raw.has_centroids()) out.mutable_centroids().push_back(raw.centroids()[i]);
+  if (raw.has_centroids()) out.mutable_centroids().push_back(i < raw.size() ? raw.centroids()[i] : BlockOffset{});
 }
 
 }  // namespace
@@ -514,8 +514,8 @@ class RefinePass {
   }
 
   RefineStats run() {
-    const auto vs = raw_.vectors();
-    for (std::size_t i = 0; i < vs.size(); ++i) decoded_vector(i);
+    merge_partitions();
+    for (const auto& [v, i] : blocks_) decoded_vector(v, i);
     if (prev_ != nullptr) uncovered_blocks();
     finish_kept();
     return st_;
@@ -660,8 +660,57 @@ class RefinePass {
     return best;
   }
 
-  void decoded_vector(std::size_t i) {
-    const BlockVector& v = raw_.vectors()[i];
+  /// The decoded vectors to measure, each with its index in the raw field (raw_.size(): none).
+  /// The partitions of a macroblock (H.264's 16x8, 8x16, 8x8) that moved alike are one 16x16
+  /// block, measured once: each in its own 16-px window cost as much as a whole macroblock.
+  /// Only past vectors that tile the macroblock exactly, within 1 px of each other.
+  void merge_partitions() {
+    const auto vs = raw_.vectors();
+    blocks_.clear();
+    blocks_.reserve(vs.size());
+    const int cols = raw_.mb_cols();
+    std::vector<MergeCell>& cells = merge_cells_;
+    cells.assign(static_cast<std::size_t>(cols * raw_.mb_rows()), MergeCell{});
+    auto partition = [&](const BlockVector& v) { return (v.w < 16 || v.h < 16) && v.direction() == RefDirection::kPast; };
+    bool any = false;
+    for (const BlockVector& v : vs) {
+      if (!partition(v)) continue;
+      MergeCell& c = cells[flow_cell(raw_, v.dst_x, v.dst_y)];
+      const Eigen::Vector2d m = v.motion_px();
+      if (c.area == 0) c.source = v.source, c.scale = v.motion_scale;
+      c.alike = c.alike && c.source == v.source && c.scale == v.motion_scale;
+      c.area += v.w * v.h;
+      c.sx += v.motion_x * v.w * v.h, c.sy += v.motion_y * v.w * v.h;
+      c.x0 = std::min(c.x0, m.x()), c.x1 = std::max(c.x1, m.x()), c.y0 = std::min(c.y0, m.y()), c.y1 = std::max(c.y1, m.y());
+      any = true;
+    }
+    for (std::size_t i = 0; i < vs.size(); ++i) {
+      const BlockVector& v = vs[i];
+      if (!any || prev_ == nullptr || !partition(v)) {
+        blocks_.emplace_back(v, i);
+        continue;
+      }
+      const std::size_t ci = flow_cell(raw_, v.dst_x, v.dst_y);
+      MergeCell& c = cells[ci];
+      const int col = static_cast<int>(ci) % cols, row = static_cast<int>(ci) / cols;
+      const bool whole = col * 16 + 16 <= raw_.width_px() && row * 16 + 16 <= raw_.height_px() && row * 16 + 8 >= top_;
+      if (!(c.alike && c.area == 256 && whole && c.x1 - c.x0 <= 1.0 && c.y1 - c.y0 <= 1.0)) {
+        blocks_.emplace_back(v, i);
+        continue;
+      }
+      if (c.emitted) continue;
+      c.emitted = true;
+      BlockVector o = v;
+      o.w = o.h = 16;
+      o.dst_x = static_cast<std::int16_t>(col * 16 + 8), o.dst_y = static_cast<std::int16_t>(row * 16 + 8);
+      o.motion_x = static_cast<std::int32_t>(std::lround(c.sx / 256.0)), o.motion_y = static_cast<std::int32_t>(std::lround(c.sy / 256.0));
+      const Eigen::Vector2d ref = o.reference_px();
+      o.src_x = static_cast<std::int16_t>(ref.x()), o.src_y = static_cast<std::int16_t>(ref.y());
+      blocks_.emplace_back(o, raw_.size());
+    }
+  }
+
+  void decoded_vector(const BlockVector& v, std::size_t i) {
     if (v.direction() == RefDirection::kFuture) {
       ++st_.future_dropped;
       return;
@@ -743,6 +792,15 @@ class RefinePass {
   MotionField kept_;         // decoded vectors not measured, but matching where they point
   std::vector<int> kept_d_;  // their reference distances
   std::vector<char> covered_;
+  struct MergeCell {  // a macroblock's past partitions, for merge_partitions()
+    int area = 0, sx = 0, sy = 0;  // area-weighted motion sums, 1/scale px
+    double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;  // their motions' range, px
+    std::int32_t source = 0;
+    std::uint16_t scale = 0;
+    bool alike = true, emitted = false;
+  };
+  std::vector<std::pair<BlockVector, std::size_t>> blocks_;  // what run() measures
+  std::vector<MergeCell> merge_cells_;
   static constexpr int kRescueProbe = 24;  // rescues tried before their hit rate counts
   int rescue_tries_ = 0, rescue_hits_ = 0;
 };
