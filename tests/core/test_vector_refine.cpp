@@ -603,4 +603,11 @@ TEST_CASE("vector_refine: a macroblock's partitions that moved alike are measure
   CHECK(whole <= (W / 16) * (H / 16) - 1);
   CHECK(odd_parts >= 3);  // the odd macroblock's partitions stay apart
   CHECK(parts == odd_parts);
+  // Not merged (mount calibration): every partition measured on its own.
+  mvnav::RefineParams apart;
+  apart.merge_partitions = false;
+  MotionField separate;
+  (void)mvnav::refine_field(raw, pair.current.view(), past, 1, apart, separate, 0);
+  CHECK(std::none_of(separate.vectors().begin(), separate.vectors().end(), [](const auto& o) { return o.w == 16; }));
+  CHECK(separate.size() * 100 >= 4 * static_cast<std::size_t>(whole) * 95);  // the edges' partitions may leave the picture
 }

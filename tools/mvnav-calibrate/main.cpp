@@ -52,6 +52,7 @@ Drive read_drive(const std::string& path, const Options& opt, std::optional<mvna
   mvnav::tools::FieldInput input(path, opt.threads);
   mvnav::RefineParams refine;
   refine.iterations = opt.refine_iterations;
+  refine.merge_partitions = false;  // each partition's own position counts in the mount's fit
   mvnav::CalibrationDrive drive([&opt](int w, int h) { return opt.camera.to_setup(w, h); }, refine, path,
                                 std::move(seed));
   mvnav::GrayImage luma;

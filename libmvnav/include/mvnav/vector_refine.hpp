@@ -50,6 +50,10 @@ struct MVNAV_API RefineParams {
   int key_iterations = 4;
   /// A block's steps end once one moves it less than this, px (0 = always all steps).
   double converged_px = 0.05;
+  /// A macroblock's partitions (H.264's 16x8, 8x16, 8x8; MPEG-4's 4MV) that tile it and moved
+  /// within 1 px of each other are measured as one 16x16 block: cheaper, as accurate for the
+  /// odometry. Off for mount calibration, whose fit uses where in the block each one lies.
+  bool merge_partitions = true;
   /// A refinement moving the vector further than this is refused (the block is ambiguous
   /// or occluded): the decoded vector is kept, px.
   double max_correction_px = 1.5;

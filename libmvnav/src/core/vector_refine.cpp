@@ -686,7 +686,7 @@ class RefinePass {
     }
     for (std::size_t i = 0; i < vs.size(); ++i) {
       const BlockVector& v = vs[i];
-      if (!any || prev_ == nullptr || !partition(v)) {
+      if (!any || prev_ == nullptr || !params_.merge_partitions || !partition(v)) {
         blocks_.emplace_back(v, i);
         continue;
       }
