@@ -131,8 +131,9 @@ bool OdometryPipeline::measure_anchor(const MotionField& raw, const GrayImage& p
   // they were predicted from (see measure_long), an I picture only its own.
   const int d = static_cast<int>(raw.frame_index() - last_anchor_before_);
   const std::int64_t di = intra_back(raw);
-  const bool intra = !recent_anchors_.empty() && di > d && di <= long_baseline_->history() &&
-                     static_cast<double>(di) * seed.model_motion_px <= long_baseline_->params().intra_anchor_motion_px;
+  const double near_px = long_baseline_->params().intra_anchor_motion_px;
+  const bool intra = !recent_anchors_.empty() && near_px > 0.0 && di > d && di <= long_baseline_->history() &&
+                     static_cast<double>(di) * seed.model_motion_px <= near_px;
   if (!(intra && against(static_cast<int>(di))) && !against(d)) return false;
   key_motion_px_ = anchor_velocity_.model_motion_px;
   ++anchor_steps_;

@@ -668,6 +668,10 @@ class RefinePass {
     const auto vs = raw_.vectors();
     blocks_.clear();
     blocks_.reserve(vs.size());
+    if (!params_.merge_partitions || prev_ == nullptr) {  // (no pictures: nothing is measured)
+      for (std::size_t i = 0; i < vs.size(); ++i) blocks_.emplace_back(vs[i], i);
+      return;
+    }
     const int cols = raw_.mb_cols();
     std::vector<MergeCell>& cells = merge_cells_;
     cells.assign(static_cast<std::size_t>(cols * raw_.mb_rows()), MergeCell{});
@@ -680,13 +684,13 @@ class RefinePass {
       if (c.area == 0) c.source = v.source, c.scale = v.motion_scale;
       c.alike = c.alike && c.source == v.source && c.scale == v.motion_scale;
       c.area += v.w * v.h;
-      c.sx += v.motion_x * v.w * v.h, c.sy += v.motion_y * v.w * v.h;
+      c.sx += std::int64_t{v.motion_x} * v.w * v.h, c.sy += std::int64_t{v.motion_y} * v.w * v.h;
       c.x0 = std::min(c.x0, m.x()), c.x1 = std::max(c.x1, m.x()), c.y0 = std::min(c.y0, m.y()), c.y1 = std::max(c.y1, m.y());
       any = true;
     }
     for (std::size_t i = 0; i < vs.size(); ++i) {
       const BlockVector& v = vs[i];
-      if (!any || prev_ == nullptr || !params_.merge_partitions || !partition(v)) {
+      if (!any || !partition(v)) {
         blocks_.emplace_back(v, i);
         continue;
       }
@@ -703,7 +707,8 @@ class RefinePass {
       BlockVector o = v;
       o.w = o.h = 16;
       o.dst_x = static_cast<std::int16_t>(col * 16 + 8), o.dst_y = static_cast<std::int16_t>(row * 16 + 8);
-      o.motion_x = static_cast<std::int32_t>(std::lround(c.sx / 256.0)), o.motion_y = static_cast<std::int32_t>(std::lround(c.sy / 256.0));
+      o.motion_x = static_cast<std::int32_t>(std::lround(static_cast<double>(c.sx) / 256.0)),
+      o.motion_y = static_cast<std::int32_t>(std::lround(static_cast<double>(c.sy) / 256.0));
       const Eigen::Vector2d ref = o.reference_px();
       o.src_x = static_cast<std::int16_t>(ref.x()), o.src_y = static_cast<std::int16_t>(ref.y());
       blocks_.emplace_back(o, raw_.size());
@@ -793,7 +798,8 @@ class RefinePass {
   std::vector<int> kept_d_;  // their reference distances
   std::vector<char> covered_;
   struct MergeCell {  // a macroblock's past partitions, for merge_partitions()
-    int area = 0, sx = 0, sy = 0;  // area-weighted motion sums, 1/scale px
+    int area = 0;
+    std::int64_t sx = 0, sy = 0;  // area-weighted motion sums, 1/scale px
     double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;  // their motions' range, px
     std::int32_t source = 0;
     std::uint16_t scale = 0;
