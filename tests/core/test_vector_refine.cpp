@@ -1,4 +1,5 @@
 #include "catch.hpp"
+#include "block_sad.hpp"
 #include "lk_block_sums.hpp"
 #include "synthetic_field.hpp"
 
@@ -489,6 +490,40 @@ TEST_CASE("Lucas-Kanade block sums: the SIMD versions equal the portable one", "
     }
   }
   CHECK(largest_e2 > (std::int64_t{1} << 31));  // beyond one 32-bit sum: the lanes' split was exercised
+}
+
+TEST_CASE("block SAD: inside, over the border and beyond it, as the plain clamped sum", "[core][refine]") {
+  // 40 x 24 random pictures; blocks of 16x16, 16x8, 8x8 and 15 px at every offset that reaches
+  // inside, across and wholly beyond the reference's border (which repeats its edge pixels).
+  constexpr int kW = 40, kH = 24;
+  std::vector<std::uint8_t> a(static_cast<std::size_t>(kW * kH)), b(a.size());
+  std::uint32_t state = 11u;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    a[i] = static_cast<std::uint8_t>((state = state * 1664525u + 1013904223u) >> 24);
+    b[i] = static_cast<std::uint8_t>((state = state * 1664525u + 1013904223u) >> 24);
+  }
+  mvnav::ImageView cur, ref;
+  cur.width_px = ref.width_px = kW, cur.height_px = ref.height_px = kH;
+  cur.data[0] = a.data(), ref.data[0] = b.data(), cur.stride[0] = ref.stride[0] = kW;
+  auto px = [](const std::vector<std::uint8_t>& p, int x, int y) {
+    return int{p[static_cast<std::size_t>(std::clamp(y, 0, kH - 1) * kW + std::clamp(x, 0, kW - 1))]};
+  };
+  int over_border = 0, checked = 0;
+  for (const auto& [w, h] : std::array<std::pair<int, int>, 4>{{{16, 16}, {16, 8}, {8, 8}, {15, 16}}})
+    for (const auto& [x0, y0] : std::array<std::pair<int, int>, 4>{{{0, 0}, {12, 4}, {kW - w, kH - h}, {-3, 2}}})
+      for (int oy = -20; oy <= 20; oy += 3)
+        for (int ox = -30; ox <= 30; ox += 3) {
+          std::uint32_t want = 0;
+          for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+              want += static_cast<std::uint32_t>(std::abs(px(a, x0 + x, y0 + y) - px(b, x0 + ox + x, y0 + oy + y)));
+          INFO(w << "x" << h << " at " << x0 << "," << y0 << " moved " << ox << "," << oy);
+          REQUIRE(mvnav::detail::block_sad(cur, ref, x0, y0, w, h, ox, oy) == want);
+          ++checked;
+          if (x0 >= 0 && (x0 + ox < 0 || y0 + oy < 0 || x0 + ox + w > kW || y0 + oy + h > kH)) ++over_border;
+        }
+  CHECK(checked == 4 * 4 * 14 * 21);
+  CHECK(over_border > checked / 2);  // the border path carried most of them
 }
 
 TEST_CASE("SearchOdds: searches that keep failing are made in every probe-th field, one that helps resets", "[core][refine]") {

@@ -1,5 +1,6 @@
 #include "mvnav/vector_refine.hpp"
 
+#include "block_sad.hpp"
 #include "lk_block_sums.hpp"
 #include "mvnav/error.hpp"
 
@@ -31,45 +32,8 @@ Rect block_rect(const BlockVector& v) {
   return {v.dst_x - v.w / 2, v.dst_y - v.h / 2, v.w, v.h};
 }
 
-std::uint8_t clamped(const ImageView& img, int x, int y) noexcept {
-  x = std::clamp(x, 0, img.width_px - 1);
-  y = std::clamp(y, 0, img.height_px - 1);
-  return img.data[0][static_cast<std::ptrdiff_t>(y) * img.stride[0] + x];
-}
-
-bool inside(const ImageView& img, int x0, int y0, int w, int h) noexcept {
-  return x0 >= 0 && y0 >= 0 && x0 + w <= img.width_px && y0 + h <= img.height_px;
-}
-
-/// Sum of absolute differences between the block of `cur` at r and that of `ref` moved by
-/// (ox, oy) whole pixels; reads outside `ref` repeat its border, as codecs extend it.
 std::uint32_t block_sad(const ImageView& cur, const ImageView& ref, const Rect& r, int ox, int oy) noexcept {
-  std::uint32_t sad = 0;
-  if (inside(ref, r.x0 + ox, r.y0 + oy, r.w, r.h) && inside(cur, r.x0, r.y0, r.w, r.h)) {
-#if defined(__SSE2__)
-    if (r.w == 16) {  // the common case, a whole macroblock: 16 pixels per instruction
-      __m128i acc = _mm_setzero_si128();
-      for (int y = 0; y < r.h; ++y) {
-        const auto* a = cur.data[0] + static_cast<std::ptrdiff_t>(r.y0 + y) * cur.stride[0] + r.x0;
-        const auto* b = ref.data[0] + static_cast<std::ptrdiff_t>(r.y0 + oy + y) * ref.stride[0] + r.x0 + ox;
-        acc = _mm_add_epi64(acc, _mm_sad_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a)),
-                                              _mm_loadu_si128(reinterpret_cast<const __m128i*>(b))));
-      }
-      return static_cast<std::uint32_t>(_mm_cvtsi128_si32(acc) + _mm_cvtsi128_si32(_mm_srli_si128(acc, 8)));
-    }
-#endif
-    for (int y = 0; y < r.h; ++y) {
-      const std::uint8_t* a = cur.data[0] + static_cast<std::ptrdiff_t>(r.y0 + y) * cur.stride[0] + r.x0;
-      const std::uint8_t* b = ref.data[0] + static_cast<std::ptrdiff_t>(r.y0 + oy + y) * ref.stride[0] + r.x0 + ox;
-      for (int x = 0; x < r.w; ++x) sad += static_cast<std::uint32_t>(std::abs(int{a[x]} - int{b[x]}));
-    }
-    return sad;
-  }
-  for (int y = 0; y < r.h; ++y)
-    for (int x = 0; x < r.w; ++x)
-      sad += static_cast<std::uint32_t>(
-          std::abs(int{clamped(cur, r.x0 + x, r.y0 + y)} - int{clamped(ref, r.x0 + ox + x, r.y0 + oy + y)}));
-  return sad;
+  return detail::block_sad(cur, ref, r.x0, r.y0, r.w, r.h, ox, oy);
 }
 
 using Weights = detail::LkWeights;
