@@ -526,6 +526,43 @@ TEST_CASE("block SAD: inside, over the border and beyond it, as the plain clampe
   CHECK(over_border > checked / 2);  // the border path carried most of them
 }
 
+TEST_CASE("vector_refine: blocks whose match reaches over the picture's edge are measured like the others",
+          "[core][refine]") {
+  // What the current picture shows, the previous showed 3 px right and 2 px up: the right
+  // column's and top row's windows reach past the previous picture's border (the samples
+  // there are left out). Decoded vectors half a pixel off in each axis seed every block.
+  const ShiftedPair pair(4242, 3, -2);
+  mvnav::RefineParams p;
+  p.iterations = 6;  // to convergence: what is left is the sums' own error
+  p.converged_px = 0.001;
+  mvnav::MotionNormaliser norm(p);
+  MotionField raw(320, 240), out;
+  raw.reset(0, 0.0, PictureType::kI, 320, 240);
+  (void)norm.process(raw, &pair.previous, out);
+  raw.reset(1, 0.1, PictureType::kP, 320, 240);
+  for (int row = 0; row < 15; ++row)
+    for (int col = 0; col < 20; ++col) {
+      mvnav::BlockVector v;
+      v.dst_x = static_cast<std::int16_t>(16 * col + 8), v.dst_y = static_cast<std::int16_t>(16 * row + 8);
+      v.motion_x = 5, v.motion_y = -3, v.motion_scale = 2;  // (2.5, -1.5) px
+      raw.add(v);
+    }
+  const mvnav::RefineStats& st = norm.process(raw, &pair.current, out);
+  CHECK(st.refined >= 280);
+  int edge = 0;
+  double worst_edge = 0.0, worst_inner = 0.0;
+  for (const auto& o : out.vectors()) {
+    const double err = std::hypot(o.motion_px().x() - 3.0, o.motion_px().y() + 2.0);
+    const bool at_edge = o.dst_x > 300 || o.dst_y < 16;
+    (at_edge ? worst_edge : worst_inner) = std::max(at_edge ? worst_edge : worst_inner, err);
+    edge += at_edge ? 1 : 0;
+  }
+  INFO(edge << " edge blocks, worst " << worst_edge << " px; inner worst " << worst_inner << " px");
+  CHECK(edge >= 30);  // all but the corner (under 75 % of its match inside)
+  CHECK(worst_edge < 0.02);  // (the border's samples taken in: 0.14 px)
+  CHECK(worst_inner < 0.02);
+}
+
 TEST_CASE("SearchOdds: searches that keep failing are made in every probe-th field, one that helps resets", "[core][refine]") {
   using mvnav::RefineStats;
   using mvnav::SearchOdds;

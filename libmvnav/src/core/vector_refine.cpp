@@ -175,6 +175,7 @@ class BlockLk {
       out.bx = t.bx, out.by = t.by, out.e2 = t.e2, out.used = n_;
       return true;
     }
+    if (wide_) return evaluate_over_border(ref, ix, sy0, sx0, k, out);
     for (int y = 0; y < h_; ++y) {
       const int sy = sy0 + y;
       if (!inside && (sy < 0 || sy + 1 >= ref.height_px)) continue;
@@ -202,6 +203,32 @@ class BlockLk {
     return out.used * 2 >= n_;
   }
 
+  /// A window that reaches over the reference's border (a block moving out of view; 7 % of the
+  /// evaluations on a fast arc): the rows and columns whose samples lie inside, through the
+  /// SIMD sums on a copy of the window (the rest masked off). The same sums as the loop below.
+  bool evaluate_over_border(const ImageView& ref, int ix, int sy0, int sx0, Weights k, Sums& out) const {
+    const int y_lo = std::max(0, -sy0), y_hi = std::min(h_, ref.height_px - 1 - sy0);
+    const int x_lo = std::max(0, -sx0), x_hi = std::min(w_, ref.width_px - 1 - sx0);
+    out = Sums{};
+    if (y_hi <= y_lo || x_hi <= x_lo) return false;
+    const int wsx = wx_ + ix;
+    std::array<std::uint8_t, kWindowStride*(16 + 1)> window{};
+    for (int y = y_lo; y <= y_hi; ++y) {
+      const std::uint8_t* row =
+          ref.data[0] + static_cast<std::ptrdiff_t>(std::clamp(sy0 + y, 0, ref.height_px - 1)) * ref.stride[0];
+      std::uint8_t* to = window.data() + static_cast<std::ptrdiff_t>(y - y_lo) * kWindowStride;
+      for (int j = 0; j <= 16; ++j) to[j] = row[std::clamp(wsx + j, 0, ref.width_px - 1)];
+    }
+    const detail::LkLanes lanes{lanes_.lead + x_lo, x_hi - x_lo};
+    const std::ptrdiff_t o = static_cast<std::ptrdiff_t>(y_lo) * 16;
+    const detail::LkSums t = detail::lk_evaluate16(window.data(), kWindowStride, y_hi - y_lo, lanes, gx_.data() + o,
+                                                   gy_.data() + o, iv_.data() + o, k, avx2_);
+    out.bx = t.bx, out.by = t.by, out.e2 = t.e2;
+    out.used = static_cast<std::size_t>((y_hi - y_lo) * (x_hi - x_lo));
+    return out.used * 2 >= n_;
+  }
+
+  static constexpr int kWindowStride = 32;  // the SIMD sums read 17 columns, in 16-byte loads
   std::vector<std::int16_t> gx_, gy_, iv_;
   bool avx2_ = detail::cpu_has_avx2();
   bool wide_ = false;         // stored 16 a row in the window at wx_ (else w_ a row)
