@@ -64,7 +64,10 @@ else()
 endif()
 if(MVNAV_WITH_FFMPEG)
   find_package(PkgConfig REQUIRED)
-  pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libavutil libavdevice libswscale)
+  pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libavutil libswscale)
+  # Its header only (the soname mvnav::av loads when a camera is opened): not linked, see
+  # libmvnav/src/av/util.cpp.
+  pkg_check_modules(AVDEVICE REQUIRED libavdevice)
 endif()
 
 add_subdirectory(libmvnav)

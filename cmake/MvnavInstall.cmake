@@ -26,7 +26,7 @@ install(FILES ${PROJECT_BINARY_DIR}/mvnavConfig.cmake ${PROJECT_BINARY_DIR}/mvna
 set(MVNAV_PC_REQUIRES "eigen3")
 if(MVNAV_WITH_FFMPEG)
   set(MVNAV_PC_LIBS "-lmvnav_av -lmvnav_viz -lmvnav_sim -lmvnav_io -lmvnav_core")
-  set(MVNAV_PC_REQUIRES_PRIVATE "fmt yaml-cpp libavformat libavcodec libavutil libavdevice libswscale")
+  set(MVNAV_PC_REQUIRES_PRIVATE "fmt yaml-cpp libavformat libavcodec libavutil libswscale")
 else()
   set(MVNAV_PC_LIBS "-lmvnav_viz -lmvnav_sim -lmvnav_io -lmvnav_core")
   set(MVNAV_PC_REQUIRES_PRIVATE "fmt yaml-cpp")

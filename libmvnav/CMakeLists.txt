@@ -71,7 +71,9 @@ if(MVNAV_WITH_FFMPEG)
   mvnav_setup_library(mvnav_av av)
   # PUBLIC sim: a simulated run's recording (sim_recording.hpp) encodes its frames; PUBLIC
   # viz: a live watch's session (cliff_session.hpp) feeds its pictures.
-  target_link_libraries(mvnav_av PUBLIC mvnav_core mvnav_sim mvnav_viz PRIVATE mvnav_io fmt::fmt PkgConfig::FFMPEG)
+  target_link_libraries(mvnav_av PUBLIC mvnav_core mvnav_sim mvnav_viz PRIVATE mvnav_io fmt::fmt PkgConfig::FFMPEG
+                        ${CMAKE_DL_LIBS})
+  target_include_directories(mvnav_av PRIVATE ${AVDEVICE_INCLUDE_DIRS})
   list(APPEND exported mvnav_av)
 endif()
 

@@ -429,6 +429,15 @@ TEST_CASE("a missing camera device fails at once with a clear message", "[av][li
   bad = {};
   bad.queue_frames = 3;
   CHECK_THROWS_AS(bad.validate(), mvnav::ConfigError);
+  // A node that is not a camera: FFmpeg's V4L2 demuxer (libavdevice, loaded when a camera is
+  // opened) is found and refuses it, rather than the format being unknown.
+  try {
+    LiveSource live("/dev/null");
+    FAIL("opened /dev/null as a camera");
+  } catch (const mvnav::Error& e) {
+    CHECK_THAT(e.what(), Catch::Matchers::Contains("camera '/dev/null'") &&
+                             !Catch::Matchers::Contains("unknown input format") && !Catch::Matchers::Contains("could not be loaded"));
+  }
   // A node that is not a V4L2 device: its controls cannot be opened, with the reason.
   CHECK_THROWS_WITH(mvnav::av::open_v4l2_controls("/dev/null"),
                     Catch::Matchers::Contains("'/dev/null' is not a V4L2 video device"));

@@ -96,8 +96,9 @@ std::string codec_error_string(int averror);
 /// FramePtr/PacketPtr allocation that throws std::bad_alloc on failure.
 FramePtr make_frame();
 PacketPtr make_packet();
-/// Registers libavdevice's input devices once per process (idempotent, thread-safe).
-void init_ffmpeg() noexcept;
+/// Loads libavdevice and registers its input devices (cameras), once per process (thread-safe);
+/// before a named demuxer is looked up. Empty when they are there, else why not.
+std::string register_devices() noexcept;
 
 /// Encodes one packed picture (`format` GRAY8 or RGB24: `row_bytes` a row, rows `stride_bytes`
 /// apart from `data`) with libavcodec's PNG encoder into the file `path`: write_png_gray and

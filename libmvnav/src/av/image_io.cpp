@@ -43,7 +43,6 @@ GrayImage to_gray(const AVFrame* f, const std::string& path) {
 }  // namespace
 
 GrayImage read_image_gray(const std::string& path) {
-  init_ffmpeg();
   std::vector<std::uint8_t> bytes = read_file(path);
   static constexpr std::uint8_t kPngSig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   if (bytes.size() < 8 || std::memcmp(bytes.data(), kPngSig, 8) != 0)

@@ -183,7 +183,6 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
   }
 
   void open() {
-    init_ffmpeg();
     options.validate();
     namespace fs = std::filesystem;
     std::error_code ec;
@@ -201,7 +200,9 @@ struct LiveSource::Impl : std::enable_shared_from_this<LiveSource::Impl> {
 
     const AVInputFormat* in_fmt = nullptr;
     if (!demuxer.empty()) {
+      const std::string devices = register_devices();
       in_fmt = av_find_input_format(demuxer.c_str());
+      if (in_fmt == nullptr && !devices.empty()) throw ConfigError(fmt::format("cannot open {}: {}", label, devices));
       if (in_fmt == nullptr)
         throw ConfigError(fmt::format("unknown input format '{}' for {} (this FFmpeg lacks it)", demuxer, label));
     }

@@ -354,7 +354,6 @@ struct MvEncoder::Impl {
 };
 
 MvEncoder::MvEncoder(const EncoderOptions& options) : impl_(std::make_unique<Impl>()) {
-  init_ffmpeg();
   impl_->options = options;
   run_or_discard(*impl_, &Impl::open);
 }

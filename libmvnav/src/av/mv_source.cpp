@@ -175,7 +175,10 @@ MvSource::~MvSource() = default;
 void MvSource::Impl::open(const SourceOptions& options) {
   const AVInputFormat* input_format = nullptr;
   if (!options.input_format.empty()) {
+    const std::string devices = register_devices();
     input_format = av_find_input_format(options.input_format.c_str());
+    if (input_format == nullptr && !devices.empty())
+      throw ConfigError(fmt::format("cannot open '{}': {}", url, devices));
     if (input_format == nullptr)
       throw ConfigError(fmt::format("unknown input format '{}' for '{}'", options.input_format, url));
   }
@@ -251,7 +254,6 @@ void MvSource::Impl::open(const SourceOptions& options) {
 }
 
 MvSource MvSource::open(const std::string& url, const SourceOptions& options) {
-  init_ffmpeg();
   check_source_options(options);
   auto impl = std::make_unique<Impl>();
   impl->url = url;
@@ -261,7 +263,6 @@ MvSource MvSource::open(const std::string& url, const SourceOptions& options) {
 }
 
 MvSource MvSource::open_memory(std::span<const std::uint8_t> data, const SourceOptions& options, std::string name) {
-  init_ffmpeg();
   check_source_options(options);
   auto impl = std::make_unique<Impl>();
   impl->url = std::move(name);

@@ -5,12 +5,14 @@
 #include "mvnav/io/output_target.hpp"
 
 extern "C" {
-#include <libavdevice/avdevice.h>
+#include <libavdevice/version_major.h>  // LIBAVDEVICE_VERSION_MAJOR: the library's soname
 #include <libavutil/log.h>
 #include <libavutil/motion_vector.h>
 }
 
 #include <fmt/format.h>
+
+#include <dlfcn.h>
 
 #include <cstring>
 #include <mutex>
@@ -69,14 +71,30 @@ void copy_motion_vectors(const AVFrame* f, MotionField& out) {
   }
 }
 
-void init_ffmpeg() noexcept {
+// libavdevice is loaded only when a named demuxer (a camera) is opened: linked, it and what
+// it pulls in (libavfilter, SDL, X11, PulseAudio: ~80 libraries) cost every run of every tool
+// 47 ms at start-up, half of mvnav-odom's on a short file (docs/decisions.md, 2026-12-22).
+std::string register_devices() noexcept {
   static std::once_flag once;
-  std::call_once(once, [] { avdevice_register_all(); });
+  static std::string error;
+  std::call_once(once, [] {
+    const std::string soname = fmt::format("libavdevice.so.{}", LIBAVDEVICE_VERSION_MAJOR);
+    void* lib = dlopen(soname.c_str(), RTLD_NOW | RTLD_LOCAL);  // kept open: the devices live in it
+    void* reg = lib == nullptr ? nullptr : dlsym(lib, "avdevice_register_all");
+    if (reg == nullptr) {
+      const char* why = dlerror();
+      error = fmt::format("FFmpeg's device library {} could not be loaded ({}); cameras need it (Debian: apt-get "
+                          "install libavdevice{})",
+                          soname, why != nullptr ? why : "no avdevice_register_all", LIBAVDEVICE_VERSION_MAJOR);
+      return;
+    }
+    reinterpret_cast<void (*)()>(reg)();
+  });
+  return error;
 }
 
 void write_png(const std::string& path, AVPixelFormat format, int width_px, int height_px, const std::uint8_t* data,
                std::ptrdiff_t stride_bytes, std::size_t row_bytes) {
-  init_ffmpeg();
   const AVCodec* codec = avcodec_find_encoder(AV_CODEC_ID_PNG);
   if (codec == nullptr) throw DecodeError("this FFmpeg has no PNG encoder");
   CodecContextPtr ctx(avcodec_alloc_context3(codec));

@@ -332,7 +332,6 @@ struct VideoWriter::Impl {
 
 VideoWriter::VideoWriter(const std::string& path, int width_px, int height_px, const VideoWriterOptions& options)
     : impl_(std::make_unique<Impl>()) {
-  init_ffmpeg();
   impl_->path = path;
   impl_->width = width_px;
   impl_->height = height_px;
