@@ -526,6 +526,55 @@ TEST_CASE("block SAD: inside, over the border and beyond it, as the plain clampe
   CHECK(over_border > checked / 2);  // the border path carried most of them
 }
 
+TEST_CASE("coarse search: quarter-resolution means and band MADs, as the plain sums", "[core][refine]") {
+  // Random pictures of a size that leaves SIMD remainders (86 x 41: 21 x 10 quarter pixels) and
+  // of the usual 320 x 240; bands and shifts that leave every column count's tail.
+  namespace d = mvnav::detail;
+  std::uint32_t state = 5u;
+  for (const auto& [w, h] : std::array<std::pair<int, int>, 2>{{{86, 41}, {320, 240}}}) {
+    std::vector<std::uint8_t> a(static_cast<std::size_t>(w * h)), b(a.size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      a[i] = static_cast<std::uint8_t>((state = state * 1664525u + 1013904223u) >> 24);
+      b[i] = static_cast<std::uint8_t>((state = state * 1664525u + 1013904223u) >> 24);
+    }
+    mvnav::ImageView ia, ib;
+    ia.width_px = ib.width_px = w, ia.height_px = ib.height_px = h;
+    ia.data[0] = a.data(), ib.data[0] = b.data(), ia.stride[0] = ib.stride[0] = w;
+    const d::Quarter qa(ia), qb(ib);
+    REQUIRE(qa.w == w / 4);
+    REQUIRE(qa.h == h / 4);
+    for (int y = 0; y < qa.h; ++y)
+      for (int x = 0; x < qa.w; ++x) {
+        int sum = 0;
+        for (int j = 0; j < 4; ++j)
+          for (int i = 0; i < 4; ++i) sum += a[static_cast<std::size_t>((4 * y + j) * w + 4 * x + i)];
+        INFO(w << "x" << h << " quarter pixel " << x << "," << y);
+        REQUIRE(qa.at(x, y) == (sum + 8) / 16);
+      }
+    int finite = 0;
+    for (const auto& [y0, y1] : std::array<std::pair<int, int>, 3>{{{0, qa.h}, {2, 5}, {qa.h / 2, qa.h}}})
+      for (int dy = -4; dy <= 4; dy += 2)
+        for (int dx = -qa.w / 2; dx <= qa.w / 2; ++dx) {
+          long sad = 0, n = 0;
+          for (int y = y0; y < y1; ++y)
+            for (int x = 0; x < qa.w; ++x)
+              if (x + dx >= 0 && x + dx < qb.w && y + dy >= 0 && y + dy < qb.h) {
+                sad += std::abs(qa.at(x, y) - qb.at(x + dx, y + dy));
+                ++n;
+              }
+          const double got = d::band_mad(qa, qb, y0, y1, dx, dy);
+          INFO(w << "x" << h << " rows " << y0 << ".." << y1 << " moved " << dx << "," << dy);
+          if (n * 10 < static_cast<long>(qa.w) * (y1 - y0) * 4) {
+            CHECK(std::isinf(got));  // under 40 % overlapping
+          } else {
+            REQUIRE(got == static_cast<double>(sad) / static_cast<double>(n));
+            ++finite;
+          }
+        }
+    CHECK(finite > 50);
+  }
+}
+
 TEST_CASE("vector_refine: blocks whose match reaches over the picture's edge are measured like the others",
           "[core][refine]") {
   // What the current picture shows, the previous showed 3 px right and 2 px up: the right

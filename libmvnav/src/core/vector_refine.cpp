@@ -417,48 +417,8 @@ double overlap_share(const Rect& r, double dx, double dy, int w, int h) {
   return x1 <= x0 || y1 <= y0 ? 0.0 : (x1 - x0) * (y1 - y0) / (double(r.w) * r.h);
 }
 
-/// A picture at a quarter of the resolution (4x4 means), for the coarse search.
-struct Quarter {
-  int w = 0, h = 0;
-  std::vector<std::uint8_t> px;
-  explicit Quarter(const ImageView& img) : w(img.width_px / 4), h(img.height_px / 4), px(static_cast<std::size_t>(w * h)) {
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
-        int sum = 0;
-        for (int j = 0; j < 4; ++j) {
-          const std::uint8_t* row = img.data[0] + static_cast<std::ptrdiff_t>(4 * y + j) * img.stride[0] + 4 * x;
-          sum += row[0] + row[1] + row[2] + row[3];
-        }
-        px[static_cast<std::size_t>(y * w + x)] = static_cast<std::uint8_t>((sum + 8) / 16);
-      }
-  }
-  [[nodiscard]] int at(int x, int y) const { return px[static_cast<std::size_t>(y * w + x)]; }
-};
-
-/// Mean absolute difference of `cur` rows [y0, y1) against `ref` moved by (dx, dy); +inf where
-/// less than 40 % of the rows' pixels overlap.
-double band_mad(const Quarter& cur, const Quarter& ref, int y0, int y1, int dx, int dy) {
-  const int xa = std::max(0, -dx), xb = std::min(cur.w, ref.w - dx);
-  const int ya = std::max(y0, -dy), yb = std::min(y1, ref.h - dy);
-  if (xb <= xa || yb <= ya) return std::numeric_limits<double>::infinity();
-  const long n = static_cast<long>(xb - xa) * (yb - ya);
-  if (n * 10 < static_cast<long>(cur.w) * (y1 - y0) * 4) return std::numeric_limits<double>::infinity();
-  long sad = 0;
-  for (int y = ya; y < yb; ++y) {
-    const std::uint8_t* a = &cur.px[static_cast<std::size_t>(y * cur.w)];
-    const std::uint8_t* b = &ref.px[static_cast<std::size_t>((y + dy) * ref.w + dx)];
-    int x = xa;
-#if defined(__SSE2__)
-    __m128i acc = _mm_setzero_si128();  // 16 pixels per instruction, the same integer sum
-    for (; x + 16 <= xb; x += 16)
-      acc = _mm_add_epi64(acc, _mm_sad_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a + x)),
-                                            _mm_loadu_si128(reinterpret_cast<const __m128i*>(b + x))));
-    sad += _mm_cvtsi128_si32(acc) + _mm_cvtsi128_si32(_mm_srli_si128(acc, 8));
-#endif
-    for (; x < xb; ++x) sad += std::abs(int{a[x]} - int{b[x]});
-  }
-  return static_cast<double>(sad) / static_cast<double>(n);
-}
+using detail::band_mad;
+using detail::Quarter;
 
 /// Each macroblock row's motion (current -> previous picture, px, to about 2 px) from a
 /// search of quarter-resolution pictures: the whole floor area within radius_px, then each
