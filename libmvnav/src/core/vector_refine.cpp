@@ -559,6 +559,7 @@ class RefinePass {
     Eigen::Vector2d snapped;
     if (seed_b != nullptr && snap_ > 0) {
       // A coarse seed (about 2 px): the best whole pixel near it first, where LK converges.
+      // (Every pixel: on a 2-px grid and around its best, tests/sim's -bf 2 arc ends 2.4 deg off.)
       std::uint32_t best = kNone;
       snapped = best_pixel(r, pel(*seed_b), snap_, 1, best).cast<double>();
       seed_b = &snapped;
@@ -758,7 +759,9 @@ class RefinePass {
   };
   std::vector<std::pair<BlockVector, std::size_t>> blocks_;  // what run() measures
   std::vector<MergeCell> merge_cells_;
-  static constexpr int kRescueProbe = 24;  // rescues tried before their hit rate counts
+  // Rescues tried before their hit rate counts: in the searches of ffmpeg's MPEG-4 -bf 2 fast
+  // arc 1 in 12 hits, and 24 tries were a third of each search's SADs.
+  static constexpr int kRescueProbe = 8;
   int rescue_tries_ = 0, rescue_hits_ = 0;
 };
 
