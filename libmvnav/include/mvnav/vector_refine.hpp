@@ -194,7 +194,7 @@ class MVNAV_API MotionNormaliser {
   /// (one at a time: it replaces the last). False when there is none.
   bool hold_key();
   /// The camera for last_step's predictions (its frame size must be the fields').
-  void set_camera(const CameraSetup& setup) { camera_.emplace(setup); }
+  void set_camera(const CameraSetup& setup);
   /// Sums over every field processed.
   [[nodiscard]] const RefineStats& totals() const noexcept { return totals_; }
   /// The last measure_back()'s statistics (all zero when it returned before measuring).
@@ -212,6 +212,8 @@ class MVNAV_API MotionNormaliser {
   MotionField previous_;  // the last output field (one frame of motion per block)
   MotionField predicted_;
   std::optional<CameraModel> camera_;
+  std::vector<Eigen::Vector2d> cell_floor_m_;  // its macroblock centres' floor points (predicted_flow)
+  std::vector<std::uint8_t> cell_sees_floor_;
   bool have_previous_ = false;
   SearchOdds b_search_odds_;  // B-frames' fields
   RefineStats last_;

@@ -23,6 +23,15 @@ namespace {
 
 constexpr int kRefinedScale = 4096;  // 1/4096 px: far below what any match resolves
 
+/// std::lround's result (halves away from zero) without its library call, which took 2 % of a
+/// slow run (every LK step rounds twice): v - trunc(v) is exact, so the same integer.
+long round_half_away(double v) noexcept {
+  if (!(std::abs(v) < 1e15)) return std::lround(v);
+  const auto t = static_cast<long>(v);  // truncates
+  const double f = v - static_cast<double>(t);
+  return f >= 0.5 ? t + 1 : f <= -0.5 ? t - 1 : t;
+}
+
 /// A block's pixel rectangle in its picture (w x h around the centre dst).
 struct Rect {
   int x0 = 0, y0 = 0, w = 0, h = 0;
@@ -164,7 +173,7 @@ class BlockLk {
   bool evaluate(const ImageView& ref, double dx, double dy, Sums& out) const {
     const double fxd = std::floor(dx), fyd = std::floor(dy);
     const int ix = static_cast<int>(fxd), iy = static_cast<int>(fyd);
-    const Weights k{static_cast<int>(std::lround((dx - fxd) * 128.0)), static_cast<int>(std::lround((dy - fyd) * 128.0))};
+    const Weights k{static_cast<int>(round_half_away((dx - fxd) * 128.0)), static_cast<int>(round_half_away((dy - fyd) * 128.0))};
     const std::ptrdiff_t rs = ref.stride[0];
     out = Sums{};
     const int sx0 = xa_ + ix, sy0 = ya_ + iy;
@@ -408,7 +417,7 @@ int area_cells(const MotionField& f, int top_v_px) {
   return n;
 }
 
-std::int32_t to_fixed(double px) { return static_cast<std::int32_t>(std::lround(px * kRefinedScale)); }
+std::int32_t to_fixed(double px) { return static_cast<std::int32_t>(round_half_away(px * kRefinedScale)); }
 
 /// The share of block r moved by (dx, dy) that lies inside a w x h picture.
 double overlap_share(const Rect& r, double dx, double dy, int w, int h) {
@@ -818,16 +827,35 @@ MotionNormaliser::MotionNormaliser(const RefineParams& params, int history_frame
                                   RefineStats::kMaxDistance));
 }
 
-void predicted_flow(const CameraModel& camera, const Pose2& step, std::int64_t frame_index, MotionField& out) {
+namespace {
+
+/// The floor point (robot frame, m) of every macroblock centre of the camera's frame, row by
+/// row; `sees` 0 where the centre sees no floor. A camera's are fixed: computed once.
+void cell_floor_points(const CameraModel& camera, std::vector<Eigen::Vector2d>& floor, std::vector<std::uint8_t>& sees) {
+  const auto& s = camera.setup();
+  const int cols = (s.width_px + 15) / 16, rows = (s.height_px + 15) / 16;
+  floor.assign(static_cast<std::size_t>(cols * rows), Eigen::Vector2d::Zero());
+  sees.assign(floor.size(), 0);
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c)
+      if (const auto p = camera.floor_point_robot(Eigen::Vector2d(c * 16 + 8, r * 16 + 8))) {
+        floor[static_cast<std::size_t>(r * cols + c)] = *p;
+        sees[static_cast<std::size_t>(r * cols + c)] = 1;
+      }
+}
+
+void predict_cells(const CameraModel& camera, const std::vector<Eigen::Vector2d>& floor,
+                   const std::vector<std::uint8_t>& sees, const Pose2& step, std::int64_t frame_index, MotionField& out) {
   const auto& s = camera.setup();
   out.reset(frame_index, 0.0, PictureType::kP, s.width_px, s.height_px);
   const double cs = std::cos(step.yaw_rad), sn = std::sin(step.yaw_rad);  // step.transform(), once
   for (int r = 0; r < out.mb_rows(); ++r)
     for (int c = 0; c < out.mb_cols(); ++c) {
+      const auto k = static_cast<std::size_t>(r * out.mb_cols() + c);
+      if (sees[k] == 0) continue;
       const Eigen::Vector2d dst(c * 16 + 8, r * 16 + 8);
-      const auto p_cur = camera.floor_point_robot(dst);
-      if (!p_cur) continue;
-      const Eigen::Vector2d p_prev(step.x_m + cs * p_cur->x() - sn * p_cur->y(), step.y_m + sn * p_cur->x() + cs * p_cur->y());
+      const Eigen::Vector2d& p_cur = floor[k];
+      const Eigen::Vector2d p_prev(step.x_m + cs * p_cur.x() - sn * p_cur.y(), step.y_m + sn * p_cur.x() + cs * p_cur.y());
       const auto ref = camera.project_robot({p_prev.x(), p_prev.y(), 0.0});
       if (!ref || ref->x() < 0 || ref->y() < 0 || ref->x() >= s.width_px || ref->y() >= s.height_px) continue;
       BlockVector v;
@@ -838,6 +866,20 @@ void predicted_flow(const CameraModel& camera, const Pose2& step, std::int64_t f
       v.motion_scale = kRefinedScale;
       out.add(v);
     }
+}
+
+}  // namespace
+
+void predicted_flow(const CameraModel& camera, const Pose2& step, std::int64_t frame_index, MotionField& out) {
+  std::vector<Eigen::Vector2d> floor;
+  std::vector<std::uint8_t> sees;
+  cell_floor_points(camera, floor, sees);
+  predict_cells(camera, floor, sees, step, frame_index, out);
+}
+
+void MotionNormaliser::set_camera(const CameraSetup& setup) {
+  camera_.emplace(setup);
+  cell_floor_points(*camera_, cell_floor_m_, cell_sees_floor_);
 }
 
 bool MotionNormaliser::measure_back(int frames_back, const Pose2& predicted, MotionField& out, int top_v_px,
@@ -855,7 +897,7 @@ bool MotionNormaliser::measure_back(int frames_back, const Pose2& predicted, Mot
     return false;
   MotionField raw(current.width_px, current.height_px);
   raw.reset(index, previous_.time_s(), PictureType::kP, current.width_px, current.height_px);
-  predicted_flow(*camera_, predicted, index, predicted_);
+  predict_cells(*camera_, cell_floor_m_, cell_sees_floor_, predicted, index, predicted_);
   // The key picture stands in as the previous one: refine_field measures against distance 1.
   const std::array<PastPicture, 1> past = {PastPicture{index - 1, key->view()}};
   RefineParams p = params_;
@@ -901,7 +943,7 @@ const RefineStats& MotionNormaliser::process(const MotionField& raw, const GrayI
     const MotionField* seeds = have_previous_ ? &previous_ : nullptr;
     if (last_step != nullptr && camera_ && camera_->setup().width_px == raw.width_px() &&
         camera_->setup().height_px == raw.height_px()) {
-      predicted_flow(*camera_, *last_step, raw.frame_index(), predicted_);
+      predict_cells(*camera_, cell_floor_m_, cell_sees_floor_, *last_step, raw.frame_index(), predicted_);
       seeds = &predicted_;
     }
     RefineParams p = params_;
