@@ -164,6 +164,7 @@ class MVNAV_API LookupTable {
   CameraGeometry geometry_;
   double sin_a_ = 0.0;  ///< sin(alpha)
   double cos_a_ = 0.0;  ///< cos(alpha)
+  double tan_tilt_ = 0.0;  ///< tan(theta)
   double v_min_px_ = 0.0;
   double u_min_px_ = 0.0;
   std::vector<double> distance_table_m_;

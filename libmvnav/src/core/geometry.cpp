@@ -62,6 +62,7 @@ CameraGeometry derive_geometry(const CameraSetup& setup) {
 LookupTable::LookupTable(const CameraSetup& setup) : setup_(setup), geometry_(derive_geometry(setup)) {
   sin_a_ = std::sin(geometry_.depression_rad);
   cos_a_ = std::cos(geometry_.depression_rad);
+  tan_tilt_ = std::tan(geometry_.tilt_rad);
   v_min_px_ = -static_cast<double>(kMarginPx);
   u_min_px_ = -static_cast<double>(kMarginPx);
   const auto rows = static_cast<std::size_t>((geometry_.height_px + 2 * kMarginPx) * kSubPel + 1);
@@ -87,7 +88,10 @@ bool LookupTable::row_sees_floor(double v_px) const noexcept {
 std::optional<double> LookupTable::distance_formula_m(double v_px) const noexcept {
   if (!row_sees_floor(v_px)) return std::nullopt;
   const double y = geometry_.center_v_px - v_px;  // thesis image plane: centre origin, y up
-  return geometry_.height_m * std::tan(geometry_.tilt_rad + std::atan(y / geometry_.focal_y_px));  // Eq 5.1
+  // Eq 5.1, h tan(theta + atan(y/fy)), by the tangent's addition formula: no tan or atan
+  // (which took 4 % of a slow run: refined vectors fall between the table's rows).
+  const double u = y / geometry_.focal_y_px;
+  return geometry_.height_m * (tan_tilt_ + u) / (1.0 - tan_tilt_ * u);
 }
 
 std::optional<double> LookupTable::lateral_formula_m(double v_px) const noexcept {
