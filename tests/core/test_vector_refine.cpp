@@ -100,6 +100,20 @@ struct Pattern {
   std::string types;  // display order, e.g. "IBBPBBP"
 };
 
+/// Two w x h pictures of uniform random grey levels (a linear congruential `state`), and views.
+struct RandomPair {
+  std::vector<std::uint8_t> a, b;
+  mvnav::ImageView va, vb;
+  RandomPair(int w, int h, std::uint32_t& state) : a(static_cast<std::size_t>(w * h)), b(a.size()) {
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      a[i] = static_cast<std::uint8_t>((state = state * 1664525u + 1013904223u) >> 24);
+      b[i] = static_cast<std::uint8_t>((state = state * 1664525u + 1013904223u) >> 24);
+    }
+    va.width_px = vb.width_px = w, va.height_px = vb.height_px = h;
+    va.data[0] = a.data(), vb.data[0] = b.data(), va.stride[0] = vb.stride[0] = w;
+  }
+};
+
 }  // namespace
 
 TEST_CASE("vector_refine: the tracker's distances follow the anchors in display order", "[core][refine]") {
@@ -496,15 +510,10 @@ TEST_CASE("block SAD: inside, over the border and beyond it, as the plain clampe
   // 40 x 24 random pictures; blocks of 16x16, 16x8, 8x8 and 15 px at every offset that reaches
   // inside, across and wholly beyond the reference's border (which repeats its edge pixels).
   constexpr int kW = 40, kH = 24;
-  std::vector<std::uint8_t> a(static_cast<std::size_t>(kW * kH)), b(a.size());
   std::uint32_t state = 11u;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    a[i] = static_cast<std::uint8_t>((state = state * 1664525u + 1013904223u) >> 24);
-    b[i] = static_cast<std::uint8_t>((state = state * 1664525u + 1013904223u) >> 24);
-  }
-  mvnav::ImageView cur, ref;
-  cur.width_px = ref.width_px = kW, cur.height_px = ref.height_px = kH;
-  cur.data[0] = a.data(), ref.data[0] = b.data(), cur.stride[0] = ref.stride[0] = kW;
+  const RandomPair pics(kW, kH, state);
+  const std::vector<std::uint8_t>&a = pics.a, &b = pics.b;
+  const mvnav::ImageView &cur = pics.va, &ref = pics.vb;
   auto px = [](const std::vector<std::uint8_t>& p, int x, int y) {
     return int{p[static_cast<std::size_t>(std::clamp(y, 0, kH - 1) * kW + std::clamp(x, 0, kW - 1))]};
   };
@@ -532,15 +541,9 @@ TEST_CASE("coarse search: quarter-resolution means and band MADs, as the plain s
   namespace d = mvnav::detail;
   std::uint32_t state = 5u;
   for (const auto& [w, h] : std::array<std::pair<int, int>, 2>{{{86, 41}, {320, 240}}}) {
-    std::vector<std::uint8_t> a(static_cast<std::size_t>(w * h)), b(a.size());
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      a[i] = static_cast<std::uint8_t>((state = state * 1664525u + 1013904223u) >> 24);
-      b[i] = static_cast<std::uint8_t>((state = state * 1664525u + 1013904223u) >> 24);
-    }
-    mvnav::ImageView ia, ib;
-    ia.width_px = ib.width_px = w, ia.height_px = ib.height_px = h;
-    ia.data[0] = a.data(), ib.data[0] = b.data(), ia.stride[0] = ib.stride[0] = w;
-    const d::Quarter qa(ia), qb(ib);
+    const RandomPair pics(w, h, state);
+    const std::vector<std::uint8_t>& a = pics.a;
+    const d::Quarter qa(pics.va), qb(pics.vb);
     REQUIRE(qa.w == w / 4);
     REQUIRE(qa.h == h / 4);
     for (int y = 0; y < qa.h; ++y)
