@@ -72,8 +72,8 @@ void copy_motion_vectors(const AVFrame* f, MotionField& out) {
 }
 
 // libavdevice is loaded only when a named demuxer (a camera) is opened: linked, it and what
-// it pulls in (libavfilter, SDL, X11, PulseAudio: ~80 libraries) cost every run of every tool
-// 47 ms at start-up, half of mvnav-odom's on a short file (docs/decisions.md, 2026-12-22).
+// it pulls in (libavfilter, SDL, X11, PulseAudio) slow every tool's start-up
+// (docs/decisions.md, 2026-12-22 (night)).
 std::string register_devices() noexcept {
   static std::once_flag once;
   static std::string error;

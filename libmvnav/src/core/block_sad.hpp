@@ -55,8 +55,8 @@ inline std::uint32_t block_sad(const ImageView& cur, const ImageView& ref, int x
     return sad;
   }
   if (cur_inside && w <= 16) {
-    // The block inside, its match reaching over the border (searches near an edge: 12 % of the
-    // SADs on a fast arc): the repeated border read through a column index, not per pixel.
+    // The block inside, its match reaching over the border (searches near an edge): the
+    // repeated border read through a column index, not clamped per pixel.
     int xs[16];
     for (int x = 0; x < w; ++x) xs[x] = std::clamp(x0 + ox + x, 0, ref.width_px - 1);
     for (int y = 0; y < h; ++y) {

@@ -88,8 +88,8 @@ bool LookupTable::row_sees_floor(double v_px) const noexcept {
 std::optional<double> LookupTable::distance_formula_m(double v_px) const noexcept {
   if (!row_sees_floor(v_px)) return std::nullopt;
   const double y = geometry_.center_v_px - v_px;  // thesis image plane: centre origin, y up
-  // Eq 5.1, h tan(theta + atan(y/fy)), by the tangent's addition formula: no tan or atan
-  // (which took 4 % of a slow run: refined vectors fall between the table's rows).
+  // Eq 5.1, h tan(theta + atan(y/fy)), by the tangent's addition formula: no tan or atan,
+  // since refined vectors fall between the table's rows.
   const double u = y / geometry_.focal_y_px;
   return geometry_.height_m * (tan_tilt_ + u) / (1.0 - tan_tilt_ * u);
 }

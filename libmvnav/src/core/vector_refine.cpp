@@ -23,8 +23,8 @@ namespace {
 
 constexpr int kRefinedScale = 4096;  // 1/4096 px: far below what any match resolves
 
-/// std::lround's result (halves away from zero) without its library call, which took 2 % of a
-/// slow run (every LK step rounds twice): v - trunc(v) is exact, so the same integer.
+/// std::lround's result (halves away from zero) without its library call (every LK step rounds
+/// twice): v - trunc(v) is exact, so the same integer.
 long round_half_away(double v) noexcept {
   if (!(std::abs(v) < 1e15)) return std::lround(v);
   const auto t = static_cast<long>(v);  // truncates
@@ -212,9 +212,9 @@ class BlockLk {
     return out.used * 2 >= n_;
   }
 
-  /// A window that reaches over the reference's border (a block moving out of view; 7 % of the
-  /// evaluations on a fast arc): the rows and columns whose samples lie inside, through the
-  /// SIMD sums on a copy of the window (the rest masked off). The same sums as the loop below.
+  /// A window that reaches over the reference's border (a block moving out of view): the rows
+  /// and columns whose samples lie inside, through the SIMD sums on a copy of the window (the
+  /// rest masked off). The same sums as the loop below.
   bool evaluate_over_border(const ImageView& ref, int ix, int sy0, int sx0, Weights k, Sums& out) const {
     const int y_lo = std::max(0, -sy0), y_hi = std::min(h_, ref.height_px - 1 - sy0);
     const int x_lo = std::max(0, -sx0), x_hi = std::min(w_, ref.width_px - 1 - sx0);
@@ -568,7 +568,7 @@ class RefinePass {
     Eigen::Vector2d snapped;
     if (seed_b != nullptr && snap_ > 0) {
       // A coarse seed (about 2 px): the best whole pixel near it first, where LK converges.
-      // (Every pixel: on a 2-px grid and around its best, tests/sim's -bf 2 arc ends 2.4 deg off.)
+      // Every whole pixel, not a 2-px grid: that misses narrow minima (docs/decisions.md).
       std::uint32_t best = kNone;
       snapped = best_pixel(r, pel(*seed_b), snap_, 1, best).cast<double>();
       seed_b = &snapped;
@@ -768,8 +768,8 @@ class RefinePass {
   };
   std::vector<std::pair<BlockVector, std::size_t>> blocks_;  // what run() measures
   std::vector<MergeCell> merge_cells_;
-  // Rescues tried before their hit rate counts: in the searches of ffmpeg's MPEG-4 -bf 2 fast
-  // arc 1 in 12 hits, and 24 tries were a third of each search's SADs.
+  // Rescues tried before their hit rate counts: few hit where pictures match badly, and each
+  // costs ~300 SADs (docs/decisions.md, 2026-12-22 (night)).
   static constexpr int kRescueProbe = 8;
   int rescue_tries_ = 0, rescue_hits_ = 0;
 };
